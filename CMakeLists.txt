@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.22)
+project(grainflow VERSION 0.1.0 DESCRIPTION "SPH granular flow coupled with air" LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+option(GRAINFLOW_NATIVE_ARCH "Compile for this machine's processor (-march=native), so that neighbour loops vectorise" ON)
+
+# Everything comes from Debian's packages through find_package; nothing is fetched.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(doctest REQUIRED)
+
+include(GNUInstallDirs)
+set(GRAINFLOW_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/grainflow/plugins")
+# Build tree mirrors the install tree: bin/grainflow finds ../lib/grainflow/plugins.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(GRAINFLOW_PLUGIN_BUILD_DIR "${CMAKE_BINARY_DIR}/lib/grainflow/plugins")
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GrainflowPlugin)
+
+add_subdirectory(core)
+add_subdirectory(plugins)
+add_subdirectory(tools)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+
+# Package for out-of-tree plugins: find_package(grainflow) gives grainflow::sdk and
+# grainflow_add_plugin().
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/grainflowConfig.cmake.in
+  "${CMAKE_BINARY_DIR}/grainflowConfig.cmake"
+  INSTALL_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/grainflow"
+  PATH_VARS GRAINFLOW_PLUGIN_INSTALL_DIR)
+write_basic_package_version_file("${CMAKE_BINARY_DIR}/grainflowConfigVersion.cmake"
+  COMPATIBILITY ExactVersion)
+install(FILES "${CMAKE_BINARY_DIR}/grainflowConfig.cmake"
+              "${CMAKE_BINARY_DIR}/grainflowConfigVersion.cmake"
+              cmake/GrainflowPlugin.cmake
+        DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/grainflow")
+install(EXPORT grainflowTargets NAMESPACE grainflow::
+        DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/grainflow")

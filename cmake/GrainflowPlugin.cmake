@@ -1,0 +1,30 @@
+# grainflow_add_plugin(<target> SOURCES <files...> [LIBRARIES <libs...>]
+#                      [OUTPUT_DIRECTORY <dir>] [INSTALL])
+#
+# INSTALL installs the library into <prefix>/lib/grainflow/plugins, where an installed
+# grainflow finds it; otherwise name its folder in GRAINFLOW_PLUGIN_PATH or a case's
+# "plugin_path".
+#
+# Builds one model as a shared library that the grainflow core loads with dlopen.
+# Symbols are hidden except the entry point that GRAINFLOW_PLUGIN() exports, so two
+# plugins never clash and a missing symbol fails at load time (RTLD_NOW).
+function(grainflow_add_plugin target)
+  cmake_parse_arguments(ARG "INSTALL" "OUTPUT_DIRECTORY" "SOURCES;LIBRARIES" ${ARGN})
+  add_library(${target} MODULE ${ARG_SOURCES})
+  if(TARGET grainflow::sdk)
+    target_link_libraries(${target} PRIVATE grainflow::sdk ${ARG_LIBRARIES})
+  else()
+    target_link_libraries(${target} PRIVATE grainflow_sdk ${ARG_LIBRARIES})
+  endif()
+  set_target_properties(${target} PROPERTIES
+    PREFIX "" OUTPUT_NAME "${target}"
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  if(ARG_OUTPUT_DIRECTORY)
+    set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${ARG_OUTPUT_DIRECTORY}")
+  elseif(DEFINED GRAINFLOW_PLUGIN_BUILD_DIR)
+    set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${GRAINFLOW_PLUGIN_BUILD_DIR}")
+  endif()
+  if(ARG_INSTALL)
+    install(TARGETS ${target} LIBRARY DESTINATION "${GRAINFLOW_PLUGIN_INSTALL_DIR}")
+  endif()
+endfunction()

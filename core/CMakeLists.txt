@@ -1,0 +1,51 @@
+# The grainflow core: SDK headers (installed, for plugins) and the core library and CLI.
+
+configure_file(include/grainflow/version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/include/grainflow/version.hpp" @ONLY)
+
+add_library(grainflow_sdk INTERFACE)
+target_include_directories(grainflow_sdk INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(grainflow_sdk INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_features(grainflow_sdk INTERFACE cxx_std_20)
+# Plugins inherit the instruction set: it sets Eigen's alignment, which the build
+# fingerprint checks.
+if(GRAINFLOW_NATIVE_ARCH)
+  target_compile_options(grainflow_sdk INTERFACE -march=native)
+endif()
+set_target_properties(grainflow_sdk PROPERTIES EXPORT_NAME sdk)
+add_library(grainflow::sdk ALIAS grainflow_sdk)
+install(TARGETS grainflow_sdk EXPORT grainflowTargets)
+install(DIRECTORY include/grainflow DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}" FILES_MATCHING PATTERN "*.hpp")
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/include/grainflow/version.hpp"
+        DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/grainflow")
+
+# The source revision, refreshed at every build (not only at configure time).
+set(GIT_REVISION_FILE "${CMAKE_CURRENT_BINARY_DIR}/git_revision.cpp")
+add_custom_target(grainflow_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${GIT_REVISION_FILE}
+          -P ${PROJECT_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${GIT_REVISION_FILE}
+  COMMENT "Recording the git revision")
+
+add_library(grainflow_core STATIC
+  src/case.cpp
+  src/case_schema.cpp
+  src/json_schema.cpp
+  src/neighbour_list.cpp
+  src/output.cpp
+  src/particle_store.cpp
+  src/plugin_registry.cpp
+  src/progress.cpp
+  src/simulation.cpp
+  src/sph_solver.cpp
+  ${GIT_REVISION_FILE})
+add_dependencies(grainflow_core grainflow_git_revision)
+target_include_directories(grainflow_core PUBLIC src)
+target_link_libraries(grainflow_core PUBLIC grainflow_sdk spdlog::spdlog fmt::fmt OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+target_compile_options(grainflow_core PRIVATE -Wall -Wextra)
+
+add_executable(grainflow app/main.cpp)
+target_link_libraries(grainflow PRIVATE grainflow_core)
+install(TARGETS grainflow RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

@@ -1,0 +1,101 @@
+#pragma once
+// grainflow plugin SDK: interface of a boundary treatment (plugin kind "boundary").
+//
+// A boundary model describes walls by ghost particles: images of real particles that the
+// core appends after the real ones and includes in every SPH sum. The model says which
+// images exist; the core refreshes their state from their sources at every stage. The
+// model also filters pairs that a thin wall separates, applies wall friction and makes
+// sure no particle passes through a wall.
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace grainflow {
+
+/// Raw views of the real particles' state, structure of arrays. Components of the stress
+/// are ordered xx, yy, zz, xy, yz, zx.
+struct ParticleView {
+  std::size_t count = 0;
+  std::array<double*, 3> position_m{};
+  std::array<double*, 3> velocity_m_per_s{};
+  std::array<double*, 3> reference_position_m{};
+  std::array<const double*, 3> previous_position_m{};  ///< at the start of the time step
+  std::array<const double*, 6> stress_Pa{};
+  const double* smoothing_length_m = nullptr;
+
+  Eigen::Vector3d position(std::size_t i) const {
+    return {position_m[0][i], position_m[1][i], position_m[2][i]};
+  }
+  Eigen::Matrix3d stress(std::size_t i) const {
+    Eigen::Matrix3d s;
+    s << stress_Pa[0][i], stress_Pa[3][i], stress_Pa[5][i],
+         stress_Pa[3][i], stress_Pa[1][i], stress_Pa[4][i],
+         stress_Pa[5][i], stress_Pa[4][i], stress_Pa[2][i];
+    return s;
+  }
+};
+
+/// An axis-aligned image map shared by many ghosts: x_ghost = position_sign .* x_source +
+/// position_offset_m (a mirror, a translation or a composition of them).
+struct GhostImage {
+  Eigen::Vector3d position_sign = Eigen::Vector3d::Ones();
+  Eigen::Vector3d position_offset_m = Eigen::Vector3d::Zero();
+  /// Per-axis factor on the source's velocity: -1 reverses the normal component at a
+  /// solid wall, +1 copies (free boundaries, periodic images, tangential components).
+  Eigen::Vector3d velocity_sign = Eigen::Vector3d::Ones();
+  /// true: the ghost carries the mirror image of the source's stress (s_i s_j tau_ij);
+  /// false: the stress is copied unchanged, as in the paper's section 3.
+  bool mirror_stress = false;
+  /// The force from this ghost on real particles is a force on a wall (or a free
+  /// boundary) and enters the force balance; false for periodic images.
+  bool exerts_wall_force = true;
+  int tag = 0;  ///< the boundary model's own label, handed back in ghost_visible()
+};
+
+struct Ghost {
+  std::uint32_t source;  ///< index of the real particle it images
+  std::uint32_t image;   ///< index into the image table
+};
+
+/// What after_step() did, for the log and the run's diagnostics.
+struct BoundaryStepReport {
+  std::size_t reflected = 0;  ///< particles put back after crossing a wall in this step
+  std::size_t damped = 0;     ///< particles whose wall-parallel velocity friction reduced
+};
+
+class Boundary {
+ public:
+  virtual ~Boundary() = default;
+
+  /// Appends the images of real particles that lie within `layer_thickness_m` of a
+  /// boundary (composed images at edges and corners included).
+  virtual void make_ghosts(const ParticleView& particles, double layer_thickness_m,
+                           std::vector<GhostImage>& images, std::vector<Ghost>& ghosts) const = 0;
+
+  /// Whether pairs need filtering at all (there are walls inside the domain).
+  virtual bool filters_pairs() const = 0;
+  /// Whether two real particles at a and b see each other (no wall between them).
+  virtual bool pair_visible(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const = 0;
+  /// Whether a ghost, imaged from a source at `source` by image `image`, acts on a real
+  /// particle at `particle`.
+  virtual bool ghost_visible(const GhostImage& image, const Eigen::Vector3d& source,
+                             const Eigen::Vector3d& particle) const = 0;
+
+  /// Moves periodic particles back into the domain (positions and reference positions
+  /// alike). Called before the core rebuilds its neighbour lists.
+  virtual void wrap_periodic(ParticleView& particles) const = 0;
+
+  /// After each time step: wall friction and no penetration of any wall.
+  virtual BoundaryStepReport after_step(ParticleView& particles) const = 0;
+
+  /// Names of the walls a case may remove during a run (gates), and their removal.
+  virtual std::vector<std::string> removable_walls() const = 0;
+  virtual void remove_wall(const std::string& name) = 0;
+};
+
+}  // namespace grainflow

@@ -1,0 +1,63 @@
+#pragma once
+// grainflow plugin SDK: interface of a granular constitutive law (plugin kind "constitutive").
+//
+// The core computes the kinematics of every SPH particle (deformation gradient F since the
+// particle's reference configuration, velocity gradient L, bulk density) and asks the law
+// for the stress at that material point. The law keeps its own per-particle history
+// (loading state, turning points, ...) in fields that the core stores, sorts, writes to
+// snapshots and checkpoints.
+
+#include <Eigen/Core>
+
+#include <span>
+#include <string>
+#include <vector>
+
+namespace grainflow {
+
+/// One per-particle quantity a model asks the core to carry.
+struct FieldSpec {
+  std::string name;          ///< snake_case, units in the name where it has units
+  int components = 1;
+  std::string unit;          ///< "1" for dimensionless
+  double initial_value = 0;
+  std::string description;
+};
+
+/// The kinematic state of one SPH particle.
+struct MaterialPoint {
+  Eigen::Matrix3d deformation_gradient = Eigen::Matrix3d::Identity();  ///< F = dx/dX (Eq 11)
+  Eigen::Matrix3d velocity_gradient_per_s = Eigen::Matrix3d::Zero();   ///< L_ij = du_i/dx_j
+  double bulk_density_kg_per_m3 = 0;                                   ///< rho_b
+  Eigen::Vector3d main_direction = Eigen::Vector3d::UnitZ();           ///< unit vector along gravity
+};
+
+/// What the law answers for one material point.
+struct MaterialResponse {
+  /// Cauchy stress, tension positive, symmetric: tau_ps + tau_pd of Eq 17.
+  Eigen::Matrix3d stress_Pa = Eigen::Matrix3d::Zero();
+  /// Largest longitudinal wave speed the point can carry in its present state; the core
+  /// takes the Courant time step and the artificial viscosity's sound speed from it.
+  double wave_speed_m_per_s = 0;
+  /// Ask the core to make the current configuration the particle's reference (X = x), as
+  /// the paper does at the end of unloading. Only acted on when the history is committed.
+  bool reset_reference = false;
+};
+
+class ConstitutiveLaw {
+ public:
+  virtual ~ConstitutiveLaw() = default;
+
+  /// Per-particle history the law needs, in the order it expects them in evaluate().
+  virtual std::vector<FieldSpec> history_fields() const = 0;
+
+  /// Stress at one material point. `history` holds the particle's history fields one
+  /// after the other (components contiguous); the law writes into `next_history` what
+  /// they become if this state is accepted. The core commits `next_history` once per
+  /// time step and discards it in the intermediate stages of the integrator. Called
+  /// concurrently for different particles: must not modify the law object.
+  virtual void evaluate(const MaterialPoint& point, std::span<const double> history,
+                        std::span<double> next_history, MaterialResponse& response) const = 0;
+};
+
+}  // namespace grainflow

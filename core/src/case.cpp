@@ -1,0 +1,161 @@
+#include "case.hpp"
+
+#include "input_error.hpp"
+#include "json_schema.hpp"
+
+#include <fmt/format.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace grainflow {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(fmt::format("{}: cannot be read", file.string()));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+/// Line and column of a byte offset, for parse errors.
+std::pair<std::size_t, std::size_t> line_and_column(const std::string& text, std::size_t offset) {
+  std::size_t line = 1, column = 1;
+  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return {line, column};
+}
+
+json::json_pointer override_pointer(const std::string& path, const std::string& argument) {
+  std::string pointer = path;
+  if (pointer.empty()) throw InputError(fmt::format("--set {}: expected path=value, found an empty path", argument));
+  if (pointer.front() != '/') {
+    std::string converted;
+    for (char c : pointer) converted += c == '.' ? '/' : c;
+    pointer = "/" + converted;
+  }
+  try {
+    return json::json_pointer(pointer);
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("--set {}: expected a dotted path or JSON pointer, found \"{}\" ({})", argument,
+                                 path, e.what()));
+  }
+}
+
+void apply_override(json& document, const std::string& argument) {
+  const auto eq = argument.find('=');
+  if (eq == std::string::npos)
+    throw InputError(fmt::format("--set {}: expected path=value, found no '='", argument));
+  const auto pointer = override_pointer(argument.substr(0, eq), argument);
+  const std::string text = argument.substr(eq + 1);
+  json value = json::parse(text, nullptr, false);
+  if (value.is_discarded()) value = text;
+  // Array elements are addressed by index; a missing parent object is created.
+  try {
+    document[pointer] = value;
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("--set {}: cannot set {} in this case ({})", argument, pointer.to_string(), e.what()));
+  }
+}
+
+}  // namespace
+
+CaseDocument read_case(const fs::path& file, const std::vector<std::string>& overrides) {
+  CaseDocument result;
+  result.file = file;
+  result.overrides = overrides;
+  const std::string text = read_text(file);
+  try {
+    result.document = json::parse(text);
+  } catch (const json::parse_error& e) {
+    const auto [line, column] = line_and_column(text, e.byte == 0 ? 0 : e.byte - 1);
+    std::string what = e.what();
+    const auto colon = what.rfind(": ");
+    throw InputError(fmt::format("{}:{}:{}: expected valid JSON, found a syntax error ({})", file.string(), line,
+                                 column, colon == std::string::npos ? what : what.substr(colon + 2)));
+  }
+  // A run.json repeats its run: take the resolved case it holds.
+  if (result.document.is_object() && result.document.contains("grainflow") && result.document.contains("case"))
+    result.document = json(result.document["case"]);
+  for (const auto& o : overrides) apply_override(result.document, o);
+  return result;
+}
+
+void load_default_plugins(PluginRegistry& registry) {
+  for (const auto& folder : PluginRegistry::default_folders()) registry.load_folder(folder);
+}
+
+ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
+  ResolvedCase result;
+  result.file = input.file;
+  result.source = input.file.string();
+  if (!input.overrides.empty()) {
+    result.source += " (with";
+    for (const auto& o : input.overrides) result.source += " --set " + o;
+    result.source += ")";
+  }
+
+  // The plugin folders a case names must be open before its models are resolved.
+  if (input.document.is_object() && input.document.contains("plugin_path")) {
+    ValidationContext plain{result.source, nullptr};
+    const json paths = validate_json(case_schema()["properties"]["plugin_path"], input.document["plugin_path"],
+                                     "/plugin_path", plain);
+    for (const auto& p : paths) {
+      fs::path folder = p.get<std::string>();
+      if (folder.is_relative()) folder = fs::absolute(input.file).parent_path() / folder;
+      registry.load_folder(folder);
+    }
+  }
+
+  std::map<std::string, ModelChoice> chosen;
+  ValidationContext context;
+  context.source = result.source;
+  context.resolve_model = [&](const std::string& kind, const json& selection, const std::string& path) -> json {
+    PluginKind k = PluginKind::constitutive;
+    for (PluginKind candidate : {PluginKind::constitutive, PluginKind::drag, PluginKind::air, PluginKind::boundary})
+      if (kind == kind_name(candidate)) k = candidate;
+    const std::string name = selection["model"].get<std::string>();
+    const LoadedPlugin* plugin = registry.find(k, name);
+    if (!plugin) {
+      std::string available;
+      for (const auto& n : registry.names(k)) available += (available.empty() ? "" : ", ") + n;
+      throw InputError(fmt::format("{}: {}/model: expected the name of a {} plugin ({}), found \"{}\"",
+                                   result.source, path, kind, available.empty() ? "none is installed" : "one of " + available,
+                                   name));
+    }
+    ValidationContext sub{result.source, nullptr};
+    const json parameters = validate_json(plugin->parameter_schema, selection.value("parameters", json::object()),
+                                          path + "/parameters", sub);
+    chosen[path] = ModelChoice{plugin, parameters, path};
+    return json{{"model", name}, {"parameters", parameters}};
+  };
+  result.config = validate_json(case_schema(), input.document, "", context);
+
+  // Folders in the resolved case are absolute, so that run.json repeats from anywhere.
+  json absolute_paths = json::array();
+  for (const auto& p : result.config["plugin_path"]) {
+    fs::path folder = p.get<std::string>();
+    if (folder.is_relative()) folder = fs::absolute(input.file).parent_path() / folder;
+    absolute_paths.push_back(folder.lexically_normal().string());
+  }
+  result.config["plugin_path"] = absolute_paths;
+
+  result.constitutive = chosen.at("/constitutive");
+  result.boundary = chosen.at("/boundary");
+  if (chosen.count("/drag")) result.drag = chosen.at("/drag");
+  if (chosen.count("/air")) result.air = chosen.at("/air");
+  return result;
+}
+
+}  // namespace grainflow

@@ -1,0 +1,107 @@
+#include "case.hpp"
+
+namespace grainflow {
+
+// The schema of a case file: the one place where its keys, units, defaults and ranges
+// are declared. Validation, `grainflow schema` and docs/cases.md all come from it.
+const nlohmann::ordered_json& case_schema() {
+  static const nlohmann::ordered_json schema = nlohmann::ordered_json::parse(R"json(
+{
+  "type": "object",
+  "description": "A grainflow case.",
+  "required": ["domain", "bed"],
+  "properties": {
+    "description": {"type": "string", "default": "", "description": "Free text, copied to run.json and the log."},
+    "plugin_path": {"type": "array", "items": {"type": "string"}, "default": [],
+      "description": "Extra folders searched for plugin libraries, relative to the case file."},
+    "material": {"type": "object", "description": "The real grains (paper Table 1).", "properties": {
+      "particle_diameter_m": {"type": "number", "unit": "m", "default": 2.0e-4, "exclusiveMinimum": 0,
+        "description": "Grain diameter Dp."},
+      "particle_density_kg_per_m3": {"type": "number", "unit": "kg/m^3", "default": 2500, "exclusiveMinimum": 0,
+        "description": "Density of the grain material rho_p."}
+    }},
+    "gravity_m_per_s2": {"type": "array", "unit": "m/s^2", "minItems": 3, "maxItems": 3,
+      "items": {"type": "number"}, "default": [0, 0, -9.8],
+      "description": "Gravitational acceleration g; its direction is the 'vertical' of the constitutive law."},
+    "domain": {"type": "object", "description": "The computational box.", "required": ["min_m", "max_m"], "properties": {
+      "min_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+        "description": "Lower corner (x, y, z)."},
+      "max_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+        "description": "Upper corner (x, y, z)."}
+    }},
+    "bed": {"type": "object", "description": "The initial regular lattice of SPH particles, at rest.",
+      "required": ["min_m", "counts"], "properties": {
+      "min_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+        "description": "Lower corner of the lattice; particles sit at min_m + (i + 1/2) spacing_m."},
+      "counts": {"type": "array", "minItems": 3, "maxItems": 3, "items": {"type": "integer", "minimum": 1},
+        "description": "Particles along x, y and z (Table 1: 60 x 3 x 50)."},
+      "spacing_m": {"type": "number", "unit": "m", "default": 1.6667e-3, "exclusiveMinimum": 0,
+        "description": "Lattice spacing; the particle mass is m0 = rho_p packing spacing^3."},
+      "packing_fraction": {"type": "number", "unit": "1", "default": 0.6, "exclusiveMinimum": 0, "maximum": 0.74,
+        "description": "Initial rho_b/rho_p."}
+    }},
+    "sph": {"type": "object", "description": "The SPH discretisation of the granular continuum (section 2.1).", "properties": {
+      "courant_number": {"type": "number", "unit": "1", "default": 0.3, "exclusiveMinimum": 0, "maximum": 1,
+        "description": "dt = courant_number min(h / (c + |u|)) with c the constitutive law's wave speed."},
+      "force_time_step_factor": {"type": "number", "unit": "1", "default": 0.25, "exclusiveMinimum": 0, "maximum": 1,
+        "description": "dt <= force_time_step_factor min(sqrt(h / |du/dt|))."},
+      "artificial_viscosity_alpha": {"type": "number", "unit": "1", "default": 0.1, "minimum": 0,
+        "description": "Linear coefficient of Monaghan's artificial viscosity."},
+      "artificial_viscosity_beta": {"type": "number", "unit": "1", "default": 0.2, "minimum": 0,
+        "description": "Quadratic coefficient of Monaghan's artificial viscosity."},
+      "deformation_gradient": {"type": "string", "enum": ["half_sphere", "rate_integration"], "default": "rate_integration",
+        "description": "F from the paper's half-sphere estimator (Appendix A) or from integrating dF/dt = L F."},
+      "half_sphere_radius_factor": {"type": "number", "unit": "1", "default": 1.2, "exclusiveMinimum": 0, "maximum": 2,
+        "description": "Radius of the estimator's sphere over h (Appendix A: 1.2)."},
+      "velocity_gradient_correction": {"type": "boolean", "default": true,
+        "description": "Multiply the SPH velocity gradient by the kernel-gradient correction matrix (exact for linear fields)."},
+      "smoothing_length_min_factor": {"type": "number", "unit": "1", "default": 0.8, "exclusiveMinimum": 0, "maximum": 1,
+        "description": "h = (m0/rho_b)^(1/3) is kept at or above this times the lattice spacing."},
+      "smoothing_length_max_factor": {"type": "number", "unit": "1", "default": 1.5, "minimum": 1, "maximum": 3,
+        "description": "h is kept at or below this times the lattice spacing (dilute stream)."},
+      "neighbour_skin_factor": {"type": "number", "unit": "1", "default": 0.2, "minimum": 0, "maximum": 1,
+        "description": "Verlet skin over the lattice spacing: lists are rebuilt when particles have moved half of it."}
+    }},
+    "constitutive": {"type": "model", "kind": "constitutive", "default": {"model": "almansi"},
+      "description": "Constitutive law of the granular continuum."},
+    "boundary": {"type": "model", "kind": "boundary", "default": {"model": "mirror_walls"},
+      "description": "Walls and boundaries."},
+    "drag": {"type": "model", "kind": "drag", "description": "Drag law between air and grains; absent: none."},
+    "air": {"type": "model", "kind": "air", "description": "Air solver; absent: a vacuum."},
+    "run": {"type": "object", "description": "What the run does.", "properties": {
+      "end_time_s": {"type": "number", "unit": "s", "default": 0, "minimum": 0,
+        "description": "Simulated time after settling (t = 0 is the end of settling)."},
+      "threads": {"type": "integer", "unit": "1", "default": 0, "minimum": 0,
+        "description": "OpenMP threads; 0: OMP_NUM_THREADS or every core."},
+      "settle": {"type": "object", "description": "Settling of the bed under gravity before t = 0 (section 3).", "properties": {
+        "enabled": {"type": "boolean", "default": true, "description": "Settle first."},
+        "max_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 5.0e-4, "exclusiveMinimum": 0,
+          "description": "Settled when the largest particle speed stays below this for hold_time_s."},
+        "hold_time_s": {"type": "number", "unit": "s", "default": 0.005, "minimum": 0,
+          "description": "How long the speed must stay below the threshold."},
+        "min_time_s": {"type": "number", "unit": "s", "default": 0.005, "minimum": 0,
+          "description": "Settling lasts at least this long."},
+        "max_time_s": {"type": "number", "unit": "s", "default": 1.0, "exclusiveMinimum": 0,
+          "description": "The run stops with an error if the bed has not settled by then."},
+        "damping_time_s": {"type": "number", "unit": "s", "default": 0.002, "minimum": 0,
+          "description": "Dynamic relaxation while settling: velocities decay as exp(-t/damping_time_s); 0: none. Off after settling."}
+      }}
+    }},
+    "output": {"type": "object", "description": "What the run writes.", "properties": {
+      "directory": {"type": "string", "default": "output", "description": "Output folder (--out overrides)."},
+      "series_interval_s": {"type": "number", "unit": "s", "default": 1.0e-3, "exclusiveMinimum": 0,
+        "description": "Interval of the rows of series.csv (and settle.csv)."},
+      "snapshot_interval_s": {"type": "number", "unit": "s", "default": 0.05, "minimum": 0,
+        "description": "Interval of the VTU particle snapshots; 0: first and last only."},
+      "force_balance_window_s": {"type": "number", "unit": "s", "default": 0.005, "exclusiveMinimum": 0,
+        "description": "The wall force in summary.json is averaged over this last stretch of the run, as a load cell would."},
+      "progress_interval_s": {"type": "number", "unit": "s", "default": 5, "exclusiveMinimum": 0,
+        "description": "Wall-clock interval of progress log lines when not on a terminal."}
+    }}
+  }
+}
+)json");
+  return schema;
+}
+
+}  // namespace grainflow

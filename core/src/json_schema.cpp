@@ -1,0 +1,208 @@
+#include "json_schema.hpp"
+
+#include "input_error.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <set>
+
+namespace grainflow {
+
+using nlohmann::json;
+using nlohmann::ordered_json;
+
+std::string describe_json_value(const json& value) {
+  std::string kind;
+  switch (value.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::boolean: kind = "boolean"; break;
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned:
+    case json::value_t::number_float: kind = "number"; break;
+    case json::value_t::string: kind = "string"; break;
+    case json::value_t::array: kind = "array"; break;
+    case json::value_t::object: kind = "object"; break;
+    default: kind = "value"; break;
+  }
+  std::string text = value.dump();
+  if (text.size() > 60) text = text.substr(0, 57) + "...";
+  return kind + " " + text;
+}
+
+namespace {
+
+std::string number_text(const ordered_json& n) { return n.dump(); }
+
+[[noreturn]] void fail(const ValidationContext& context, const std::string& path, const std::string& expected,
+                       const std::string& found) {
+  throw InputError(fmt::format("{}: {}: expected {}, found {}", context.source, path.empty() ? "/" : path,
+                               expected, found));
+}
+
+std::string child_path(const std::string& path, const std::string& key) {
+  std::string escaped;
+  for (char c : key) {
+    if (c == '~') escaped += "~0";
+    else if (c == '/') escaped += "~1";
+    else escaped += c;
+  }
+  return path + "/" + escaped;
+}
+
+bool is_number(const json& v) { return v.is_number(); }
+
+bool is_integral(const json& v) {
+  if (v.is_number_integer() || v.is_number_unsigned()) return true;
+  if (v.is_number_float()) {
+    const double d = v.get<double>();
+    return std::isfinite(d) && std::floor(d) == d;
+  }
+  return false;
+}
+
+std::string range_text(const ordered_json& schema) {
+  std::string lo, hi;
+  if (schema.contains("minimum")) lo = ">= " + number_text(schema["minimum"]);
+  if (schema.contains("exclusiveMinimum")) lo = "> " + number_text(schema["exclusiveMinimum"]);
+  if (schema.contains("maximum")) hi = "<= " + number_text(schema["maximum"]);
+  if (schema.contains("exclusiveMaximum")) hi = "< " + number_text(schema["exclusiveMaximum"]);
+  if (!lo.empty() && !hi.empty()) return lo + " and " + hi;
+  return lo + hi;
+}
+
+}  // namespace
+
+std::string describe_schema_expectation(const ordered_json& schema) {
+  const std::string type = schema.value("type", "value");
+  if (type == "number" || type == "integer") {
+    std::string text = type == "number" ? "a number" : "an integer";
+    const std::string range = range_text(schema);
+    if (!range.empty()) text += " " + range;
+    if (schema.contains("unit") && schema["unit"] != "1") text += " (" + schema["unit"].get<std::string>() + ")";
+    return text;
+  }
+  if (type == "string") {
+    if (schema.contains("enum")) {
+      std::string text = "one of";
+      for (const auto& e : schema["enum"]) text += " \"" + e.get<std::string>() + "\"";
+      return text;
+    }
+    return "a string";
+  }
+  if (type == "boolean") return "true or false";
+  if (type == "array") {
+    std::string text = "an array";
+    if (schema.contains("minItems") && schema.contains("maxItems") && schema["minItems"] == schema["maxItems"])
+      text += " of " + schema["minItems"].dump();
+    else {
+      if (schema.contains("minItems")) text += " of at least " + schema["minItems"].dump();
+      if (schema.contains("maxItems")) text += " of at most " + schema["maxItems"].dump();
+    }
+    if (schema.contains("items")) text += " items, each " + describe_schema_expectation(schema["items"]);
+    return text;
+  }
+  if (type == "object") return "an object";
+  if (type == "model") return "a model selection {\"model\": NAME, \"parameters\": {...}}";
+  return "a value";
+}
+
+json validate_json(const ordered_json& schema, const json& value, const std::string& path,
+                   const ValidationContext& context) {
+  const std::string type = schema.value("type", "");
+  const auto expect = [&](bool ok) {
+    if (!ok) fail(context, path, describe_schema_expectation(schema), describe_json_value(value));
+  };
+
+  if (type == "number" || type == "integer") {
+    expect(type == "number" ? is_number(value) : is_integral(value));
+    const double v = value.get<double>();
+    expect(std::isfinite(v));
+    if (schema.contains("minimum")) expect(v >= schema["minimum"].get<double>());
+    if (schema.contains("maximum")) expect(v <= schema["maximum"].get<double>());
+    if (schema.contains("exclusiveMinimum")) expect(v > schema["exclusiveMinimum"].get<double>());
+    if (schema.contains("exclusiveMaximum")) expect(v < schema["exclusiveMaximum"].get<double>());
+    if (type == "integer") return json(value.get<std::int64_t>());
+    return value;
+  }
+  if (type == "string") {
+    expect(value.is_string());
+    if (schema.contains("enum")) {
+      bool found = false;
+      for (const auto& e : schema["enum"]) found = found || e.get<std::string>() == value.get<std::string>();
+      expect(found);
+    }
+    return value;
+  }
+  if (type == "boolean") {
+    expect(value.is_boolean());
+    return value;
+  }
+  if (type == "array") {
+    expect(value.is_array());
+    if (schema.contains("minItems")) expect(value.size() >= schema["minItems"].get<std::size_t>());
+    if (schema.contains("maxItems")) expect(value.size() <= schema["maxItems"].get<std::size_t>());
+    json result = json::array();
+    for (std::size_t i = 0; i < value.size(); ++i) {
+      result.push_back(schema.contains("items")
+                           ? validate_json(schema["items"], value[i], child_path(path, std::to_string(i)), context)
+                           : value[i]);
+    }
+    return result;
+  }
+  if (type == "model") {
+    if (!value.is_object() || !value.contains("model") || !value["model"].is_string())
+      fail(context, path, describe_schema_expectation(schema), describe_json_value(value));
+    for (const auto& [key, _] : value.items()) {
+      if (key != "model" && key != "parameters")
+        fail(context, child_path(path, key), "one of the keys \"model\", \"parameters\"", "unknown key \"" + key + "\"");
+    }
+    if (value.contains("parameters") && !value["parameters"].is_object())
+      fail(context, child_path(path, "parameters"), "an object", describe_json_value(value["parameters"]));
+    if (!context.resolve_model) return value;
+    return context.resolve_model(schema.at("kind").get<std::string>(), value, path);
+  }
+  if (type == "object") {
+    expect(value.is_object());
+    const bool open = schema.value("additionalProperties", false);
+    const ordered_json properties = schema.value("properties", ordered_json::object());
+    if (!open) {
+      for (const auto& [key, _] : value.items()) {
+        if (!properties.contains(key)) {
+          std::string known;
+          for (const auto& [name, __] : properties.items()) known += (known.empty() ? "" : ", ") + name;
+          fail(context, child_path(path, key), known.empty() ? "no keys here" : "one of the keys: " + known,
+               "unknown key \"" + key + "\"");
+        }
+      }
+    }
+    std::set<std::string> required;
+    for (const auto& r : schema.value("required", ordered_json::array())) required.insert(r.get<std::string>());
+    json result = open ? value : json::object();
+    for (const auto& [key, sub] : properties.items()) {
+      const std::string sub_path = child_path(path, key);
+      if (value.contains(key)) {
+        result[key] = validate_json(sub, value[key], sub_path, context);
+      } else if (sub.contains("default")) {
+        result[key] = validate_json(sub, json(sub["default"]), sub_path, context);
+      } else if (required.count(key)) {
+        fail(context, sub_path, describe_schema_expectation(sub) + " (required)", "nothing");
+      } else if (sub.value("type", "") == "object") {
+        result[key] = validate_json(sub, json::object(), sub_path, context);
+      }
+    }
+    return result;
+  }
+  return value;
+}
+
+void for_each_schema_leaf(const ordered_json& schema, const std::string& path,
+                          const std::function<void(const std::string&, const ordered_json&)>& visit) {
+  if (schema.value("type", "") == "object" && schema.contains("properties")) {
+    for (const auto& [key, sub] : schema["properties"].items()) for_each_schema_leaf(sub, path + "/" + key, visit);
+    return;
+  }
+  visit(path, schema);
+}
+
+}  // namespace grainflow

@@ -1,0 +1,122 @@
+#include "output.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdint>
+#include <stdexcept>
+
+namespace grainflow {
+
+namespace fs = std::filesystem;
+
+CsvSeries::CsvSeries(const fs::path& file, std::vector<std::string> columns) : out_(file), columns_(columns.size()) {
+  if (!out_) throw std::runtime_error("cannot write " + file.string());
+  for (std::size_t c = 0; c < columns.size(); ++c) out_ << (c ? "," : "") << columns[c];
+  out_ << '\n';
+}
+
+void CsvSeries::add_row(const std::vector<double>& values) {
+  if (values.size() != columns_) throw std::logic_error("CsvSeries: wrong number of values");
+  for (std::size_t c = 0; c < values.size(); ++c) out_ << (c ? "," : "") << fmt::format("{:.9g}", values[c]);
+  out_ << '\n';
+  out_.flush();  // a row at a time, so that a running or interrupted run can be read
+}
+
+void write_particles_vtu(const fs::path& file, const ParticleStore& store, ParticleStore::FieldId position_field,
+                         const std::vector<ExtraArray>& extras) {
+  const std::size_t n = store.size();
+  std::ofstream out(file, std::ios::binary);
+  if (!out) throw std::runtime_error("cannot write " + file.string());
+
+  // Each data array is appended as a UInt64 byte count followed by the values.
+  std::uint64_t offset = 0;
+  std::string header;
+  const auto array_xml = [&](const std::string& name, int components) {
+    const std::uint64_t bytes = std::uint64_t(n) * std::uint64_t(components) * sizeof(double);
+    std::string xml = fmt::format(
+        "        <DataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"appended\" offset=\"{}\"/>\n",
+        name, components, offset);
+    offset += sizeof(std::uint64_t) + bytes;
+    return xml;
+  };
+  header += "<?xml version=\"1.0\"?>\n";
+  header += "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+  header += "  <UnstructuredGrid>\n";
+  header += fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", n, n);
+  header += "      <PointData>\n";
+  for (std::size_t f = 0; f < store.field_count(); ++f) {
+    if (f == position_field) continue;
+    header += array_xml(store.field(f).spec.name, store.field(f).spec.components);
+  }
+  for (const auto& e : extras) header += array_xml(e.name, e.components);
+  header += "      </PointData>\n      <Points>\n";
+  header += array_xml("position_m", 3);
+  header += "      </Points>\n      <Cells>\n";
+  // Cells are vertices: connectivity i, offsets i+1, type 1 (VTK_VERTEX), written as Int64/UInt8.
+  const std::uint64_t connectivity_offset = offset;
+  offset += sizeof(std::uint64_t) + n * sizeof(std::int64_t);
+  const std::uint64_t offsets_offset = offset;
+  offset += sizeof(std::uint64_t) + n * sizeof(std::int64_t);
+  const std::uint64_t types_offset = offset;
+  header += fmt::format("        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"{}\"/>\n",
+                        connectivity_offset);
+  header += fmt::format("        <DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"{}\"/>\n",
+                        offsets_offset);
+  header += fmt::format("        <DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"{}\"/>\n",
+                        types_offset);
+  header += "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _";
+  out << header;
+
+  std::vector<double> interleaved;
+  const auto write_block = [&](const std::vector<const double*>& components, std::size_t stride) {
+    interleaved.resize(n * components.size());
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t c = 0; c < components.size(); ++c) interleaved[i * components.size() + c] = components[c][i * stride];
+    const std::uint64_t bytes = interleaved.size() * sizeof(double);
+    out.write(reinterpret_cast<const char*>(&bytes), sizeof(bytes));
+    out.write(reinterpret_cast<const char*>(interleaved.data()), std::streamsize(bytes));
+  };
+  const auto field_block = [&](std::size_t f) {
+    std::vector<const double*> comps;
+    for (int c = 0; c < store.field(f).spec.components; ++c) comps.push_back(store.component(f, c));
+    write_block(comps, 1);
+  };
+  for (std::size_t f = 0; f < store.field_count(); ++f)
+    if (f != position_field) field_block(f);
+  for (const auto& e : extras) {
+    std::vector<const double*> comps;
+    for (int c = 0; c < e.components; ++c) comps.push_back(e.values.data() + std::size_t(c) * n);
+    write_block(comps, 1);
+  }
+  field_block(position_field);
+  std::vector<std::int64_t> ints(n);
+  const auto write_ints = [&](auto fill) {
+    for (std::size_t i = 0; i < n; ++i) ints[i] = fill(i);
+    const std::uint64_t bytes = n * sizeof(std::int64_t);
+    out.write(reinterpret_cast<const char*>(&bytes), sizeof(bytes));
+    out.write(reinterpret_cast<const char*>(ints.data()), std::streamsize(bytes));
+  };
+  write_ints([](std::size_t i) { return std::int64_t(i); });
+  write_ints([](std::size_t i) { return std::int64_t(i + 1); });
+  const std::vector<std::uint8_t> types(n, 1);
+  const std::uint64_t type_bytes = n;
+  out.write(reinterpret_cast<const char*>(&type_bytes), sizeof(type_bytes));
+  out.write(reinterpret_cast<const char*>(types.data()), std::streamsize(n));
+  out << "\n  </AppendedData>\n</VTKFile>\n";
+  if (!out) throw std::runtime_error("error while writing " + file.string());
+}
+
+void PvdCollection::add(double time_s, const std::string& relative_file) {
+  entries_.emplace_back(time_s, relative_file);
+  write();
+}
+
+void PvdCollection::write() const {
+  std::ofstream out(file_);
+  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
+         "  <Collection>\n";
+  for (const auto& [t, f] : entries_) out << fmt::format("    <DataSet timestep=\"{:.9g}\" file=\"{}\"/>\n", t, f);
+  out << "  </Collection>\n</VTKFile>\n";
+}
+
+}  // namespace grainflow

@@ -1,0 +1,59 @@
+#pragma once
+// A whole run: the models and the particle bed built from a validated case, settling,
+// the run to the end time, and every output file.
+
+#include "case.hpp"
+#include "particle_store.hpp"
+#include "sph_solver.hpp"
+
+#include <grainflow/boundary.hpp>
+#include <grainflow/constitutive.hpp>
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace grainflow {
+
+struct RunOptions {
+  std::filesystem::path output_directory;  ///< empty: the case's output.directory
+  std::optional<double> until_s;           ///< overrides run.end_time_s
+  std::vector<std::string> command_line;   ///< recorded in run.json
+};
+
+/// Exit codes of `grainflow run`.
+enum ExitCode : int { exit_ok = 0, exit_failed = 1, exit_input = 2, exit_interrupted = 130 };
+
+class Simulation {
+ public:
+  /// Builds the models and the bed. Checks what the schemas cannot (geometry that spans
+  /// several keys, the models' own cross-checks) and throws InputError. Writes nothing.
+  explicit Simulation(const ResolvedCase& resolved);
+  ~Simulation();
+
+  /// Runs the case; returns an ExitCode.
+  int run(const RunOptions& options);
+
+  SphSolver& solver() { return *solver_; }
+  const nlohmann::json& config() const { return resolved_.config; }
+
+ private:
+  struct Impl;
+  ResolvedCase resolved_;
+  ModelContext context_;
+  ModelPtr<ConstitutiveLaw> law_;
+  ModelPtr<Boundary> boundary_;
+  ParticleStore store_;
+  std::unique_ptr<SphSolver> solver_;
+};
+
+/// Ctrl-C asks the running simulation to stop after the current step.
+void install_interrupt_handler();
+bool interrupt_requested();
+
+/// The source revision the binary was built from ("unknown" outside a git checkout).
+const char* git_revision();
+
+}  // namespace grainflow

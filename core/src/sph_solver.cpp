@@ -1,0 +1,763 @@
+#include "sph_solver.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace grainflow {
+
+namespace {
+
+constexpr int kMaxHistory = 64;
+
+/// Wall-clock timer that adds to a StageTimes member when it goes out of scope.
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double& total) : total_(total), start_(omp_get_wtime()) {}
+  ~ScopedTimer() { total_ += omp_get_wtime() - start_; }
+
+ private:
+  double& total_;
+  double start_;
+};
+
+FieldSpec spec(std::string name, int components, std::string unit, double initial, std::string description) {
+  return FieldSpec{std::move(name), components, std::move(unit), initial, std::move(description)};
+}
+
+void set_identity(double* const* matrix, std::size_t i) {
+  for (int c = 0; c < 9; ++c) matrix[c][i] = (c % 4 == 0) ? 1.0 : 0.0;
+}
+
+}  // namespace
+
+SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Boundary& boundary,
+                     ParticleStore& store)
+    : settings_(settings), law_(law), boundary_(boundary), store_(store) {
+  fields_.position = store_.add_field(spec("position_m", 3, "m", 0, "particle centre x"));
+  fields_.velocity = store_.add_field(spec("velocity_m_per_s", 3, "m/s", 0, "grain velocity u_p"));
+  fields_.bulk_density = store_.add_field(spec("bulk_density_kg_per_m3", 1, "kg/m^3", 0, "bulk density rho_b (Eq 16)"));
+  fields_.reference_position = store_.add_field(
+      spec("reference_position_m", 3, "m", 0, "X, the position in the reference configuration (Eq 11)"));
+  fields_.stress = store_.add_field(
+      spec("stress_Pa", 6, "Pa", 0, "Cauchy stress tau_ps + tau_pd, tension positive: xx yy zz xy yz zx"));
+  fields_.smoothing_length =
+      store_.add_field(spec("smoothing_length_m", 1, "m", settings.lattice_spacing_m, "h = (m0/rho_b)^(1/3)"));
+  fields_.wave_speed = store_.add_field(spec("wave_speed_m_per_s", 1, "m/s", 0, "longitudinal wave speed from the law"));
+  fields_.deformation_gradient =
+      store_.add_field(spec("deformation_gradient", 9, "1", 0, "F = dx/dX, row major (Eq 11)"));
+  fields_.neighbour_count =
+      store_.add_field(spec("neighbour_count", 1, "1", 0, "particles within 2h (ghosts included); 20-60 in the paper"));
+  fields_.reset_inverse = store_.add_field(
+      spec("reset_deformation_inverse", 9, "1", 0, "half sphere: F_est^-1 at the last reference reset"));
+  for (const auto& h : law_.history_fields()) {
+    if (store_.find(h.name))
+      throw std::invalid_argument("the constitutive law's history field \"" + h.name +
+                                  "\" has the name of a core field; rename it");
+    fields_.history.push_back(store_.add_field(h));
+    history_size_ += std::size_t(h.components);
+  }
+  if (history_size_ > kMaxHistory)
+    throw std::invalid_argument(fmt::format("the constitutive law asks for {} history values per particle; at most {}",
+                                            history_size_, kMaxHistory));
+  skin_m_ = settings_.neighbour_skin_factor * settings_.lattice_spacing_m;
+}
+
+void SphSolver::add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3) {
+  const std::size_t first = store_.size();
+  store_.resize(first + positions.size());
+  double* F[9];
+  double* G[9];
+  for (int c = 0; c < 9; ++c) {
+    F[c] = store_.component(fields_.deformation_gradient, c);
+    G[c] = store_.component(fields_.reset_inverse, c);
+  }
+  for (std::size_t k = 0; k < positions.size(); ++k) {
+    const std::size_t i = first + k;
+    for (int a = 0; a < 3; ++a) {
+      store_.component(fields_.position, a)[i] = positions[k][a];
+      store_.component(fields_.reference_position, a)[i] = positions[k][a];
+      store_.component(fields_.velocity, a)[i] = 0;
+    }
+    store_.component(fields_.bulk_density, 0)[i] = bulk_density_kg_per_m3;
+    set_identity(F, i);
+    set_identity(G, i);
+  }
+  rebuild_needed_ = true;
+}
+
+ParticleView SphSolver::particle_view() {
+  ParticleView v;
+  v.count = store_.size();
+  for (int a = 0; a < 3; ++a) {
+    v.position_m[a] = store_.component(fields_.position, a);
+    v.velocity_m_per_s[a] = store_.component(fields_.velocity, a);
+    v.reference_position_m[a] = store_.component(fields_.reference_position, a);
+    v.previous_position_m[a] = position_n_[a].size() == v.count ? position_n_[a].data() : v.position_m[a];
+  }
+  for (int c = 0; c < 6; ++c) v.stress_Pa[c] = store_.component(fields_.stress, c);
+  v.smoothing_length_m = store_.component(fields_.smoothing_length, 0);
+  return v;
+}
+
+void SphSolver::resize_work_arrays() {
+  const std::size_t n = store_.size();
+  density_rate_.resize(n);
+  for (auto* group : {&acceleration_, &wall_acceleration_, &position_n_, &velocity_n_})
+    for (auto& v : *group) v.resize(n);
+  for (auto* group : {&velocity_gradient_, &estimated_deformation_gradient_, &deformation_rate_,
+                      &deformation_gradient_n_})
+    for (auto& v : *group) v.resize(n);
+  density_n_.resize(n);
+  history_next_.resize(n * history_size_);
+}
+
+void SphSolver::update_smoothing_lengths() {
+  const std::size_t n = store_.size();
+  const double* rho = store_.component(fields_.bulk_density, 0);
+  double* h = store_.component(fields_.smoothing_length, 0);
+  const double lo = settings_.smoothing_length_min_factor * settings_.lattice_spacing_m;
+  const double hi = settings_.smoothing_length_max_factor * settings_.lattice_spacing_m;
+  const double m0 = settings_.particle_mass_kg;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) h[i] = std::clamp(std::cbrt(m0 / rho[i]), lo, hi);
+}
+
+bool SphSolver::neighbour_lists_valid() const {
+  if (rebuild_needed_) return false;
+  const std::size_t n = store_.size();
+  if (position_at_build_[0].size() != n) return false;
+  double max_move2 = 0, max_growth = 0;
+  const double* x[3] = {store_.component(fields_.position, 0), store_.component(fields_.position, 1),
+                        store_.component(fields_.position, 2)};
+  const double* h = store_.component(fields_.smoothing_length, 0);
+#pragma omp parallel for schedule(static) reduction(max : max_move2, max_growth)
+  for (std::size_t i = 0; i < n; ++i) {
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double d = x[a][i] - position_at_build_[a][i];
+      d2 += d * d;
+    }
+    max_move2 = std::max(max_move2, d2);
+    max_growth = std::max(max_growth, h[i] - smoothing_length_at_build_[i]);
+  }
+  // A pair left out at the build was at least h_i + h_j + skin apart; it cannot have come
+  // within h_i + h_j while the particles moved less than this and h grew less than this.
+  return 2.0 * std::sqrt(max_move2) + 2.0 * max_growth < skin_m_;
+}
+
+void SphSolver::rebuild() {
+  ScopedTimer timer(times_.neighbour_search);
+  const std::size_t n = store_.size();
+  {
+    ParticleView view = particle_view();
+    boundary_.wrap_periodic(view);
+  }
+  const double* h = store_.component(fields_.smoothing_length, 0);
+  double h_max = 0;
+  for (std::size_t i = 0; i < n; ++i) h_max = std::max(h_max, h[i]);
+  const double range = 2.0 * h_max + skin_m_;
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(range);
+  grid_ = CellGrid(settings_.domain_min_m - margin, settings_.domain_max_m + margin, range);
+
+  const auto real = [&](ParticleStore::FieldId f, int c) { return std::span<const double>(store_.component(f, c), n); };
+  const auto order =
+      cell_sort_order(grid_, real(fields_.position, 0), real(fields_.position, 1), real(fields_.position, 2));
+  store_.permute(order);
+
+  images_.clear();
+  ghosts_.clear();
+  boundary_.make_ghosts(particle_view(), range, images_, ghosts_);
+  const std::size_t all = n + ghosts_.size();
+  points_.resize(all);
+  reference_points_.resize(settings_.deformation_gradient == DeformationGradientMethod::half_sphere ? all : 0);
+  wall_weight_.assign(all, 0.0);
+  for (std::size_t g = 0; g < ghosts_.size(); ++g)
+    wall_weight_[n + g] = images_[ghosts_[g].image].exerts_wall_force ? 1.0 : 0.0;
+  resize_work_arrays();
+  pack_kinematics();
+
+  std::array<std::vector<double>, 3> coordinates;
+  std::vector<double> radius(all);
+  for (auto& c : coordinates) c.resize(all);
+  for (std::size_t k = 0; k < all; ++k) {
+    coordinates[0][k] = points_[k].x;
+    coordinates[1][k] = points_[k].y;
+    coordinates[2][k] = points_[k].z;
+    radius[k] = points_[k].h;
+  }
+  PairFilter filter;
+  if (boundary_.filters_pairs()) {
+    filter = [this, &coordinates, n](std::uint32_t i, std::uint32_t j) {
+      const auto at = [&](std::size_t k) {
+        return Eigen::Vector3d(coordinates[0][k], coordinates[1][k], coordinates[2][k]);
+      };
+      if (j < n) return boundary_.pair_visible(at(i), at(j));
+      const Ghost& g = ghosts_[j - n];
+      return boundary_.ghost_visible(images_[g.image], at(g.source), at(i));
+    };
+  }
+  build_neighbour_list(grid_, coordinates[0], coordinates[1], coordinates[2], radius, n, skin_m_, filter,
+                       PairListKind::full, neighbours_);
+  for (int a = 0; a < 3; ++a) {
+    const double* x = store_.component(fields_.position, a);
+    position_at_build_[a].assign(x, x + n);
+  }
+  smoothing_length_at_build_.assign(h, h + n);
+  rebuild_needed_ = false;
+  ++rebuilds_;
+}
+
+void SphSolver::pack_kinematics() {
+  ScopedTimer timer(times_.ghosts);
+  const std::size_t n = store_.size();
+  const double* x[3];
+  const double* v[3];
+  const double* X[3];
+  for (int a = 0; a < 3; ++a) {
+    x[a] = store_.component(fields_.position, a);
+    v[a] = store_.component(fields_.velocity, a);
+    X[a] = store_.component(fields_.reference_position, a);
+  }
+  const double* rho = store_.component(fields_.bulk_density, 0);
+  const double* h = store_.component(fields_.smoothing_length, 0);
+  const double m0 = settings_.particle_mass_kg;
+  const bool half_sphere = !reference_points_.empty();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    PairPoint& p = points_[i];
+    p.x = x[0][i];
+    p.y = x[1][i];
+    p.z = x[2][i];
+    p.h = h[i];
+    p.vx = v[0][i];
+    p.vy = v[1][i];
+    p.vz = v[2][i];
+    p.rho = rho[i];
+    p.volume = m0 / rho[i];
+    if (half_sphere)
+      for (int a = 0; a < 3; ++a) {
+        reference_points_[i].u[a] = x[a][i] - X[a][i];
+        reference_points_[i].X[a] = X[a][i];
+      }
+  }
+  // Ghosts: the image map applied to their source (positions and labels mirrored or
+  // translated, velocities with the normal component reversed at solid walls).
+  const std::size_t ghost_count = ghosts_.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t g = 0; g < ghost_count; ++g) {
+    const std::size_t s = ghosts_[g].source, k = n + g;
+    const GhostImage& im = images_[ghosts_[g].image];
+    const PairPoint& src = points_[s];
+    PairPoint& p = points_[k];
+    p.x = im.position_sign[0] * src.x + im.position_offset_m[0];
+    p.y = im.position_sign[1] * src.y + im.position_offset_m[1];
+    p.z = im.position_sign[2] * src.z + im.position_offset_m[2];
+    p.h = src.h;
+    p.vx = im.velocity_sign[0] * src.vx;
+    p.vy = im.velocity_sign[1] * src.vy;
+    p.vz = im.velocity_sign[2] * src.vz;
+    p.rho = src.rho;
+    p.volume = src.volume;
+    if (half_sphere)
+      for (int a = 0; a < 3; ++a) {
+        // x - X of an image is the image map's linear part applied to the source's.
+        reference_points_[k].u[a] = im.position_sign[a] * reference_points_[s].u[a];
+        reference_points_[k].X[a] = im.position_sign[a] * reference_points_[s].X[a] + im.position_offset_m[a];
+      }
+  }
+}
+
+void SphSolver::pack_ghost_stress() {
+  ScopedTimer timer(times_.ghosts);
+  const std::size_t n = store_.size();
+  // The real particles' records were written by the constitutive pass; ghosts copy (or
+  // mirror) their source's.
+  // Component c of the symmetric tensor pairs axes (a, b): xx yy zz xy yz zx.
+  static constexpr int first_axis[6] = {0, 1, 2, 0, 1, 2};
+  static constexpr int second_axis[6] = {0, 1, 2, 1, 2, 0};
+  const std::size_t ghost_count = ghosts_.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t g = 0; g < ghost_count; ++g) {
+    const GhostImage& im = images_[ghosts_[g].image];
+    const PairPoint& src = points_[ghosts_[g].source];
+    PairPoint& p = points_[n + g];
+    for (int c = 0; c < 6; ++c) {
+      const double sign = im.mirror_stress ? im.position_sign[first_axis[c]] * im.position_sign[second_axis[c]] : 1.0;
+      p.s[c] = sign * src.s[c];
+    }
+    p.c = src.c;
+  }
+}
+
+namespace {
+
+/// Sums of one particle's kinematics over its neighbours (see kinematics_pass()).
+struct KinematicSums {
+  double drho, L[9], M[6], neighbours;
+};
+
+/// The vectorised neighbour loop of the kinematics pass for particle i; also stores each
+/// pair's kernel-gradient factor f in pair_f for the force pass.
+template <class Point>
+KinematicSums kinematic_sums(const Point& pi, const Point* pts, const std::uint32_t* index, std::uint32_t begin,
+                             std::uint32_t end, double m0, const CubicSplineKernel kernel, double* pair_f) {
+  double drho = 0, L0 = 0, L1 = 0, L2 = 0, L3 = 0, L4 = 0, L5 = 0, L6 = 0, L7 = 0, L8 = 0;
+  double Mxx = 0, Myy = 0, Mzz = 0, Mxy = 0, Myz = 0, Mzx = 0, neighbours = 0;
+#pragma omp simd reduction(+ : drho, L0, L1, L2, L3, L4, L5, L6, L7, L8, Mxx, Myy, Mzz, Mxy, Myz, Mzx, neighbours)
+  for (std::uint32_t k = begin; k < end; ++k) {
+    const Point& pj = pts[index[k]];
+    const double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    const double hij = 0.5 * (pi.h + pj.h);
+    const bool within = r2 < 4.0 * hij * hij;
+    const double f = within ? kernel.gradient_factor(std::sqrt(r2), hij) : 0.0;
+    neighbours += within ? 1.0 : 0.0;
+    pair_f[k] = f;
+    const double dvx = pi.vx - pj.vx, dvy = pi.vy - pj.vy, dvz = pi.vz - pj.vz;
+    drho += f * (dvx * dx + dvy * dy + dvz * dz);
+    const double w = -pj.volume * f;
+    L0 += w * dvx * dx;
+    L1 += w * dvx * dy;
+    L2 += w * dvx * dz;
+    L3 += w * dvy * dx;
+    L4 += w * dvy * dy;
+    L5 += w * dvy * dz;
+    L6 += w * dvz * dx;
+    L7 += w * dvz * dy;
+    L8 += w * dvz * dz;
+    Mxx += w * dx * dx;
+    Myy += w * dy * dy;
+    Mzz += w * dz * dz;
+    Mxy += w * dx * dy;
+    Myz += w * dy * dz;
+    Mzx += w * dz * dx;
+  }
+  return {m0 * drho, {L0, L1, L2, L3, L4, L5, L6, L7, L8}, {Mxx, Myy, Mzz, Mxy, Myz, Mzx}, neighbours};
+}
+
+}  // namespace
+
+void SphSolver::kinematics_pass() {
+  ScopedTimer timer(times_.kinematics);
+  const std::size_t n = store_.size();
+  const double m0 = settings_.particle_mass_kg;
+  const PairPoint* pts = points_.data();
+  const std::uint32_t* offsets = neighbours_.offsets.data();
+  const std::uint32_t* index = neighbours_.indices.data();
+  const CubicSplineKernel kernel = kernel_;
+  const bool correct = settings_.velocity_gradient_correction;
+  pair_gradient_factor_.resize(neighbours_.indices.size());
+  double* pair_f = pair_gradient_factor_.data();
+  double* neighbour_count = store_.component(fields_.neighbour_count, 0);
+
+  // With g = grad_i W_ij = f dx (f kept for the force pass of this stage):
+  //   Eq 16: d rho_i/dt = sum_j m0 (u_i - u_j) . g
+  //   L_i = sum_j V_j (u_j - u_i) (x) g = -sum_j V_j f du (x) dx
+  //   M_i = -sum_j V_j f dx (x) dx, the kernel-gradient correction (symmetric).
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const KinematicSums sums = kinematic_sums(pts[i], pts, index, offsets[i], offsets[i + 1], m0, kernel, pair_f);
+    density_rate_[i] = sums.drho;
+    neighbour_count[i] = sums.neighbours;
+    Eigen::Matrix3d L;
+    L << sums.L[0], sums.L[1], sums.L[2], sums.L[3], sums.L[4], sums.L[5], sums.L[6], sums.L[7], sums.L[8];
+    if (correct) {
+      const double* m = sums.M;
+      Eigen::Matrix3d M;
+      M << m[0], m[3], m[5], m[3], m[1], m[4], m[5], m[4], m[2];
+      // Exact for linear velocity fields; skipped where too few neighbours make M nearly
+      // singular (free surfaces, the dilute stream).
+      if (std::abs(M.determinant()) > 1e-2) L = (L * M.inverse()).eval();
+    }
+    for (int c = 0; c < 9; ++c) velocity_gradient_[c][i] = L(c / 3, c % 3);
+  }
+}
+
+void SphSolver::half_sphere_pass() {
+  ScopedTimer timer(times_.kinematics);
+  const std::size_t n = store_.size();
+  const PairPoint* pts = points_.data();
+  const ReferencePoint* refs = reference_points_.data();
+  const std::uint32_t* offsets = neighbours_.offsets.data();
+  const std::uint32_t* index = neighbours_.indices.data();
+  const double factor2 = settings_.half_sphere_radius_factor * settings_.half_sphere_radius_factor;
+
+  // Appendix A: in the sphere of radius 1.2 h around particle i, split in two halves A
+  // (x_j,a > x_i,a) and B (x_j,a < x_i,a) for each axis a, average (x - X) and X_a.
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const PairPoint& pi = pts[i];
+    double count[3][2] = {{0}}, u_sum[3][2][3] = {{{0}}}, X_sum[3][2] = {{0}};
+    for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+      const std::uint32_t j = index[k];
+      const double dx[3] = {pts[j].x - pi.x, pts[j].y - pi.y, pts[j].z - pi.z};
+      if (dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2] >= factor2 * pi.h * pi.h) continue;
+      for (int a = 0; a < 3; ++a) {
+        if (dx[a] == 0) continue;  // on the dividing plane: in neither half
+        const int half = dx[a] > 0 ? 0 : 1;
+        count[a][half] += 1;
+        for (int b = 0; b < 3; ++b) u_sum[a][half][b] += refs[j].u[b];
+        X_sum[a][half] += refs[j].X[a];
+      }
+    }
+    const ReferencePoint& ri = refs[i];
+    // dF_ba = delta_ba + [<x-X>_A - <x-X>_B]_b / [<X_a>_A - <X_a>_B]. An empty half is
+    // replaced by the particle itself (one-sided difference); with both empty, or a
+    // degenerate spread of X (under a tenth of h), the column keeps the identity.
+    for (int a = 0; a < 3; ++a) {
+      double column[3] = {0, 0, 0};
+      column[a] = 1.0;
+      if (count[a][0] > 0 || count[a][1] > 0) {
+        double X_mean[2], u_mean[2][3];
+        for (int half = 0; half < 2; ++half) {
+          const double c = count[a][half];
+          X_mean[half] = c > 0 ? X_sum[a][half] / c : ri.X[a];
+          for (int b = 0; b < 3; ++b) u_mean[half][b] = c > 0 ? u_sum[a][half][b] / c : ri.u[b];
+        }
+        const double spread = X_mean[0] - X_mean[1];
+        if (std::abs(spread) > 0.1 * pi.h)
+          for (int b = 0; b < 3; ++b) column[b] += (u_mean[0][b] - u_mean[1][b]) / spread;
+      }
+      for (int b = 0; b < 3; ++b) estimated_deformation_gradient_[b * 3 + a][i] = column[b];
+    }
+  }
+}
+
+void SphSolver::constitutive_pass(bool commit) {
+  ScopedTimer timer(times_.constitutive);
+  const std::size_t n = store_.size();
+  const bool half_sphere = settings_.deformation_gradient == DeformationGradientMethod::half_sphere;
+  const Eigen::Vector3d main_direction = settings_.gravity_m_per_s2.norm() > 0
+                                             ? Eigen::Vector3d(settings_.gravity_m_per_s2.normalized())
+                                             : Eigen::Vector3d(0, 0, -1);
+  std::vector<double*> history_columns;
+  for (std::size_t f = 0; f < fields_.history.size(); ++f)
+    for (int c = 0; c < store_.field(fields_.history[f]).spec.components; ++c)
+      history_columns.push_back(store_.component(fields_.history[f], c));
+  double* Fc[9];  // the stored deformation gradient, row major
+  double* Gc[9];  // half sphere: inverse of the estimate at the last reference reset
+  for (int c = 0; c < 9; ++c) {
+    Fc[c] = store_.component(fields_.deformation_gradient, c);
+    Gc[c] = store_.component(fields_.reset_inverse, c);
+  }
+  double* stress[6];
+  for (int c = 0; c < 6; ++c) stress[c] = store_.component(fields_.stress, c);
+  double* wave = store_.component(fields_.wave_speed, 0);
+  const double* rho = store_.component(fields_.bulk_density, 0);
+  double* x[3];
+  double* X[3];
+  for (int a = 0; a < 3; ++a) {
+    x[a] = store_.component(fields_.position, a);
+    X[a] = store_.component(fields_.reference_position, a);
+  }
+  const std::size_t hs = history_size_;
+
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    MaterialPoint point;
+    Eigen::Matrix3d estimated;  // half sphere: F relative to the lattice labels X
+    for (int c = 0; c < 9; ++c) {
+      point.velocity_gradient_per_s(c / 3, c % 3) = velocity_gradient_[c][i];
+      if (half_sphere) estimated(c / 3, c % 3) = estimated_deformation_gradient_[c][i];
+    }
+    if (half_sphere) {
+      // F relative to the particle's own reference: F_est F_est(at the last reset)^-1.
+      Eigen::Matrix3d reset_inverse;
+      for (int c = 0; c < 9; ++c) reset_inverse(c / 3, c % 3) = Gc[c][i];
+      point.deformation_gradient = estimated * reset_inverse;
+      for (int c = 0; c < 9; ++c) Fc[c][i] = point.deformation_gradient(c / 3, c % 3);
+    } else {
+      for (int c = 0; c < 9; ++c) point.deformation_gradient(c / 3, c % 3) = Fc[c][i];
+    }
+    point.bulk_density_kg_per_m3 = rho[i];
+    point.main_direction = main_direction;
+    double history[kMaxHistory];
+    for (std::size_t k = 0; k < hs; ++k) history[k] = history_columns[k][i];
+    double* next = history_next_.data() + i * hs;
+    MaterialResponse response;
+    law_.evaluate(point, std::span<const double>(history, hs), std::span<double>(next, hs), response);
+    const Eigen::Matrix3d& s = response.stress_Pa;
+    stress[0][i] = s(0, 0);
+    stress[1][i] = s(1, 1);
+    stress[2][i] = s(2, 2);
+    stress[3][i] = 0.5 * (s(0, 1) + s(1, 0));
+    stress[4][i] = 0.5 * (s(1, 2) + s(2, 1));
+    stress[5][i] = 0.5 * (s(2, 0) + s(0, 2));
+    wave[i] = response.wave_speed_m_per_s;
+    PairPoint& packed = points_[i];  // what the force pass reads
+    const double inv_rho2 = 1.0 / (rho[i] * rho[i]);
+    for (int c = 0; c < 6; ++c) packed.s[c] = stress[c][i] * inv_rho2;
+    packed.c = wave[i];
+    if (commit) {
+      for (std::size_t k = 0; k < hs; ++k) history_columns[k][i] = next[k];
+      if (response.reset_reference) {
+        // The current configuration becomes the particle's reference. With the half-sphere
+        // estimator the lattice labels X stay (moving X_i would jolt the neighbours'
+        // estimates, see docs/model.md) and the particle remembers F_est^-1 instead.
+        if (half_sphere) {
+          const bool invertible = std::abs(estimated.determinant()) > 1e-6;
+          const Eigen::Matrix3d inverse = invertible ? Eigen::Matrix3d(estimated.inverse()) : Eigen::Matrix3d::Identity();
+          for (int c = 0; c < 9; ++c) Gc[c][i] = inverse(c / 3, c % 3);
+        } else {
+          for (int a = 0; a < 3; ++a) X[a][i] = x[a][i];
+          set_identity(Fc, i);
+        }
+      }
+    }
+    if (!half_sphere) {
+      // dF/dt = L F
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) {
+          double sum = 0;
+          for (int k = 0; k < 3; ++k) sum += velocity_gradient_[a * 3 + k][i] * Fc[k * 3 + b][i];
+          deformation_rate_[a * 3 + b][i] = sum;
+        }
+    }
+  }
+}
+
+void SphSolver::force_pass() {
+  ScopedTimer timer(times_.forces);
+  const std::size_t n = store_.size();
+  const double m0 = settings_.particle_mass_kg;
+  const double minus_half_alpha = -0.5 * settings_.artificial_viscosity_alpha;
+  const double beta = settings_.artificial_viscosity_beta;
+  const Eigen::Vector3d gravity = settings_.gravity_m_per_s2;
+  const PairPoint* pts = points_.data();
+  const double* wall = wall_weight_.data();
+  const std::uint32_t* offsets = neighbours_.offsets.data();
+  const std::uint32_t* index = neighbours_.indices.data();
+  const double* pair_f = pair_gradient_factor_.data();  // from this stage's kinematics pass
+
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const PairPoint pi = pts[i];
+    double ax = 0, ay = 0, az = 0, wx = 0, wy = 0, wz = 0;
+#pragma omp simd reduction(+ : ax, ay, az, wx, wy, wz)
+    for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+      const std::uint32_t j = index[k];
+      const PairPoint& pj = pts[j];
+      const double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
+      const double f = pair_f[k];
+      // Monaghan's artificial viscosity between approaching particles (vdotx < 0):
+      //   Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij, mu_ij = h_ij vdotx / (r^2 + 0.01 h_ij^2),
+      // written with one division.
+      const double vdotx = (pi.vx - pj.vx) * dx + (pi.vy - pj.vy) * dy + (pi.vz - pj.vz) * dz;
+      const double hij = 0.5 * (pi.h + pj.h);
+      const double approach = vdotx < 0 ? hij * vdotx : 0.0;  // h_ij vdotx, or 0
+      const double denominator = dx * dx + dy * dy + dz * dz + 0.01 * hij * hij;
+      const double viscous = approach * (minus_half_alpha * (pi.c + pj.c) * denominator + beta * approach) /
+                             (denominator * denominator * 0.5 * (pi.rho + pj.rho));
+      // Eq 17: m0 (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I) . grad_i W_ij, grad_i W_ij = f dx
+      // (m0 applied to the sums).
+      const double sxx = pi.s[0] + pj.s[0] - viscous, syy = pi.s[1] + pj.s[1] - viscous,
+                   szz = pi.s[2] + pj.s[2] - viscous;
+      const double sxy = pi.s[3] + pj.s[3], syz = pi.s[4] + pj.s[4], szx = pi.s[5] + pj.s[5];
+      const double fx = f * (sxx * dx + sxy * dy + szx * dz);
+      const double fy = f * (sxy * dx + syy * dy + syz * dz);
+      const double fz = f * (szx * dx + syz * dy + szz * dz);
+      ax += fx;
+      ay += fy;
+      az += fz;
+      const double w = wall[j];
+      wx += w * fx;
+      wy += w * fy;
+      wz += w * fz;
+    }
+    acceleration_[0][i] = m0 * ax + gravity[0];
+    acceleration_[1][i] = m0 * ay + gravity[1];
+    acceleration_[2][i] = m0 * az + gravity[2];
+    wall_acceleration_[0][i] = m0 * wx;
+    wall_acceleration_[1][i] = m0 * wy;
+    wall_acceleration_[2][i] = m0 * wz;
+  }
+  // Force of the grains on the walls: minus the walls' force on the grains. Summed in
+  // fixed blocks, so that the result does not depend on the number of threads.
+  constexpr std::size_t block = 1024;
+  const std::size_t blocks = (n + block - 1) / block;
+  std::vector<Eigen::Vector3d> partial(blocks, Eigen::Vector3d::Zero());
+#pragma omp parallel for schedule(static)
+  for (std::size_t b = 0; b < blocks; ++b)
+    for (std::size_t i = b * block; i < std::min(n, (b + 1) * block); ++i)
+      for (int a = 0; a < 3; ++a) partial[b][a] -= m0 * wall_acceleration_[a][i];
+  Eigen::Vector3d total = Eigen::Vector3d::Zero();
+  for (const auto& p : partial) total += p;
+  wall_force_N_ = total;
+}
+
+void SphSolver::evaluate_rates(bool commit) {
+  pack_kinematics();
+  kinematics_pass();
+  if (settings_.deformation_gradient == DeformationGradientMethod::half_sphere) half_sphere_pass();
+  constitutive_pass(commit);
+  pack_ghost_stress();
+  force_pass();
+}
+
+void SphSolver::evaluate_current_state() {
+  update_smoothing_lengths();
+  if (!neighbour_lists_valid()) rebuild();
+  evaluate_rates(false);
+}
+
+double SphSolver::courant_time_step() const {
+  const std::size_t n = store_.size();
+  const double* h = store_.component(fields_.smoothing_length, 0);
+  const double* c = store_.component(fields_.wave_speed, 0);
+  const double* v[3] = {store_.component(fields_.velocity, 0), store_.component(fields_.velocity, 1),
+                        store_.component(fields_.velocity, 2)};
+  const double cn = settings_.courant_number, ff = settings_.force_time_step_factor;
+  double dt = std::numeric_limits<double>::infinity();
+#pragma omp parallel for schedule(static) reduction(min : dt)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double speed = std::sqrt(v[0][i] * v[0][i] + v[1][i] * v[1][i] + v[2][i] * v[2][i]);
+    const double a = std::sqrt(acceleration_[0][i] * acceleration_[0][i] + acceleration_[1][i] * acceleration_[1][i] +
+                               acceleration_[2][i] * acceleration_[2][i]);
+    if (c[i] + speed > 0) dt = std::min(dt, cn * h[i] / (c[i] + speed));
+    if (a > 0) dt = std::min(dt, ff * std::sqrt(h[i] / a));
+  }
+  return dt;
+}
+
+double SphSolver::step() {
+  const std::size_t n = store_.size();
+  update_smoothing_lengths();
+  if (!neighbour_lists_valid()) rebuild();
+  evaluate_rates(true);
+  const double dt = courant_time_step();
+  if (!std::isfinite(dt) || dt <= 0)
+    throw InstabilityError(fmt::format("time step is {} s at t = {:.6f} s: no particle gives a Courant limit", dt,
+                                       time_s_));
+  if (first_dt_ == 0) first_dt_ = dt;
+  if (dt < 1e-3 * first_dt_)
+    throw InstabilityError(fmt::format(
+        "time step collapsed to {:.3e} s at t = {:.6f} s (the first step was {:.3e} s): a particle is accelerating "
+        "without bound; see the last snapshot",
+        dt, time_s_, first_dt_));
+
+  double* x[3];
+  double* v[3];
+  for (int a = 0; a < 3; ++a) {
+    x[a] = store_.component(fields_.position, a);
+    v[a] = store_.component(fields_.velocity, a);
+  }
+  double* rho = store_.component(fields_.bulk_density, 0);
+  double* F[9];
+  for (int c = 0; c < 9; ++c) F[c] = store_.component(fields_.deformation_gradient, c);
+  const bool integrate_F = settings_.deformation_gradient == DeformationGradientMethod::rate_integration;
+  {
+    ScopedTimer timer(times_.integration);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int a = 0; a < 3; ++a) {
+        position_n_[a][i] = x[a][i];
+        velocity_n_[a][i] = v[a][i];
+        x[a][i] += 0.5 * dt * v[a][i];
+        v[a][i] += 0.5 * dt * acceleration_[a][i];
+      }
+      density_n_[i] = rho[i];
+      rho[i] += 0.5 * dt * density_rate_[i];
+      if (integrate_F)
+        for (int c = 0; c < 9; ++c) {
+          deformation_gradient_n_[c][i] = F[c][i];
+          F[c][i] += 0.5 * dt * deformation_rate_[c][i];
+        }
+    }
+  }
+  // h follows rho_b once a step: over half a step it changes by a part in 1e6.
+  evaluate_rates(false);
+  {
+    ScopedTimer timer(times_.integration);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int a = 0; a < 3; ++a) {
+        x[a][i] = position_n_[a][i] + dt * v[a][i];
+        v[a][i] = velocity_n_[a][i] + dt * acceleration_[a][i];
+      }
+      rho[i] = density_n_[i] + dt * density_rate_[i];
+      if (integrate_F)
+        for (int c = 0; c < 9; ++c) F[c][i] = deformation_gradient_n_[c][i] + dt * deformation_rate_[c][i];
+    }
+    if (damping_time_s_ > 0) {
+      const double factor = std::exp(-dt / damping_time_s_);
+#pragma omp parallel for schedule(static)
+      for (std::size_t i = 0; i < n; ++i)
+        for (int a = 0; a < 3; ++a) v[a][i] *= factor;
+    }
+  }
+  {
+    ScopedTimer timer(times_.boundary);
+    ParticleView view = particle_view();
+    last_report_ = boundary_.after_step(view);
+  }
+  time_s_ += dt;
+  last_dt_ = dt;
+  ++steps_;
+  check_health("after the step");
+  return dt;
+}
+
+double SphSolver::kinetic_energy_J() const {
+  const std::size_t n = store_.size();
+  double sum = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double* u = store_.component(fields_.velocity, a);
+    for (std::size_t i = 0; i < n; ++i) sum += u[i] * u[i];
+  }
+  return 0.5 * settings_.particle_mass_kg * sum;
+}
+
+double SphSolver::max_speed_m_per_s() const {
+  const std::size_t n = store_.size();
+  const double* v[3] = {store_.component(fields_.velocity, 0), store_.component(fields_.velocity, 1),
+                        store_.component(fields_.velocity, 2)};
+  double m2 = 0;
+  for (std::size_t i = 0; i < n; ++i) m2 = std::max(m2, v[0][i] * v[0][i] + v[1][i] * v[1][i] + v[2][i] * v[2][i]);
+  return std::sqrt(m2);
+}
+
+void SphSolver::check_health(const char* where) const {
+  const std::size_t n = store_.size();
+  const double* x[3] = {store_.component(fields_.position, 0), store_.component(fields_.position, 1),
+                        store_.component(fields_.position, 2)};
+  const double* v[3] = {store_.component(fields_.velocity, 0), store_.component(fields_.velocity, 1),
+                        store_.component(fields_.velocity, 2)};
+  const double* rho = store_.component(fields_.bulk_density, 0);
+  const double tolerance = skin_m_ + 1e-9;
+  static const char* axis_name[3] = {"x", "y", "z"};
+  const Eigen::Vector3d lo = settings_.domain_min_m.array() - tolerance, hi = settings_.domain_max_m.array() + tolerance;
+  std::size_t first_bad = n;
+#pragma omp parallel for schedule(static) reduction(min : first_bad)
+  for (std::size_t i = 0; i < n; ++i) {
+    bool ok = rho[i] > 0 && std::isfinite(rho[i]) && std::isfinite(v[0][i]) && std::isfinite(v[1][i]) &&
+              std::isfinite(v[2][i]);
+    for (int a = 0; a < 3; ++a) ok = ok && x[a][i] >= lo[a] && x[a][i] <= hi[a];  // false for NaN too
+    if (!ok) first_bad = std::min(first_bad, i);
+  }
+  for (std::size_t i = first_bad; i < n && i == first_bad; ++i) {
+    const bool finite = std::isfinite(x[0][i]) && std::isfinite(x[1][i]) && std::isfinite(x[2][i]) &&
+                        std::isfinite(v[0][i]) && std::isfinite(v[1][i]) && std::isfinite(v[2][i]) &&
+                        std::isfinite(rho[i]);
+    if (!finite || rho[i] <= 0)
+      throw InstabilityError(fmt::format(
+          "{} at t = {:.6f} s (step {}): particle {} has position ({:.6g}, {:.6g}, {:.6g}) m, velocity ({:.6g}, "
+          "{:.6g}, {:.6g}) m/s and bulk density {:.6g} kg/m^3; the run went unstable (try a smaller courant_number)",
+          where, time_s_, steps_, i, x[0][i], x[1][i], x[2][i], v[0][i], v[1][i], v[2][i], rho[i]));
+    for (int a = 0; a < 3; ++a) {
+      if (x[a][i] < settings_.domain_min_m[a] - tolerance || x[a][i] > settings_.domain_max_m[a] + tolerance)
+        throw InstabilityError(fmt::format(
+            "{} at t = {:.6f} s (step {}): particle {} left the domain through the {} {} face, at ({:.6g}, {:.6g}, "
+            "{:.6g}) m with velocity ({:.4g}, {:.4g}, {:.4g}) m/s",
+            where, time_s_, steps_, i, x[a][i] < settings_.domain_min_m[a] ? "lower" : "upper", axis_name[a], x[0][i],
+            x[1][i], x[2][i], v[0][i], v[1][i], v[2][i]));
+    }
+  }
+}
+
+}  // namespace grainflow

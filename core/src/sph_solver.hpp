@@ -1,0 +1,180 @@
+#pragma once
+// SPH solver for the granular continuum (paper section 2.1, Eq 15-17, Appendix A).
+//
+// State per particle: position x, velocity u, bulk density rho_b, reference position X
+// (and the deformation gradient F when it is integrated in time). One time step is the
+// paper's second-order Runge-Kutta (midpoint) scheme: rates at t_n, a half step, rates at
+// the midpoint, the full step. The constitutive law's history is committed with the rates
+// at t_n, once per step.
+
+#include "kernel.hpp"
+#include "neighbour_list.hpp"
+#include "particle_store.hpp"
+
+#include <grainflow/boundary.hpp>
+#include <grainflow/constitutive.hpp>
+
+#include <Eigen/Core>
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace grainflow {
+
+enum class DeformationGradientMethod { half_sphere, rate_integration };
+
+struct SphSettings {
+  double particle_mass_kg = 0;               ///< m0, equal for all particles
+  double lattice_spacing_m = 0;              ///< h0
+  double particle_density_kg_per_m3 = 2500;  ///< rho_p
+  Eigen::Vector3d gravity_m_per_s2{0, 0, -9.8};
+  Eigen::Vector3d domain_min_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d domain_max_m = Eigen::Vector3d::Zero();
+  double courant_number = 0.3;
+  double force_time_step_factor = 0.25;
+  double artificial_viscosity_alpha = 0.1;
+  double artificial_viscosity_beta = 0.2;
+  DeformationGradientMethod deformation_gradient = DeformationGradientMethod::half_sphere;
+  double half_sphere_radius_factor = 1.2;
+  bool velocity_gradient_correction = true;
+  double smoothing_length_min_factor = 0.8;
+  double smoothing_length_max_factor = 1.5;
+  double neighbour_skin_factor = 0.2;
+};
+
+/// Wall-clock seconds spent in each stage of the step, accumulated.
+struct StageTimes {
+  double neighbour_search = 0, ghosts = 0, kinematics = 0, constitutive = 0, forces = 0, integration = 0,
+         boundary = 0;
+};
+
+/// Raised when the run goes unstable; the message is the diagnosis.
+class InstabilityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class SphSolver {
+ public:
+  SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Boundary& boundary, ParticleStore& store);
+
+  /// Adds particles at rest at the given positions (reference = position).
+  void add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3);
+
+  /// One RK2 step with the Courant time step; returns the step taken [s].
+  double step();
+  /// Ends the neighbour lists' validity (after a wall was removed, say).
+  void invalidate_neighbours() { rebuild_needed_ = true; }
+
+  double time_s() const { return time_s_; }
+  void set_time_s(double t) { time_s_ = t; }
+  std::uint64_t step_count() const { return steps_; }
+  double last_time_step_s() const { return last_dt_; }
+  /// Dynamic relaxation: after each step velocities are multiplied by exp(-dt/time);
+  /// 0 turns it off. Used while the bed settles, never in the run proper.
+  void set_velocity_damping_time_s(double time_s) { damping_time_s_ = time_s; }
+
+  /// Diagnostics of the state at the start of the last step (rates at t_n).
+  double kinetic_energy_J() const;
+  double max_speed_m_per_s() const;
+  /// Force of the grains on all walls and free boundaries [N] at the start of the last
+  /// step, summed over the ghost-particle interactions.
+  Eigen::Vector3d wall_force_N() const { return wall_force_N_; }
+  double total_mass_kg() const { return settings_.particle_mass_kg * double(store_.size()); }
+  std::size_t reflected_last_step() const { return last_report_.reflected; }
+
+  const SphSettings& settings() const { return settings_; }
+  const ParticleStore& store() const { return store_; }
+  ParticleStore& store() { return store_; }
+  const NeighbourList& neighbours() const { return neighbours_; }
+  const StageTimes& stage_times() const { return times_; }
+  std::size_t neighbour_rebuilds() const { return rebuilds_; }
+
+  /// Field ids of the core's particle fields.
+  struct Fields {
+    ParticleStore::FieldId position, velocity, bulk_density, reference_position, stress, smoothing_length,
+        wave_speed, deformation_gradient, reset_inverse, neighbour_count;
+    std::vector<ParticleStore::FieldId> history;  ///< the constitutive law's, in its order
+  };
+  const Fields& fields() const { return fields_; }
+
+  /// Views for the boundary model and for output.
+  ParticleView particle_view();
+
+  /// Evaluates the rates at the current state without advancing (for tests and output).
+  void evaluate_current_state();
+
+ private:
+  /// The state of a real particle or ghost that the pair loops read, in one record so that
+  /// a neighbour costs two cache lines: x, h, u and volume m0/rho_b in the first; rho_b,
+  /// the wave speed and sigma/rho_b^2 (xx yy zz xy yz zx) in the second.
+  struct alignas(64) PairPoint {
+    double x, y, z, h, vx, vy, vz, volume;
+    double rho, c, s[6];
+  };
+  /// Displacement x - X and label X, for the half-sphere estimator.
+  struct ReferencePoint {
+    double u[3], X[3];
+  };
+
+  void update_smoothing_lengths();
+  bool neighbour_lists_valid() const;
+  void rebuild();
+  void pack_kinematics();
+  void pack_ghost_stress();
+  void kinematics_pass();
+  void half_sphere_pass();
+  void constitutive_pass(bool commit);
+  void force_pass();
+  void evaluate_rates(bool commit);
+  double courant_time_step() const;
+  void check_health(const char* where) const;
+  void resize_work_arrays();
+
+  SphSettings settings_;
+  const ConstitutiveLaw& law_;
+  Boundary& boundary_;
+  ParticleStore& store_;
+  CubicSplineKernel kernel_{3};
+  Fields fields_{};
+  std::size_t history_size_ = 0;
+
+  CellGrid grid_;
+  NeighbourList neighbours_;  ///< every neighbour (real or ghost) of every real particle
+  std::vector<GhostImage> images_;
+  std::vector<Ghost> ghosts_;
+  std::vector<PairPoint> points_;              ///< real particles, then ghosts
+  std::vector<ReferencePoint> reference_points_;
+  std::vector<double> wall_weight_;            ///< 1 for ghosts whose force is a wall force, else 0
+  std::vector<double> pair_gradient_factor_;   ///< f of grad_i W_ij = f (x_i - x_j), per list entry, this stage
+  std::array<std::vector<double>, 3> position_at_build_;
+  std::vector<double> smoothing_length_at_build_;
+  double skin_m_ = 0;
+  bool rebuild_needed_ = true;
+  std::size_t rebuilds_ = 0;
+
+  // Rates and work arrays, one entry per real particle.
+  std::vector<double> density_rate_;
+  std::array<std::vector<double>, 3> acceleration_;
+  std::array<std::vector<double>, 3> wall_acceleration_;  ///< part of the acceleration due to wall ghosts
+  std::array<std::vector<double>, 9> velocity_gradient_;  ///< L_ab, row major
+  std::array<std::vector<double>, 9> estimated_deformation_gradient_;
+  std::array<std::vector<double>, 9> deformation_rate_;   ///< dF/dt = L F
+  std::vector<double> history_next_;                      ///< history_size_ per particle
+  // State at t_n for the Runge-Kutta step.
+  std::array<std::vector<double>, 3> position_n_, velocity_n_;
+  std::vector<double> density_n_;
+  std::array<std::vector<double>, 9> deformation_gradient_n_;
+
+  double time_s_ = 0;
+  double damping_time_s_ = 0;
+  double last_dt_ = 0;
+  double first_dt_ = 0;
+  std::uint64_t steps_ = 0;
+  Eigen::Vector3d wall_force_N_ = Eigen::Vector3d::Zero();
+  BoundaryStepReport last_report_;
+  StageTimes times_;
+};
+
+}  // namespace grainflow

@@ -1,0 +1,1 @@
+grainflow_add_plugin(almansi SOURCES almansi.cpp LIBRARIES grainflow_empirical_relations INSTALL)

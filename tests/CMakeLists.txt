@@ -1,0 +1,37 @@
+# grainflow's test suite: doctest cases (each a ctest test) and a few scripted tests.
+include(doctest)
+
+# Deliberately incompatible plugins, each in a folder of its own, for the refusal tests.
+foreach(stale stale_abi wrong_fingerprint)
+  grainflow_add_plugin(test_${stale} SOURCES plugins/${stale}.cpp
+                       OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/stale_plugins/${stale}")
+endforeach()
+
+add_executable(grainflow_tests
+  test_main.cpp
+  test_case_errors.cpp
+  test_docs.cpp
+  test_column.cpp
+  test_constitutive.cpp
+  test_half_sphere.cpp
+  test_json_schema.cpp
+  test_kernel.cpp
+  test_mirror_walls.cpp
+  test_neighbours.cpp
+  test_plugins.cpp)
+target_link_libraries(grainflow_tests PRIVATE grainflow_core doctest::doctest)
+target_compile_definitions(grainflow_tests PRIVATE
+  GRAINFLOW_TEST_PLUGIN_DIR="${GRAINFLOW_PLUGIN_BUILD_DIR}"
+  GRAINFLOW_TEST_STALE_DIR="${CMAKE_CURRENT_BINARY_DIR}/stale_plugins"
+  GRAINFLOW_TEST_CLI="$<TARGET_FILE:grainflow>"
+  GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(grainflow_tests grainflow almansi infinitesimal mirror_walls test_stale_abi test_wrong_fingerprint)
+doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200)
+
+# A third party builds the example plugin of docs/plugin-guide.md against the installed
+# SDK with find_package(grainflow) and runs a case with it.
+add_test(NAME external_plugin
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/external_plugin -DGENERATOR=${CMAKE_GENERATOR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/external_plugin.cmake)
+set_tests_properties(external_plugin PROPERTIES TIMEOUT 600)

@@ -1,0 +1,133 @@
+// Every kind of case-file error stops the run with exit code 2, one message that names the
+// file and the JSON path, and no output written.
+#include "test_support.hpp"
+
+#include <doctest/doctest.h>
+
+#include <fstream>
+
+using namespace grainflow;
+using nlohmann::json;
+
+namespace {
+
+json valid_case(const std::filesystem::path& out) {
+  json document = json::parse(R"({
+    "domain": {"min_m": [0, 0, 0], "max_m": [0.02, 0.005, 0.02]},
+    "bed": {"min_m": [0, 0, 0], "counts": [8, 2, 4], "spacing_m": 2.5e-3},
+    "boundary": {"model": "mirror_walls", "parameters": {"faces": {"y_min": "periodic", "y_max": "periodic"}}},
+    "run": {"end_time_s": 1e-5, "settle": {"enabled": false}}
+  })");
+  document["output"]["directory"] = out.string();
+  return document;
+}
+
+struct Outcome {
+  int exit_code;
+  std::string message;
+  bool wrote_output;
+};
+
+Outcome run_case(const json& document, const std::string& extra = "") {
+  test::TempDir dir("grainflow-case-error");
+  const auto out = dir.path() / "out";
+  json doc = document;
+  doc["output"]["directory"] = out.string();
+  const auto file = dir.path() / "case.json";
+  std::ofstream(file) << doc.dump(2);
+  const auto result = test::run_cli("run '" + file.string() + "' " + extra);
+  return {result.exit_code, result.output, std::filesystem::exists(out)};
+}
+
+}  // namespace
+
+TEST_CASE("a valid small case runs and writes its outputs (the control for the error cases)") {
+  const Outcome ok = run_case(valid_case(""));
+  CHECK(ok.exit_code == 0);
+  CHECK(ok.wrote_output);
+}
+
+TEST_CASE("an unknown key, a wrong type, a value out of range and an unknown plugin give exit code 2") {
+  struct Bad {
+    const char* what;
+    json document;
+    const char* path;
+    const char* expected;
+  };
+  json unknown_key = valid_case("");
+  unknown_key["sph"]["courant"] = 0.2;
+  json wrong_type = valid_case("");
+  wrong_type["bed"]["spacing_m"] = "fine";
+  json out_of_range = valid_case("");
+  out_of_range["sph"]["courant_number"] = 3;
+  json unknown_plugin = valid_case("");
+  unknown_plugin["constitutive"] = {{"model", "almansy"}};
+  json bad_parameter = valid_case("");
+  bad_parameter["constitutive"] = {{"model", "almansi"}, {"parameters", {{"A1_0_Pa", -1}}}};
+  json cross_check = valid_case("");
+  cross_check["constitutive"] = {{"model", "almansi"}, {"parameters", {{"A2_0_Pa", 3e6}}}};
+  json bad_plate = valid_case("");
+  bad_plate["boundary"]["parameters"]["plates"] = json::array({{{"name", "p"}, {"min_m", {0, 0, 0.01}}, {"max_m", {0.01, 0.005, 0.02}}}});
+  const Bad cases[] = {
+      {"unknown key", unknown_key, "/sph/courant", "one of the keys"},
+      {"wrong type", wrong_type, "/bed/spacing_m", "expected a number > 0 (m), found string \"fine\""},
+      {"out of range", out_of_range, "/sph/courant_number", "expected a number > 0 and <= 1, found number 3"},
+      {"unknown plugin", unknown_plugin, "/constitutive/model", "one of almansi, infinitesimal), found \"almansy\""},
+      {"plugin parameter out of range", bad_parameter, "/constitutive/parameters/A1_0_Pa", "expected a number > 0"},
+      {"plugin cross-check", cross_check, "/constitutive/parameters/A2_0_Pa", "A2_0_Pa < A1_0_Pa"},
+      {"plugin geometry", bad_plate, "/boundary/parameters/plates/0", "exactly one axis"},
+  };
+  for (const Bad& bad : cases) {
+    CAPTURE(bad.what);
+    const Outcome o = run_case(bad.document);
+    CHECK(o.exit_code == 2);
+    CHECK(o.message.find("case.json") != std::string::npos);
+    CHECK(o.message.find(std::string(bad.path) + ":") != std::string::npos);
+    CHECK(o.message.find(bad.expected) != std::string::npos);
+    CHECK_FALSE(o.wrote_output);
+  }
+}
+
+TEST_CASE("bad --set overrides and unreadable or malformed files give exit code 2 and write nothing") {
+  const Outcome bad_value = run_case(valid_case(""), "--set sph.courant_number=-1");
+  CHECK(bad_value.exit_code == 2);
+  CHECK(bad_value.message.find("--set sph.courant_number=-1") != std::string::npos);
+  CHECK(bad_value.message.find("/sph/courant_number:") != std::string::npos);
+  CHECK_FALSE(bad_value.wrote_output);
+  const Outcome no_equals = run_case(valid_case(""), "--set sph.courant_number");
+  CHECK(no_equals.exit_code == 2);
+  CHECK(no_equals.message.find("expected path=value") != std::string::npos);
+
+  test::TempDir dir("grainflow-malformed");
+  const auto file = dir.path() / "broken.json";
+  std::ofstream(file) << "{\n  \"domain\": {\"min_m\": [0, 0, 0],,\n}";
+  const auto broken = test::run_cli("check '" + file.string() + "'");
+  CHECK(broken.exit_code == 2);
+  CHECK(broken.output.find("broken.json:2:") != std::string::npos);
+  const auto missing = test::run_cli("check '" + (dir.path() / "absent.json").string() + "'");
+  CHECK(missing.exit_code == 2);
+  CHECK(missing.output.find("absent.json: cannot be read") != std::string::npos);
+}
+
+TEST_CASE("--set overrides any value and run.json records the resolved case, defaults filled in") {
+  test::TempDir dir("grainflow-set");
+  const auto file = dir.path() / "case.json";
+  std::ofstream(file) << valid_case(dir.path() / "out").dump(2);
+  const auto result = test::run_cli("run '" + file.string() + "' --set sph.courant_number=0.2 --set constitutive.model=infinitesimal");
+  REQUIRE(result.exit_code == 0);
+  json run_info;
+  std::ifstream(dir.path() / "out" / "run.json") >> run_info;
+  CHECK(run_info["case"]["sph"]["courant_number"] == 0.2);
+  CHECK(run_info["case"]["constitutive"]["model"] == "infinitesimal");
+  CHECK(run_info["case"]["constitutive"]["parameters"]["A1_0_Pa"] == 2.5e6);  // a default, filled in
+  CHECK(run_info["grainflow"]["version"] == GRAINFLOW_VERSION);
+  CHECK(run_info["plugins"].size() == 2);
+  CHECK(run_info["plugins"][0]["name"] == "infinitesimal");
+  // The run repeats from its run.json.
+  const auto again = test::run_cli("run '" + (dir.path() / "out" / "run.json").string() + "' --out '" +
+                                   (dir.path() / "again").string() + "'");
+  REQUIRE(again.exit_code == 0);
+  std::ifstream a(dir.path() / "out" / "series.csv"), b(dir.path() / "again" / "series.csv");
+  const std::string first((std::istreambuf_iterator<char>(a)), {}), second((std::istreambuf_iterator<char>(b)), {});
+  CHECK(first == second);
+}

@@ -1,0 +1,46 @@
+// cases/column.json: a granular column settles in a box (issue 2).
+// Reference: static equilibrium. Once settled, the forces of the grains on the walls and the
+// bottom (summed over the ghost-particle interactions, averaged over the last 5 ms as a load
+// cell would) equal the column's weight within 2 %; no particle is outside the box; the
+// largest speed is below 0.5 mm/s (the settling criterion of section 3, "hundreds of um/s").
+#include "simulation.hpp"
+#include "test_support.hpp"
+
+#include <doctest/doctest.h>
+
+#include <fstream>
+
+using namespace grainflow;
+
+TEST_CASE("the granular column settles and the walls carry its weight within 2 %") {
+  const CaseDocument document = read_case(test::source_dir() / "cases" / "column.json", {});
+  const ResolvedCase resolved = resolve_case(document, test::registry());
+  Simulation simulation(resolved);
+  test::TempDir out("grainflow-column");
+  RunOptions options;
+  options.output_directory = out.path();
+  REQUIRE(simulation.run(options) == exit_ok);
+
+  nlohmann::json summary;
+  std::ifstream(out.path() / "summary.json") >> summary;
+  CHECK(summary["settle"]["settled"] == true);
+  MESSAGE("settled after ", summary["settle"]["time_s"].get<double>(), " s; force balance error ",
+          summary["force_balance"]["error"].get<double>());
+  CHECK(summary["force_balance"]["window_s"].get<double>() >= 0.005 - 1e-6);
+  CHECK(summary["force_balance"]["error"].get<double>() < 0.02);
+
+  const SphSolver& solver = simulation.solver();
+  CHECK(solver.max_speed_m_per_s() < 5e-4);
+  const ParticleStore& store = solver.store();
+  const auto& f = solver.fields();
+  const double width = 0.1, depth = 0.005, height = 0.12, skin = 0.2 * 1.6666667e-3;
+  std::size_t outside = 0;
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    const double x = store.component(f.position, 0)[i], y = store.component(f.position, 1)[i],
+                 z = store.component(f.position, 2)[i];
+    // x and z are walls; y is periodic, where a particle may overshoot by up to the
+    // neighbour skin until the next list rebuild wraps it.
+    if (x < 0 || x > width || z < 0 || z > height || y < -skin || y > depth + skin) ++outside;
+  }
+  CHECK(outside == 0);
+}

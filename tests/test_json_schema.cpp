@@ -1,0 +1,58 @@
+// The schema dialect: defaults, unknown keys, types and ranges.
+#include "input_error.hpp"
+#include "json_schema.hpp"
+
+#include <doctest/doctest.h>
+
+using namespace grainflow;
+using nlohmann::json;
+
+namespace {
+
+const nlohmann::ordered_json schema = nlohmann::ordered_json::parse(R"({
+  "type": "object", "required": ["name"],
+  "properties": {
+    "name": {"type": "string"},
+    "speed_m_per_s": {"type": "number", "unit": "m/s", "default": 1.5, "exclusiveMinimum": 0, "maximum": 10},
+    "count": {"type": "integer", "default": 3, "minimum": 1},
+    "mode": {"type": "string", "enum": ["a", "b"], "default": "a"},
+    "nested": {"type": "object", "properties": {"flag": {"type": "boolean", "default": true}}},
+    "corner_m": {"type": "array", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0]}
+  }})");
+
+std::string error_of(const json& value) {
+  try {
+    validate_json(schema, value, "", ValidationContext{"case.json", nullptr});
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("validation fills every default, nested ones included") {
+  const json result = validate_json(schema, json{{"name", "x"}}, "", ValidationContext{"case.json", nullptr});
+  CHECK(result["speed_m_per_s"] == 1.5);
+  CHECK(result["count"] == 3);
+  CHECK(result["mode"] == "a");
+  CHECK(result["nested"]["flag"] == true);
+  CHECK(result["corner_m"] == json::array({0, 0, 0}));
+}
+
+TEST_CASE("validation errors name the file, the JSON path, what was expected and what was found") {
+  CHECK(error_of({{"name", "x"}, {"speedd", 1}}) ==
+        "case.json: /speedd: expected one of the keys: name, speed_m_per_s, count, mode, nested, corner_m, "
+        "found unknown key \"speedd\"");
+  CHECK(error_of({{"name", "x"}, {"speed_m_per_s", "fast"}}) ==
+        "case.json: /speed_m_per_s: expected a number > 0 and <= 10 (m/s), found string \"fast\"");
+  CHECK(error_of({{"name", "x"}, {"speed_m_per_s", 11}}) ==
+        "case.json: /speed_m_per_s: expected a number > 0 and <= 10 (m/s), found number 11");
+  CHECK(error_of({{"name", "x"}, {"count", 2.5}}) == "case.json: /count: expected an integer >= 1, found number 2.5");
+  CHECK(error_of({{"name", "x"}, {"mode", "c"}}) == "case.json: /mode: expected one of \"a\" \"b\", found string \"c\"");
+  CHECK(error_of({{"name", "x"}, {"nested", {{"flag", 1}}}}) ==
+        "case.json: /nested/flag: expected true or false, found number 1");
+  CHECK(error_of({{"name", "x"}, {"corner_m", {1, 2}}}) ==
+        "case.json: /corner_m: expected an array of 3 items, each a number, found array [1,2]");
+  CHECK(error_of(json::object()) == "case.json: /name: expected a string (required), found nothing");
+}

@@ -1,0 +1,74 @@
+#pragma once
+// Helpers shared by the tests: plugin folders, temporary folders, cases built in memory,
+// and running the command-line program.
+
+#include "case.hpp"
+#include "json_schema.hpp"
+#include "plugin_registry.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+
+namespace grainflow::test {
+
+inline std::filesystem::path plugin_dir() { return GRAINFLOW_TEST_PLUGIN_DIR; }
+inline std::filesystem::path stale_dir() { return GRAINFLOW_TEST_STALE_DIR; }
+inline std::filesystem::path source_dir() { return GRAINFLOW_SOURCE_DIR; }
+
+/// A fresh empty folder under the system's temporary folder, removed at destruction.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& stem) {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / (stem + "-" + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// The build's plugins, loaded once.
+inline PluginRegistry& registry() {
+  static PluginRegistry* r = [] {
+    auto* reg = new PluginRegistry;
+    reg->load_folder(plugin_dir());
+    return reg;
+  }();
+  return *r;
+}
+
+/// A case resolved from a JSON document (as if read from `name`).
+inline ResolvedCase resolve(const nlohmann::json& document, const std::string& name = "test-case.json") {
+  CaseDocument input;
+  input.file = name;
+  input.document = document;
+  return resolve_case(input, registry());
+}
+
+struct CommandResult {
+  int exit_code;
+  std::string output;  ///< stdout and stderr together
+};
+
+/// Runs the grainflow program with `arguments` (shell-quoted by the caller).
+inline CommandResult run_cli(const std::string& arguments) {
+  const std::string command = std::string("'") + GRAINFLOW_TEST_CLI + "' " + arguments + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  std::string output;
+  char buffer[4096];
+  while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+}  // namespace grainflow::test

@@ -1,0 +1,3 @@
+# grainflow-bench: milliseconds per time step and the share of each stage.
+add_executable(grainflow-bench bench_step.cpp)
+target_link_libraries(grainflow-bench PRIVATE grainflow_core)

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Installs what grainflow needs on Debian 12 (run as root). Safe to run again.
+set -euo pipefail
+packages=(build-essential cmake ninja-build libeigen3-dev nlohmann-json3-dev libspdlog-dev libfmt-dev doctest-dev
+          python3 python3-numpy python3-matplotlib)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing: ${missing[*]}"
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
+fi
