@@ -110,9 +110,9 @@ void SphSolver::resize_work_arrays() {
   density_rate_.resize(n);
   for (auto* group : {&acceleration_, &wall_acceleration_, &position_n_, &velocity_n_})
     for (auto& v : *group) v.resize(n);
-  for (auto* group : {&velocity_gradient_, &estimated_deformation_gradient_, &deformation_rate_,
-                      &deformation_gradient_n_})
-    for (auto& v : *group) v.resize(n);
+  for (auto* matrices : {&velocity_gradient_, &estimated_deformation_gradient_, &deformation_rate_,
+                         &deformation_gradient_n_})
+    matrices->resize(9 * n);
   density_n_.resize(n);
   history_next_.resize(n * history_size_);
 }
@@ -375,7 +375,7 @@ void SphSolver::kinematics_pass() {
       // singular (free surfaces, the dilute stream).
       if (std::abs(M.determinant()) > 1e-2) L = (L * M.inverse()).eval();
     }
-    for (int c = 0; c < 9; ++c) velocity_gradient_[c][i] = L(c / 3, c % 3);
+    for (int c = 0; c < 9; ++c) velocity_gradient_[9 * i + c] = L(c / 3, c % 3);
   }
 }
 
@@ -424,7 +424,7 @@ void SphSolver::half_sphere_pass() {
         if (std::abs(spread) > 0.1 * pi.h)
           for (int b = 0; b < 3; ++b) column[b] += (u_mean[0][b] - u_mean[1][b]) / spread;
       }
-      for (int b = 0; b < 3; ++b) estimated_deformation_gradient_[b * 3 + a][i] = column[b];
+      for (int b = 0; b < 3; ++b) estimated_deformation_gradient_[9 * i + b * 3 + a] = column[b];
     }
   }
 }
@@ -463,8 +463,8 @@ void SphSolver::constitutive_pass(bool commit) {
     MaterialPoint point;
     Eigen::Matrix3d estimated;  // half sphere: F relative to the lattice labels X
     for (int c = 0; c < 9; ++c) {
-      point.velocity_gradient_per_s(c / 3, c % 3) = velocity_gradient_[c][i];
-      if (half_sphere) estimated(c / 3, c % 3) = estimated_deformation_gradient_[c][i];
+      point.velocity_gradient_per_s(c / 3, c % 3) = velocity_gradient_[9 * i + c];
+      if (half_sphere) estimated(c / 3, c % 3) = estimated_deformation_gradient_[9 * i + c];
     }
     if (half_sphere) {
       // F relative to the particle's own reference: F_est F_est(at the last reset)^-1.
@@ -515,8 +515,8 @@ void SphSolver::constitutive_pass(bool commit) {
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) {
           double sum = 0;
-          for (int k = 0; k < 3; ++k) sum += velocity_gradient_[a * 3 + k][i] * Fc[k * 3 + b][i];
-          deformation_rate_[a * 3 + b][i] = sum;
+          for (int k = 0; k < 3; ++k) sum += velocity_gradient_[9 * i + a * 3 + k] * Fc[k * 3 + b][i];
+          deformation_rate_[9 * i + a * 3 + b] = sum;
         }
     }
   }
@@ -665,8 +665,8 @@ double SphSolver::step() {
       rho[i] += 0.5 * dt * density_rate_[i];
       if (integrate_F)
         for (int c = 0; c < 9; ++c) {
-          deformation_gradient_n_[c][i] = F[c][i];
-          F[c][i] += 0.5 * dt * deformation_rate_[c][i];
+          deformation_gradient_n_[9 * i + c] = F[c][i];
+          F[c][i] += 0.5 * dt * deformation_rate_[9 * i + c];
         }
     }
   }
@@ -682,7 +682,7 @@ double SphSolver::step() {
       }
       rho[i] = density_n_[i] + dt * density_rate_[i];
       if (integrate_F)
-        for (int c = 0; c < 9; ++c) F[c][i] = deformation_gradient_n_[c][i] + dt * deformation_rate_[c][i];
+        for (int c = 0; c < 9; ++c) F[c][i] = deformation_gradient_n_[9 * i + c] + dt * deformation_rate_[9 * i + c];
     }
     if (damping_time_s_ > 0) {
       const double factor = std::exp(-dt / damping_time_s_);

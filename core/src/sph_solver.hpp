@@ -158,14 +158,15 @@ class SphSolver {
   std::vector<double> density_rate_;
   std::array<std::vector<double>, 3> acceleration_;
   std::array<std::vector<double>, 3> wall_acceleration_;  ///< part of the acceleration due to wall ghosts
-  std::array<std::vector<double>, 9> velocity_gradient_;  ///< L_ab, row major
-  std::array<std::vector<double>, 9> estimated_deformation_gradient_;
-  std::array<std::vector<double>, 9> deformation_rate_;   ///< dF/dt = L F
+  // 3x3 matrices per particle, row major, 9 consecutive values each (one memory stream).
+  std::vector<double> velocity_gradient_;                 ///< L_ab
+  std::vector<double> estimated_deformation_gradient_;    ///< half sphere
+  std::vector<double> deformation_rate_;                  ///< dF/dt = L F
   std::vector<double> history_next_;                      ///< history_size_ per particle
   // State at t_n for the Runge-Kutta step.
   std::array<std::vector<double>, 3> position_n_, velocity_n_;
   std::vector<double> density_n_;
-  std::array<std::vector<double>, 9> deformation_gradient_n_;
+  std::vector<double> deformation_gradient_n_;
 
   double time_s_ = 0;
   double damping_time_s_ = 0;

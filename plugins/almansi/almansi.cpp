@@ -11,12 +11,15 @@
 namespace {
 
 struct AlmansiStrain {
-  static bool degenerate(const Eigen::Matrix3d& F) { return !(std::abs(F.determinant()) > 1e-6); }
-  static Eigen::Matrix3d of(const Eigen::Matrix3d& F) {
-    // B^-1 = (F F^T)^-1 = F^-T F^-1 (Eq 10): one 3x3 inverse, the product symmetric.
-    const Eigen::Matrix3d Finv = F.inverse();
-    const Eigen::Matrix3d B_inverse = Finv.transpose() * Finv;
-    return 0.5 * (Eigen::Matrix3d::Identity() - B_inverse);  // Eq 9
+  /// Ea = (I - B^-1)/2 (Eq 9), B^-1 = (F F^T)^-1 = F^-T F^-1 (Eq 10); false if F is singular.
+  static bool of(const Eigen::Matrix3d& F, Eigen::Matrix3d& Ea) {
+    Eigen::Matrix3d Finv;
+    double det = 0;
+    bool invertible = false;
+    F.computeInverseAndDetWithCheck(Finv, det, invertible, 1e-6);
+    if (!invertible) return false;
+    Ea = 0.5 * (Eigen::Matrix3d::Identity() - Finv.transpose() * Finv);
+    return true;
   }
 };
 

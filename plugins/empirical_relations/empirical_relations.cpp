@@ -119,6 +119,15 @@ double mean_normal_stress(const Eigen::Matrix3d& s) { return std::abs(s.trace())
 
 }  // namespace
 
+Relations::Relations(const Parameters& p)
+    : p_(p),
+      eos_per_density_(p.eos_coefficient / p.particle_density_kg_per_m3),
+      inverse_normal_scale_(1.0 / p.normal_strain_scale),
+      inverse_shear_scale_(1.0 / p.shear_strain_scale),
+      path_ratio_(std::max(p.unloading_stiffness_ratio, p.reloading_stiffness_ratio)),
+      normal_modulus_per_density_(path_ratio_ * eos_per_density_ * p.scaling_factor_alpha * p.A1_0_Pa),
+      normal_wave_speed_(std::sqrt(normal_modulus_per_density_)) {}
+
 std::vector<FieldSpec> Relations::history_fields() {
   return {
       {"loading_state", 1, "1", 0, "0 on the loading envelope, 1 unloading, 2 reloading toward the turning point (Fig. 2)"},
@@ -140,8 +149,11 @@ Eigen::Matrix3d Relations::envelope_stress(const Eigen::Matrix3d& E_in, double b
   const Eigen::Matrix3d E = stiffening * E_in;
   const double s = E.norm();  // |E| = (E_ij E_ij)^(1/2)
   const double f = eos_per_density_ * bulk_density;  // f(rho_b) = (5/3) rho_b/rho_p
-  const double g_normal = std::max(p_.normal_stiffness_floor, 1.0 / (1.0 + s * inverse_normal_scale_));
-  const double g_shear = 1.0 / (1.0 + s * inverse_shear_scale_);
+  // 1/(1 + s/s_n) and 1/(1 + s/s_s) with one division.
+  const double a = 1.0 + s * inverse_normal_scale_, b = 1.0 + s * inverse_shear_scale_;
+  const double both = 1.0 / (a * b);
+  const double g_normal = std::max(p_.normal_stiffness_floor, b * both);
+  const double g_shear = a * both;
   Eigen::Matrix3d sigma = Eigen::Matrix3d::Zero();
   normal_stresses(E, p_.A1_0_Pa * g_normal, p_.A2_0_Pa * g_normal, p_.A3_0_Pa * g_normal,
                   f * p_.scaling_factor_alpha * density_cutoff(bulk_density), sigma);
@@ -239,12 +251,14 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
 
   // Largest longitudinal and shear moduli this point can show on any of its paths.
   // f(rho_b)/rho_b = eos_coefficient/rho_p, so the normal wave speed does not depend on rho_b
-  // above the cut-off.
-  const double path_ratio = std::max({R_u, R_r, next[kStiffening]});
-  const double normal_modulus_per_density =
-      path_ratio * eos_per_density_ * p_.scaling_factor_alpha * p_.A1_0_Pa * density_cutoff(rho);
-  const double shear_modulus_per_density = path_ratio * p_.A4_0 * mean_normal_stress(sigma) / rho;
-  response.wave_speed_m_per_s = std::sqrt(std::max(normal_modulus_per_density, shear_modulus_per_density));
+  // above the cut-off; the square root is taken only when the cut-off or the shear modulus
+  // decides.
+  const double cutoff = density_cutoff(rho);
+  const double shear_modulus_per_density = path_ratio_ * p_.A4_0 * mean_normal_stress(sigma) / rho;
+  const double normal_modulus_per_density = normal_modulus_per_density_ * cutoff;
+  response.wave_speed_m_per_s = cutoff == 1.0 && shear_modulus_per_density <= normal_modulus_per_density
+                                    ? normal_wave_speed_
+                                    : std::sqrt(std::max(normal_modulus_per_density, shear_modulus_per_density));
 }
 
 }  // namespace grainflow::empirical

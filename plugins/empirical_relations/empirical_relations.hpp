@@ -50,11 +50,7 @@ Parameters read_parameters(const ModelContext& context, const nlohmann::json& pa
 /// The relations, as a pure function of the strain and the history.
 class Relations {
  public:
-  explicit Relations(const Parameters& p)
-      : p_(p),
-        eos_per_density_(p.eos_coefficient / p.particle_density_kg_per_m3),
-        inverse_normal_scale_(1.0 / p.normal_strain_scale),
-        inverse_shear_scale_(1.0 / p.shear_strain_scale) {}
+  explicit Relations(const Parameters& p);
 
   static std::vector<FieldSpec> history_fields();
   static constexpr std::size_t history_size = 16;
@@ -83,14 +79,17 @@ class Relations {
   double eos_per_density_;       ///< f(rho_b)/rho_b
   double inverse_normal_scale_;  ///< 1/s_n
   double inverse_shear_scale_;   ///< 1/s_s
+  double path_ratio_;            ///< max(R_u, R_r): the stiffest path a point can take
+  double normal_modulus_per_density_;  ///< R (5/3) alpha A1_0 / rho_p, above the cut-off
+  double normal_wave_speed_;     ///< its square root
 };
 
 }  // namespace grainflow::empirical
 
 namespace grainflow::empirical {
 
-/// A strain measure: `Strain::of(F)` returns the strain tensor of deformation gradient F,
-/// and `Strain::degenerate(F)` whether F is too singular to give one.
+/// A strain measure: `Strain::of(F, E)` sets E to the strain of deformation gradient F and
+/// returns false if F is too singular to give one.
 template <class Strain>
 class Law final : public ConstitutiveLaw {
  public:
@@ -100,10 +99,9 @@ class Law final : public ConstitutiveLaw {
 
   void evaluate(const MaterialPoint& point, std::span<const double> history, std::span<double> next,
                 MaterialResponse& response) const override {
-    const Eigen::Matrix3d& F = point.deformation_gradient;
-    const bool degenerate = Strain::degenerate(F);
-    relations_.evaluate(degenerate ? Eigen::Matrix3d::Zero() : Strain::of(F), degenerate, point, history, next,
-                        response);
+    Eigen::Matrix3d E = Eigen::Matrix3d::Zero();
+    const bool degenerate = !Strain::of(point.deformation_gradient, E);
+    relations_.evaluate(E, degenerate, point, history, next, response);
   }
 
  private:

@@ -12,10 +12,12 @@
 namespace {
 
 struct InfinitesimalStrain {
-  static bool degenerate(const Eigen::Matrix3d& F) { return !(std::abs(F.determinant()) > 1e-6); }
-  static Eigen::Matrix3d of(const Eigen::Matrix3d& F) {
+  /// gamma = (H + H^T)/2, H = F - I; false if F is singular (an inverted deformation).
+  static bool of(const Eigen::Matrix3d& F, Eigen::Matrix3d& gamma) {
+    if (!(std::abs(F.determinant()) > 1e-6)) return false;
     const Eigen::Matrix3d H = F - Eigen::Matrix3d::Identity();
-    return 0.5 * (H + H.transpose());
+    gamma = 0.5 * (H + H.transpose());
+    return true;
   }
 };
 
