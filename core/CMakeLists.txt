@@ -32,14 +32,18 @@ add_custom_target(grainflow_git_revision
 add_library(grainflow_core STATIC
   src/case.cpp
   src/case_schema.cpp
+  src/checkpoint.cpp
+  src/hopper_analysis.cpp
   src/json_schema.cpp
   src/neighbour_list.cpp
   src/output.cpp
   src/particle_store.cpp
   src/plugin_registry.cpp
   src/progress.cpp
+  src/sampler.cpp
   src/simulation.cpp
   src/sph_solver.cpp
+  src/surface.cpp
   ${GIT_REVISION_FILE})
 add_dependencies(grainflow_core grainflow_git_revision)
 target_include_directories(grainflow_core PUBLIC src)

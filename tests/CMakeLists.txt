@@ -18,7 +18,9 @@ add_executable(grainflow_tests
   test_kernel.cpp
   test_mirror_walls.cpp
   test_neighbours.cpp
-  test_plugins.cpp)
+  test_plugins.cpp
+  test_hopper.cpp
+  test_surface.cpp)
 target_link_libraries(grainflow_tests PRIVATE grainflow_core doctest::doctest)
 target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_PLUGIN_DIR="${GRAINFLOW_PLUGIN_BUILD_DIR}"

@@ -109,9 +109,14 @@ TEST_CASE("no particle passes through a wall or a plate, but through the open sl
   p.add({0.05, 0.0025, 0.0995}, {0.05, 0.0025, 0.1002}, {0, 0, -1}, zero, 1.6e-3);  // through the slit
   p.add({0.05, 0.0025, -0.0003}, {0.05, 0.0025, 0.0002}, {0, 0, -1}, zero, 1.6e-3); // through the floor
   p.add({-0.0002, 0.0025, 0.05}, {0.0001, 0.0025, 0.05}, {-1, 0, 0}, zero, 1.6e-3); // through a side wall
+  // In the corner of the right plate and the side wall x = 0.1: overshooting the wall in the
+  // step it crosses the plate's plane, it must not slip under the plate.
+  p.add({0.1002, 0.0025, 0.0998}, {0.0995, 0.0025, 0.1003}, {1, 0, -1}, zero, 1.6e-3);
   ParticleView view = p.view();
   const BoundaryStepReport report = b->after_step(view);
-  CHECK(report.reflected == 3);
+  CHECK(report.reflected == 4);
+  CHECK(p.x[0][4] == doctest::Approx(0.0998));
+  CHECK(p.x[2][4] == doctest::Approx(0.1002));
   CHECK(p.x[2][0] == doctest::Approx(0.1005));
   CHECK(p.v[2][0] == 0);
   CHECK(p.x[2][1] == doctest::Approx(0.0995));

@@ -56,3 +56,29 @@ def read_pvd(path):
     base = os.path.dirname(os.path.abspath(path))
     entries = [(float(d.get("timestep")), os.path.join(base, d.get("file"))) for d in root.iter("DataSet")]
     return [t for t, _ in entries], [f for _, f in entries]
+
+
+def read_vti(path):
+    """Cell data of a VTI grid written by grainflow: (arrays, origin, spacing, cells).
+
+    arrays[name] has shape (nz, ny, nx) or (nz, ny, nx, components).
+    """
+    with open(path, "rb") as f:
+        raw = f.read()
+    start = raw.index(b"_", raw.index(b"<AppendedData")) + 1
+    header = raw[: raw.index(b"<AppendedData")].decode() + "</VTKFile>"
+    root = ET.fromstring(header)
+    image = root.find("ImageData")
+    extent = [int(v) for v in image.get("WholeExtent").split()]
+    cells = (extent[1] - extent[0], extent[3] - extent[2], extent[5] - extent[4])
+    origin = tuple(float(v) for v in image.get("Origin").split())
+    spacing = tuple(float(v) for v in image.get("Spacing").split())
+    arrays = {}
+    for arr in image.find(".//CellData").findall("DataArray"):
+        offset = int(arr.get("offset"))
+        count = int(np.frombuffer(raw, np.uint64, 1, start + offset)[0]) // 8
+        values = np.frombuffer(raw, np.float64, count, start + offset + 8)
+        comps = int(arr.get("NumberOfComponents", "1"))
+        shape = (cells[2], cells[1], cells[0]) + ((comps,) if comps > 1 else ())
+        arrays[arr.get("Name")] = values.reshape(shape)
+    return arrays, origin, spacing, cells

@@ -1,5 +1,5 @@
 // grainflow: the command-line interface.
-//   grainflow run CASE [--set path=value]... [--out DIR] [--until T]
+//   grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]
 //   grainflow check CASE [--set path=value]...
 //   grainflow plugins
 //   grainflow schema [--markdown]
@@ -22,9 +22,10 @@ namespace {
 using namespace grainflow;
 
 const char* const kUsage = R"(usage:
-  grainflow run CASE [--set path=value]... [--out DIR] [--until T]
+  grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]
       run a case (or repeat a run from its run.json); outputs go to DIR
-      (default: the case's output.directory); --until sets run.end_time_s [s]
+      (default: the case's output.directory); --until sets run.end_time_s [s];
+      --from starts from a saved state (settled.chk, final.chk, ...) instead of settling
   grainflow check CASE [--set path=value]...
       validate a case and the plugins it chooses; write nothing
   grainflow plugins
@@ -44,6 +45,7 @@ struct Arguments {
   std::vector<std::string> overrides;
   std::string out;
   std::optional<double> until;
+  std::string from;
   bool markdown = false;
 };
 
@@ -61,6 +63,7 @@ Arguments parse(int argc, char** argv) {
     if (s == "--set") a.overrides.push_back(value("--set"));
     else if (s.rfind("--set=", 0) == 0) a.overrides.push_back(s.substr(6));
     else if (s == "--out") a.out = value("--out");
+    else if (s == "--from") a.from = value("--from");
     else if (s == "--until") {
       const std::string v = value("--until");
       try {
@@ -192,6 +195,7 @@ int main(int argc, char** argv) {
     RunOptions options;
     options.output_directory = args.out;
     options.until_s = args.until;
+    options.from_checkpoint = args.from;
     options.command_line.assign(argv, argv + argc);
     return simulation.run(options);
   } catch (const InputError& e) {

@@ -82,10 +82,19 @@ const nlohmann::ordered_json& case_schema() {
         "min_time_s": {"type": "number", "unit": "s", "default": 0.005, "minimum": 0,
           "description": "Settling lasts at least this long."},
         "max_time_s": {"type": "number", "unit": "s", "default": 1.0, "exclusiveMinimum": 0,
-          "description": "The run stops with an error if the bed has not settled by then."},
+          "description": "Settling ends at the latest then (see on_timeout)."},
+        "on_timeout": {"type": "string", "enum": ["fail", "continue"], "default": "fail",
+          "description": "At max_time_s unsettled: stop with an error, or go on with the bed as it is (quick checks)."},
         "damping_time_s": {"type": "number", "unit": "s", "default": 0.002, "minimum": 0,
-          "description": "Dynamic relaxation while settling: velocities decay as exp(-t/damping_time_s); 0: none. Off after settling."}
-      }}
+          "description": "Dynamic relaxation while settling: velocities decay as exp(-t/damping_time_s); 0: none. Off after settling."},
+        "checkpoint": {"type": "boolean", "default": true,
+          "description": "Write settled.chk in the output folder: other runs start from it with --from."}
+      }},
+      "events": {"type": "array", "default": [], "description": "Changes at set times; t = 0 is the end of settling.",
+        "items": {"type": "object", "required": ["time_s", "remove_wall"], "properties": {
+          "time_s": {"type": "number", "unit": "s", "minimum": 0, "description": "When."},
+          "remove_wall": {"type": "string", "description": "A removable wall of the boundary model (the slit gate: \"slit\")."}
+        }}}
     }},
     "output": {"type": "object", "description": "What the run writes.", "properties": {
       "directory": {"type": "string", "default": "output", "description": "Output folder (--out overrides)."},
@@ -96,7 +105,39 @@ const nlohmann::ordered_json& case_schema() {
       "force_balance_window_s": {"type": "number", "unit": "s", "default": 0.005, "exclusiveMinimum": 0,
         "description": "The wall force in summary.json is averaged over this last stretch of the run, as a load cell would."},
       "progress_interval_s": {"type": "number", "unit": "s", "default": 5, "exclusiveMinimum": 0,
-        "description": "Wall-clock interval of progress log lines when not on a terminal."}
+        "description": "Wall-clock interval of progress log lines when not on a terminal."},
+      "snapshot_times_s": {"type": "array", "unit": "s", "default": [], "items": {"type": "number", "minimum": 0},
+        "description": "Extra particle snapshots at these times (Fig. 4: 0, 0.17, 0.2, 0.3, 0.4, 0.5, 1.0 s)."},
+      "checkpoint_interval_s": {"type": "number", "unit": "s", "default": 0, "minimum": 0,
+        "description": "Write checkpoints/t_<time>.chk at this interval; 0: none. final.chk is always written."},
+      "grid": {"type": "object", "description": "Particle fields sampled on a uniform grid (the paper's air grid), as VTI.", "properties": {
+        "enabled": {"type": "boolean", "default": false, "description": "Write grid files."},
+        "cell_size_m": {"type": "number", "unit": "m", "default": 1.25e-3, "exclusiveMinimum": 0,
+          "description": "Cell size (Table 1: 1.25 mm); the grid spans the domain."},
+        "times_s": {"type": "array", "unit": "s", "default": [], "items": {"type": "number", "minimum": 0},
+          "description": "Times of the grid files (Fig. 8, 9: 0, 0.2, 1.0 s)."}
+      }}
+    }},
+    "analysis": {"type": "object", "description": "Measurements of the hopper case (summary.json, series.csv).", "properties": {
+      "outlet_wall": {"type": "string", "default": "",
+        "description": "Name of the boundary's wall that closes the outlet (\"slit\"); empty: no hopper measurements."},
+      "flow_rate_window_s": {"type": "number", "unit": "s", "default": 0.01, "exclusiveMinimum": 0,
+        "description": "Q is the mass through the outlet over this window (the load cell's 10 ms sampling)."},
+      "probe_cell_m": {"type": "number", "unit": "m", "default": 1.25e-3, "exclusiveMinimum": 0,
+        "description": "The outlet-centre velocity is sampled at the centre of a cell of this size just above the outlet (Fig. 7)."},
+      "surface_column_width_m": {"type": "number", "unit": "m", "default": 2.5e-3, "exclusiveMinimum": 0,
+        "description": "Width of the columns whose tops trace a free surface."},
+      "quasi_static_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 1.0e-3, "exclusiveMinimum": 0,
+        "description": "Hopper particles slower than this (beside the outlet) form the quasi-static zones of the stress ratio."},
+      "settled_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 4.0e-4, "exclusiveMinimum": 0,
+        "description": "Section 5.1: speeds away from free surfaces at the end below 400 um/s."},
+      "stress_ratio_time_s": {"type": "number", "unit": "s", "default": 0.2, "minimum": 0,
+        "description": "When the quasi-static stress ratio is taken (also at the end)."},
+      "discharged_fraction_time_s": {"type": "number", "unit": "s", "default": 0.4, "minimum": 0,
+        "description": "When the discharged fraction is taken (section 5.1: more than half by 0.4 s)."},
+      "mean_flow_rate_window_s": {"type": "array", "unit": "s", "minItems": 2, "maxItems": 2,
+        "items": {"type": "number", "minimum": 0}, "default": [0.05, 0.33],
+        "description": "The mean Q is taken over this window (section 5.1: nearly constant over 0.05-0.33 s)."}
     }}
   }
 }

@@ -1,8 +1,10 @@
 #include "simulation.hpp"
 
 #include "input_error.hpp"
+#include "checkpoint.hpp"
 #include "output.hpp"
 #include "progress.hpp"
+#include "sampler.hpp"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -149,6 +151,38 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
     throw InputError(fmt::format("{}: /constitutive: {}", source, e.what()));
   }
 
+  const auto removable = boundary_->removable_walls();
+  const json& events = c["run"]["events"];
+  for (std::size_t e = 0; e < events.size(); ++e) {
+    const std::string wall = events[e]["remove_wall"];
+    if (std::find(removable.begin(), removable.end(), wall) == removable.end()) {
+      std::string names;
+      for (const auto& r : removable) names += (names.empty() ? "" : ", ") + r;
+      throw InputError(fmt::format("{}: /run/events/{}/remove_wall: expected a removable wall of the boundary model "
+                                   "({}), found \"{}\"",
+                                   source, e, names.empty() ? "it has none" : "one of " + names, wall));
+    }
+    events_.push_back(Event{events[e]["time_s"].get<double>(), wall});
+  }
+  std::sort(events_.begin(), events_.end(), [](const Event& a, const Event& b) { return a.time_s < b.time_s; });
+
+  const json& analysis = c["analysis"];
+  const std::string outlet = analysis["outlet_wall"];
+  if (!outlet.empty()) {
+    Eigen::Vector3d lo, hi;
+    if (!boundary_->wall_rectangle(outlet, lo, hi))
+      throw InputError(fmt::format("{}: /analysis/outlet_wall: expected the name of a wall of the boundary model, "
+                                   "found \"{}\"",
+                                   source, outlet));
+    if (lo[2] != hi[2])
+      throw InputError(fmt::format("{}: /analysis/outlet_wall: expected a horizontal wall (the outlet plane), found "
+                                   "\"{}\" spanning z = {} to {} m",
+                                   source, outlet, lo[2], hi[2]));
+    json config = analysis;
+    config["outlet"] = {{"min_m", {lo[0], lo[1], lo[2]}}, {"max_m", {hi[0], hi[1], hi[2]}}};
+    analysis_ = std::make_unique<HopperAnalysis>(config, s.particle_mass_kg, rho_p, spacing, lower, upper);
+  }
+
   std::vector<Eigen::Vector3d> positions;
   positions.reserve(std::size_t(counts[0] * counts[1] * counts[2]));
   for (long k = 0; k < counts[2]; ++k)
@@ -162,215 +196,392 @@ Simulation::~Simulation() {
   solver_.reset();  // before the models it refers to
 }
 
-int Simulation::run(const RunOptions& options) {
-  const json& c = resolved_.config;
-  const json& out_cfg = c["output"];
-  const fs::path out_dir = options.output_directory.empty() ? fs::path(out_cfg["directory"].get<std::string>())
-                                                            : options.output_directory;
-  fs::create_directories(out_dir / "snapshots");
-  auto file_sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>((out_dir / "grainflow.log").string(), true);
-  spdlog::default_logger()->sinks().push_back(file_sink);
-  struct SinkGuard {
-    std::shared_ptr<spdlog::sinks::sink> sink;
-    ~SinkGuard() {
-      auto& sinks = spdlog::default_logger()->sinks();
-      sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+/// One run: its output folder, its files and their schedules, and the phases.
+class Simulation::Run {
+ public:
+  Run(Simulation& simulation, const RunOptions& options)
+      : sim_(simulation),
+        solver_(*simulation.solver_),
+        c_(simulation.resolved_.config),
+        options_(options),
+        out_dir_(options.output_directory.empty() ? fs::path(c_["output"]["directory"].get<std::string>())
+                                                  : options.output_directory),
+        pvd_(out_dir_ / "particles.pvd"),
+        settle_pvd_(out_dir_ / "settle.pvd"),
+        grid_pvd_(out_dir_ / "grids.pvd"),
+        wall_force_(c_["output"]["force_balance_window_s"].get<double>()) {
+    const json& out = c_["output"];
+    series_interval_ = out["series_interval_s"];
+    snapshot_interval_ = out["snapshot_interval_s"];
+    checkpoint_interval_ = out["checkpoint_interval_s"];
+    progress_interval_ = out["progress_interval_s"];
+    for (const auto& t : out["snapshot_times_s"]) snapshot_times_.push_back(t.get<double>());
+    if (out["grid"]["enabled"].get<bool>())
+      for (const auto& t : out["grid"]["times_s"]) grid_times_.push_back(t.get<double>());
+    std::sort(snapshot_times_.begin(), snapshot_times_.end());
+    std::sort(grid_times_.begin(), grid_times_.end());
+    end_time_ = options.until_s ? *options.until_s : c_["run"]["end_time_s"].get<double>();
+    const Eigen::Vector3d g = sim_.context_.gravity_m_per_s2;
+    down_ = g.norm() > 0 ? Eigen::Vector3d(g.normalized()) : Eigen::Vector3d(0, 0, -1);
+    weight_N_ = solver_.total_mass_kg() * g.norm();
+    grid_.cell_size_m = out["grid"]["cell_size_m"];
+    grid_.origin_m = sim_.context_.domain_min_m;
+    for (int a = 0; a < 3; ++a)
+      grid_.cells[a] = std::max(1, int(std::lround((sim_.context_.domain_max_m[a] - grid_.origin_m[a]) / grid_.cell_size_m)));
+  }
+
+  int execute() {
+    // A checkpoint is read, and refused if damaged, before anything is written.
+    if (!options_.from_checkpoint.empty()) restore(options_.from_checkpoint);
+    prepare_output();
+    summary_["particles"] = solver_.store().size();
+    summary_["mass_kg"] = solver_.total_mass_kg();
+    summary_["weight_N"] = weight_N_;
+    summary_["threads"] = omp_get_max_threads();
+    spdlog::info("grainflow {} ({}), case {}, {} particles, {} threads", GRAINFLOW_VERSION, git_revision(),
+                 sim_.resolved_.file.string(), solver_.store().size(), omp_get_max_threads());
+    try {
+      if (options_.from_checkpoint.empty()) {
+        write_snapshot("snapshots/initial.vtu");
+        if (c_["run"]["settle"]["enabled"].get<bool>()) {
+          if (const int code = settle(); code != exit_ok) return code;
+        }
+        if (sim_.analysis_) sim_.analysis_->start(solver_);
+      }
+      return run_to_end();
+    } catch (const InstabilityError& e) {
+      spdlog::error("{}", e.what());
+      summary_["diagnosis"] = e.what();
+      write_snapshot("snapshots/failed.vtu");
+      return finish(exit_failed, "unstable");
     }
-  } guard{file_sink};
+  }
 
-  const int threads = c["run"]["threads"].get<int>();
-  if (threads > 0) omp_set_num_threads(threads);
-  const int used_threads = omp_get_max_threads();
-
-  // run.json: the resolved case and what built the run, so that it can be repeated.
-  {
+ private:
+  void prepare_output() {
+    fs::create_directories(out_dir_ / "snapshots");
+    file_sink_ = std::make_shared<spdlog::sinks::basic_file_sink_mt>((out_dir_ / "grainflow.log").string(), true);
+    spdlog::default_logger()->sinks().push_back(file_sink_);
     json run_info;
     run_info["grainflow"] = {{"version", GRAINFLOW_VERSION},
                              {"git_revision", git_revision()},
                              {"plugin_abi_version", GRAINFLOW_PLUGIN_ABI_VERSION},
                              {"build_fingerprint", GRAINFLOW_BUILD_FINGERPRINT},
-                             {"case_file", fs::absolute(resolved_.file).string()},
-                             {"command_line", options.command_line},
+                             {"case_file", fs::absolute(sim_.resolved_.file).string()},
+                             {"from_checkpoint", options_.from_checkpoint.empty()
+                                                     ? json()
+                                                     : json(fs::absolute(options_.from_checkpoint).string())},
+                             {"command_line", options_.command_line},
                              {"started_utc", utc_now()},
-                             {"threads", used_threads}};
-    json plugins = json::array();
-    for (const ModelChoice* choice : {&resolved_.constitutive, &resolved_.boundary}) {
-      const PluginManifest* m = choice->plugin->manifest;
-      plugins.push_back({{"kind", kind_name(m->kind)}, {"name", m->name}, {"version", m->version},
-                         {"file", choice->plugin->file.string()}});
-    }
-    run_info["plugins"] = plugins;
-    json case_copy = c;
-    if (options.until_s) case_copy["run"]["end_time_s"] = *options.until_s;
+                             {"threads", omp_get_max_threads()}};
+    run_info["plugins"] = plugins();
+    json case_copy = c_;
+    case_copy["run"]["end_time_s"] = end_time_;
     run_info["case"] = case_copy;
-    std::ofstream(out_dir / "run.json") << run_info.dump(2) << '\n';
+    std::ofstream(out_dir_ / "run.json") << run_info.dump(2) << '\n';
   }
 
-  SphSolver& solver = *solver_;
-  const double weight_N = solver.total_mass_kg() * context_.gravity_m_per_s2.norm();
-  const Eigen::Vector3d down = context_.gravity_m_per_s2.norm() > 0
-                                   ? Eigen::Vector3d(context_.gravity_m_per_s2.normalized())
-                                   : Eigen::Vector3d(0, 0, -1);
-  const double series_interval = out_cfg["series_interval_s"];
-  const double snapshot_interval = out_cfg["snapshot_interval_s"];
-  const double progress_interval = out_cfg["progress_interval_s"];
-  const double end_time = options.until_s ? *options.until_s : c["run"]["end_time_s"].get<double>();
-  TrailingAverage wall_force(out_cfg["force_balance_window_s"].get<double>());
-
-  spdlog::info("grainflow {} ({}), case {}, {} particles, {} threads", GRAINFLOW_VERSION, git_revision(),
-               resolved_.file.string(), store_.size(), used_threads);
-
-  PvdCollection pvd(out_dir / "particles.pvd"), settle_pvd(out_dir / "settle.pvd");
-  int snapshot_index = 0, settle_snapshot_index = 0;
-  // name empty: the next snapshot of the run; "settle": the next of the settling; else that file.
-  const auto write_snapshot = [&](double t, const std::string& name) {
-    const std::size_t n = store_.size();
-    ExtraArray packing{"packing_fraction", 1, std::vector<double>(n)};
-    ExtraArray speed{"speed_m_per_s", 1, std::vector<double>(n)};
-    const double* rho = store_.component(solver.fields().bulk_density, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      packing.values[i] = rho[i] / context_.particle_density_kg_per_m3;
-      double s2 = 0;
-      for (int a = 0; a < 3; ++a) s2 += std::pow(store_.component(solver.fields().velocity, a)[i], 2);
-      speed.values[i] = std::sqrt(s2);
+ public:
+  ~Run() {
+    if (file_sink_) {
+      auto& sinks = spdlog::default_logger()->sinks();
+      sinks.erase(std::remove(sinks.begin(), sinks.end(), file_sink_), sinks.end());
     }
-    const std::string file = name.empty()       ? fmt::format("snapshots/particles_{:06d}.vtu", snapshot_index++)
-                             : name == "settle" ? fmt::format("snapshots/settle_{:06d}.vtu", settle_snapshot_index++)
-                                                : name;
-    write_particles_vtu(out_dir / file, store_, solver.fields().position, {packing, speed});
-    if (name.empty()) pvd.add(t, file);
-    if (name == "settle") settle_pvd.add(t, file);
-  };
-  const auto vertical_ratio = [&](const Eigen::Vector3d& force) { return force.dot(down) / weight_N; };
+  }
 
-  json summary;
-  summary["particles"] = store_.size();
-  summary["mass_kg"] = solver.total_mass_kg();
-  summary["weight_N"] = weight_N;
-  summary["threads"] = used_threads;
-  const auto finish = [&](int code, const std::string& status) {
-    const Eigen::Vector3d mean_force = wall_force.mean();
-    summary["status"] = status;
-    summary["end_time_s"] = solver.time_s();
-    summary["steps"] = solver.step_count();
-    summary["last_time_step_s"] = solver.last_time_step_s();
-    summary["max_speed_m_per_s"] = solver.max_speed_m_per_s();
-    summary["kinetic_energy_J"] = solver.kinetic_energy_J();
-    summary["force_balance"] = {{"window_s", wall_force.span_s()},
-                                {"wall_force_N", {mean_force[0], mean_force[1], mean_force[2]}},
-                                {"vertical_force_over_weight", vertical_ratio(mean_force)},
-                                {"error", std::abs(vertical_ratio(mean_force) - 1.0)}};
-    const StageTimes& st = solver.stage_times();
-    summary["stage_wall_time_s"] = {{"neighbour_search", st.neighbour_search}, {"ghosts", st.ghosts},
-                                    {"kinematics", st.kinematics},             {"constitutive", st.constitutive},
-                                    {"forces", st.forces},                     {"integration", st.integration},
-                                    {"boundary", st.boundary}};
-    summary["neighbour_rebuilds"] = solver.neighbour_rebuilds();
-    summary["neighbour_pairs"] = solver.neighbours().indices.size();
-    std::ofstream(out_dir / "summary.json") << summary.dump(2) << '\n';
-    spdlog::info("{}: t = {:.6f} s after {} steps; summary in {}", status, solver.time_s(), solver.step_count(),
-                 (out_dir / "summary.json").string());
-    return code;
-  };
-
-  try {
-    write_snapshot(0.0, "snapshots/initial.vtu");
-    // Settling (section 3): from the lattice at rest, under gravity, until the largest
-    // speed has stayed below the threshold for hold_time_s.
-    const json& settle = c["run"]["settle"];
-    if (settle["enabled"].get<bool>()) {
-      const double threshold = settle["max_speed_m_per_s"], hold = settle["hold_time_s"];
-      const double min_time = settle["min_time_s"], max_time = settle["max_time_s"];
-      solver.set_velocity_damping_time_s(settle["damping_time_s"].get<double>());
-      CsvSeries series(out_dir / "settle.csv", {"t_settle_s", "kinetic_energy_J", "max_speed_m_per_s",
-                                                "wall_force_over_weight", "time_step_s"});
-      Progress progress("settling", 0, 0, progress_interval);
-      const double wall_start = omp_get_wtime();
-      double quiet_since = 0, next_row = 0, next_snapshot = snapshot_interval;
-      bool settled = false;
-      while (!settled) {
-        if (interrupt_requested()) {
-          progress.finish();
-          write_snapshot(solver.time_s(), "snapshots/interrupted.vtu");
-          return finish(exit_interrupted, "interrupted while settling");
-        }
-        const double dt = solver.step();
-        wall_force.add(dt, solver.wall_force_N());
-        const double t = solver.time_s();
-        const double vmax = solver.max_speed_m_per_s();
-        if (vmax >= threshold) quiet_since = t;
-        if (t >= next_row) {
-          series.add_row({t, solver.kinetic_energy_J(), vmax, vertical_ratio(solver.wall_force_N()), dt});
-          next_row += series_interval;
-        }
-        if (snapshot_interval > 0 && t >= next_snapshot) {
-          write_snapshot(t, "settle");
-          next_snapshot += snapshot_interval;
-        }
-        progress.update(t, solver.step_count(), dt, fmt::format("max speed {:.3g} mm/s", 1e3 * vmax));
-        settled = t >= min_time && t - quiet_since >= hold;
-        if (!settled && t >= max_time) {
-          progress.finish();
-          summary["settle"] = {{"settled", false}, {"time_s", t}, {"steps", solver.step_count()}};
-          write_snapshot(t, "snapshots/unsettled.vtu");
-          spdlog::error("the bed did not settle in {} s: the largest speed is still {:.3g} mm/s (threshold {:.3g} "
-                        "mm/s); raise run.settle.max_time_s or look at snapshots/unsettled.vtu",
-                        max_time, 1e3 * vmax, 1e3 * threshold);
-          return finish(exit_failed, "not settled");
-        }
-      }
-      progress.finish();
-      summary["settle"] = {{"settled", true},
-                           {"time_s", solver.time_s()},
-                           {"steps", solver.step_count()},
-                           {"wall_time_s", omp_get_wtime() - wall_start},
-                           {"force_balance_error", std::abs(vertical_ratio(wall_force.mean()) - 1.0)}};
-      spdlog::info("settled after {:.4f} s of simulated time ({} steps, {:.1f} s of wall time)", solver.time_s(),
-                   solver.step_count(), omp_get_wtime() - wall_start);
-      solver.set_velocity_damping_time_s(0);
-      solver.set_time_s(0.0);  // t = 0 is the settled state
+ private:
+  json plugins() const {
+    json list = json::array();
+    for (const ModelChoice* choice : {&sim_.resolved_.constitutive, &sim_.resolved_.boundary}) {
+      const PluginManifest* m = choice->plugin->manifest;
+      list.push_back({{"kind", kind_name(m->kind)}, {"name", m->name}, {"version", m->version},
+                      {"file", choice->plugin->file.string()}});
     }
+    return list;
+  }
 
-    // The run proper, from t = 0.
-    CsvSeries series(out_dir / "series.csv",
-                     {"t_s", "kinetic_energy_J", "max_speed_m_per_s", "wall_force_over_weight", "time_step_s"});
-    write_snapshot(solver.time_s(), "");
-    Progress progress("run", solver.time_s(), end_time, progress_interval);
-    const double wall_start = omp_get_wtime();
-    double next_row = solver.time_s(), next_snapshot = solver.time_s() + snapshot_interval;
-    series.add_row({solver.time_s(), solver.kinetic_energy_J(), solver.max_speed_m_per_s(),
-                    vertical_ratio(solver.wall_force_N()), solver.last_time_step_s()});
-    next_row += series_interval;
-    while (solver.time_s() < end_time) {
+  double vertical_ratio(const Eigen::Vector3d& force) const { return force.dot(down_) / weight_N_; }
+
+  /// Steps until `done()`; after each step `observe(dt)`. False if interrupted first.
+  template <class Done, class Observe, class Extra>
+  bool advance(Progress& progress, Done done, Observe observe, Extra extra) {
+    while (!done()) {
       if (interrupt_requested()) {
         progress.finish();
-          write_snapshot(solver.time_s(), "");
-        return finish(exit_interrupted, "interrupted");
+        return false;
       }
-      const double dt = solver.step();
-      wall_force.add(dt, solver.wall_force_N());
-      const double t = solver.time_s();
-      if (t >= next_row) {
-        series.add_row(
-            {t, solver.kinetic_energy_J(), solver.max_speed_m_per_s(), vertical_ratio(solver.wall_force_N()), dt});
-        next_row += series_interval;
-      }
-      if (snapshot_interval > 0 && t >= next_snapshot && t < end_time) {
-        write_snapshot(t, "");
-        next_snapshot += snapshot_interval;
-      }
-      progress.update(t, solver.step_count(), dt);
+      const double dt = solver_.step();
+      wall_force_.add(dt, solver_.wall_force_N());
+      observe(dt);
+      progress.update(solver_.time_s(), solver_.step_count(), dt, extra());
     }
     progress.finish();
-    if (end_time > 0) write_snapshot(solver.time_s(), "");
-    summary["run_wall_time_s"] = omp_get_wtime() - wall_start;
-  } catch (const InstabilityError& e) {
-    spdlog::error("{}", e.what());
-    summary["diagnosis"] = e.what();
-    write_snapshot(solver.time_s(), "snapshots/failed.vtu");
-    return finish(exit_failed, "unstable");
+    return true;
   }
-  return finish(exit_ok, "done");
+
+  /// Settling (section 3): from the lattice at rest, under gravity, gates closed, until the
+  /// largest speed has stayed below the threshold for hold_time_s.
+  int settle() {
+    const json& settle = c_["run"]["settle"];
+    const double threshold = settle["max_speed_m_per_s"], hold = settle["hold_time_s"];
+    const double min_time = settle["min_time_s"], max_time = settle["max_time_s"];
+    solver_.set_velocity_damping_time_s(settle["damping_time_s"].get<double>());
+    CsvSeries series(out_dir_ / "settle.csv", {"t_settle_s", "kinetic_energy_J", "max_speed_m_per_s",
+                                               "wall_force_over_weight", "time_step_s"});
+    Progress progress("settling", 0, 0, progress_interval_);
+    const double wall_start = omp_get_wtime();
+    double quiet_since = 0, next_row = 0, next_snapshot = snapshot_interval_, vmax = 0;
+    bool settled = false, gave_up = false;
+    const bool completed = advance(
+        progress, [&] { return settled || gave_up; },
+        [&](double dt) {
+          const double t = solver_.time_s();
+          vmax = solver_.max_speed_m_per_s();
+          if (vmax >= threshold) quiet_since = t;
+          if (t >= next_row) {
+            series.add_row({t, solver_.kinetic_energy_J(), vmax, vertical_ratio(solver_.wall_force_N()), dt});
+            next_row += series_interval_;
+          }
+          if (snapshot_interval_ > 0 && t >= next_snapshot) {
+            write_snapshot("settle");
+            next_snapshot += snapshot_interval_;
+          }
+          settled = t >= min_time && t - quiet_since >= hold;
+          gave_up = !settled && t >= max_time;
+        },
+        [&] { return fmt::format("max speed {:.3g} mm/s", 1e3 * vmax); });
+    summary_["settle"] = {{"settled", settled}, {"time_s", solver_.time_s()}, {"steps", solver_.step_count()},
+                          {"wall_time_s", omp_get_wtime() - wall_start},
+                          {"force_balance_error", std::abs(vertical_ratio(wall_force_.mean()) - 1.0)}};
+    if (!completed) {
+      write_snapshot("snapshots/interrupted.vtu");
+      return finish(exit_interrupted, "interrupted while settling");
+    }
+    if (gave_up && settle["on_timeout"] == "continue") {
+      spdlog::warn("the bed has not settled in {} s (largest speed {:.3g} mm/s); going on as run.settle.on_timeout "
+                   "says",
+                   max_time, 1e3 * vmax);
+    } else if (gave_up) {
+      write_snapshot("snapshots/unsettled.vtu");
+      spdlog::error("the bed did not settle in {} s: the largest speed is still {:.3g} mm/s (threshold {:.3g} "
+                    "mm/s); raise run.settle.max_time_s or look at snapshots/unsettled.vtu",
+                    max_time, 1e3 * vmax, 1e3 * threshold);
+      return finish(exit_failed, "not settled");
+    }
+    spdlog::info("settled after {:.4f} s of simulated time ({} steps, {:.1f} s of wall time)", solver_.time_s(),
+                 solver_.step_count(), omp_get_wtime() - wall_start);
+    solver_.set_velocity_damping_time_s(0);
+    solver_.set_time_s(0.0);  // t = 0 is the settled state
+    if (settle["checkpoint"].get<bool>()) write_checkpoint_file(out_dir_ / "settled.chk");
+    return exit_ok;
+  }
+
+  /// The run proper, from t = 0 (or the checkpoint's time) to the end time.
+  int run_to_end() {
+    std::vector<std::string> columns = {"t_s"};
+    if (sim_.analysis_)
+      for (const auto& name : HopperAnalysis::columns()) columns.push_back(name);
+    for (const char* name : {"kinetic_energy_J", "max_speed_m_per_s", "wall_force_over_weight", "time_step_s"})
+      columns.emplace_back(name);
+    CsvSeries series(out_dir_ / "series.csv", columns);
+    const double start = solver_.time_s();
+    apply_events();
+    write_snapshot("");
+    write_row(series);
+    Progress progress("run", start, end_time_, progress_interval_);
+    const double wall_start = omp_get_wtime();
+    double next_row = start + series_interval_, next_snapshot = start + snapshot_interval_;
+    double next_checkpoint = start + checkpoint_interval_;
+    std::size_t snapshot_at = 0, grid_at = 0;
+    while (snapshot_at < snapshot_times_.size() && snapshot_times_[snapshot_at] <= start) ++snapshot_at;
+    while (grid_at < grid_times_.size() && grid_times_[grid_at] < start) ++grid_at;
+    if (grid_at < grid_times_.size() && grid_times_[grid_at] <= start) write_grid(grid_at++);
+    const bool completed = advance(
+        progress, [&] { return solver_.time_s() >= end_time_; },
+        [&](double) {
+          const double t = solver_.time_s();
+          if (sim_.analysis_) sim_.analysis_->after_step(solver_);
+          apply_events();
+          if (t >= next_row - 1e-12) {
+            write_row(series);
+            next_row += series_interval_;
+          }
+          bool snapshot = snapshot_interval_ > 0 && t >= next_snapshot && t < end_time_;
+          if (snapshot) next_snapshot += snapshot_interval_;
+          while (snapshot_at < snapshot_times_.size() && t >= snapshot_times_[snapshot_at]) {
+            snapshot = true;
+            ++snapshot_at;
+          }
+          if (snapshot) write_snapshot("");
+          while (grid_at < grid_times_.size() && t >= grid_times_[grid_at]) write_grid(grid_at++);
+          if (checkpoint_interval_ > 0 && t >= next_checkpoint && t < end_time_) {
+            fs::create_directories(out_dir_ / "checkpoints");
+            write_checkpoint_file(out_dir_ / "checkpoints" / fmt::format("t_{:.6f}.chk", t));
+            next_checkpoint += checkpoint_interval_;
+          }
+        },
+        [] { return std::string(); });
+    summary_["run_wall_time_s"] = omp_get_wtime() - wall_start;
+    if (!completed) {
+      write_snapshot("");
+      write_checkpoint_file(out_dir_ / "interrupted.chk");
+      return finish(exit_interrupted, "interrupted");
+    }
+    if (solver_.time_s() > start) write_snapshot("");
+    write_checkpoint_file(out_dir_ / "final.chk");
+    return finish(exit_ok, "done");
+  }
+
+  void apply_events() {
+    for (auto& e : sim_.events_) {
+      if (e.done || solver_.time_s() < e.time_s) continue;
+      solver_.boundary().remove_wall(e.remove_wall);
+      solver_.invalidate_neighbours();
+      removed_walls_.push_back(e.remove_wall);
+      e.done = true;
+      spdlog::info("t = {:.6f} s: removed the wall \"{}\"", solver_.time_s(), e.remove_wall);
+    }
+  }
+
+  void write_row(CsvSeries& series) {
+    std::vector<double> row = {solver_.time_s()};
+    if (sim_.analysis_) {
+      solver_.refresh_pair_points();
+      const ParticleSampler sampler(solver_.pair_points(), solver_.settings().particle_mass_kg,
+                                    sim_.context_.particle_density_kg_per_m3, sim_.context_.domain_min_m,
+                                    sim_.context_.domain_max_m);
+      for (double v : sim_.analysis_->row(solver_, sampler)) row.push_back(v);
+    }
+    for (double v : {solver_.kinetic_energy_J(), solver_.max_speed_m_per_s(), vertical_ratio(solver_.wall_force_N()),
+                     solver_.last_time_step_s()})
+      row.push_back(v);
+    series.add_row(row);
+  }
+
+  /// name empty: the next snapshot of the run; "settle": the next of the settling; else that file.
+  void write_snapshot(const std::string& name) {
+    const ParticleStore& store = solver_.store();
+    const std::size_t n = store.size();
+    ExtraArray packing{"packing_fraction", 1, std::vector<double>(n)};
+    ExtraArray speed{"speed_m_per_s", 1, std::vector<double>(n)};
+    const auto& f = solver_.fields();
+    const double* rho = store.component(f.bulk_density, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      packing.values[i] = rho[i] / sim_.context_.particle_density_kg_per_m3;
+      double s2 = 0;
+      for (int a = 0; a < 3; ++a) s2 += std::pow(store.component(f.velocity, a)[i], 2);
+      speed.values[i] = std::sqrt(s2);
+    }
+    const std::string file = name.empty()       ? fmt::format("snapshots/particles_{:06d}.vtu", snapshot_index_++)
+                             : name == "settle" ? fmt::format("snapshots/settle_{:06d}.vtu", settle_index_++)
+                                                : name;
+    write_particles_vtu(out_dir_ / file, store, f.position, {packing, speed});
+    if (name.empty()) pvd_.add(solver_.time_s(), file);
+    if (name == "settle") settle_pvd_.add(solver_.time_s(), file);
+  }
+
+  void write_grid(std::size_t index) {
+    fs::create_directories(out_dir_ / "grids");
+    solver_.refresh_pair_points();
+    const ParticleSampler sampler(solver_.pair_points(), solver_.settings().particle_mass_kg,
+                                  sim_.context_.particle_density_kg_per_m3, sim_.context_.domain_min_m,
+                                  sim_.context_.domain_max_m);
+    const std::string file = fmt::format("grids/grid_{:04d}.vti", index);
+    write_grid_vti(out_dir_ / file, grid_, sample_grid(sampler, grid_));
+    grid_pvd_.add(solver_.time_s(), file);
+  }
+
+  void write_checkpoint_file(const fs::path& file) {
+    CheckpointInfo info;
+    info.clock = solver_.clock_state();
+    info.removed_walls = removed_walls_;
+    info.plugins = plugins();
+    info.particle_mass_kg = solver_.settings().particle_mass_kg;
+    if (sim_.analysis_) info.analysis = sim_.analysis_->state();
+    write_checkpoint(file, solver_.store(), info);
+    // The run goes on from freshly built neighbour lists, exactly as one continued from
+    // this checkpoint does: that is what makes the two agree bit for bit.
+    solver_.invalidate_neighbours();
+    spdlog::info("checkpoint {} at t = {:.6f} s", file.string(), solver_.time_s());
+  }
+
+  void restore(const fs::path& file) {
+    std::vector<std::string> missing, ignored;
+    const CheckpointInfo info = read_checkpoint(file, solver_.store(), missing, ignored);
+    if (std::abs(info.particle_mass_kg - solver_.settings().particle_mass_kg) > 1e-12 * info.particle_mass_kg)
+      throw InputError(fmt::format("{}: expected particles of the case's mass {} kg (from its bed), found {} kg; the "
+                                   "checkpoint was written for another bed",
+                                   file.string(), solver_.settings().particle_mass_kg, info.particle_mass_kg));
+    for (const auto& name : missing)
+      spdlog::warn("{}: no field \"{}\" in the checkpoint; it starts from its initial value", file.string(), name);
+    for (const auto& name : ignored)
+      spdlog::warn("{}: the checkpoint's field \"{}\" is not used by this case", file.string(), name);
+    if (info.plugins != plugins())
+      spdlog::info("{}: written by the plugins {}; this run uses {}", file.string(), info.plugins.dump(),
+                   plugins().dump());
+    solver_.restore_clock_state(info.clock);
+    for (const auto& wall : info.removed_walls) {
+      solver_.boundary().remove_wall(wall);
+      removed_walls_.push_back(wall);
+      for (auto& e : sim_.events_)
+        if (e.remove_wall == wall) e.done = true;
+    }
+    if (sim_.analysis_) {
+      if (info.analysis.is_null()) sim_.analysis_->start(solver_);
+      else sim_.analysis_->restore(info.analysis);
+    }
+    spdlog::info("continuing from {} at t = {:.6f} s (step {})", file.string(), info.clock.time_s, info.clock.steps);
+  }
+
+  int finish(int code, const std::string& status) {
+    const Eigen::Vector3d mean_force = wall_force_.mean();
+    summary_["status"] = status;
+    summary_["end_time_s"] = solver_.time_s();
+    summary_["steps"] = solver_.step_count();
+    summary_["last_time_step_s"] = solver_.last_time_step_s();
+    summary_["max_speed_m_per_s"] = solver_.max_speed_m_per_s();
+    summary_["kinetic_energy_J"] = solver_.kinetic_energy_J();
+    summary_["force_balance"] = {{"window_s", wall_force_.span_s()},
+                                 {"wall_force_N", {mean_force[0], mean_force[1], mean_force[2]}},
+                                 {"vertical_force_over_weight", vertical_ratio(mean_force)},
+                                 {"error", std::abs(vertical_ratio(mean_force) - 1.0)}};
+    if (sim_.analysis_) summary_["hopper"] = sim_.analysis_->summary(solver_);
+    const StageTimes& st = solver_.stage_times();
+    summary_["stage_wall_time_s"] = {{"neighbour_search", st.neighbour_search}, {"ghosts", st.ghosts},
+                                     {"kinematics", st.kinematics},             {"constitutive", st.constitutive},
+                                     {"forces", st.forces},                     {"integration", st.integration},
+                                     {"boundary", st.boundary}};
+    summary_["neighbour_rebuilds"] = solver_.neighbour_rebuilds();
+    summary_["neighbour_pairs"] = solver_.neighbours().indices.size();
+    std::ofstream(out_dir_ / "summary.json") << summary_.dump(2) << '\n';
+    spdlog::info("{}: t = {:.6f} s after {} steps; summary in {}", status, solver_.time_s(), solver_.step_count(),
+                 (out_dir_ / "summary.json").string());
+    return code;
+  }
+
+  Simulation& sim_;
+  SphSolver& solver_;
+  const json& c_;
+  const RunOptions& options_;
+  fs::path out_dir_;
+  std::shared_ptr<spdlog::sinks::sink> file_sink_;
+  PvdCollection pvd_, settle_pvd_, grid_pvd_;
+  TrailingAverage wall_force_;
+  GridSpec grid_;
+  double series_interval_ = 0, snapshot_interval_ = 0, checkpoint_interval_ = 0, progress_interval_ = 0;
+  double end_time_ = 0, weight_N_ = 0;
+  Eigen::Vector3d down_;
+  std::vector<double> snapshot_times_, grid_times_;
+  std::vector<std::string> removed_walls_;
+  int snapshot_index_ = 0, settle_index_ = 0;
+  json summary_;
+};
+
+int Simulation::run(const RunOptions& options) {
+  const int threads = resolved_.config["run"]["threads"].get<int>();
+  if (threads > 0) omp_set_num_threads(threads);
+  Run run(*this, options);
+  return run.execute();
 }
 
 }  // namespace grainflow

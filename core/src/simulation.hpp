@@ -3,6 +3,7 @@
 // the run to the end time, and every output file.
 
 #include "case.hpp"
+#include "hopper_analysis.hpp"
 #include "particle_store.hpp"
 #include "sph_solver.hpp"
 
@@ -20,6 +21,7 @@ namespace grainflow {
 struct RunOptions {
   std::filesystem::path output_directory;  ///< empty: the case's output.directory
   std::optional<double> until_s;           ///< overrides run.end_time_s
+  std::filesystem::path from_checkpoint;   ///< start from this saved state instead of settling
   std::vector<std::string> command_line;   ///< recorded in run.json
 };
 
@@ -40,13 +42,20 @@ class Simulation {
   const nlohmann::json& config() const { return resolved_.config; }
 
  private:
-  struct Impl;
+  struct Event {
+    double time_s;
+    std::string remove_wall;
+    bool done = false;
+  };
+  class Run;
   ResolvedCase resolved_;
   ModelContext context_;
   ModelPtr<ConstitutiveLaw> law_;
   ModelPtr<Boundary> boundary_;
   ParticleStore store_;
   std::unique_ptr<SphSolver> solver_;
+  std::unique_ptr<HopperAnalysis> analysis_;
+  std::vector<Event> events_;
 };
 
 /// Ctrl-C asks the running simulation to stop after the current step.

@@ -371,9 +371,10 @@ void SphSolver::kinematics_pass() {
       const double* m = sums.M;
       Eigen::Matrix3d M;
       M << m[0], m[3], m[5], m[3], m[1], m[4], m[5], m[4], m[2];
-      // Exact for linear velocity fields; skipped where too few neighbours make M nearly
-      // singular (free surfaces, the dilute stream).
-      if (std::abs(M.determinant()) > 1e-2) L = (L * M.inverse()).eval();
+      // Exact for linear velocity fields. A particle on a flat free surface has det M of
+      // about 1/8; below 0.1 (edges, corners, the dilute stream) the neighbourhood is too
+      // sparse for the inverse not to amplify noise, and L stays uncorrected.
+      if (M.determinant() > 0.1) L = (L * M.inverse()).eval();
     }
     for (int c = 0; c < 9; ++c) velocity_gradient_[9 * i + c] = L(c / 3, c % 3);
   }
@@ -598,6 +599,19 @@ void SphSolver::evaluate_rates(bool commit) {
   constitutive_pass(commit);
   pack_ghost_stress();
   force_pass();
+}
+
+void SphSolver::refresh_pair_points() {
+  if (!neighbour_lists_valid()) rebuild();  // as the next step would: a function of the state alone
+  pack_kinematics();
+}
+
+void SphSolver::restore_clock_state(const ClockState& c) {
+  time_s_ = c.time_s;
+  first_dt_ = c.first_time_step_s;
+  last_dt_ = c.last_time_step_s;
+  steps_ = c.steps;
+  rebuild_needed_ = true;
 }
 
 void SphSolver::evaluate_current_state() {

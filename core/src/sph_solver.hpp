@@ -57,6 +57,14 @@ class InstabilityError : public std::runtime_error {
 
 class SphSolver {
  public:
+  /// The state of a real particle or ghost that the pair loops read, in one record so that
+  /// a neighbour costs two cache lines: x, h, u and volume m0/rho_b in the first; rho_b,
+  /// the wave speed and sigma/rho_b^2 (xx yy zz xy yz zx) in the second.
+  struct alignas(64) PairPoint {
+    double x, y, z, h, vx, vy, vz, volume;
+    double rho, c, s[6];
+  };
+
   SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Boundary& boundary, ParticleStore& store);
 
   /// Adds particles at rest at the given positions (reference = position).
@@ -105,14 +113,24 @@ class SphSolver {
   /// Evaluates the rates at the current state without advancing (for tests and output).
   void evaluate_current_state();
 
- private:
-  /// The state of a real particle or ghost that the pair loops read, in one record so that
-  /// a neighbour costs two cache lines: x, h, u and volume m0/rho_b in the first; rho_b,
-  /// the wave speed and sigma/rho_b^2 (xx yy zz xy yz zx) in the second.
-  struct alignas(64) PairPoint {
-    double x, y, z, h, vx, vy, vz, volume;
-    double rho, c, s[6];
+  /// Real particles then ghosts, as the last stage of the last step left them (positions
+  /// at the midpoint of that step): for interpolation onto grids and probes.
+  std::span<const PairPoint> pair_points() const { return points_; }
+  /// Re-packs pair_points() from the current state (between steps, for output only: the
+  /// next step packs again, and builds the same lists from the same state, so this changes
+  /// nothing in the run).
+  void refresh_pair_points();
+
+  /// What a checkpoint must hold beyond the particle fields, and its restoration.
+  struct ClockState {
+    double time_s = 0, first_time_step_s = 0, last_time_step_s = 0;
+    std::uint64_t steps = 0;
   };
+  ClockState clock_state() const { return {time_s_, first_dt_, last_dt_, steps_}; }
+  void restore_clock_state(const ClockState& c);
+  Boundary& boundary() { return boundary_; }
+
+ private:
   /// Displacement x - X and label X, for the half-sphere estimator.
   struct ReferencePoint {
     double u[3], X[3];

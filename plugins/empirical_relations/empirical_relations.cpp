@@ -36,6 +36,8 @@ const char* const kParameterSchema = R"json({
       "description": "Below this packing fraction the normal stresses are multiplied by (rho_b/(cutoff_packing rho_p))^cutoff_exponent."},
     "cutoff_exponent": {"type": "number", "unit": "1", "default": 96, "minimum": 0,
       "description": "Exponent of the density cut-off (section 2.1: 96)."},
+    "dilute_reset_factor": {"type": "number", "unit": "1", "default": 1.0e-3, "minimum": 0, "maximum": 1,
+      "description": "Where the density cut-off factor falls below this (packing 0.465 with the defaults), the grains have separated: the particle keeps no strain, its reference follows it."},
     "tension_cutoff": {"type": "boolean", "default": true,
       "description": "Normal stresses of Eq 1-3 are clipped at zero: a cohesionless material carries no tension."},
     "unloading_stiffness_ratio": {"type": "number", "unit": "1", "default": 4, "minimum": 1,
@@ -67,6 +69,7 @@ Parameters read_parameters(const ModelContext& context, const nlohmann::json& j)
   p.cutoff_packing = j.at("cutoff_packing");
   p.cutoff_exponent = j.at("cutoff_exponent");
   p.tension_cutoff = j.at("tension_cutoff");
+  p.dilute_reset_factor = j.at("dilute_reset_factor");
   p.unloading_stiffness_ratio = j.at("unloading_stiffness_ratio");
   p.reloading_stiffness_ratio = j.at("reloading_stiffness_ratio");
   p.rate_dependent_stress = j.at("rate_dependent_stress");
@@ -203,7 +206,8 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
   };
 
   Eigen::Matrix3d sigma;
-  if (strain_is_degenerate) {
+  const double cutoff = density_cutoff(rho);
+  if (strain_is_degenerate || cutoff < p_.dilute_reset_factor) {
     end_of_path_at_zero_stress();
     sigma.setZero();
   } else {
@@ -247,13 +251,12 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
   }
 
   response.stress_Pa = sigma;
-  if (p_.rate_dependent_stress) response.stress_Pa += rate_dependent_stress(point.velocity_gradient_per_s);
+  if (p_.rate_dependent_stress) response.stress_Pa += cutoff * rate_dependent_stress(point.velocity_gradient_per_s);
 
   // Largest longitudinal and shear moduli this point can show on any of its paths.
   // f(rho_b)/rho_b = eos_coefficient/rho_p, so the normal wave speed does not depend on rho_b
   // above the cut-off; the square root is taken only when the cut-off or the shear modulus
   // decides.
-  const double cutoff = density_cutoff(rho);
   const double shear_modulus_per_density = path_ratio_ * p_.A4_0 * mean_normal_stress(sigma) / rho;
   const double normal_modulus_per_density = normal_modulus_per_density_ * cutoff;
   response.wave_speed_m_per_s = cutoff == 1.0 && shear_modulus_per_density <= normal_modulus_per_density

@@ -38,6 +38,7 @@ struct Parameters {
   double cutoff_packing;             ///< below this rho_b/rho_p the normal stresses are cut off ...
   double cutoff_exponent;            ///< ... by the factor (rho_b / (cutoff_packing rho_p))^exponent
   bool tension_cutoff;               ///< normal stresses of Eq 1-3 are not allowed to become tensile
+  double dilute_reset_factor;        ///< below this cut-off factor the particle keeps no strain
   double unloading_stiffness_ratio;  ///< R_u: unloading slope over the initial one
   double reloading_stiffness_ratio;  ///< R_r: reloading slope over the initial one
   bool rate_dependent_stress;        ///< add tau_pd of Eq 13-14
@@ -59,12 +60,14 @@ class Relations {
   /// strain amplified by `stiffening` (1 on virgin loading, R_r after a reference reset).
   Eigen::Matrix3d envelope_stress(const Eigen::Matrix3d& E, double bulk_density, double stiffening) const;
 
-  /// Strain-rate-dependent stress tau_pd (Eq 13-14 as reconstructed) for velocity gradient L.
+  /// Strain-rate-dependent stress tau_pd (Eq 13-14 as reconstructed) for velocity gradient L,
+  /// before the density cut-off that evaluate() applies to it.
   Eigen::Matrix3d rate_dependent_stress(const Eigen::Matrix3d& L) const;
 
   /// The whole response: envelope or unloading/reloading path, rate-dependent stress,
   /// wave speed, and the next history. `strain_is_degenerate` marks a deformation
-  /// gradient too singular to give a strain: the point then resets its reference.
+  /// gradient too singular to give a strain; it and a dilute point (cut-off factor below
+  /// dilute_reset_factor) reset their reference and carry no rate-independent stress.
   void evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, const MaterialPoint& point,
                 std::span<const double> history, std::span<double> next, MaterialResponse& response) const;
 

@@ -1,9 +1,10 @@
 // Plugin "mirror_walls": the boundary treatment of the paper's section 3.
 //
 // Each face of the domain box is a solid wall, a free boundary, periodic or open. Solid
-// walls and free boundaries carry a layer of mirror-image ghost particles: at a solid wall
-// the ghost's normal velocity is reversed and everything else copied; at a free boundary
-// everything is copied. Periodic faces carry translated copies. Inside the domain, plates
+// walls and free boundaries carry a layer of mirror-image ghost particles whose normal
+// velocity is reversed: at a solid wall everything else is copied (section 3); a free
+// boundary is a plane of symmetry, its images carry the mirrored stress too, so that it
+// exerts no tangential traction and no friction. Periodic faces carry translated copies. Inside the domain, plates
 // (axis-aligned rectangles, solid on both faces, e.g. the hopper bottom and its slit gate)
 // mirror the particles on each side; a plate hides particles on one side from those on
 // the other. Wall friction (section 3): within h of a solid wall, while
@@ -20,6 +21,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -49,12 +51,19 @@ const char* const kSchema = R"json({
           "description": "Upper corner."},
         "removable": {"type": "boolean", "default": false, "description": "A gate: an event may remove it."}
       }}},
+    "hopper_bottom": {"type": "object", "description": "Shorthand for a flat hopper bottom with a central slit: plates hopper_bottom_left, slit (removable) and hopper_bottom_right across the whole depth.",
+      "properties": {
+        "enabled": {"type": "boolean", "default": false, "description": "Add the hopper bottom."},
+        "height_m": {"type": "number", "unit": "m", "default": 0.1, "exclusiveMinimum": 0, "description": "z of the bottom plate (paper: 100 mm)."},
+        "slit_width_m": {"type": "number", "unit": "m", "default": 0.04, "exclusiveMinimum": 0, "description": "Width of the slit along x (not given by the paper; model-notes: 40 mm)."},
+        "slit_centre_x_m": {"type": "number", "unit": "m", "default": 0.05, "description": "x of the slit's centre line."}
+      }},
     "wall_friction": {"type": "number", "unit": "1", "default": 0.3, "minimum": 0,
       "description": "mu_w: grains stick while |tau_tn/tau_nn| < mu_w within h of a solid wall (section 3)."},
     "friction_velocity_factor": {"type": "number", "unit": "1", "default": 0.95, "minimum": 0, "maximum": 1,
       "description": "Factor on the wall-parallel velocity of a sticking particle, every step (section 3: 0.95)."},
     "ghost_stress": {"type": "string", "enum": ["copy", "mirror"], "default": "copy",
-      "description": "Ghosts copy the source's stress (section 3) or carry its mirror image (tangential traction cancels)."}
+      "description": "Ghosts of solid walls copy the source's stress (section 3) or carry its mirror image (tangential traction cancels); those of free boundaries always carry the mirror image."}
   }
 })json";
 
@@ -72,13 +81,14 @@ struct Plate {
   int axis = 2;            ///< normal axis
   double position_m = 0;   ///< coordinate of the plate along its normal
   Vector3d min_m, max_m;   ///< extent (equal along the normal)
+  Vector3d covered_min_m, covered_max_m;  ///< the extent, infinite beyond edges sealed to a domain face
   bool removable = false;
   bool removed = false;
 
   /// Whether the projection of p along the normal falls on the plate.
   bool covers(const Vector3d& p) const {
     for (int a = 0; a < 3; ++a)
-      if (a != axis && (p[a] < min_m[a] || p[a] > max_m[a])) return false;
+      if (a != axis && (p[a] < covered_min_m[a] || p[a] > covered_max_m[a])) return false;
     return true;
   }
 };
@@ -88,6 +98,7 @@ struct AxisImage {
   double sign = 1, offset = 0, velocity_sign = 1;
   bool wall = false;   ///< a wall or free boundary (force counted), not a periodic copy
   int plate = -1;      ///< index of the plate it mirrors across
+  bool symmetry = false;  ///< a free boundary: the image carries the mirrored stress
 };
 
 class MirrorWalls final : public grainflow::Boundary {
@@ -103,7 +114,25 @@ class MirrorWalls final : public grainflow::Boundary {
                              fmt::format("expected \"periodic\" like {}, found \"{}\"", names[2 * a + (lo ? 0 : 1)],
                                          p["faces"][names[2 * a + (lo ? 1 : 0)]].get<std::string>()));
     }
-    const auto& plates = p.at("plates");
+    nlohmann::json plates = p.at("plates");
+    const auto& bottom = p.at("hopper_bottom");
+    if (bottom.at("enabled").get<bool>()) {
+      const double z = bottom.at("height_m"), width = bottom.at("slit_width_m"), centre = bottom.at("slit_centre_x_m");
+      const double x0 = centre - 0.5 * width, x1 = centre + 0.5 * width;
+      if (!(x0 > lower_[0] && x1 < upper_[0]))
+        throw ParameterError("/hopper_bottom/slit_width_m",
+                             fmt::format("expected the slit inside the domain ({} to {} m in x), found it from {} to {} m",
+                                         lower_[0], upper_[0], x0, x1));
+      const auto plate = [&](const char* name, double from, double to, bool removable) {
+        plates.push_back({{"name", name},
+                          {"min_m", {from, lower_[1], z}},
+                          {"max_m", {to, upper_[1], z}},
+                          {"removable", removable}});
+      };
+      plate("hopper_bottom_left", lower_[0], x0, false);
+      plate("slit", x0, x1, true);
+      plate("hopper_bottom_right", x1, upper_[0], false);
+    }
     for (std::size_t k = 0; k < plates.size(); ++k) {
       const auto& q = plates[k];
       const std::string path = "/plates/" + std::to_string(k);
@@ -111,8 +140,8 @@ class MirrorWalls final : public grainflow::Boundary {
       plate.name = q.at("name");
       plate.removable = q.at("removable");
       for (int a = 0; a < 3; ++a) {
-        plate.min_m[a] = q.at("min_m")[a];
-        plate.max_m[a] = q.at("max_m")[a];
+        plate.min_m[a] = plate.covered_min_m[a] = q.at("min_m")[a];
+        plate.max_m[a] = plate.covered_max_m[a] = q.at("max_m")[a];
       }
       int flat = 0;
       for (int a = 0; a < 3; ++a) {
@@ -128,6 +157,14 @@ class MirrorWalls final : public grainflow::Boundary {
         throw ParameterError(path, fmt::format("expected min_m and max_m equal on exactly one axis (the plate's "
                                                "normal), found {} such axes", flat));
       plate.position_m = plate.min_m[plate.axis];
+      // An edge on a face of the domain is sealed to it: the plate extends beyond that face,
+      // so that a particle overshooting the side wall in the step it crosses the plate's
+      // plane cannot slip through the corner.
+      for (int a = 0; a < 3; ++a) {
+        if (a == plate.axis) continue;
+        if (plate.min_m[a] <= lower_[a]) plate.covered_min_m[a] = -std::numeric_limits<double>::infinity();
+        if (plate.max_m[a] >= upper_[a]) plate.covered_max_m[a] = std::numeric_limits<double>::infinity();
+      }
       if (!(plate.position_m > lower_[plate.axis] && plate.position_m < upper_[plate.axis]))
         throw ParameterError(path + "/min_m", fmt::format("expected the plate strictly inside the domain along its "
                                                           "normal ({} to {} m), found {} m; use faces for the box",
@@ -145,7 +182,7 @@ class MirrorWalls final : public grainflow::Boundary {
 
   void make_ghosts(const grainflow::ParticleView& particles, double layer, std::vector<grainflow::GhostImage>& images,
                    std::vector<grainflow::Ghost>& ghosts) const override {
-    std::map<std::array<double, 10>, std::uint32_t> image_index;  // image parameters -> index in `images`
+    std::map<std::array<double, 11>, std::uint32_t> image_index;  // image parameters -> index in `images`
     for (std::size_t i = 0; i < particles.count; ++i) {
       const Vector3d x = particles.position(i);
       std::array<std::vector<AxisImage>, 3> options;
@@ -165,22 +202,24 @@ class MirrorWalls final : public grainflow::Boundary {
             const AxisImage* parts[3] = {&options[0][ox], &options[1][oy], &options[2][oz]};
             grainflow::GhostImage im;
             int plate = -1;
-            bool wall = false;
+            bool wall = false, symmetry = false;
             for (int a = 0; a < 3; ++a) {
               im.position_sign[a] = parts[a]->sign;
               im.position_offset_m[a] = parts[a]->offset;
               im.velocity_sign[a] = parts[a]->velocity_sign;
               wall = wall || parts[a]->wall;
+              symmetry = symmetry || parts[a]->symmetry;
               if (parts[a]->plate >= 0) plate = parts[a]->plate;
             }
-            im.mirror_stress = mirror_stress_;
+            im.mirror_stress = mirror_stress_ || symmetry;
             im.exerts_wall_force = wall;
             im.tag = plate;
-            const std::array<double, 10> key = {im.position_sign[0],      im.position_sign[1],
+            const std::array<double, 11> key = {im.position_sign[0],      im.position_sign[1],
                                                 im.position_sign[2],      im.position_offset_m[0],
                                                 im.position_offset_m[1],  im.position_offset_m[2],
                                                 im.velocity_sign[0],      im.velocity_sign[1],
-                                                im.velocity_sign[2],      double(plate)};
+                                                im.velocity_sign[2],      double(plate),
+                                                im.mirror_stress ? 1.0 : 0.0};
             auto it = image_index.find(key);
             if (it == image_index.end()) {
               it = image_index.emplace(key, std::uint32_t(images.size())).first;
@@ -260,6 +299,16 @@ class MirrorWalls final : public grainflow::Boundary {
     throw std::invalid_argument("mirror_walls: no removable plate named \"" + name + "\"");
   }
 
+  bool wall_rectangle(const std::string& name, Vector3d& min_m, Vector3d& max_m) const override {
+    for (const auto& p : plates_)
+      if (p.name == name) {
+        min_m = p.min_m;
+        max_m = p.max_m;
+        return true;
+      }
+    return false;
+  }
+
  private:
   void add_face_images(int a, const Vector3d& x, double layer, std::vector<AxisImage>& out) const {
     const double length = upper_[a] - lower_[a];
@@ -268,7 +317,7 @@ class MirrorWalls final : public grainflow::Boundary {
       const FaceType type = faces_[2 * a + side];
       if (std::abs(x[a] - face) >= layer) continue;
       if (type == FaceType::solid) out.push_back(AxisImage{-1, 2 * face, -1, true, -1});
-      else if (type == FaceType::free) out.push_back(AxisImage{-1, 2 * face, 1, true, -1});
+      else if (type == FaceType::free) out.push_back(AxisImage{-1, 2 * face, -1, true, -1, true});
       else if (type == FaceType::periodic) out.push_back(AxisImage{1, side == 0 ? length : -length, 1, false, -1});
     }
   }

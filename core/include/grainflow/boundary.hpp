@@ -96,6 +96,10 @@ class Boundary {
   /// Names of the walls a case may remove during a run (gates), and their removal.
   virtual std::vector<std::string> removable_walls() const = 0;
   virtual void remove_wall(const std::string& name) = 0;
+
+  /// The rectangle of the wall called `name` (min and max corners, equal along its normal),
+  /// for measurements such as the flow through an outlet. False if there is none.
+  virtual bool wall_rectangle(const std::string& name, Eigen::Vector3d& min_m, Eigen::Vector3d& max_m) const = 0;
 };
 
 }  // namespace grainflow

@@ -1,0 +1,36 @@
+#pragma once
+// Checkpoints: everything a run needs to continue, in one file with a checksum.
+//
+// Layout (little-endian): the line "GRAINFLOW-CHECKPOINT 1\n", a uint64 header length, the
+// header (JSON: versions, clock, removed walls, plugins, the list of fields), the values of
+// every field component as N doubles, and a uint64 FNV-1a checksum of all that precedes it.
+
+#include "particle_store.hpp"
+#include "sph_solver.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace grainflow {
+
+struct CheckpointInfo {
+  SphSolver::ClockState clock;
+  std::vector<std::string> removed_walls;
+  nlohmann::json plugins;  ///< [{kind, name, version}]
+  double particle_mass_kg = 0;
+  nlohmann::json analysis;  ///< the measurements' own state (HopperAnalysis::state()), or null
+};
+
+void write_checkpoint(const std::filesystem::path& file, const ParticleStore& store, const CheckpointInfo& info);
+
+/// Reads a checkpoint into `store` (resized to its particle count). Fields of the store that
+/// the checkpoint lacks keep their initial values and are listed in `missing`; fields of the
+/// checkpoint that the store lacks are listed in `ignored`. Throws InputError for a file that
+/// is not a checkpoint, is truncated, fails its checksum, or whose particle mass differs.
+CheckpointInfo read_checkpoint(const std::filesystem::path& file, ParticleStore& store,
+                               std::vector<std::string>& missing, std::vector<std::string>& ignored);
+
+}  // namespace grainflow

@@ -1,0 +1,64 @@
+#pragma once
+// Sampling the particle fields at arbitrary points by SPH interpolation (Eq 15), for grid
+// output, probes and the air coupling's diagnostics.
+
+#include "neighbour_list.hpp"
+#include "sph_solver.hpp"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace grainflow {
+
+class ParticleSampler {
+ public:
+  /// Samples `points` (real particles and ghosts, so that walls are complete).
+  ParticleSampler(std::span<const SphSolver::PairPoint> points, double particle_mass_kg,
+                  double particle_density_kg_per_m3, const Eigen::Vector3d& lower_m, const Eigen::Vector3d& upper_m);
+
+  struct Sample {
+    double packing_fraction = 0;  ///< sum_j m0 W(x - x_j, h_j) / rho_p: falls to 0 across a free surface
+    double weight = 0;            ///< Shepard sum_j V_j W(x - x_j, h_j); 0 where no particle reaches
+    Eigen::Vector3d velocity_m_per_s = Eigen::Vector3d::Zero();  ///< sum_j V_j u_j W / weight
+    std::array<double, 6> stress_Pa{};  ///< likewise, xx yy zz xy yz zx
+  };
+  Sample at(const Eigen::Vector3d& x) const;
+
+ private:
+  std::span<const SphSolver::PairPoint> points_;
+  double mass_, density_;
+  CellGrid grid_;
+  std::vector<std::uint32_t> cell_start_, sorted_;
+  CubicSplineKernel kernel_{3};
+};
+
+/// A uniform grid of cells (the air grid of the paper: 80 x 4 x 200 cells of 1.25 mm).
+struct GridSpec {
+  Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();
+  double cell_size_m = 1.25e-3;
+  std::array<int, 3> cells{};
+  Eigen::Vector3d centre(int i, int j, int k) const {
+    return origin_m + cell_size_m * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+  }
+  std::size_t count() const { return std::size_t(cells[0]) * cells[1] * cells[2]; }
+};
+
+struct GridArray {
+  std::string name;
+  int components = 1;
+  std::vector<double> values;  ///< cell-major (x fastest), components interleaved
+};
+
+/// Packing fraction, velocity and stress at every cell centre.
+std::vector<GridArray> sample_grid(const ParticleSampler& sampler, const GridSpec& grid);
+
+/// Writes cell data as VTK ImageData (raw appended Float64), for ParaView and
+/// tools/grainflow_io.py.
+void write_grid_vti(const std::filesystem::path& file, const GridSpec& grid, const std::vector<GridArray>& arrays);
+
+}  // namespace grainflow

@@ -1,0 +1,75 @@
+#include "surface.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace grainflow {
+
+SurfaceProfile surface_profile(std::span<const double> x, std::span<const double> z, double x_min, double x_max,
+                               double z_min, double z_max, double column_width_m) {
+  const int columns = std::max(1, int(std::ceil((x_max - x_min) / column_width_m)));
+  std::vector<double> top(std::size_t(columns), -std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (z[i] < z_min || z[i] >= z_max || x[i] < x_min || x[i] >= x_max) continue;
+    const int c = std::min(columns - 1, int((x[i] - x_min) / column_width_m));
+    top[std::size_t(c)] = std::max(top[std::size_t(c)], z[i]);
+  }
+  SurfaceProfile p;
+  for (int c = 0; c < columns; ++c)
+    if (std::isfinite(top[std::size_t(c)])) {
+      p.x_m.push_back(x_min + (c + 0.5) * column_width_m);
+      p.top_m.push_back(top[std::size_t(c)]);
+    }
+  return p;
+}
+
+namespace {
+
+double flank_angle(const std::vector<double>& xs, const std::vector<double>& zs) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (xs.size() < 3) return nan;
+  const auto [lo, hi] = std::minmax_element(zs.begin(), zs.end());
+  const double bottom = *lo + 0.2 * (*hi - *lo), top = *lo + 0.8 * (*hi - *lo);
+  double n = 0, sx = 0, sz = 0, sxx = 0, sxz = 0;
+  for (std::size_t k = 0; k < xs.size(); ++k) {
+    if (zs[k] < bottom || zs[k] > top) continue;
+    n += 1;
+    sx += xs[k];
+    sz += zs[k];
+    sxx += xs[k] * xs[k];
+    sxz += xs[k] * zs[k];
+  }
+  if (n < 3) return *hi - *lo > 0 ? nan : 0.0;
+  const double denominator = n * sxx - sx * sx;
+  if (denominator <= 0) return nan;
+  const double slope = (n * sxz - sx * sz) / denominator;
+  return std::atan(std::abs(slope)) * 180.0 / std::numbers::pi;
+}
+
+}  // namespace
+
+FlankAngles flank_angles(const SurfaceProfile& profile, double split_x_m) {
+  std::vector<double> lx, lz, rx, rz;
+  for (std::size_t k = 0; k < profile.x_m.size(); ++k) {
+    if (profile.x_m[k] < split_x_m) {
+      lx.push_back(profile.x_m[k]);
+      lz.push_back(profile.top_m[k]);
+    } else {
+      rx.push_back(profile.x_m[k]);
+      rz.push_back(profile.top_m[k]);
+    }
+  }
+  return {flank_angle(lx, lz), flank_angle(rx, rz)};
+}
+
+double FlankAngles::mean_deg() const {
+  const bool l = std::isfinite(left_deg), r = std::isfinite(right_deg);
+  if (l && r) return 0.5 * (left_deg + right_deg);
+  if (l) return left_deg;
+  if (r) return right_deg;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace grainflow

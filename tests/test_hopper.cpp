@@ -1,0 +1,149 @@
+// The hopper pipeline on the coarse case (2.5 mm), for a few tens of milliseconds after the
+// slit opens: outputs present and well formed, grains leave the hopper through the slit and
+// nowhere else, mass conserved to round-off. And a checkpoint continued equals the run that
+// was not interrupted, bit for bit, with one thread.
+#include "checkpoint.hpp"
+#include "simulation.hpp"
+#include "test_support.hpp"
+
+#include <doctest/doctest.h>
+#include <omp.h>
+
+#include <fstream>
+
+using namespace grainflow;
+using nlohmann::json;
+
+namespace {
+
+ResolvedCase coarse_hopper(const std::vector<std::string>& overrides) {
+  return resolve_case(read_case(test::source_dir() / "cases" / "hopper_vacuum_coarse.json", overrides),
+                      test::registry());
+}
+
+std::vector<std::string> csv_header(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream s(line);
+  for (std::string item; std::getline(s, item, ',');) names.push_back(item);
+  return names;
+}
+
+}  // namespace
+
+TEST_CASE("coarse hopper: outputs are complete and grains leave through the slit only") {
+  test::TempDir out("grainflow-hopper");
+  // Settling cut short by the case (5 ms, then on), so that the test takes seconds.
+  Simulation simulation(coarse_hopper({"run.settle.max_time_s=0.005", "run.settle.on_timeout=continue",
+                                       "run.end_time_s=0.03", "output.snapshot_times_s=[0.0, 0.02]",
+                                       "output.grid.times_s=[0.0, 0.03]", "output.checkpoint_interval_s=0.02"}));
+  RunOptions options;
+  options.output_directory = out.path();
+  REQUIRE(simulation.run(options) == exit_ok);
+
+  for (const char* file : {"run.json", "summary.json", "series.csv", "settle.csv", "particles.pvd", "grids.pvd",
+                           "settled.chk", "final.chk", "grids/grid_0000.vti", "grids/grid_0001.vti",
+                           "snapshots/initial.vtu", "grainflow.log"})
+    CHECK_MESSAGE(std::filesystem::exists(out.path() / file), file);
+  const auto columns = csv_header(out.path() / "series.csv");
+  for (const char* column : {"t_s", "discharged_mass_kg", "flow_rate_kg_per_s", "mass_hopper_kg", "mass_bin_kg",
+                             "kinetic_energy_J", "max_speed_m_per_s", "outlet_centre_velocity_z_m_per_s",
+                             "wall_force_over_weight", "hopper_surface_angle_deg", "time_step_s"})
+    CHECK_MESSAGE(std::find(columns.begin(), columns.end(), column) != columns.end(), column);
+
+  json summary;
+  std::ifstream(out.path() / "summary.json") >> summary;
+  const json& h = summary["hopper"];
+  const double m0 = simulation.solver().settings().particle_mass_kg;
+  // Grains have left through the slit (the bottom layer falls 1.25 mm in 16 ms).
+  CHECK(h["discharged_mass_kg"].get<double>() > 10 * m0);
+  // Nowhere else: the hopper lost exactly what crossed the outlet plane inside the outlet.
+  CHECK(h["mass_conservation"]["hopper_loss_kg"].get<double>() ==
+        doctest::Approx(h["discharged_mass_kg"].get<double>()).epsilon(1e-12));
+  CHECK(h["mass_conservation"]["total_kg"].get<double>() ==
+        doctest::Approx(m0 * double(simulation.solver().store().size())).epsilon(1e-12));
+  // Every particle in the box, none below the bin floor or through a plate.
+  const ParticleStore& store = simulation.solver().store();
+  const auto& f = simulation.solver().fields();
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    const double x = store.component(f.position, 0)[i], y = store.component(f.position, 1)[i],
+                 z = store.component(f.position, 2)[i];
+    REQUIRE(x >= 0);
+    REQUIRE(x <= 0.1);
+    REQUIRE(y >= 0);
+    REQUIRE(y <= 0.005);
+    REQUIRE(z >= 0);
+  }
+  CHECK(summary["status"] == "done");
+}
+
+TEST_CASE("a run continued from a checkpoint equals the uninterrupted run bit for bit, with one thread") {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  test::TempDir dir("grainflow-restart");
+  const std::vector<std::string> overrides = {"run.settle.enabled=false", "run.end_time_s=0.004",
+                                              "output.checkpoint_interval_s=0.002", "output.snapshot_interval_s=0",
+                                              "output.grid.enabled=false"};
+  {
+    Simulation whole(coarse_hopper(overrides));
+    RunOptions options;
+    options.output_directory = dir.path() / "whole";
+    REQUIRE(whole.run(options) == exit_ok);
+  }
+  std::filesystem::path checkpoint;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path() / "whole" / "checkpoints")) checkpoint = e.path();
+  REQUIRE(!checkpoint.empty());
+  {
+    Simulation continued(coarse_hopper(overrides));
+    RunOptions options;
+    options.output_directory = dir.path() / "continued";
+    options.from_checkpoint = checkpoint;
+    REQUIRE(continued.run(options) == exit_ok);
+  }
+  omp_set_num_threads(threads);
+
+  // Both final states, field by field.
+  ParticleStore a, b;
+  const auto load = [&](const std::filesystem::path& file, ParticleStore& store) {
+    Simulation s(coarse_hopper(overrides));
+    std::vector<std::string> missing, ignored;
+    const CheckpointInfo info = read_checkpoint(file, s.solver().store(), missing, ignored);
+    CHECK(missing.empty());
+    CHECK(ignored.empty());
+    store = s.solver().store();
+    return info;
+  };
+  const CheckpointInfo ia = load(dir.path() / "whole" / "final.chk", a);
+  const CheckpointInfo ib = load(dir.path() / "continued" / "final.chk", b);
+  CHECK(ia.clock.steps == ib.clock.steps);
+  CHECK(ia.clock.time_s == ib.clock.time_s);
+  REQUIRE(a.size() == b.size());
+  for (std::size_t f = 0; f < a.field_count(); ++f)
+    for (int c = 0; c < a.field(f).spec.components; ++c) {
+      CAPTURE(a.field(f).spec.name);
+      CHECK(std::memcmp(a.component(f, c), b.component(f, c), a.size() * sizeof(double)) == 0);
+    }
+}
+
+TEST_CASE("a damaged checkpoint is refused with exit code 2") {
+  test::TempDir dir("grainflow-damaged");
+  Simulation s(coarse_hopper({"run.settle.enabled=false"}));
+  CheckpointInfo info;
+  info.particle_mass_kg = s.solver().settings().particle_mass_kg;
+  write_checkpoint(dir.path() / "good.chk", s.solver().store(), info);
+  std::string bytes;
+  {
+    std::ifstream in(dir.path() / "good.chk", std::ios::binary);
+    bytes.assign((std::istreambuf_iterator<char>(in)), {});
+  }
+  bytes[bytes.size() / 2] ^= 0x5a;
+  std::ofstream(dir.path() / "bad.chk", std::ios::binary) << bytes;
+  const auto result = test::run_cli("run '" + (test::source_dir() / "cases" / "hopper_vacuum_coarse.json").string() +
+                                    "' --from '" + (dir.path() / "bad.chk").string() + "' --out '" +
+                                    (dir.path() / "out").string() + "'");
+  CHECK(result.exit_code == 2);
+  CHECK(result.output.find("bad.chk: expected a grainflow checkpoint, found a checksum mismatch") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir.path() / "out"));
+}

@@ -1,0 +1,56 @@
+// The angle-of-repose fit (core/src/surface.cpp) on synthetic piles of known slope.
+// Reference: the angle the pile was built with; tolerance 1 degree. The synthetic particles
+// sit on a 0.5 mm lattice, finer than the 2.5 mm columns: on the 1.67 mm lattice of the bed
+// the column tops form a staircase of the line, which alone can shift a 35 degree slope to
+// 33.7 degrees (tan = 1.67 mm / 2.5 mm).
+#include "surface.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+using namespace grainflow;
+
+namespace {
+
+/// Particles on a lattice of spacing h filling, over x in [0, 0.1] m, everything below
+/// z = base + height(x).
+void fill(double h, double base, double (*height)(double, double), double slope, std::vector<double>& x,
+          std::vector<double>& z) {
+  for (double px = 0.5 * h; px < 0.1; px += h)
+    for (double pz = base + 0.5 * h; pz < base + height(px, slope); pz += h) {
+      x.push_back(px);
+      z.push_back(pz);
+    }
+}
+
+double heap(double x, double slope) { return std::max(0.002, 0.06 - slope * std::abs(x - 0.05)); }  // central pile
+double crater(double x, double slope) { return std::max(0.002, 0.005 + slope * std::abs(x - 0.05)); }  // hopper remains
+
+}  // namespace
+
+TEST_CASE("the flank fit recovers the slope of synthetic piles and craters") {
+  for (double degrees : {20.0, 25.0, 30.0, 35.0}) {
+    const double slope = std::tan(degrees * std::numbers::pi / 180);
+    for (auto* shape : {heap, crater}) {
+      std::vector<double> x, z;
+      fill(0.5e-3, 0.0, shape, slope, x, z);
+      const auto profile = surface_profile(x, z, 0.0, 0.1, 0.0, 1.0, 2.5e-3);
+      const auto angles = flank_angles(profile, 0.05);
+      CAPTURE(degrees);
+      CHECK(angles.left_deg == doctest::Approx(degrees).epsilon(1.0 / degrees));
+      CHECK(angles.right_deg == doctest::Approx(degrees).epsilon(1.0 / degrees));
+    }
+  }
+}
+
+TEST_CASE("a flat surface has zero angle, and an empty region none") {
+  std::vector<double> x, z;
+  fill(1.6667e-3, 0.1, [](double, double) { return 0.08; }, 0.0, x, z);
+  const auto angles = flank_angles(surface_profile(x, z, 0.0, 0.1, 0.1, 0.25, 2.5e-3), 0.05);
+  CHECK(angles.mean_deg() == doctest::Approx(0.0).epsilon(1e-9).scale(1.0));
+  const auto none = flank_angles(surface_profile(x, z, 0.0, 0.1, 0.0, 0.1, 2.5e-3), 0.05);
+  CHECK(std::isnan(none.mean_deg()));
+}
