@@ -5,6 +5,8 @@
 //                               0                       q >= 2 },   q = r/h,
 // with sigma_1 = 2/3, sigma_2 = 10/(7 pi), sigma_3 = 1/pi.
 
+#include "simd.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -41,6 +43,19 @@ class CubicSplineKernel {
     const double inner = norm * (-3.0 + 2.25 * q);
     const double outer = norm * (-0.75 * t * t / q);
     return q < 1.0 ? inner : (q < 2.0 ? outer : 0.0);
+  }
+
+  /// gradient_factor() on eight pairs at once; lanes with r >= 2h give 0.
+  simd::v8d gradient_factor(simd::v8d r, simd::v8d h) const {
+    using simd::v8d;
+    const v8d inv_h = 1.0 / h;
+    const v8d q = r * inv_h;
+    const v8d ih2 = inv_h * inv_h;
+    const v8d norm = sigma_ * (dimensions_ == 3 ? ih2 * ih2 * inv_h : dimensions_ == 2 ? ih2 * ih2 : ih2 * inv_h);
+    const v8d t = 2.0 - q;
+    const v8d inner = norm * (-3.0 + 2.25 * q);
+    const v8d outer = norm * (-0.75 * t * t / q);
+    return q < 1.0 ? inner : (q < 2.0 ? outer : v8d{});
   }
 
  private:

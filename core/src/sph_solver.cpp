@@ -174,9 +174,13 @@ void SphSolver::rebuild() {
   ghosts_.clear();
   boundary_.make_ghosts(particle_view(), range, images_, ghosts_);
   const std::size_t all = n + ghosts_.size();
-  points_.resize(all);
-  reference_points_.resize(settings_.deformation_gradient == DeformationGradientMethod::half_sphere ? all : 0);
-  wall_weight_.assign(all, 0.0);
+  // One more record after the ghosts: a sentinel far away, with no volume, which pads the
+  // neighbour lists to whole groups of eight for the vectorised pair loops.
+  points_.resize(all + 1);
+  points_[all] = PairPoint{1e30, 1e30, 1e30, settings_.lattice_spacing_m, 0, 0, 0, 0, 1, 0, {0, 0, 0, 0, 0, 0}};
+  reference_points_.assign(settings_.deformation_gradient == DeformationGradientMethod::half_sphere ? all + 1 : 0,
+                           ReferencePoint{});
+  wall_weight_.assign(all + 1, 0.0);
   for (std::size_t g = 0; g < ghosts_.size(); ++g)
     wall_weight_[n + g] = images_[ghosts_[g].image].exerts_wall_force ? 1.0 : 0.0;
   resize_work_arrays();
@@ -192,8 +196,16 @@ void SphSolver::rebuild() {
     radius[k] = points_[k].h;
   }
   PairFilter filter;
+  std::vector<unsigned char> near_wall;
   if (boundary_.filters_pairs()) {
-    filter = [this, &coordinates, n](std::uint32_t i, std::uint32_t j) {
+    // A pair can only be hidden by an interior wall if one of its points lies within the
+    // interaction range of that wall; the boundary is asked only about those pairs.
+    near_wall.resize(all);
+#pragma omp parallel for schedule(static)
+    for (std::size_t k = 0; k < all; ++k)
+      near_wall[k] = boundary_.near_interior_wall({coordinates[0][k], coordinates[1][k], coordinates[2][k]}, range);
+    filter = [this, &coordinates, &near_wall, n](std::uint32_t i, std::uint32_t j) {
+      if (!near_wall[i] && !near_wall[j]) return true;
       const auto at = [&](std::size_t k) {
         return Eigen::Vector3d(coordinates[0][k], coordinates[1][k], coordinates[2][k]);
       };
@@ -204,6 +216,7 @@ void SphSolver::rebuild() {
   }
   build_neighbour_list(grid_, coordinates[0], coordinates[1], coordinates[2], radius, n, skin_m_, filter,
                        PairListKind::full, neighbours_);
+  pad_neighbour_lists(std::uint32_t(all));
   for (int a = 0; a < 3; ++a) {
     const double* x = store_.component(fields_.position, a);
     position_at_build_[a].assign(x, x + n);
@@ -211,6 +224,19 @@ void SphSolver::rebuild() {
   smoothing_length_at_build_.assign(h, h + n);
   rebuild_needed_ = false;
   ++rebuilds_;
+}
+
+void SphSolver::pad_neighbour_lists(std::uint32_t sentinel) {
+  const std::size_t n = store_.size();
+  std::vector<std::uint32_t> offsets(n + 1, 0), indices;
+  for (std::size_t i = 0; i < n; ++i) offsets[i + 1] = offsets[i] + (std::uint32_t(neighbours_.size(i)) + 7u) / 8u * 8u;
+  indices.assign(offsets[n], sentinel);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    std::copy(neighbours_.indices.begin() + neighbours_.offsets[i], neighbours_.indices.begin() + neighbours_.offsets[i + 1],
+              indices.begin() + offsets[i]);
+  neighbours_.offsets = std::move(offsets);
+  neighbours_.indices = std::move(indices);
 }
 
 void SphSolver::pack_kinematics() {
@@ -302,43 +328,50 @@ struct KinematicSums {
   double drho, L[9], M[6], neighbours;
 };
 
-/// The vectorised neighbour loop of the kinematics pass for particle i; also stores each
-/// pair's kernel-gradient factor f in pair_f for the force pass.
+/// The vectorised neighbour loop of the kinematics pass for particle i, eight neighbours at a
+/// time (the list is padded to groups of eight); also stores each pair's kernel-gradient
+/// factor f in pair_f for the force pass.
 template <class Point>
 KinematicSums kinematic_sums(const Point& pi, const Point* pts, const std::uint32_t* index, std::uint32_t begin,
-                             std::uint32_t end, double m0, const CubicSplineKernel kernel, double* pair_f) {
-  double drho = 0, L0 = 0, L1 = 0, L2 = 0, L3 = 0, L4 = 0, L5 = 0, L6 = 0, L7 = 0, L8 = 0;
-  double Mxx = 0, Myy = 0, Mzz = 0, Mxy = 0, Myz = 0, Mzx = 0, neighbours = 0;
-#pragma omp simd reduction(+ : drho, L0, L1, L2, L3, L4, L5, L6, L7, L8, Mxx, Myy, Mzz, Mxy, Myz, Mzx, neighbours)
-  for (std::uint32_t k = begin; k < end; ++k) {
-    const Point& pj = pts[index[k]];
-    const double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    const double hij = 0.5 * (pi.h + pj.h);
-    const bool within = r2 < 4.0 * hij * hij;
-    const double f = within ? kernel.gradient_factor(std::sqrt(r2), hij) : 0.0;
-    neighbours += within ? 1.0 : 0.0;
-    pair_f[k] = f;
-    const double dvx = pi.vx - pj.vx, dvy = pi.vy - pj.vy, dvz = pi.vz - pj.vz;
+                             std::uint32_t end, double m0, const CubicSplineKernel kernel, simd::v8d* pair_f) {
+  using simd::v8d;
+  const v8d xi = simd::broadcast(pi.x), yi = simd::broadcast(pi.y), zi = simd::broadcast(pi.z),
+            hi = simd::broadcast(pi.h), vxi = simd::broadcast(pi.vx), vyi = simd::broadcast(pi.vy),
+            vzi = simd::broadcast(pi.vz);
+  v8d drho{}, L[9]{}, M[6]{}, neighbours{};
+  for (std::uint32_t k = begin; k < end; k += 8) {
+    v8d rows[8], c[8];  // c: x y z h vx vy vz volume of eight neighbours
+    for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]]);
+    simd::transpose8(rows, c);
+    const v8d dx = xi - c[0], dy = yi - c[1], dz = zi - c[2];
+    const v8d r2 = dx * dx + dy * dy + dz * dz;
+    const v8d hij = 0.5 * (hi + c[3]);
+    const v8d f = kernel.gradient_factor(simd::sqrt(r2), hij);
+    neighbours += r2 < 4.0 * hij * hij ? simd::broadcast(1.0) : v8d{};
+    pair_f[k / 8] = f;
+    const v8d dvx = vxi - c[4], dvy = vyi - c[5], dvz = vzi - c[6];
     drho += f * (dvx * dx + dvy * dy + dvz * dz);
-    const double w = -pj.volume * f;
-    L0 += w * dvx * dx;
-    L1 += w * dvx * dy;
-    L2 += w * dvx * dz;
-    L3 += w * dvy * dx;
-    L4 += w * dvy * dy;
-    L5 += w * dvy * dz;
-    L6 += w * dvz * dx;
-    L7 += w * dvz * dy;
-    L8 += w * dvz * dz;
-    Mxx += w * dx * dx;
-    Myy += w * dy * dy;
-    Mzz += w * dz * dz;
-    Mxy += w * dx * dy;
-    Myz += w * dy * dz;
-    Mzx += w * dz * dx;
+    const v8d w = -c[7] * f;
+    L[0] += w * dvx * dx;
+    L[1] += w * dvx * dy;
+    L[2] += w * dvx * dz;
+    L[3] += w * dvy * dx;
+    L[4] += w * dvy * dy;
+    L[5] += w * dvy * dz;
+    L[6] += w * dvz * dx;
+    L[7] += w * dvz * dy;
+    L[8] += w * dvz * dz;
+    M[0] += w * dx * dx;
+    M[1] += w * dy * dy;
+    M[2] += w * dz * dz;
+    M[3] += w * dx * dy;
+    M[4] += w * dy * dz;
+    M[5] += w * dz * dx;
   }
-  return {m0 * drho, {L0, L1, L2, L3, L4, L5, L6, L7, L8}, {Mxx, Myy, Mzz, Mxy, Myz, Mzx}, neighbours};
+  KinematicSums sums{m0 * simd::sum(drho), {}, {}, simd::sum(neighbours)};
+  for (int c = 0; c < 9; ++c) sums.L[c] = simd::sum(L[c]);
+  for (int c = 0; c < 6; ++c) sums.M[c] = simd::sum(M[c]);
+  return sums;
 }
 
 }  // namespace
@@ -352,8 +385,8 @@ void SphSolver::kinematics_pass() {
   const std::uint32_t* index = neighbours_.indices.data();
   const CubicSplineKernel kernel = kernel_;
   const bool correct = settings_.velocity_gradient_correction;
-  pair_gradient_factor_.resize(neighbours_.indices.size());
-  double* pair_f = pair_gradient_factor_.data();
+  pair_gradient_factor_.resize(neighbours_.indices.size() / 8);
+  simd::v8d* pair_f = pair_gradient_factor_.data();
   double* neighbour_count = store_.component(fields_.neighbour_count, 0);
 
   // With g = grad_i W_ij = f dx (f kept for the force pass of this stage):
@@ -459,6 +492,8 @@ void SphSolver::constitutive_pass(bool commit) {
   }
   const std::size_t hs = history_size_;
 
+  // Dynamic schedules here and in the pair loops: the work per particle varies (dilute
+  // stream, dense bed) and each particle's result does not depend on which thread made it.
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     MaterialPoint point;
@@ -534,43 +569,53 @@ void SphSolver::force_pass() {
   const double* wall = wall_weight_.data();
   const std::uint32_t* offsets = neighbours_.offsets.data();
   const std::uint32_t* index = neighbours_.indices.data();
-  const double* pair_f = pair_gradient_factor_.data();  // from this stage's kinematics pass
+  const simd::v8d* pair_f = pair_gradient_factor_.data();  // from this stage's kinematics pass
 
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const PairPoint pi = pts[i];
-    double ax = 0, ay = 0, az = 0, wx = 0, wy = 0, wz = 0;
-#pragma omp simd reduction(+ : ax, ay, az, wx, wy, wz)
-    for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
-      const std::uint32_t j = index[k];
-      const PairPoint& pj = pts[j];
-      const double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
-      const double f = pair_f[k];
+    using simd::v8d;
+    const PairPoint& pi = pts[i];
+    const v8d xi = simd::broadcast(pi.x), yi = simd::broadcast(pi.y), zi = simd::broadcast(pi.z),
+              hi = simd::broadcast(pi.h), vxi = simd::broadcast(pi.vx), vyi = simd::broadcast(pi.vy),
+              vzi = simd::broadcast(pi.vz), rhoi = simd::broadcast(pi.rho), ci = simd::broadcast(pi.c);
+    v8d si[6];
+    for (int c = 0; c < 6; ++c) si[c] = simd::broadcast(pi.s[c]);
+    v8d axv{}, ayv{}, azv{}, wxv{}, wyv{}, wzv{};
+    for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; k += 8) {
+      v8d rows[8], a[8], b[8];  // a: x y z h vx vy vz volume; b: rho c s0..s5 of eight neighbours
+      for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]]);
+      simd::transpose8(rows, a);
+      for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]].rho);
+      simd::transpose8(rows, b);
+      v8d w;
+      for (int l = 0; l < 8; ++l) w[l] = wall[index[k + l]];
+      const v8d f = pair_f[k / 8];
+      const v8d dx = xi - a[0], dy = yi - a[1], dz = zi - a[2];
       // Monaghan's artificial viscosity between approaching particles (vdotx < 0):
       //   Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij, mu_ij = h_ij vdotx / (r^2 + 0.01 h_ij^2),
       // written with one division.
-      const double vdotx = (pi.vx - pj.vx) * dx + (pi.vy - pj.vy) * dy + (pi.vz - pj.vz) * dz;
-      const double hij = 0.5 * (pi.h + pj.h);
-      const double approach = vdotx < 0 ? hij * vdotx : 0.0;  // h_ij vdotx, or 0
-      const double denominator = dx * dx + dy * dy + dz * dz + 0.01 * hij * hij;
-      const double viscous = approach * (minus_half_alpha * (pi.c + pj.c) * denominator + beta * approach) /
-                             (denominator * denominator * 0.5 * (pi.rho + pj.rho));
+      const v8d vdotx = (vxi - a[4]) * dx + (vyi - a[5]) * dy + (vzi - a[6]) * dz;
+      const v8d hij = 0.5 * (hi + a[3]);
+      const v8d approach = vdotx < 0 ? hij * vdotx : v8d{};  // h_ij vdotx, or 0
+      const v8d denominator = dx * dx + dy * dy + dz * dz + 0.01 * hij * hij;
+      const v8d viscous = approach * (minus_half_alpha * (ci + b[1]) * denominator + beta * approach) /
+                          (denominator * denominator * 0.5 * (rhoi + b[0]));
       // Eq 17: m0 (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I) . grad_i W_ij, grad_i W_ij = f dx
       // (m0 applied to the sums).
-      const double sxx = pi.s[0] + pj.s[0] - viscous, syy = pi.s[1] + pj.s[1] - viscous,
-                   szz = pi.s[2] + pj.s[2] - viscous;
-      const double sxy = pi.s[3] + pj.s[3], syz = pi.s[4] + pj.s[4], szx = pi.s[5] + pj.s[5];
-      const double fx = f * (sxx * dx + sxy * dy + szx * dz);
-      const double fy = f * (sxy * dx + syy * dy + syz * dz);
-      const double fz = f * (szx * dx + syz * dy + szz * dz);
-      ax += fx;
-      ay += fy;
-      az += fz;
-      const double w = wall[j];
-      wx += w * fx;
-      wy += w * fy;
-      wz += w * fz;
+      const v8d sxx = si[0] + b[2] - viscous, syy = si[1] + b[3] - viscous, szz = si[2] + b[4] - viscous;
+      const v8d sxy = si[3] + b[5], syz = si[4] + b[6], szx = si[5] + b[7];
+      const v8d fx = f * (sxx * dx + sxy * dy + szx * dz);
+      const v8d fy = f * (sxy * dx + syy * dy + syz * dz);
+      const v8d fz = f * (szx * dx + syz * dy + szz * dz);
+      axv += fx;
+      ayv += fy;
+      azv += fz;
+      wxv += w * fx;
+      wyv += w * fy;
+      wzv += w * fz;
     }
+    const double ax = simd::sum(axv), ay = simd::sum(ayv), az = simd::sum(azv);
+    const double wx = simd::sum(wxv), wy = simd::sum(wyv), wz = simd::sum(wzv);
     acceleration_[0][i] = m0 * ax + gravity[0];
     acceleration_[1][i] = m0 * ay + gravity[1];
     acceleration_[2][i] = m0 * az + gravity[2];

@@ -10,6 +10,7 @@
 #include "kernel.hpp"
 #include "neighbour_list.hpp"
 #include "particle_store.hpp"
+#include "simd.hpp"
 
 #include <grainflow/boundary.hpp>
 #include <grainflow/constitutive.hpp>
@@ -17,6 +18,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -64,6 +66,8 @@ class SphSolver {
     double x, y, z, h, vx, vy, vz, volume;
     double rho, c, s[6];
   };
+  static_assert(sizeof(PairPoint) == 128 && offsetof(PairPoint, rho) == 64,
+                "the vectorised pair loops load PairPoint as two lines of eight doubles");
 
   SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Boundary& boundary, ParticleStore& store);
 
@@ -115,7 +119,9 @@ class SphSolver {
 
   /// Real particles then ghosts, as the last stage of the last step left them (positions
   /// at the midpoint of that step): for interpolation onto grids and probes.
-  std::span<const PairPoint> pair_points() const { return points_; }
+  std::span<const PairPoint> pair_points() const {
+    return std::span<const PairPoint>(points_).first(points_.empty() ? 0 : points_.size() - 1);  // not the sentinel
+  }
   /// Re-packs pair_points() from the current state (between steps, for output only: the
   /// next step packs again, and builds the same lists from the same state, so this changes
   /// nothing in the run).
@@ -139,6 +145,8 @@ class SphSolver {
   void update_smoothing_lengths();
   bool neighbour_lists_valid() const;
   void rebuild();
+  /// Pads every neighbour list to a multiple of eight entries with `sentinel`.
+  void pad_neighbour_lists(std::uint32_t sentinel);
   void pack_kinematics();
   void pack_ghost_stress();
   void kinematics_pass();
@@ -165,7 +173,8 @@ class SphSolver {
   std::vector<PairPoint> points_;              ///< real particles, then ghosts
   std::vector<ReferencePoint> reference_points_;
   std::vector<double> wall_weight_;            ///< 1 for ghosts whose force is a wall force, else 0
-  std::vector<double> pair_gradient_factor_;   ///< f of grad_i W_ij = f (x_i - x_j), per list entry, this stage
+  /// f of grad_i W_ij = f (x_i - x_j) for the list entries of this stage, eight at a time.
+  std::vector<simd::v8d> pair_gradient_factor_;
   std::array<std::vector<double>, 3> position_at_build_;
   std::vector<double> smoothing_length_at_build_;
   double skin_m_ = 0;

@@ -38,6 +38,8 @@ const char* const kParameterSchema = R"json({
       "description": "Exponent of the density cut-off (section 2.1: 96)."},
     "dilute_reset_factor": {"type": "number", "unit": "1", "default": 1.0e-3, "minimum": 0, "maximum": 1,
       "description": "Where the density cut-off factor falls below this (packing 0.465 with the defaults), the grains have separated: the particle keeps no strain, its reference follows it."},
+    "friction_cap": {"type": "number", "unit": "1", "default": 0.8, "minimum": 0,
+      "description": "The rate-independent stress keeps |dev tau| <= friction_cap p (p the mean pressure) in every frame; 0: off. 0.8 = A4_0 shear_strain_scale, the strength Eq 4-6 give to a pure shear."},
     "tension_cutoff": {"type": "boolean", "default": true,
       "description": "Normal stresses of Eq 1-3 are clipped at zero: a cohesionless material carries no tension."},
     "unloading_stiffness_ratio": {"type": "number", "unit": "1", "default": 4, "minimum": 1,
@@ -70,6 +72,7 @@ Parameters read_parameters(const ModelContext& context, const nlohmann::json& j)
   p.cutoff_exponent = j.at("cutoff_exponent");
   p.tension_cutoff = j.at("tension_cutoff");
   p.dilute_reset_factor = j.at("dilute_reset_factor");
+  p.friction_cap = j.at("friction_cap");
   p.unloading_stiffness_ratio = j.at("unloading_stiffness_ratio");
   p.reloading_stiffness_ratio = j.at("reloading_stiffness_ratio");
   p.rate_dependent_stress = j.at("rate_dependent_stress");
@@ -129,7 +132,10 @@ Relations::Relations(const Parameters& p)
       inverse_shear_scale_(1.0 / p.shear_strain_scale),
       path_ratio_(std::max(p.unloading_stiffness_ratio, p.reloading_stiffness_ratio)),
       normal_modulus_per_density_(path_ratio_ * eos_per_density_ * p.scaling_factor_alpha * p.A1_0_Pa),
-      normal_wave_speed_(std::sqrt(normal_modulus_per_density_)) {}
+      normal_wave_speed_(std::sqrt(normal_modulus_per_density_)),
+      integer_exponent_(p.cutoff_exponent == std::floor(p.cutoff_exponent) && p.cutoff_exponent <= 4096
+                            ? int(p.cutoff_exponent)
+                            : -1) {}
 
 std::vector<FieldSpec> Relations::history_fields() {
   return {
@@ -145,7 +151,12 @@ std::vector<FieldSpec> Relations::history_fields() {
 double Relations::density_cutoff(double bulk_density) const {
   const double packing = bulk_density / p_.particle_density_kg_per_m3;
   if (packing >= p_.cutoff_packing) return 1.0;
-  return std::pow(packing / p_.cutoff_packing, p_.cutoff_exponent);
+  const double ratio = packing / p_.cutoff_packing;
+  if (integer_exponent_ < 0) return std::pow(ratio, p_.cutoff_exponent);
+  double result = 1.0, power = ratio;  // ratio^96 by squaring: 8 multiplications instead of pow
+  for (int e = integer_exponent_; e > 0; e >>= 1, power *= power)
+    if (e & 1) result *= power;
+  return result;
 }
 
 Eigen::Matrix3d Relations::envelope_stress(const Eigen::Matrix3d& E_in, double bulk_density, double stiffening) const {
@@ -163,7 +174,20 @@ Eigen::Matrix3d Relations::envelope_stress(const Eigen::Matrix3d& E_in, double b
   if (p_.tension_cutoff)
     for (int a = 0; a < 3; ++a) sigma(a, a) = std::min(sigma(a, a), 0.0);
   shear_stresses(E, p_.A4_0 * g_shear, p_.A5_0 * g_shear, p_.A6_0 * g_shear, mean_normal_stress(sigma), sigma);
+  cap_friction(sigma);
   return sigma;
+}
+
+void Relations::cap_friction(Eigen::Matrix3d& sigma) const {
+  // Eq 4-6 bound the shear components in the x, y, z frame only; a difference of normal
+  // stresses (the same shear seen in a frame turned by 45 degrees) has no such bound. The
+  // cap gives the stress the same frictional strength in every frame.
+  if (p_.friction_cap <= 0) return;
+  const double pressure = -sigma.trace() / 3.0;
+  if (pressure <= 0) return;
+  Eigen::Matrix3d deviator = sigma + pressure * Eigen::Matrix3d::Identity();
+  const double norm = deviator.norm(), limit = p_.friction_cap * pressure;
+  if (norm > limit) sigma = -pressure * Eigen::Matrix3d::Identity() + (limit / norm) * deviator;
 }
 
 Eigen::Matrix3d Relations::linear_increment(const Eigen::Matrix3d& dE, double bulk_density, double mean_stress_Pa,
@@ -235,6 +259,7 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
       sigma = turn_stress + linear_increment(E - turn_strain, rho, mean_normal_stress(turn_stress), R_u);
       if (p_.tension_cutoff)
         for (int a = 0; a < 3; ++a) sigma(a, a) = std::min(sigma(a, a), 0.0);
+      cap_friction(sigma);
       if (n.dot(sigma * n) >= 0) {
         at_zero = true;  // end of unloading (D1): the reference is reset
       } else if (main_strain <= n.dot(turn_strain * n)) {

@@ -39,6 +39,7 @@ struct Parameters {
   double cutoff_exponent;            ///< ... by the factor (rho_b / (cutoff_packing rho_p))^exponent
   bool tension_cutoff;               ///< normal stresses of Eq 1-3 are not allowed to become tensile
   double dilute_reset_factor;        ///< below this cut-off factor the particle keeps no strain
+  double friction_cap;               ///< |dev tau| <= friction_cap p in every frame (0: off)
   double unloading_stiffness_ratio;  ///< R_u: unloading slope over the initial one
   double reloading_stiffness_ratio;  ///< R_r: reloading slope over the initial one
   bool rate_dependent_stress;        ///< add tau_pd of Eq 13-14
@@ -75,6 +76,7 @@ class Relations {
 
  private:
   double density_cutoff(double bulk_density) const;
+  void cap_friction(Eigen::Matrix3d& sigma) const;
   /// Linear elastic increment with the initial stiffness times `ratio` (unloading, reloading).
   Eigen::Matrix3d linear_increment(const Eigen::Matrix3d& dE, double bulk_density, double mean_stress_Pa,
                                    double ratio) const;
@@ -85,6 +87,7 @@ class Relations {
   double path_ratio_;            ///< max(R_u, R_r): the stiffest path a point can take
   double normal_modulus_per_density_;  ///< R (5/3) alpha A1_0 / rho_p, above the cut-off
   double normal_wave_speed_;     ///< its square root
+  int integer_exponent_;         ///< cutoff_exponent if it is a whole number, else -1
 };
 
 }  // namespace grainflow::empirical

@@ -236,6 +236,18 @@ class MirrorWalls final : public grainflow::Boundary {
     return false;
   }
 
+  bool near_interior_wall(const Vector3d& point, double distance_m) const override {
+    for (const auto& p : plates_) {
+      if (p.removed || std::abs(point[p.axis] - p.position_m) >= distance_m) continue;
+      bool over = true;
+      for (int a = 0; a < 3; ++a)
+        if (a != p.axis && (point[a] < p.covered_min_m[a] - distance_m || point[a] > p.covered_max_m[a] + distance_m))
+          over = false;
+      if (over) return true;
+    }
+    return false;
+  }
+
   bool pair_visible(const Vector3d& a, const Vector3d& b) const override {
     for (const auto& p : plates_) {
       if (p.removed) continue;

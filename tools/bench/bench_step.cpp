@@ -1,14 +1,16 @@
 // grainflow-bench: times the grain step of a case.
 //
-//   grainflow-bench CASE [--set path=value]... [--steps N] [--repeats R] [--warmup W]
-//                   [--threads 1,2] [--csv FILE]
+//   grainflow-bench CASE [--set path=value]... [--from CHECKPOINT] [--steps N] [--repeats R]
+//                   [--warmup W] [--threads 1,2] [--csv FILE]
 //
-// For each thread count: W warm-up steps from the case's initial state, then R repeats of
+// For each thread count: W warm-up steps from the case's initial state (or a checkpoint, to
+// time a flowing state), then R repeats of
 // N steps; prints the median milliseconds per step, particle-steps per second per core and
 // the share of each stage, and appends one CSV row per thread count (with the date, the git
 // revision and the machine) so that two versions can be compared in one table.
 
 #include "case.hpp"
+#include "checkpoint.hpp"
 #include "input_error.hpp"
 #include "simulation.hpp"
 
@@ -44,7 +46,7 @@ std::string cpu_model() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string case_file, csv;
+  std::string case_file, csv, from;
   std::vector<std::string> overrides;
   int steps = 200, repeats = 5, warmup = 50;
   std::vector<int> thread_counts = {1, 2};
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
       else if (a == "--repeats") repeats = std::stoi(value());
       else if (a == "--warmup") warmup = std::stoi(value());
       else if (a == "--csv") csv = value();
+      else if (a == "--from") from = value();
       else if (a == "--threads") {
         thread_counts.clear();
         std::stringstream list(value());
@@ -69,15 +72,15 @@ int main(int argc, char** argv) {
       else throw InputError("unexpected argument " + a);
     }
     if (case_file.empty())
-      throw InputError("usage: grainflow-bench CASE [--set k=v]... [--steps N] [--repeats R] [--warmup W] "
-                       "[--threads 1,2] [--csv FILE]");
+      throw InputError("usage: grainflow-bench CASE [--set k=v]... [--from CHECKPOINT] [--steps N] [--repeats R] "
+                       "[--warmup W] [--threads 1,2] [--csv FILE]");
     spdlog::set_level(spdlog::level::warn);
     PluginRegistry registry;
     load_default_plugins(registry);
     const ResolvedCase resolved = resolve_case(read_case(case_file, overrides), registry);
 
-    fmt::print("case {}, {} steps x {} repeats after {} warm-up steps; {}\n", case_file, steps, repeats, warmup,
-               cpu_model());
+    fmt::print("case {}{}, {} steps x {} repeats after {} warm-up steps; {}\n", case_file,
+               from.empty() ? "" : " from " + from, steps, repeats, warmup, cpu_model());
     fmt::print("{:>7} {:>9} {:>12} {:>14} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "threads", "particles",
                "ms/step", "steps*N/s/core", "search", "ghosts", "kinem.", "constit.", "forces", "integr.", "boundary");
     std::ofstream out;
@@ -94,6 +97,12 @@ int main(int argc, char** argv) {
       omp_set_num_threads(threads);
       Simulation simulation(resolved);
       SphSolver& solver = simulation.solver();
+      if (!from.empty()) {
+        std::vector<std::string> missing, ignored;
+        const CheckpointInfo info = read_checkpoint(from, solver.store(), missing, ignored);
+        solver.restore_clock_state(info.clock);
+        for (const auto& wall : info.removed_walls) solver.boundary().remove_wall(wall);
+      }
       for (int s = 0; s < warmup; ++s) solver.step();
       std::vector<double> ms;
       StageTimes before = solver.stage_times();
@@ -114,6 +123,7 @@ int main(int argc, char** argv) {
       const double rate = double(n) / (med * 1e-3) / threads;
       fmt::print("{:>7} {:>9} {:>12.3f} {:>14.3e}", threads, n, med, rate);
       for (double s : stages) fmt::print(" {:>8.1f}%", 100 * s / total);
+      fmt::print(" [{} list entries, {:.1f} per particle, {} rebuilds]", solver.neighbours().indices.size(), double(solver.neighbours().indices.size()) / double(n), solver.neighbour_rebuilds());
       if (threads == 1) single_thread_ms = med;
       if (threads > 1 && single_thread_ms > 0)
         fmt::print("   parallel efficiency {:.2f} of {}", single_thread_ms / med / threads, threads);

@@ -79,6 +79,9 @@ class Boundary {
 
   /// Whether pairs need filtering at all (there are walls inside the domain).
   virtual bool filters_pairs() const = 0;
+  /// Whether a point lies within `distance_m` of a wall inside the domain: only pairs with
+  /// such a point are passed to pair_visible() and ghost_visible().
+  virtual bool near_interior_wall(const Eigen::Vector3d& point, double distance_m) const = 0;
   /// Whether two real particles at a and b see each other (no wall between them).
   virtual bool pair_visible(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const = 0;
   /// Whether a ghost, imaged from a source at `source` by image `image`, acts on a real
