@@ -131,3 +131,41 @@ TEST_CASE("--set overrides any value and run.json records the resolved case, def
   const std::string first((std::istreambuf_iterator<char>(a)), {}), second((std::istreambuf_iterator<char>(b)), {});
   CHECK(first == second);
 }
+
+TEST_CASE("Ctrl-C stops a run after the current step, with its outputs written and exit code 130") {
+  test::TempDir dir("grainflow-interrupt");
+  json document = valid_case(dir.path() / "out");
+  document["run"]["end_time_s"] = 10.0;  // far longer than the test waits
+  const auto file = dir.path() / "case.json";
+  std::ofstream(file) << document.dump(2);
+  // Start the run, interrupt it once it has written its first row, collect the exit code.
+  const std::string script = "'" + std::string(GRAINFLOW_TEST_CLI) + "' run '" + file.string() +
+                             "' > /dev/null 2>&1 & pid=$!; "
+                             "for i in $(seq 1 200); do [ -s '" + (dir.path() / "out" / "series.csv").string() +
+                             "' ] && break; sleep 0.05; done; sleep 0.3; kill -INT $pid; wait $pid; echo $?";
+  FILE* pipe = popen(script.c_str(), "r");
+  char buffer[64] = {0};
+  const std::size_t got = std::fread(buffer, 1, sizeof buffer - 1, pipe);
+  pclose(pipe);
+  CHECK(std::stoi(std::string(buffer, got)) == 130);
+  json summary;
+  std::ifstream(dir.path() / "out" / "summary.json") >> summary;
+  CHECK(summary["status"] == "interrupted");
+  CHECK(summary["end_time_s"].get<double>() < 10.0);
+  CHECK(std::filesystem::exists(dir.path() / "out" / "interrupted.chk"));
+}
+
+TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there is refused with exit code 2") {
+  const auto listed = test::run_cli("plugins");
+  CHECK(listed.exit_code == 0);
+  CHECK(listed.output.find("almansi") != std::string::npos);
+  const std::string stale = (test::stale_dir() / "wrong_fingerprint").string();
+  FILE* pipe = popen(("GRAINFLOW_PLUGIN_PATH='" + stale + "' '" + GRAINFLOW_TEST_CLI + "' plugins 2>&1").c_str(), "r");
+  std::string output;
+  char buffer[4096];
+  while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
+  const int status = pclose(pipe);
+  CHECK(WEXITSTATUS(status) == 2);
+  CHECK(output.find("test_wrong_fingerprint.so") != std::string::npos);
+  CHECK(output.find("build fingerprint") != std::string::npos);
+}
