@@ -243,10 +243,11 @@ class Simulation::Run {
     try {
       if (options_.from_checkpoint.empty()) {
         write_snapshot("snapshots/initial.vtu");
-        if (c_["run"]["settle"]["enabled"].get<bool>()) {
-          if (const int code = settle(); code != exit_ok) return code;
+        if (!c_["run"]["settle"]["enabled"].get<bool>()) {
+          if (sim_.analysis_) sim_.analysis_->start(solver_);
+        } else if (const int code = settle(); code != exit_ok) {
+          return code;
         }
-        if (sim_.analysis_) sim_.analysis_->start(solver_);
       }
       return run_to_end();
     } catch (const InstabilityError& e) {
@@ -371,7 +372,8 @@ class Simulation::Run {
     spdlog::info("settled after {:.4f} s of simulated time ({} steps, {:.1f} s of wall time)", solver_.time_s(),
                  solver_.step_count(), omp_get_wtime() - wall_start);
     solver_.set_velocity_damping_time_s(0);
-    solver_.set_time_s(0.0);  // t = 0 is the settled state
+    solver_.set_time_s(0.0);  // t = 0 is the settled state, where the measurements start
+    if (sim_.analysis_) sim_.analysis_->start(solver_);
     if (settle["checkpoint"].get<bool>()) write_checkpoint_file(out_dir_ / "settled.chk");
     return exit_ok;
   }
