@@ -33,6 +33,7 @@ add_library(grainflow_core STATIC
   src/case.cpp
   src/case_schema.cpp
   src/checkpoint.cpp
+  src/grain_air_exchange.cpp
   src/hopper_analysis.cpp
   src/json_schema.cpp
   src/neighbour_list.cpp

@@ -9,8 +9,10 @@ endforeach()
 
 add_executable(grainflow_tests
   test_main.cpp
+  test_air_coupling.cpp
   test_case_errors.cpp
   test_docs.cpp
+  test_drag.cpp
   test_column.cpp
   test_constitutive.cpp
   test_half_sphere.cpp
@@ -27,7 +29,8 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_STALE_DIR="${CMAKE_CURRENT_BINARY_DIR}/stale_plugins"
   GRAINFLOW_TEST_CLI="$<TARGET_FILE:grainflow>"
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(grainflow_tests grainflow almansi infinitesimal mirror_walls test_stale_abi test_wrong_fingerprint)
+add_dependencies(grainflow_tests grainflow almansi infinitesimal mirror_walls projection schiller_naumann stokes gidaspow
+                 test_stale_abi test_wrong_fingerprint)
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200)
 
 # A third party builds the example plugin of docs/plugin-guide.md against the installed
@@ -37,3 +40,6 @@ add_test(NAME external_plugin
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/external_plugin -DGENERATOR=${CMAKE_GENERATOR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/external_plugin.cmake)
 set_tests_properties(external_plugin PROPERTIES TIMEOUT 600)
+
+# The air solver's reference tests (plugins/projection).
+add_subdirectory(air)

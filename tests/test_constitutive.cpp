@@ -26,14 +26,12 @@ class MaterialPointDriver {
   explicit MaterialPointDriver(const std::string& name, const json& parameters = json::object()) {
     const LoadedPlugin* plugin = test::registry().find(PluginKind::constitutive, name);
     REQUIRE(plugin != nullptr);
-    json resolved = validate_json(plugin->parameter_schema, parameters, "", ValidationContext{"test", nullptr});
-    parameters_ = resolved;
+    parameters_ = validate_json(plugin->parameter_schema, parameters, "", ValidationContext{"test", nullptr});
     ModelContext context;
     context.particle_density_kg_per_m3 = rho_p;
     context.particle_diameter_m = Dp;
     context.gravity_m_per_s2 = Eigen::Vector3d(0, 0, -g);
-    law_ = ModelPtr<ConstitutiveLaw>(static_cast<ConstitutiveLaw*>(plugin->manifest->create(context, resolved)),
-                                     ModelDeleter<ConstitutiveLaw>{plugin->manifest->destroy});
+    law_ = test::make_model<ConstitutiveLaw>(PluginKind::constitutive, name, parameters, context);
     for (const auto& f : law_->history_fields())
       for (int c = 0; c < f.components; ++c) history_.push_back(f.initial_value);
     next_.resize(history_.size());

@@ -50,7 +50,7 @@ TEST_CASE("coarse hopper: outputs are complete and grains leave through the slit
   const auto columns = csv_header(out.path() / "series.csv");
   for (const char* column : {"t_s", "discharged_mass_kg", "flow_rate_kg_per_s", "mass_hopper_kg", "mass_bin_kg",
                              "kinetic_energy_J", "max_speed_m_per_s", "outlet_centre_velocity_z_m_per_s",
-                             "wall_force_over_weight", "hopper_surface_angle_deg", "time_step_s"})
+                             "wall_force_over_weight", "hopper_surface_angle_deg", "courant_time_step_s"})
     CHECK_MESSAGE(std::find(columns.begin(), columns.end(), column) != columns.end(), column);
 
   json summary;

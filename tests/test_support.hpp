@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <stdexcept>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -45,6 +46,19 @@ inline PluginRegistry& registry() {
     return reg;
   }();
   return *r;
+}
+
+/// A model of one of the build's plugins, its parameters validated against the plugin's
+/// schema (defaults filled in), as the core builds it for a case.
+template <class Interface>
+ModelPtr<Interface> make_model(PluginKind kind, const std::string& name, const nlohmann::json& parameters,
+                               const ModelContext& context) {
+  const LoadedPlugin* plugin = registry().find(kind, name);
+  if (!plugin) throw std::runtime_error("no plugin " + name + " in " + plugin_dir().string());
+  const nlohmann::json resolved =
+      validate_json(plugin->parameter_schema, parameters, "", ValidationContext{"test", nullptr});
+  return ModelPtr<Interface>(static_cast<Interface*>(plugin->manifest->create(context, resolved)),
+                             ModelDeleter<Interface>{plugin->manifest->destroy});
 }
 
 /// A case resolved from a JSON document (as if read from `name`).

@@ -137,7 +137,21 @@ const nlohmann::ordered_json& case_schema() {
         "description": "When the discharged fraction is taken (section 5.1: more than half by 0.4 s)."},
       "mean_flow_rate_window_s": {"type": "array", "unit": "s", "minItems": 2, "maxItems": 2,
         "items": {"type": "number", "minimum": 0}, "default": [0.05, 0.33],
-        "description": "The mean Q is taken over this window (section 5.1: nearly constant over 0.05-0.33 s)."}
+        "description": "The mean Q and the stream widths are taken over this window (section 5.1: Q nearly constant over 0.05-0.33 s)."},
+      "stream_depths_below_outlet_m": {"type": "array", "unit": "m", "default": [0.02, 0.05, 0.08],
+        "items": {"type": "number", "exclusiveMinimum": 0},
+        "description": "Depths below the outlet where the width of the falling stream is measured (section 5.2)."},
+      "stream_packing_threshold": {"type": "number", "unit": "1", "default": 0.05, "exclusiveMinimum": 0,
+        "description": "The stream is where the sampled packing fraction exceeds this."},
+      "interaction_region_x_m": {"type": "array", "unit": "m", "minItems": 2, "maxItems": 2,
+        "items": {"type": "number"}, "default": [0.02, 0.08],
+        "description": "x range of the interaction term S_pz over the gravity term (section 5.2: 20-80 mm)."},
+      "interaction_height_above_outlet_m": {"type": "number", "unit": "m", "default": 0.02,
+        "description": "Height above the outlet of that layer (section 5.2: 20 mm)."},
+      "interaction_time_s": {"type": "number", "unit": "s", "default": 0.2, "minimum": 0,
+        "description": "When the interaction term is reported in summary.json (section 5.2: 0.2 s)."},
+      "vacuum_reference": {"type": "string", "default": "",
+        "description": "Output folder of the vacuum run from the same settled bed, relative to the case file: summary.json then gives peak Q vacuum over this run's."}
     }}
   }
 }

@@ -44,6 +44,7 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
   header["particles"] = store.size();
   header["particle_mass_kg"] = info.particle_mass_kg;
   header["analysis"] = info.analysis;
+  header["air_state_values"] = info.air_state.size();
   json fields = json::array();
   for (std::size_t f = 0; f < store.field_count(); ++f)
     fields.push_back({{"name", store.field(f).spec.name}, {"components", store.field(f).spec.components}});
@@ -66,6 +67,7 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
     for (std::size_t f = 0; f < store.field_count(); ++f)
       for (int c = 0; c < store.field(f).spec.components; ++c)
         put(store.component(f, c), store.size() * sizeof(double));
+    put(info.air_state.data(), info.air_state.size() * sizeof(double));
     out.write(reinterpret_cast<const char*>(&sum.hash), sizeof sum.hash);
     if (!out) throw std::runtime_error("error while writing " + partial.string());
   }
@@ -124,6 +126,10 @@ CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::
   }
   for (std::size_t f = 0; f < store.field_count(); ++f)
     if (!loaded[f]) missing.push_back(store.field(f).spec.name);
+  const std::size_t air_values = header.value("air_state_values", std::size_t(0));
+  if (at + air_values * sizeof(double) != bytes.size() - 8) fail("data of another length than its header says");
+  info.air_state.resize(air_values);
+  std::memcpy(info.air_state.data(), bytes.data() + at, air_values * sizeof(double));
   return info;
 }
 

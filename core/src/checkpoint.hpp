@@ -3,7 +3,8 @@
 //
 // Layout (little-endian): the line "GRAINFLOW-CHECKPOINT 1\n", a uint64 header length, the
 // header (JSON: versions, clock, removed walls, plugins, the list of fields), the values of
-// every field component as N doubles, and a uint64 FNV-1a checksum of all that precedes it.
+// every field component as N doubles, the air's state (header "air_state_values" doubles),
+// and a uint64 FNV-1a checksum of all that precedes it.
 
 #include "particle_store.hpp"
 #include "sph_solver.hpp"
@@ -22,6 +23,7 @@ struct CheckpointInfo {
   nlohmann::json plugins;  ///< [{kind, name, version}]
   double particle_mass_kg = 0;
   nlohmann::json analysis;  ///< the measurements' own state (HopperAnalysis::state()), or null
+  std::vector<double> air_state;  ///< the air and its coupling (GrainAirExchange::save_state()), or empty
 };
 
 void write_checkpoint(const std::filesystem::path& file, const ParticleStore& store, const CheckpointInfo& info);

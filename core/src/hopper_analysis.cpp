@@ -3,6 +3,8 @@
 #include "surface.hpp"
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 
 namespace grainflow {
@@ -50,11 +52,57 @@ HopperAnalysis::HopperAnalysis(const json& c, double particle_mass_kg, double pa
   fraction_time_s_ = c.at("discharged_fraction_time_s");
   mean_from_s_ = c.at("mean_flow_rate_window_s")[0];
   mean_to_s_ = c.at("mean_flow_rate_window_s")[1];
+  stream_depths_m_ = c.at("stream_depths_below_outlet_m").get<std::vector<double>>();
+  stream_width_sums_m_.assign(stream_depths_m_.size(), 0.0);
+  stream_threshold_ = c.at("stream_packing_threshold");
+  interaction_x0_ = c.at("interaction_region_x_m")[0];
+  interaction_x1_ = c.at("interaction_region_x_m")[1];
+  interaction_height_m_ = c.at("interaction_height_above_outlet_m");
+  interaction_time_s_ = c.at("interaction_time_s");
+  gravity_m_per_s2_ = c.at("gravity_m_per_s2");
+  vacuum_reference_ = c.at("vacuum_reference");
 }
 
-std::vector<std::string> HopperAnalysis::columns() {
-  return {"discharged_mass_kg", "flow_rate_kg_per_s", "mass_hopper_kg", "mass_bin_kg",
-          "outlet_centre_velocity_z_m_per_s", "hopper_surface_angle_deg"};
+std::vector<std::string> HopperAnalysis::columns(bool with_air) {
+  std::vector<std::string> names = {"discharged_mass_kg", "flow_rate_kg_per_s", "mass_hopper_kg", "mass_bin_kg",
+                                    "outlet_centre_velocity_z_m_per_s", "hopper_surface_angle_deg"};
+  if (with_air) names.emplace_back("interaction_over_gravity");
+  return names;
+}
+
+double HopperAnalysis::interaction_over_gravity(const GrainAirExchange& air) const {
+  // Section 5.2: S_pz, the air's force on the grains per unit volume, over the gravity term
+  // rho_b g, in the cells of the layer interaction_height above the outlet between
+  // interaction_region_x: the sum of one over the sum of the other.
+  const AirGrid& g = air.grid();
+  const double dx = g.cell_size_m;
+  const int k = int(std::floor((plane_z_ + interaction_height_m_ - g.origin_m[2]) / dx));
+  if (k < 0 || k >= g.cells[2]) return kNaN;
+  const auto drag = air.air().drag_on_grains_N_per_m3();
+  const auto solid = air.solid_fraction();
+  double force = 0, weight = 0;
+  for (int j = 0; j < g.cells[1]; ++j)
+    for (int i = 0; i < g.cells[0]; ++i) {
+      const double x = g.origin_m[0] + (i + 0.5) * dx;
+      if (x < interaction_x0_ || x > interaction_x1_) continue;
+      const std::size_t c = (std::size_t(k) * g.cells[1] + j) * g.cells[0] + i;
+      force += drag[2][c];
+      weight += solid[c] * rho_p_ * gravity_m_per_s2_;
+    }
+  return weight > 0 ? force / weight : kNaN;
+}
+
+void HopperAnalysis::measure_stream(const ParticleSampler& sampler) {
+  // The width of the falling stream at each depth below the outlet: the length along x, in
+  // the y mid-plane, where the sampled packing fraction exceeds the threshold.
+  const double step = 0.25e-3, y = 0.5 * (outlet_y0_ + outlet_y1_);
+  for (std::size_t d = 0; d < stream_depths_m_.size(); ++d) {
+    double width = 0;
+    for (double x = lower_[0] + 0.5 * step; x < upper_[0]; x += step)
+      if (sampler.at({x, y, plane_z_ - stream_depths_m_[d]}).packing_fraction > stream_threshold_) width += step;
+    stream_width_sums_m_[d] += width;
+  }
+  ++stream_samples_;
 }
 
 double HopperAnalysis::mass_above(const SphSolver& solver) const {
@@ -96,8 +144,10 @@ void HopperAnalysis::after_step(SphSolver& solver) {
   }
 }
 
-std::vector<double> HopperAnalysis::row(const SphSolver& solver, const ParticleSampler& sampler) {
+std::vector<double> HopperAnalysis::row(const SphSolver& solver, const ParticleSampler& sampler,
+                                        const GrainAirExchange* air) {
   const double t = solver.time_s(), discharged = discharged_mass_kg();
+  if (t >= mean_from_s_ && t <= mean_to_s_) measure_stream(sampler);
   history_.emplace_back(t, discharged);
   // Q over the last window, as the paper's load cell (10 ms sampling): what came through
   // since t - window, from the discharged mass interpolated at t - window (0 before t = 0).
@@ -120,7 +170,14 @@ std::vector<double> HopperAnalysis::row(const SphSolver& solver, const ParticleS
                               plane_z_ + 0.5 * probe_cell_m_);
   const auto s = sampler.at(probe);
   const double probe_velocity = s.weight > 0 ? s.velocity_m_per_s[2] : 0.0;
-  return {discharged, flow, above, solver.total_mass_kg() - above, probe_velocity, hopper_surface_angle_deg(solver)};
+  std::vector<double> values = {discharged, flow, above, solver.total_mass_kg() - above, probe_velocity,
+                                hopper_surface_angle_deg(solver)};
+  if (air) {
+    const double interaction = interaction_over_gravity(*air);
+    if (!interaction_at_time_ && t >= interaction_time_s_) interaction_at_time_ = interaction;
+    values.push_back(interaction);
+  }
+  return values;
 }
 
 SurfaceProfile HopperAnalysis::surface(const SphSolver& solver, bool hopper) const {
@@ -212,6 +269,29 @@ json HopperAnalysis::summary(const SphSolver& solver) const {
                     ? json((*discharged_at_mean_to_ - *discharged_at_mean_from_) / (mean_to_s_ - mean_from_s_))
                     : json()}};
   s["stress_ratio_quasi_static"] = {{"at_time", stress_ratio_at_time_}, {"at_end", stress_ratio(solver)}};
+  json widths = json::array();
+  for (std::size_t d = 0; d < stream_depths_m_.size(); ++d)
+    widths.push_back({{"depth_below_outlet_m", stream_depths_m_[d]},
+                      {"width_m", stream_samples_ > 0 ? json(stream_width_sums_m_[d] / stream_samples_) : json()}});
+  s["stream_width"] = {{"from_s", mean_from_s_}, {"to_s", mean_to_s_}, {"samples", stream_samples_}, {"at", widths}};
+  if (interaction_at_time_)
+    s["interaction_over_gravity"] = {{"time_s", interaction_time_s_}, {"value", number_or_null(*interaction_at_time_)}};
+  if (!vacuum_reference_.empty()) {
+    // The vacuum run from the same settled bed: its peak flow rate over this one's.
+    // A missing or unreadable file is reported in the summary, not thrown: the run's own
+    // results stand without the comparison.
+    std::ifstream file(std::filesystem::path(vacuum_reference_) / "summary.json");
+    const json vacuum = file ? json::parse(file, nullptr, /*allow_exceptions=*/false) : json();
+    if (vacuum.is_object() && vacuum.contains("hopper")) {
+      const double peak = vacuum["hopper"]["peak_flow_rate_kg_per_s"];
+      s["vacuum_reference"] = {{"folder", vacuum_reference_},
+                               {"peak_flow_rate_kg_per_s", peak},
+                               {"peak_flow_rate_time_s", vacuum["hopper"]["peak_flow_rate_time_s"]},
+                               {"peak_flow_rate_vacuum_over_this", peak_flow_ > 0 ? json(peak / peak_flow_) : json()}};
+    } else {
+      s["vacuum_reference"] = {{"folder", vacuum_reference_}, {"error", "no hopper summary.json there"}};
+    }
+  }
   s["interior_speed_at_end"] = interior_speed(solver);
   // Grains leave the hopper through the outlet and nowhere else: the bin gains exactly what
   // crossed the outlet plane inside the outlet.
@@ -223,6 +303,8 @@ json HopperAnalysis::summary(const SphSolver& solver) const {
 
 json HopperAnalysis::state() const {
   json s = {{"crossings", crossings_},
+            {"stream_width_sums_m", stream_width_sums_m_},
+            {"stream_samples", stream_samples_},
             {"initial_hopper_mass_kg", initial_hopper_mass_kg_},
             {"history", history_},
             {"peak_flow", peak_flow_},
@@ -231,11 +313,14 @@ json HopperAnalysis::state() const {
   if (discharged_at_fraction_time_) s["discharged_at_fraction_time"] = *discharged_at_fraction_time_;
   if (discharged_at_mean_from_) s["discharged_at_mean_from"] = *discharged_at_mean_from_;
   if (discharged_at_mean_to_) s["discharged_at_mean_to"] = *discharged_at_mean_to_;
+  if (interaction_at_time_) s["interaction_at_time"] = *interaction_at_time_;
   return s;
 }
 
 void HopperAnalysis::restore(const json& s) {
   crossings_ = s.at("crossings");
+  stream_width_sums_m_ = s.value("stream_width_sums_m", std::vector<double>(stream_depths_m_.size(), 0.0));
+  stream_samples_ = s.value("stream_samples", 0);
   initial_hopper_mass_kg_ = s.at("initial_hopper_mass_kg");
   history_.clear();
   for (const auto& h : s.at("history")) history_.emplace_back(h[0].get<double>(), h[1].get<double>());
@@ -245,6 +330,7 @@ void HopperAnalysis::restore(const json& s) {
   if (s.contains("discharged_at_fraction_time")) discharged_at_fraction_time_ = s["discharged_at_fraction_time"].get<double>();
   if (s.contains("discharged_at_mean_from")) discharged_at_mean_from_ = s["discharged_at_mean_from"].get<double>();
   if (s.contains("discharged_at_mean_to")) discharged_at_mean_to_ = s["discharged_at_mean_to"].get<double>();
+  if (s.contains("interaction_at_time")) interaction_at_time_ = s["interaction_at_time"].get<double>();
 }
 
 }  // namespace grainflow

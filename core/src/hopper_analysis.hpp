@@ -5,6 +5,7 @@
 // free-surface angle in the hopper (Fig. 5), and at the end the angles of repose, the stress
 // ratio in the quasi-static zones and the other targets of summary.json.
 
+#include "grain_air_exchange.hpp"
 #include "sampler.hpp"
 #include "sph_solver.hpp"
 #include "surface.hpp"
@@ -18,13 +19,16 @@ namespace grainflow {
 
 class HopperAnalysis {
  public:
-  /// `config` is the case's "analysis" object (its "outlet" enabled).
+  /// `config` is the case's "analysis" object, with the core's additions: "outlet" (the
+  /// outlet wall's rectangle), "gravity_m_per_s2" (its magnitude) and "vacuum_reference"
+  /// made absolute.
   HopperAnalysis(const nlohmann::json& config, double particle_mass_kg, double particle_density_kg_per_m3,
                  double lattice_spacing_m, const Eigen::Vector3d& domain_min_m, const Eigen::Vector3d& domain_max_m);
 
-  /// Column names (with units) this analysis adds to series.csv, and their values now.
-  static std::vector<std::string> columns();
-  std::vector<double> row(const SphSolver& solver, const ParticleSampler& sampler);
+  /// Column names (with units) this analysis adds to series.csv, and their values now
+  /// (the air's interaction term when `air` is not null).
+  static std::vector<std::string> columns(bool with_air);
+  std::vector<double> row(const SphSolver& solver, const ParticleSampler& sampler, const GrainAirExchange* air);
 
   /// At t = 0: the bed in the hopper.
   void start(const SphSolver& solver);
@@ -46,8 +50,10 @@ class HopperAnalysis {
   double hopper_surface_angle_deg(const SphSolver& solver) const;
   nlohmann::json stress_ratio(const SphSolver& solver) const;
   nlohmann::json interior_speed(const SphSolver& solver) const;
+  double interaction_over_gravity(const GrainAirExchange& air) const;
+  void measure_stream(const ParticleSampler& sampler);
 
-  double m0_, rho_p_, h0_;
+  double m0_, rho_p_, h0_, gravity_m_per_s2_ = 0;
   Eigen::Vector3d lower_, upper_;
   double plane_z_, outlet_x0_, outlet_x1_, outlet_y0_, outlet_y1_;
   double window_s_, probe_cell_m_, quasi_static_speed_, column_width_m_, settled_speed_;
@@ -58,6 +64,13 @@ class HopperAnalysis {
   double peak_flow_ = 0, peak_time_ = 0;
   std::optional<double> discharged_at_fraction_time_, discharged_at_mean_from_, discharged_at_mean_to_;
   nlohmann::json stress_ratio_at_time_;
+  // The falling stream and the air.
+  std::vector<double> stream_depths_m_, stream_width_sums_m_;
+  double stream_threshold_ = 0.05;
+  int stream_samples_ = 0;
+  double interaction_x0_, interaction_x1_, interaction_height_m_, interaction_time_s_;
+  std::optional<double> interaction_at_time_;
+  std::string vacuum_reference_;
 };
 
 }  // namespace grainflow

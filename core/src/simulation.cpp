@@ -16,6 +16,7 @@
 #include <csignal>
 #include <deque>
 #include <fstream>
+#include <limits>
 
 extern "C" const char* grainflow_git_revision;
 
@@ -121,10 +122,14 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   context_.log_warning = [](std::string_view m) { spdlog::warn("{}", m); };
   law_ = create_model<ConstitutiveLaw>(resolved_.constitutive, context_, source);
   boundary_ = create_model<Boundary>(resolved_.boundary, context_, source);
-  if (resolved_.drag || resolved_.air)
-    throw InputError(fmt::format("{}: {}: expected no air or drag model in this version (the coupling is not built "
-                                 "yet), found one",
-                                 source, resolved_.air ? "/air" : "/drag"));
+  if (bool(resolved_.drag) != bool(resolved_.air))
+    throw InputError(fmt::format("{}: {}: expected a {} model too (the air and the drag come together; both absent is a "
+                                 "vacuum), found none",
+                                 source, resolved_.air ? "/drag" : "/air", resolved_.air ? "drag" : "air"));
+  if (resolved_.air) {
+    drag_ = create_model<DragLaw>(*resolved_.drag, context_, source);
+    air_ = create_model<AirSolver>(*resolved_.air, context_, source);
+  }
 
   const json& sph = c["sph"];
   SphSettings s;
@@ -151,6 +156,7 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
     throw InputError(fmt::format("{}: /constitutive: {}", source, e.what()));
   }
 
+  if (air_) exchange_ = std::make_unique<GrainAirExchange>(*air_, *drag_, *boundary_, context_);
   const auto removable = boundary_->removable_walls();
   const json& events = c["run"]["events"];
   for (std::size_t e = 0; e < events.size(); ++e) {
@@ -180,6 +186,9 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
                                    source, outlet, lo[2], hi[2]));
     json config = analysis;
     config["outlet"] = {{"min_m", {lo[0], lo[1], lo[2]}}, {"max_m", {hi[0], hi[1], hi[2]}}};
+    if (const std::string reference = analysis["vacuum_reference"]; !reference.empty())
+      config["vacuum_reference"] = (fs::absolute(resolved_.file).parent_path() / reference).lexically_normal().string();
+    config["gravity_m_per_s2"] = context_.gravity_m_per_s2.norm();
     analysis_ = std::make_unique<HopperAnalysis>(config, s.particle_mass_kg, rho_p, spacing, lower, upper);
   }
 
@@ -193,7 +202,8 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
 }
 
 Simulation::~Simulation() {
-  solver_.reset();  // before the models it refers to
+  exchange_.reset();  // before the models they refer to
+  solver_.reset();
 }
 
 /// One run: its output folder, its files and their schedules, and the phases.
@@ -293,7 +303,10 @@ class Simulation::Run {
  private:
   json plugins() const {
     json list = json::array();
-    for (const ModelChoice* choice : {&sim_.resolved_.constitutive, &sim_.resolved_.boundary}) {
+    std::vector<const ModelChoice*> chosen = {&sim_.resolved_.constitutive, &sim_.resolved_.boundary};
+    if (sim_.resolved_.drag) chosen.push_back(&*sim_.resolved_.drag);
+    if (sim_.resolved_.air) chosen.push_back(&*sim_.resolved_.air);
+    for (const ModelChoice* choice : chosen) {
       const PluginManifest* m = choice->plugin->manifest;
       list.push_back({{"kind", kind_name(m->kind)}, {"name", m->name}, {"version", m->version},
                       {"file", choice->plugin->file.string()}});
@@ -311,7 +324,14 @@ class Simulation::Run {
         progress.finish();
         return false;
       }
-      const double dt = solver_.step();
+      // The air advances on its own step; the grains take as many of theirs as fit in it.
+      double max_dt = std::numeric_limits<double>::infinity();
+      if (sim_.exchange_) {
+        if (solver_.time_s() >= sim_.exchange_->next_exchange_time_s() - 1e-12)
+          sim_.exchange_->exchange(solver_, solver_.fields().air_acceleration);
+        max_dt = sim_.exchange_->next_exchange_time_s() - solver_.time_s();
+      }
+      const double dt = solver_.step(max_dt);
       wall_force_.add(dt, solver_.wall_force_N());
       observe(dt);
       progress.update(solver_.time_s(), solver_.step_count(), dt, extra());
@@ -328,7 +348,7 @@ class Simulation::Run {
     const double min_time = settle["min_time_s"], max_time = settle["max_time_s"];
     solver_.set_velocity_damping_time_s(settle["damping_time_s"].get<double>());
     CsvSeries series(out_dir_ / "settle.csv", {"t_settle_s", "kinetic_energy_J", "max_speed_m_per_s",
-                                               "wall_force_over_weight", "time_step_s"});
+                                               "wall_force_over_weight", "courant_time_step_s"});
     Progress progress("settling", 0, 0, progress_interval_);
     const double wall_start = omp_get_wtime();
     double quiet_since = 0, next_row = 0, next_snapshot = snapshot_interval_, vmax = 0;
@@ -373,6 +393,7 @@ class Simulation::Run {
                  solver_.step_count(), omp_get_wtime() - wall_start);
     solver_.set_velocity_damping_time_s(0);
     solver_.set_time_s(0.0);  // t = 0 is the settled state, where the measurements start
+    if (sim_.exchange_) sim_.exchange_->start_at(0.0);
     if (sim_.analysis_) sim_.analysis_->start(solver_);
     if (settle["checkpoint"].get<bool>()) write_checkpoint_file(out_dir_ / "settled.chk");
     return exit_ok;
@@ -382,9 +403,13 @@ class Simulation::Run {
   int run_to_end() {
     std::vector<std::string> columns = {"t_s"};
     if (sim_.analysis_)
-      for (const auto& name : HopperAnalysis::columns()) columns.push_back(name);
-    for (const char* name : {"kinetic_energy_J", "max_speed_m_per_s", "wall_force_over_weight", "time_step_s"})
+      for (const auto& name : HopperAnalysis::columns(sim_.exchange_ != nullptr)) columns.push_back(name);
+    for (const char* name : {"kinetic_energy_J", "max_speed_m_per_s", "wall_force_over_weight", "courant_time_step_s"})
       columns.emplace_back(name);
+    if (sim_.exchange_)
+      for (const char* name : {"air_time_step_s", "air_pressure_iterations", "air_pressure_residual",
+                               "air_max_divergence_error_per_s"})
+        columns.emplace_back(name);
     CsvSeries series(out_dir_ / "series.csv", columns);
     const double start = solver_.time_s();
     apply_events();
@@ -452,11 +477,17 @@ class Simulation::Run {
       const ParticleSampler sampler(solver_.pair_points(), solver_.settings().particle_mass_kg,
                                     sim_.context_.particle_density_kg_per_m3, sim_.context_.domain_min_m,
                                     sim_.context_.domain_max_m);
-      for (double v : sim_.analysis_->row(solver_, sampler)) row.push_back(v);
+      for (double v : sim_.analysis_->row(solver_, sampler, sim_.exchange_.get())) row.push_back(v);
     }
     for (double v : {solver_.kinetic_energy_J(), solver_.max_speed_m_per_s(), vertical_ratio(solver_.wall_force_N()),
-                     solver_.last_time_step_s()})
+                     solver_.last_courant_time_step_s()})
       row.push_back(v);
+    if (sim_.exchange_) {
+      const AirStepReport air = sim_.exchange_->air().last_step();
+      for (double v : {sim_.exchange_->last_air_time_step_s(), double(air.pressure_iterations), air.pressure_residual,
+                       air.max_divergence_error_per_s})
+        row.push_back(v);
+    }
     series.add_row(row);
   }
 
@@ -489,8 +520,35 @@ class Simulation::Run {
                                   sim_.context_.particle_density_kg_per_m3, sim_.context_.domain_min_m,
                                   sim_.context_.domain_max_m);
     const std::string file = fmt::format("grids/grid_{:04d}.vti", index);
-    write_grid_vti(out_dir_ / file, grid_, sample_grid(sampler, grid_));
+    std::vector<GridArray> arrays = sample_grid(sampler, grid_);
+    if (sim_.exchange_) append_air_fields(arrays);
+    write_grid_vti(out_dir_ / file, grid_, arrays);
     grid_pvd_.add(solver_.time_s(), file);
+  }
+
+  /// The air's cell fields, where the air's grid is the output grid (Fig. 10, 11).
+  void append_air_fields(std::vector<GridArray>& arrays) const {
+    const AirGrid air = sim_.exchange_->grid();
+    if (air.cells != grid_.cells || std::abs(air.cell_size_m - grid_.cell_size_m) > 1e-12 * grid_.cell_size_m) {
+      spdlog::warn("output.grid differs from the air's grid: the grid files hold no air fields");
+      return;
+    }
+    const AirSolver& solver = sim_.exchange_->air();
+    const std::size_t n = grid_.count();
+    const auto vector_field = [&](const char* name, std::array<std::span<const double>, 3> v) {
+      GridArray a{name, 3, std::vector<double>(3 * n)};
+      for (std::size_t c = 0; c < n; ++c)
+        for (int k = 0; k < 3; ++k) a.values[3 * c + k] = v[k][c];
+      arrays.push_back(std::move(a));
+    };
+    const auto scalar_field = [&](const char* name, std::span<const double> v) {
+      arrays.push_back(GridArray{name, 1, std::vector<double>(v.begin(), v.end())});
+    };
+    vector_field("air_velocity_m_per_s", solver.velocity_m_per_s());
+    scalar_field("air_pressure_Pa", solver.pressure_Pa());
+    vector_field("drag_on_grains_N_per_m3", solver.drag_on_grains_N_per_m3());
+    scalar_field("deposited_solid_fraction", sim_.exchange_->solid_fraction());
+    scalar_field("exchange_coefficient_kg_per_m3_s", sim_.exchange_->exchange_coefficient_kg_per_m3_s());
   }
 
   void write_checkpoint_file(const fs::path& file) {
@@ -500,6 +558,7 @@ class Simulation::Run {
     info.plugins = plugins();
     info.particle_mass_kg = solver_.settings().particle_mass_kg;
     if (sim_.analysis_) info.analysis = sim_.analysis_->state();
+    if (sim_.exchange_) info.air_state = sim_.exchange_->save_state();
     write_checkpoint(file, solver_.store(), info);
     // The run goes on from freshly built neighbour lists, exactly as one continued from
     // this checkpoint does: that is what makes the two agree bit for bit.
@@ -532,6 +591,9 @@ class Simulation::Run {
       if (info.analysis.is_null()) sim_.analysis_->start(solver_);
       else sim_.analysis_->restore(info.analysis);
     }
+    // A vacuum's checkpoint starts the air at rest; an air run's goes on with its air.
+    if (sim_.exchange_ && !info.air_state.empty()) sim_.exchange_->restore_state(info.air_state);
+    else if (sim_.exchange_) sim_.exchange_->start_at(solver_.time_s());
     spdlog::info("continuing from {} at t = {:.6f} s (step {})", file.string(), info.clock.time_s, info.clock.steps);
   }
 
@@ -553,6 +615,17 @@ class Simulation::Run {
                                      {"kinematics", st.kinematics},             {"constitutive", st.constitutive},
                                      {"forces", st.forces},                     {"integration", st.integration},
                                      {"boundary", st.boundary}};
+    if (sim_.exchange_) {
+      const GrainAirExchange::Totals& air = sim_.exchange_->totals();
+      summary_["air"] = {
+          {"steps", air.exchanges},
+          {"mean_time_step_s", air.exchanges > 0 ? json(air.simulated_s / air.exchanges) : json()},
+          {"pressure_iterations_mean", air.exchanges > 0 ? json(double(air.pressure_iterations) / air.exchanges) : json()},
+          {"pressure_iterations_max", air.max_pressure_iterations},
+          {"pressure_residual_max", air.max_pressure_residual},
+          {"wall_time_s", {{"deposit", air.deposit_wall_s}, {"air_solve", air.air_solve_wall_s},
+                           {"grid_to_grains", air.grid_to_grains_wall_s}}}};
+    }
     summary_["neighbour_rebuilds"] = solver_.neighbour_rebuilds();
     summary_["neighbour_pairs"] = solver_.neighbours().indices.size();
     std::ofstream(out_dir_ / "summary.json") << summary_.dump(2) << '\n';

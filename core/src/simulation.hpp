@@ -3,12 +3,15 @@
 // the run to the end time, and every output file.
 
 #include "case.hpp"
+#include "grain_air_exchange.hpp"
 #include "hopper_analysis.hpp"
 #include "particle_store.hpp"
 #include "sph_solver.hpp"
 
+#include <grainflow/air.hpp>
 #include <grainflow/boundary.hpp>
 #include <grainflow/constitutive.hpp>
+#include <grainflow/drag.hpp>
 
 #include <filesystem>
 #include <memory>
@@ -39,6 +42,8 @@ class Simulation {
   int run(const RunOptions& options);
 
   SphSolver& solver() { return *solver_; }
+  /// The grain-air coupling; null in a vacuum.
+  GrainAirExchange* exchange() { return exchange_.get(); }
   const nlohmann::json& config() const { return resolved_.config; }
 
  private:
@@ -52,8 +57,11 @@ class Simulation {
   ModelContext context_;
   ModelPtr<ConstitutiveLaw> law_;
   ModelPtr<Boundary> boundary_;
+  ModelPtr<DragLaw> drag_;
+  ModelPtr<AirSolver> air_;
   ParticleStore store_;
   std::unique_ptr<SphSolver> solver_;
+  std::unique_ptr<GrainAirExchange> exchange_;  ///< null in a vacuum
   std::unique_ptr<HopperAnalysis> analysis_;
   std::vector<Event> events_;
 };

@@ -51,6 +51,9 @@ SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Bo
   fields_.wave_speed = store_.add_field(spec("wave_speed_m_per_s", 1, "m/s", 0, "longitudinal wave speed from the law"));
   fields_.deformation_gradient =
       store_.add_field(spec("deformation_gradient", 9, "1", 0, "F = dx/dX, row major (Eq 11)"));
+  fields_.air_acceleration = store_.add_field(spec(
+      "air_acceleration_m_per_s2", 3, "m/s^2", 0,
+      "acceleration the air gives the grain, (S_p - (1 - Phi) grad P) / rho_b of Eq 17; 0 in a vacuum"));
   fields_.neighbour_count =
       store_.add_field(spec("neighbour_count", 1, "1", 0, "particles within 2h (ghosts included); 20-60 in the paper"));
   fields_.reset_inverse = store_.add_field(
@@ -570,6 +573,8 @@ void SphSolver::force_pass() {
   const std::uint32_t* offsets = neighbours_.offsets.data();
   const std::uint32_t* index = neighbours_.indices.data();
   const simd::v8d* pair_f = pair_gradient_factor_.data();  // from this stage's kinematics pass
+  const double* air[3] = {store_.component(fields_.air_acceleration, 0), store_.component(fields_.air_acceleration, 1),
+                          store_.component(fields_.air_acceleration, 2)};
 
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -616,9 +621,9 @@ void SphSolver::force_pass() {
     }
     const double ax = simd::sum(axv), ay = simd::sum(ayv), az = simd::sum(azv);
     const double wx = simd::sum(wxv), wy = simd::sum(wyv), wz = simd::sum(wzv);
-    acceleration_[0][i] = m0 * ax + gravity[0];
-    acceleration_[1][i] = m0 * ay + gravity[1];
-    acceleration_[2][i] = m0 * az + gravity[2];
+    acceleration_[0][i] = m0 * ax + gravity[0] + air[0][i];
+    acceleration_[1][i] = m0 * ay + gravity[1] + air[1][i];
+    acceleration_[2][i] = m0 * az + gravity[2] + air[2][i];
     wall_acceleration_[0][i] = m0 * wx;
     wall_acceleration_[1][i] = m0 * wy;
     wall_acceleration_[2][i] = m0 * wz;
@@ -684,21 +689,25 @@ double SphSolver::courant_time_step() const {
   return dt;
 }
 
-double SphSolver::step() {
+double SphSolver::step(double time_to_sync_s) {
   const std::size_t n = store_.size();
   update_smoothing_lengths();
   if (!neighbour_lists_valid()) rebuild();
   evaluate_rates(true);
-  const double dt = courant_time_step();
+  const double courant_dt = courant_time_step();
+  last_courant_dt_ = courant_dt;
+  const double dt = time_to_sync_s <= courant_dt ? time_to_sync_s
+                    : std::isfinite(time_to_sync_s) ? time_to_sync_s / std::ceil(time_to_sync_s / courant_dt)
+                                                    : courant_dt;
   if (!std::isfinite(dt) || dt <= 0)
     throw InstabilityError(fmt::format("time step is {} s at t = {:.6f} s: no particle gives a Courant limit", dt,
                                        time_s_));
-  if (first_dt_ == 0) first_dt_ = dt;
-  if (dt < 1e-3 * first_dt_)
+  if (first_dt_ == 0) first_dt_ = courant_dt;
+  if (courant_dt < 1e-3 * first_dt_)
     throw InstabilityError(fmt::format(
         "time step collapsed to {:.3e} s at t = {:.6f} s (the first step was {:.3e} s): a particle is accelerating "
         "without bound; see the last snapshot",
-        dt, time_s_, first_dt_));
+        courant_dt, time_s_, first_dt_));
 
   double* x[3];
   double* v[3];

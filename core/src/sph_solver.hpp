@@ -19,6 +19,7 @@
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -74,8 +75,11 @@ class SphSolver {
   /// Adds particles at rest at the given positions (reference = position).
   void add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3);
 
-  /// One RK2 step with the Courant time step; returns the step taken [s].
-  double step();
+  /// One RK2 step; returns the step taken [s]. With a finite time_to_sync_s (the time left
+  /// until the air's next exchange) the steps divide that interval evenly: the step is
+  /// time_to_sync_s / ceil(time_to_sync_s / Courant step), so the grains arrive at the sync
+  /// time without a sliver of a step.
+  double step(double time_to_sync_s = std::numeric_limits<double>::infinity());
   /// Ends the neighbour lists' validity (after a wall was removed, say).
   void invalidate_neighbours() { rebuild_needed_ = true; }
 
@@ -83,6 +87,8 @@ class SphSolver {
   void set_time_s(double t) { time_s_ = t; }
   std::uint64_t step_count() const { return steps_; }
   double last_time_step_s() const { return last_dt_; }
+  /// The Courant limit of the last step [s] (the step taken may be shorter, see step()).
+  double last_courant_time_step_s() const { return last_courant_dt_; }
   /// Dynamic relaxation: after each step velocities are multiplied by exp(-dt/time);
   /// 0 turns it off. Used while the bed settles, never in the run proper.
   void set_velocity_damping_time_s(double time_s) { damping_time_s_ = time_s; }
@@ -106,7 +112,7 @@ class SphSolver {
   /// Field ids of the core's particle fields.
   struct Fields {
     ParticleStore::FieldId position, velocity, bulk_density, reference_position, stress, smoothing_length,
-        wave_speed, deformation_gradient, reset_inverse, neighbour_count;
+        wave_speed, deformation_gradient, reset_inverse, neighbour_count, air_acceleration;
     std::vector<ParticleStore::FieldId> history;  ///< the constitutive law's, in its order
   };
   const Fields& fields() const { return fields_; }
@@ -198,6 +204,7 @@ class SphSolver {
   double time_s_ = 0;
   double damping_time_s_ = 0;
   double last_dt_ = 0;
+  double last_courant_dt_ = 0;
   double first_dt_ = 0;
   std::uint64_t steps_ = 0;
   Eigen::Vector3d wall_force_N_ = Eigen::Vector3d::Zero();

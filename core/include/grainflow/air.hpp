@@ -18,6 +18,7 @@
 
 #include <array>
 #include <span>
+#include <vector>
 
 namespace grainflow {
 
@@ -26,6 +27,7 @@ struct AirGrid {
   std::array<int, 3> cells{};  ///< number of cells along x, y, z
   double cell_size_m = 0;
   std::array<double, 3> origin_m{};  ///< lower corner of the grid
+  std::array<bool, 3> periodic{};    ///< periodic along x, y, z
 };
 
 /// Grain quantities at cell centres, deposited by the core with a smooth kernel.
@@ -52,6 +54,12 @@ class AirSolver {
   /// Advances the air by dt with the grains frozen as given.
   virtual void advance(double dt_s, const AirCoupling& grains) = 0;
   virtual AirStepReport last_step() const = 0;
+  /// The drag on the grains over the last step [N/m^3] at cell centres: minus the drag the
+  /// solver applied to the air, assigned to cells so that the sum over cells of this times
+  /// the cell volume is exactly minus the momentum per unit time the air received, and
+  /// that no cell without grains carries any. The core hands it to the grains in each
+  /// cell, which makes the exchange conserve momentum to round-off.
+  virtual std::array<std::span<const double>, 3> drag_on_grains_N_per_m3() const = 0;
   /// Air velocity, pressure and pressure gradient at cell centres, after advance().
   virtual std::array<std::span<const double>, 3> velocity_m_per_s() const = 0;
   virtual std::span<const double> pressure_Pa() const = 0;
@@ -60,6 +68,9 @@ class AirSolver {
   virtual double gas_density_kg_per_m3() const = 0;
   virtual double gas_viscosity_Pa_s() const = 0;
   virtual double ambient_pressure_Pa() const = 0;
+  /// Everything advance() needs to go on exactly as it would have, for checkpoints.
+  virtual std::vector<double> save_state() const = 0;
+  virtual void restore_state(std::span<const double> state) = 0;
 };
 
 }  // namespace grainflow

@@ -1,0 +1,1 @@
+grainflow_add_plugin(gidaspow SOURCES gidaspow.cpp INSTALL)

@@ -1,0 +1,737 @@
+#include "projection_solver.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace grainflow::projection {
+
+const char* const kParameterSchema = R"json({
+  "type": "object",
+  "properties": {
+    "cell_size_m": {"type": "number", "unit": "m", "default": 0.00125, "exclusiveMinimum": 0,
+      "description": "Edge of the cubic cells; the domain must hold a whole number of them along every axis (paper, Table 1: 1.25 mm, 80 x 4 x 200 cells)."},
+    "pressure_Pa": {"type": "number", "unit": "Pa", "default": 101325, "exclusiveMinimum": 0,
+      "description": "Ambient pressure P0; the solver's pressure is the gauge pressure P - P0 (paper: 1 atm, and 10 Pa for the low-pressure runs)."},
+    "temperature_K": {"type": "number", "unit": "K", "default": 293, "exclusiveMinimum": 0,
+      "description": "Gas temperature T (model-notes section 3: 20 C)."},
+    "specific_gas_constant_J_per_kg_K": {"type": "number", "unit": "J/(kg K)", "default": 287, "exclusiveMinimum": 0,
+      "description": "R of the ideal gas, density rho = P0 / (R T) (air: 287)."},
+    "viscosity_Pa_s": {"type": "number", "unit": "Pa s", "default": 1.81e-5, "exclusiveMinimum": 0,
+      "description": "Dynamic viscosity mu of the gas (air at 20 C; independent of pressure)."},
+    "courant_number": {"type": "number", "unit": "1", "default": 0.25, "exclusiveMinimum": 0, "maximum": 1,
+      "description": "Largest max|u| dt / cell_size_m the step allows. Heun's method with central convection is only kept stable by viscosity and needs a small value."},
+    "viscous_number": {"type": "number", "unit": "1", "default": 0.125, "exclusiveMinimum": 0, "maximum": 0.16666666666666666,
+      "description": "Largest (mu / rho) dt / cell_size_m^2 the step allows; explicit second-order diffusion with Heun's method is stable up to 1/6 in 3-D."},
+    "max_time_step_s": {"type": "number", "unit": "s", "default": 1e-4, "exclusiveMinimum": 0,
+      "description": "Upper bound of the step, also for air at rest."},
+    "pressure_tolerance": {"type": "number", "unit": "1", "default": 1e-8, "exclusiveMinimum": 0, "exclusiveMaximum": 1,
+      "description": "The pressure iterations stop when no cell keeps a divergence error |div(Phi u) + dPhi/dt| above this fraction of the largest divergence the projection removes (max-norm residual of the pressure equation over its right-hand side)."},
+    "max_pressure_iterations": {"type": "integer", "unit": "1", "default": 200, "minimum": 1,
+      "description": "Conjugate-gradient iterations allowed per pressure solve; more leave a warning in the log."},
+    "faces": {"type": "object", "description": "Treatment of each face of the domain box: wall (no-slip), free (no normal flow, no tangential stress), periodic (with the opposite face), open (ambient pressure, zero normal gradient of the velocity; air enters or leaves).",
+      "properties": {
+        "x_min": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "wall", "description": "Face x = domain min (side wall)."},
+        "x_max": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "wall", "description": "Face x = domain max (side wall)."},
+        "y_min": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "free", "description": "Face y = domain min (front)."},
+        "y_max": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "free", "description": "Face y = domain max (rear)."},
+        "z_min": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "wall", "description": "Face z = domain min (floor of the bin)."},
+        "z_max": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "open", "description": "Face z = domain max (top of the hopper)."}
+      }},
+    "wall_velocity_m_per_s": {"type": "object", "description": "Velocity of a face of kind wall, tangential to it (a moving lid); only walls may move.",
+      "properties": {
+        "x_min": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall x = domain min."},
+        "x_max": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall x = domain max."},
+        "y_min": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall y = domain min."},
+        "y_max": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall y = domain max."},
+        "z_min": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall z = domain min."},
+        "z_max": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall z = domain max."}
+      }},
+    "plates": {"type": "array", "default": [], "description": "Thin solid plates inside the domain, no-slip on both faces: axis-aligned rectangles on a plane of the grid. A cell face belongs to a plate when its centre lies on it.",
+      "items": {"type": "object", "required": ["min_m", "max_m"], "properties": {
+        "min_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+          "description": "Lower corner; equal to max_m along the plate's normal, which must be a multiple of cell_size_m from the domain's lower corner."},
+        "max_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+          "description": "Upper corner."}
+      }}},
+    "hopper_bottom": {"type": "object", "description": "Shorthand for the flat hopper bottom: plates from the side walls to the slit at z = height_m across the whole depth; the slit is always open to the air.",
+      "properties": {
+        "enabled": {"type": "boolean", "default": false, "description": "Add the hopper bottom."},
+        "height_m": {"type": "number", "unit": "m", "default": 0.1, "exclusiveMinimum": 0, "description": "z of the bottom plate, on a plane of the grid (paper: 100 mm)."},
+        "slit_width_m": {"type": "number", "unit": "m", "default": 0.04, "exclusiveMinimum": 0, "description": "Width of the slit along x (not given by the paper; model-notes: 40 mm)."},
+        "slit_centre_x_m": {"type": "number", "unit": "m", "default": 0.05, "description": "x of the slit's centre line (paper: 50 mm)."}
+      }}
+  }
+})json";
+
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kFaceNames[6] = {"x_min", "x_max", "y_min", "y_max", "z_min", "z_max"};
+constexpr char kAxisNames[3] = {'x', 'y', 'z'};
+/// Tolerance, in cells, for a length to be a whole number of cells or a plane to be on the grid.
+constexpr double kGridTolerance = 1e-6;
+constexpr std::uint8_t kFourthOrder = 1u << 4;
+
+std::array<double, 3> triple(const json& v) { return {v.at(0).get<double>(), v.at(1).get<double>(), v.at(2).get<double>()}; }
+
+}  // namespace
+
+ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) : context_(context) {
+  ambient_pressure_Pa_ = p.at("pressure_Pa");
+  density_kg_per_m3_ = ambient_pressure_Pa_ / (p.at("specific_gas_constant_J_per_kg_K").get<double>() *
+                                               p.at("temperature_K").get<double>());
+  viscosity_Pa_s_ = p.at("viscosity_Pa_s");
+  kinematic_viscosity_m2_per_s_ = viscosity_Pa_s_ / density_kg_per_m3_;
+  courant_number_ = p.at("courant_number");
+  viscous_number_ = p.at("viscous_number");
+  max_time_step_s_ = p.at("max_time_step_s");
+  pressure_tolerance_ = p.at("pressure_tolerance");
+  max_pressure_iterations_ = p.at("max_pressure_iterations").get<int>();
+
+  cell_size_m_ = p.at("cell_size_m");
+  for (int a = 0; a < 3; ++a) {
+    const double lo = context.domain_min_m[a], hi = context.domain_max_m[a];
+    const double cells = (hi - lo) / cell_size_m_;
+    const long n = std::lround(cells);
+    if (!(hi > lo) || n < 1 || std::abs(cells - double(n)) > kGridTolerance * cells)
+      throw ParameterError("/cell_size_m",
+                           fmt::format("expected a cell size that divides the domain into a whole number of cells "
+                                       "along every axis, found {} cells of {} m along {} (domain {} to {} m)",
+                                       cells, cell_size_m_, kAxisNames[a], lo, hi));
+    grid_.cells[a] = int(n);
+    grid_.spacing_m[a] = cell_size_m_;
+    origin_m_[a] = lo;
+  }
+  read_boundaries(p);
+  for (int L = 0; L < 3; ++L)
+    for (int a = 0; a < 3; ++a) {
+      const int n = lattices_[L].n[a];
+      auto& table = offsets_[std::size_t(L)][std::size_t(a)];
+      table.assign(std::size_t(7 * n), 0);
+      for (int s = -3; s <= 3; ++s)
+        for (int x = 0; x < n; ++x) {
+          const int y = shifted(x, s, n, grid_.periodic[a]);
+          if (y >= 0) table[std::size_t((s + 3) * n + x)] = (y - x) * lattices_[L].stride(a);
+        }
+    }
+  build_stencil_codes();
+  for (int a = 0; a < 3; ++a) {
+    const int n = grid_.cells[a];
+    cell_below_[a].assign(std::size_t(n), 0);
+    for (int x = 0; x < n; ++x) {
+      const int y = shifted(x, -1, n, grid_.periodic[a]);
+      if (y >= 0) cell_below_[a][std::size_t(x)] = (y - x) * cells_.stride(a);
+    }
+  }
+
+  std::array<std::vector<std::uint8_t>, 3> conducting;
+  for (int c = 0; c < 3; ++c) {
+    conducting[c].resize(lattices_[c].size());
+    for (std::size_t f = 0; f < lattices_[c].size(); ++f)
+      conducting[c][f] = kind_[c][f] == FaceKind::fluid || kind_[c][f] == FaceKind::open;
+  }
+  pressure_solver_ = std::make_unique<PressureSolver>(grid_, conducting);
+
+  for (FaceField* field : {&m_, &void_fraction_, &relaxation_, &drag_source_, &conductance_, &velocity_,
+                           &face_beta_, &face_grain_velocity_, &m1_, &rate0_, &rate1_, &star_})
+    for (int c = 0; c < 3; ++c) (*field)[c].assign(lattices_[c].size(), 0.0);
+  pressure_Pa_.assign(cells_.size(), 0.0);
+  rhs_.assign(cells_.size(), 0.0);
+  cell_solid_fraction_.assign(cells_.size(), 0.0);
+  for (int c = 0; c < 3; ++c) {
+    cell_velocity_[c].assign(cells_.size(), 0.0);
+    cell_gradient_[c].assign(cells_.size(), 0.0);
+    grain_drag_[c].assign(cells_.size(), 0.0);
+  }
+
+  std::size_t plate_faces = 0;
+  for (int c = 0; c < 3; ++c)
+    for (std::size_t f = 0; f < lattices_[c].size(); ++f) {
+      const auto x = lattices_[c].point(f);
+      const bool boundary = !grid_.periodic[c] && (x[c] == 0 || x[c] == grid_.cells[c]);
+      if (!boundary && kind_[c][f] == FaceKind::wall) ++plate_faces;
+    }
+  std::string faces;
+  for (int f = 0; f < 6; ++f)
+    faces += fmt::format("{}{} {}", f ? ", " : "", kFaceNames[f], p.at("faces").at(kFaceNames[f]).get<std::string>());
+  context.log_info(fmt::format("air (projection): {} x {} x {} cells of {} m, rho {:.4g} kg/m3, mu {:.4g} Pa s; {}; "
+                               "{} plate faces; pressure by {}",
+                               grid_.cells[0], grid_.cells[1], grid_.cells[2], cell_size_m_, density_kg_per_m3_,
+                               viscosity_Pa_s_, faces, plate_faces, pressure_solver_->describe()));
+}
+
+void ProjectionSolver::read_boundaries(const json& p) {
+  std::array<bool, 6> periodic{};
+  for (int f = 0; f < 6; ++f) {
+    const std::string s = p.at("faces").at(kFaceNames[f]);
+    periodic[std::size_t(f)] = s == "periodic";
+    // A periodic face is air on both sides.
+    box_faces_[std::size_t(f)] = s == "wall" ? FaceKind::wall : s == "free" ? FaceKind::free
+                                 : s == "open" ? FaceKind::open : FaceKind::fluid;
+  }
+  for (int a = 0; a < 3; ++a) {
+    const bool lo = periodic[std::size_t(2 * a)], hi = periodic[std::size_t(2 * a + 1)];
+    if (lo != hi) {
+      const int offending = 2 * a + (lo ? 1 : 0), partner = 2 * a + (lo ? 0 : 1);
+      throw ParameterError(std::string("/faces/") + kFaceNames[offending],
+                           fmt::format("expected \"periodic\" like {}, found \"{}\"", kFaceNames[partner],
+                                       p.at("faces").at(kFaceNames[offending]).get<std::string>()));
+    }
+    grid_.periodic[a] = lo;
+  }
+  cells_ = grid_.cell_lattice();
+  for (int c = 0; c < 3; ++c) {
+    lattices_[c] = grid_.face_lattice(c);
+    kind_[c].assign(lattices_[c].size(), FaceKind::fluid);
+    if (grid_.periodic[c]) continue;
+    for (std::size_t f = 0; f < lattices_[c].size(); ++f) {
+      const int plane = lattices_[c].point(f)[c];
+      if (plane == 0) kind_[c][f] = box_faces_[std::size_t(2 * c)];
+      if (plane == grid_.cells[c]) kind_[c][f] = box_faces_[std::size_t(2 * c + 1)];
+    }
+  }
+  for (int f = 0; f < 6; ++f) {
+    const auto v = triple(p.at("wall_velocity_m_per_s").at(kFaceNames[f]));
+    const std::string path = std::string("/wall_velocity_m_per_s/") + kFaceNames[f];
+    const bool moving = v[0] != 0 || v[1] != 0 || v[2] != 0;
+    if (moving && box_faces_[std::size_t(f)] != FaceKind::wall)
+      throw ParameterError(path, fmt::format("expected [0, 0, 0] on a face that is not a wall, found [{}, {}, {}] on "
+                                             "a \"{}\" face", v[0], v[1], v[2],
+                                             p.at("faces").at(kFaceNames[f]).get<std::string>()));
+    if (v[std::size_t(f / 2)] != 0)
+      throw ParameterError(path, fmt::format("expected a velocity along the wall ({} component 0), found {} m/s",
+                                             kAxisNames[f / 2], v[std::size_t(f / 2)]));
+    wall_velocity_m_per_s_[std::size_t(f)] = v;
+    max_wall_speed_m_per_s_ = std::max(max_wall_speed_m_per_s_, std::hypot(v[0], v[1], v[2]));
+  }
+  const json& plates = p.at("plates");
+  for (std::size_t k = 0; k < plates.size(); ++k) {
+    const std::string path = "/plates/" + std::to_string(k);
+    add_plate(triple(plates[k].at("min_m")), triple(plates[k].at("max_m")), path, path + "/min_m");
+  }
+  const json& bottom = p.at("hopper_bottom");
+  if (bottom.at("enabled").get<bool>()) {
+    const double z = bottom.at("height_m"), width = bottom.at("slit_width_m"), centre = bottom.at("slit_centre_x_m");
+    const double x0 = centre - 0.5 * width, x1 = centre + 0.5 * width;
+    const double lo = origin_m_[0], hi = origin_m_[0] + grid_.cells[0] * cell_size_m_;
+    if (!(x0 > lo && x1 < hi))
+      throw ParameterError("/hopper_bottom/slit_width_m",
+                           fmt::format("expected the slit inside the domain ({} to {} m in x), found it from {} to {} m",
+                                       lo, hi, x0, x1));
+    const double y0 = origin_m_[1], y1 = origin_m_[1] + grid_.cells[1] * cell_size_m_;
+    add_plate({lo, y0, z}, {x0, y1, z}, "/hopper_bottom", "/hopper_bottom/height_m");
+    add_plate({x1, y0, z}, {hi, y1, z}, "/hopper_bottom", "/hopper_bottom/height_m");
+  }
+}
+
+void ProjectionSolver::add_plate(const std::array<double, 3>& min_m, const std::array<double, 3>& max_m,
+                                 const std::string& path, const std::string& plane_path) {
+  int flat = 0, normal = 0;
+  for (int a = 0; a < 3; ++a) {
+    if (max_m[a] < min_m[a])
+      throw ParameterError(path + "/max_m", fmt::format("expected max_m >= min_m on every axis, found {} from {} to {} m",
+                                                        kAxisNames[a], min_m[a], max_m[a]));
+    if (max_m[a] == min_m[a]) {
+      ++flat;
+      normal = a;
+    }
+  }
+  if (flat != 1)
+    throw ParameterError(path, fmt::format("expected min_m and max_m equal on exactly one axis (the plate's normal), "
+                                           "found {} such axes", flat));
+  for (int a = 0; a < 3; ++a) {
+    const double lo = origin_m_[a], hi = origin_m_[a] + grid_.cells[a] * cell_size_m_, slack = kGridTolerance * cell_size_m_;
+    if (min_m[a] < lo - slack || max_m[a] > hi + slack)
+      throw ParameterError(path + (min_m[a] < lo - slack ? "/min_m" : "/max_m"),
+                           fmt::format("expected the plate inside the domain ({} to {} m along {}), found {} to {} m",
+                                       lo, hi, kAxisNames[a], min_m[a], max_m[a]));
+  }
+  const double cells = (min_m[normal] - origin_m_[normal]) / cell_size_m_;
+  const long plane = std::lround(cells);
+  if (std::abs(cells - double(plane)) > kGridTolerance)
+    throw ParameterError(plane_path, fmt::format("expected the plate on a plane of the grid (a whole number of cells of "
+                                                 "{} m from {} m along {}), found {} m, {} cells",
+                                                 cell_size_m_, origin_m_[normal], kAxisNames[normal], min_m[normal], cells));
+  if (plane <= 0 || plane >= grid_.cells[normal])
+    throw ParameterError(plane_path, fmt::format("expected the plate strictly inside the domain along its normal ({}), "
+                                                 "found it on the domain's face; use faces for the box",
+                                                 kAxisNames[normal]));
+  std::size_t covered = 0;
+  const Lattice& faces = lattices_[normal];
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const auto x = faces.point(f);
+    if (x[normal] != int(plane)) continue;
+    bool on = true;
+    for (int a = 0; a < 3; ++a) {
+      if (a == normal) continue;
+      const double centre = origin_m_[a] + (x[a] + 0.5) * cell_size_m_, slack = kGridTolerance * cell_size_m_;
+      on = on && centre >= min_m[a] - slack && centre <= max_m[a] + slack;
+    }
+    if (on) {
+      kind_[normal][f] = FaceKind::wall;
+      ++covered;
+    }
+  }
+  if (covered == 0)
+    throw ParameterError(path, "expected a plate covering at least one cell face (one whose centre lies on it), "
+                               "found none");
+}
+
+bool ProjectionSolver::fluid(int axis, const std::array<int, 3>& x) const {
+  return kind_[axis][lattices_[axis].index(x)] == FaceKind::fluid;
+}
+
+ProjectionSolver::Neighbour ProjectionSolver::crossing(int c, const std::array<int, 3>& x, int d, int side) const {
+  if (d == c)
+    return shifted(x[c], side ? 1 : -1, lattices_[c].n[c], grid_.periodic[c]) < 0 ? Neighbour::mirror
+                                                                                   : Neighbour::regular;
+  // From a face normal to c to its neighbour along d: the plane normal to d between them,
+  // at the faces of the cells on either side of the face along c.
+  const Lattice& Ld = lattices_[d];
+  const int plane = side == 0 ? x[d] : shifted(x[d], 1, Ld.n[d], grid_.periodic[d]);
+  Neighbour result = Neighbour::regular;
+  for (int t = -1; t <= 0; ++t) {
+    const int cell = shifted(x[c], t, grid_.cells[c], grid_.periodic[c]);
+    if (cell < 0) continue;
+    auto y = x;
+    y[c] = cell;
+    y[d] = plane;
+    const FaceKind k = kind_[d][Ld.index(y)];
+    if (k == FaceKind::wall) return Neighbour::no_slip;
+    if (k != FaceKind::fluid) result = Neighbour::mirror;
+  }
+  return result;
+}
+
+bool ProjectionSolver::fourth_order_fits(int c, const std::array<int, 3>& x, int d) const {
+  if (!fluid(c, x)) return false;
+  const Lattice& Lc = lattices_[c];
+  const auto& per = grid_.periodic;
+  if (d == c) {
+    // Faces f-3 .. f+3 along c, nothing but air on f-2 .. f+2.
+    for (int s = -3; s <= 3; ++s) {
+      auto y = x;
+      y[c] = shifted(x[c], s, Lc.n[c], per[c]);
+      if (y[c] < 0 || (std::abs(s) <= 2 && !fluid(c, y))) return false;
+    }
+    return true;
+  }
+  // The transported velocity on faces g-3 .. g+3 along d, with air on the faces f-1 .. f+1
+  // along c beside them; the transporting flux on the planes g-2 .. g+3 across d, for the
+  // cells f-2 .. f+1 along c.
+  for (int s = -3; s <= 3; ++s)
+    for (int t = -1; t <= 1; ++t) {
+      auto y = x;
+      y[d] = shifted(x[d], s, grid_.cells[d], per[d]);
+      y[c] = shifted(x[c], t, Lc.n[c], per[c]);
+      if (y[d] < 0 || y[c] < 0 || !fluid(c, y)) return false;
+    }
+  for (int q = -2; q <= 3; ++q)
+    for (int t = -2; t <= 1; ++t) {
+      auto y = x;
+      y[d] = shifted(x[d], q, lattices_[d].n[d], per[d]);
+      y[c] = shifted(x[c], t, grid_.cells[c], per[c]);
+      if (y[d] < 0 || y[c] < 0 || !fluid(d, y)) return false;
+    }
+  return true;
+}
+
+void ProjectionSolver::build_stencil_codes() {
+  for (int c = 0; c < 3; ++c)
+    for (int d = 0; d < 3; ++d) {
+      auto& code = code_[std::size_t(c)][std::size_t(d)];
+      code.assign(lattices_[c].size(), 0);
+      for (std::size_t f = 0; f < code.size(); ++f) {
+        if (kind_[c][f] != FaceKind::fluid && kind_[c][f] != FaceKind::open) continue;
+        const auto x = lattices_[c].point(f);
+        code[f] = std::uint8_t(unsigned(crossing(c, x, d, 0)) | unsigned(crossing(c, x, d, 1)) << 2 |
+                               (fourth_order_fits(c, x, d) ? kFourthOrder : 0u));
+      }
+    }
+}
+
+void ProjectionSolver::set_coupling(double dt, const AirCoupling& g) {
+  const std::size_t n = cells_.size();
+  const auto check = [&](std::size_t size, const char* what) {
+    if (size != n)
+      throw std::invalid_argument(fmt::format("air (projection): {} has {} values, the grid {} cells", what, size, n));
+  };
+  check(g.void_fraction.size(), "the void fraction");
+  check(g.void_fraction_rate_per_s.size(), "the rate of the void fraction");
+  check(g.exchange_coefficient_kg_per_m3_s.size(), "the exchange coefficient");
+  for (int c = 0; c < 3; ++c) check(g.grain_velocity_m_per_s[c].size(), "the grain velocity");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(g.void_fraction[i] > 0 && g.void_fraction[i] <= 1) || !(g.exchange_coefficient_kg_per_m3_s[i] >= 0))
+      throw std::invalid_argument(fmt::format("air (projection): cell {} has void fraction {} and exchange coefficient "
+                                              "{} kg/(m3 s); expected a void fraction in (0, 1] and a coefficient >= 0",
+                                              i, g.void_fraction[i], g.exchange_coefficient_kg_per_m3_s[i]));
+  const double rho = density_kg_per_m3_;
+  for (std::size_t i = 0; i < n; ++i) cell_solid_fraction_[i] = 1.0 - g.void_fraction[i];
+  for (int c = 0; c < 3; ++c) {
+    const Lattice& L = lattices_[c];
+#pragma omp parallel for collapse(2) schedule(static) if (L.size() >= kParallelPoints)
+    for (int k = 0; k < L.n[2]; ++k)
+      for (int j = 0; j < L.n[1]; ++j)
+        for (int i = 0; i < L.n[0]; ++i) {
+          const std::array<int, 3> x{i, j, k};
+          const std::size_t f = L.index(x);
+          // Cell-centre values interpolated to the face: the mean of the cells on either side.
+          double phi = 0, beta = 0, up = 0, count = 0;
+          for (int t = -1; t <= 0; ++t) {
+            auto y = x;
+            y[c] = shifted(x[c], t, grid_.cells[c], grid_.periodic[c]);
+            if (y[c] < 0) continue;
+            const std::size_t cell = cells_.index(y);
+            phi += g.void_fraction[cell];
+            beta += g.exchange_coefficient_kg_per_m3_s[cell];
+            up += g.grain_velocity_m_per_s[c][cell];
+            count += 1;
+          }
+          phi /= count;
+          beta /= count;
+          up /= count;
+          const bool active = kind_[c][f] == FaceKind::fluid || kind_[c][f] == FaceKind::open;
+          const double denominator = rho * phi + beta * dt;
+          face_beta_[c][f] = active ? beta : 0.0;
+          face_grain_velocity_[c][f] = up;
+          void_fraction_[c][f] = phi;
+          relaxation_[c][f] = rho * phi / denominator;
+          drag_source_[c][f] = active ? beta * dt * phi * up / denominator : 0.0;
+          conductance_[c][f] = active ? dt * phi * phi / denominator : 0.0;
+        }
+  }
+  pressure_solver_->set_coefficients(conductance_);
+}
+
+double ProjectionSolver::wall_velocity(int c, const std::array<int, 3>& x, int d, int side) const {
+  if (d == c || grid_.periodic[d]) return 0;
+  if (side == 0 && x[d] == 0) return wall_velocity_m_per_s_[std::size_t(2 * d)][std::size_t(c)];
+  if (side == 1 && x[d] == grid_.cells[d] - 1) return wall_velocity_m_per_s_[std::size_t(2 * d + 1)][std::size_t(c)];
+  return 0;  // a plate
+}
+
+double ProjectionSolver::convection(int c, std::size_t face, const std::array<int, 3>& x, const FaceField& m) const {
+  // div(m u) for component c at a face normal to c, summed over the directions d:
+  // d(m_d u_c)/dx_d in the flux form of Morinishi et al. 1998, m_d transporting u_c.
+  const double* u = velocity_[c].data();
+  const std::ptrdiff_t F = std::ptrdiff_t(face);
+  const double u0 = u[F], m0 = m[c][face];
+  // An open face lies on the box: along c it has a cell on one side only.
+  const bool on_box = kind_[c][face] == FaceKind::open;
+  double sum = 0;
+  for (int d = 0; d < 3; ++d) {
+    const std::uint8_t code = code_[std::size_t(c)][std::size_t(d)][face];
+    const double* md = m[d].data();
+    const auto U = [&](int s) { return u[F + offset(c, d, s, x[d])]; };
+    // Div.-S4 from the transporting flux at -3/2, -1/2, +1/2, +3/2 from the face along d:
+    // 9/8 delta_1(flux u_c) / h - 1/8 delta_3(flux u_c) / (3 h), the flux interpolated to
+    // fourth order, (-1, 9, 9, -1) / 16, and u_c to the flux's point by the mean.
+    const auto fourth_order = [&](const double* flux) {  // times h
+      const double near = flux[2] * (u0 + U(1)) - flux[1] * (U(-1) + u0);
+      const double far = flux[3] * (u0 + U(3)) - flux[0] * (U(-3) + u0);
+      return (9.0 / 16.0) * near - (1.0 / 48.0) * far;
+    };
+    const Neighbour below = Neighbour(code & 3u), above = Neighbour((code >> 2) & 3u);
+    if (d == c) {
+      const auto M = [&](int s) { return md[F + offset(c, c, s, x[c])]; };
+      if (code & kFourthOrder) {
+        double flux[4];
+        for (int q = -2; q <= 1; ++q)  // at the centre of cell q, between faces q and q + 1
+          flux[q + 2] = (-M(q - 1) + 9 * M(q) + 9 * M(q + 1) - M(q + 2)) / 16;
+        sum += fourth_order(flux);
+      } else {
+        // Div.-S2: products of the means at the two cell centres; past an open face the
+        // product is continued with zero gradient.
+        const double plus = above == Neighbour::regular ? 0.25 * (m0 + M(1)) * (u0 + U(1)) : m0 * u0;
+        const double minus = below == Neighbour::regular ? 0.25 * (M(-1) + m0) * (U(-1) + u0) : m0 * u0;
+        sum += plus - minus;
+      }
+      continue;
+    }
+    // The face normal to d at the cell beside this face along c (the cell above it, or the
+    // one inside the box for an open face), on the plane below this face along d.
+    auto y = x;
+    if (on_box && x[c] > 0) y[c] = grid_.cells[c] - 1;
+    const std::ptrdiff_t base = std::ptrdiff_t(lattices_[d].index(y));
+    if (code & kFourthOrder) {
+      double flux[4];
+      for (int q = -1; q <= 2; ++q) {  // on the plane q across d, from the cells f-2 .. f+1 along c
+        const std::ptrdiff_t row = base + offset(d, d, q, x[d]);
+        const auto M = [&](int t) { return md[row + offset(d, c, t, x[c])]; };
+        flux[q + 1] = (-M(-2) + 9 * M(-1) + 9 * M(0) - M(1)) / 16;
+      }
+      sum += fourth_order(flux);
+      continue;
+    }
+    // Div.-S2: the flux on the planes below and above, the mean over the cells beside the
+    // face (the one cell of an open face); u_c past walls, plates, free and open faces
+    // from its ghost value.
+    double flux[2];
+    for (int side = 0; side < 2; ++side) {
+      const std::ptrdiff_t row = base + (side ? offset(d, d, 1, x[d]) : 0);
+      flux[side] = on_box ? md[row] : 0.5 * (md[row + offset(d, c, -1, x[c])] + md[row]);
+    }
+    const auto ghost = [&](Neighbour kind, int side) {
+      return kind == Neighbour::regular   ? U(side ? 1 : -1)
+             : kind == Neighbour::no_slip ? 2 * wall_velocity(c, x, d, side) - u0
+                                          : u0;
+    };
+    sum += 0.5 * (flux[1] * (u0 + ghost(above, 1)) - flux[0] * (ghost(below, 0) + u0));
+  }
+  return sum / cell_size_m_;
+}
+
+double ProjectionSolver::diffusion(int c, std::size_t face, const std::array<int, 3>& x, const FaceField& m) const {
+  // lap(m_c), second order; ghost values past walls, free and open faces.
+  const double* mc = m[c].data();
+  const std::ptrdiff_t F = std::ptrdiff_t(face);
+  const double m0 = mc[F], phi0 = void_fraction_[c][face];
+  double sum = 0;
+  for (int d = 0; d < 3; ++d) {
+    const std::uint8_t code = code_[std::size_t(c)][std::size_t(d)][face];
+    for (int side = 0; side < 2; ++side) {
+      const auto kind = Neighbour((code >> (2 * side)) & 3u);
+      sum += kind == Neighbour::regular   ? mc[F + offset(c, d, side ? 1 : -1, x[d])]
+             : kind == Neighbour::no_slip ? 2 * phi0 * wall_velocity(c, x, d, side) - m0
+                                          : m0;
+    }
+    sum -= 2 * m0;
+  }
+  return sum / (cell_size_m_ * cell_size_m_);
+}
+
+void ProjectionSolver::tendency(const FaceField& m, FaceField& out) {
+  for (int c = 0; c < 3; ++c) {
+    const std::ptrdiff_t n = std::ptrdiff_t(lattices_[c].size());
+#pragma omp parallel for schedule(static) if (lattices_[c].size() >= kParallelPoints)
+    for (std::ptrdiff_t f = 0; f < n; ++f) velocity_[c][std::size_t(f)] = m[c][std::size_t(f)] / void_fraction_[c][std::size_t(f)];
+  }
+  const double nu = kinematic_viscosity_m2_per_s_;
+  for (int c = 0; c < 3; ++c) {
+    const Lattice& L = lattices_[c];
+#pragma omp parallel for collapse(2) schedule(static) if (L.size() >= kParallelPoints)
+    for (int k = 0; k < L.n[2]; ++k)
+      for (int j = 0; j < L.n[1]; ++j)
+        for (int i = 0; i < L.n[0]; ++i) {
+          const std::size_t f = L.index(i, j, k);
+          const FaceKind kind = kind_[c][f];
+          if (kind != FaceKind::fluid && kind != FaceKind::open) {
+            out[c][f] = 0;
+            continue;
+          }
+          const std::array<int, 3> x{i, j, k};
+          out[c][f] = -convection(c, f, x, m) + nu * diffusion(c, f, x, m);
+        }
+  }
+}
+
+double ProjectionSolver::face_pressure_gradient(int c, const std::array<int, 3>& x) const {
+  // Past an open face the ghost cell holds -p, so that p = 0 on the face.
+  if (!grid_.periodic[c] && (x[c] == 0 || x[c] == grid_.cells[c])) {
+    auto inside = x;
+    inside[c] = x[c] == 0 ? 0 : grid_.cells[c] - 1;
+    return (x[c] == 0 ? 2 : -2) * pressure_Pa_[cells_.index(inside)] / cell_size_m_;
+  }
+  const std::size_t above = cells_.index(x);
+  return (pressure_Pa_[above] - pressure_Pa_[std::size_t(std::ptrdiff_t(above) + cell_below_[c][std::size_t(x[c])])]) / cell_size_m_;
+}
+
+void ProjectionSolver::project(const FaceField& m_star, std::span<const double> rate_per_s, FaceField& m) {
+  // m = a m* + b u_p - K grad p with div m = -dPhi/dt.
+  for (int c = 0; c < 3; ++c) {
+    const std::ptrdiff_t n = std::ptrdiff_t(lattices_[c].size());
+#pragma omp parallel for schedule(static) if (lattices_[c].size() >= kParallelPoints)
+    for (std::ptrdiff_t f = 0; f < n; ++f) {
+      const std::size_t i = std::size_t(f);
+      m[c][i] = conductance_[c][i] > 0 ? relaxation_[c][i] * m_star[c][i] + drag_source_[c][i] : 0.0;
+    }
+  }
+  const auto divergence = [&](int i, int j, int k) {
+    const std::array<int, 3> x{i, j, k};
+    double div = 0;
+    for (int c = 0; c < 3; ++c) {
+      const std::ptrdiff_t below = std::ptrdiff_t(lattices_[c].index(x));
+      div += m[c][std::size_t(below + offset(c, c, 1, x[c]))] - m[c][std::size_t(below)];
+    }
+    return div / cell_size_m_;
+  };
+  const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
+#pragma omp parallel for collapse(2) schedule(static) if (cells_.size() >= kParallelPoints)
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const std::size_t cell = cells_.index(i, j, k);
+        rhs_[cell] = -(divergence(i, j, k) + rate_per_s[cell]);
+      }
+  removed_divergence_per_s_ = 0;
+  for (double r : rhs_) removed_divergence_per_s_ = std::max(removed_divergence_per_s_, std::abs(r));
+  const auto result = pressure_solver_->solve(rhs_, pressure_Pa_, pressure_tolerance_, max_pressure_iterations_);
+  report_.pressure_iterations += result.iterations;
+  report_.pressure_residual = result.relative_residual;
+  if (!result.converged)
+    context_.log_warning(fmt::format("air (projection): the pressure equation reached a relative residual of {:.3g} "
+                                     "after {} iterations, short of the tolerance {:.3g}",
+                                     result.relative_residual, result.iterations, pressure_tolerance_));
+  for (int c = 0; c < 3; ++c) {
+    const Lattice& L = lattices_[c];
+#pragma omp parallel for collapse(2) schedule(static) if (L.size() >= kParallelPoints)
+    for (int k = 0; k < L.n[2]; ++k)
+      for (int j = 0; j < L.n[1]; ++j)
+        for (int i = 0; i < L.n[0]; ++i) {
+          const std::size_t f = L.index(i, j, k);
+          if (conductance_[c][f] > 0) m[c][f] -= conductance_[c][f] * face_pressure_gradient(c, {i, j, k});
+        }
+  }
+  double worst = 0;
+#pragma omp parallel for collapse(2) reduction(max : worst) schedule(static) if (cells_.size() >= kParallelPoints)
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        worst = std::max(worst, std::abs(divergence(i, j, k) + rate_per_s[cells_.index(i, j, k)]));
+  report_.max_divergence_error_per_s = worst;
+}
+
+void ProjectionSolver::advance(double dt, const AirCoupling& grains) {
+  if (!(dt > 0)) throw std::invalid_argument(fmt::format("air (projection): expected a step > 0 s, found {} s", dt));
+  set_coupling(dt, grains);
+  report_ = AirStepReport{};
+  // Heun: m1 = P(m + dt R(m)), m_next = P(m + dt/2 (R(m) + R(m1))), P the implicit drag
+  // and projection of one step dt.
+  tendency(m_, rate0_);
+  for (int c = 0; c < 3; ++c)
+    for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m_[c][f] + dt * rate0_[c][f];
+  project(star_, grains.void_fraction_rate_per_s, m1_);
+  tendency(m1_, rate1_);
+  for (int c = 0; c < 3; ++c)
+    for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m_[c][f] + 0.5 * dt * (rate0_[c][f] + rate1_[c][f]);
+  project(star_, grains.void_fraction_rate_per_s, m_);
+  update_outputs();
+  assign_grain_drag();
+}
+
+void ProjectionSolver::assign_grain_drag() {
+  // The last projection gave each fluid face the drag beta (u_p - u) per unit volume for the
+  // whole step; the grains get the opposite. Each face's share goes to its cells in
+  // proportion to their solid fractions, so that no cell without grains holds any and the
+  // sum over cells is exactly the sum over faces.
+  const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
+  for (int c = 0; c < 3; ++c) {
+    const Lattice& L = lattices_[c];
+    const auto face_force = [&](std::size_t f) {
+      return face_beta_[c][f] > 0 ? face_beta_[c][f] * (m_[c][f] / void_fraction_[c][f] - face_grain_velocity_[c][f]) : 0.0;
+    };
+#pragma omp parallel for collapse(2) schedule(static) if (cells_.size() >= kParallelPoints)
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          const std::array<int, 3> x{i, j, k};
+          const std::size_t cell = cells_.index(x);
+          const double own = cell_solid_fraction_[cell];
+          double force = 0;
+          for (int side = 0; side < 2; ++side) {  // the faces below and above the cell along c
+            auto face = x;
+            face[c] = side == 0 ? x[c] : shifted(x[c], 1, L.n[c], grid_.periodic[c]);
+            auto other = x;
+            other[c] = shifted(x[c], side == 0 ? -1 : 1, grid_.cells[c], grid_.periodic[c]);
+            const bool inside = other[c] >= 0 && other[c] < grid_.cells[c];
+            const double neighbour = inside ? cell_solid_fraction_[cells_.index(other)] : 0.0;
+            if (own + neighbour > 0) force += face_force(L.index(face)) * own / (own + neighbour);
+          }
+          grain_drag_[c][cell] = force;
+        }
+  }
+}
+
+std::vector<double> ProjectionSolver::save_state() const {
+  std::vector<double> state;
+  for (const auto* field : {&m_, &void_fraction_, &face_beta_, &face_grain_velocity_})
+    for (const auto& component : *field) state.insert(state.end(), component.begin(), component.end());
+  state.insert(state.end(), pressure_Pa_.begin(), pressure_Pa_.end());
+  state.insert(state.end(), cell_solid_fraction_.begin(), cell_solid_fraction_.end());
+  return state;
+}
+
+void ProjectionSolver::restore_state(std::span<const double> state) {
+  std::size_t at = 0;
+  const auto take = [&](std::vector<double>& v) {
+    if (at + v.size() > state.size())
+      throw std::invalid_argument("air (projection): the saved state is shorter than this grid needs");
+    std::copy(state.begin() + std::ptrdiff_t(at), state.begin() + std::ptrdiff_t(at + v.size()), v.begin());
+    at += v.size();
+  };
+  for (auto* field : {&m_, &void_fraction_, &face_beta_, &face_grain_velocity_})
+    for (auto& component : *field) take(component);
+  take(pressure_Pa_);
+  take(cell_solid_fraction_);
+  if (at != state.size()) throw std::invalid_argument("air (projection): the saved state does not fit this grid");
+  update_outputs();
+  assign_grain_drag();
+}
+
+void ProjectionSolver::update_outputs() {
+  double fastest = 0;
+  for (int c = 0; c < 3; ++c)
+    for (std::size_t f = 0; f < m_[c].size(); ++f)
+      if (conductance_[c][f] > 0) fastest = std::max(fastest, std::abs(m_[c][f] / void_fraction_[c][f]));
+  max_speed_m_per_s_ = fastest;
+  const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
+  for (int c = 0; c < 3; ++c) {
+    const Lattice& L = lattices_[c];
+#pragma omp parallel for collapse(2) schedule(static) if (cells_.size() >= kParallelPoints)
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          const std::array<int, 3> lo{i, j, k};
+          auto hi = lo;
+          hi[c] = shifted(lo[c], 1, L.n[c], grid_.periodic[c]);
+          const std::size_t a = L.index(lo), b = L.index(hi), cell = cells_.index(lo);
+          // Velocity: mean of the interstitial velocities on the two faces. Pressure
+          // gradient: mean over the faces that conduct (one-sided beside a wall or plate).
+          cell_velocity_[c][cell] = 0.5 * (m_[c][a] / void_fraction_[c][a] + m_[c][b] / void_fraction_[c][b]);
+          double gradient = 0, count = 0;
+          if (conductance_[c][a] > 0) {
+            gradient += face_pressure_gradient(c, lo);
+            count += 1;
+          }
+          if (conductance_[c][b] > 0) {
+            gradient += face_pressure_gradient(c, hi);
+            count += 1;
+          }
+          cell_gradient_[c][cell] = count > 0 ? gradient / count : 0.0;
+        }
+  }
+}
+
+AirGrid ProjectionSolver::grid() const { return AirGrid{grid_.cells, cell_size_m_, origin_m_, grid_.periodic}; }
+
+double ProjectionSolver::max_time_step_s() const {
+  double dt = std::min(max_time_step_s_, viscous_number_ * cell_size_m_ * cell_size_m_ / kinematic_viscosity_m2_per_s_);
+  const double speed = std::max(max_speed_m_per_s_, max_wall_speed_m_per_s_);
+  if (speed > 0) dt = std::min(dt, courant_number_ * cell_size_m_ / speed);
+  return dt;
+}
+
+std::array<std::span<const double>, 3> ProjectionSolver::velocity_m_per_s() const {
+  return {cell_velocity_[0], cell_velocity_[1], cell_velocity_[2]};
+}
+
+std::array<std::span<const double>, 3> ProjectionSolver::pressure_gradient_Pa_per_m() const {
+  return {cell_gradient_[0], cell_gradient_[1], cell_gradient_[2]};
+}
+
+double ProjectionSolver::open_boundary_outflow_m3_per_s() const {
+  double outflow = 0;
+  for (int c = 0; c < 3; ++c)
+    for (std::size_t f = 0; f < m_[c].size(); ++f) {
+      if (kind_[c][f] != FaceKind::open) continue;
+      outflow += (lattices_[c].point(f)[c] == 0 ? -1.0 : 1.0) * m_[c][f] * cell_size_m_ * cell_size_m_;
+    }
+  return outflow;
+}
+
+}  // namespace grainflow::projection

@@ -1,0 +1,163 @@
+#pragma once
+// The air solver of plugin "projection": the volume-averaged incompressible air of the
+// paper's section 2.2 (Eq 18, 19; model-notes section 3) with Phi the void fraction,
+//
+//   d(Phi)/dt + div(Phi u) = 0                                                  (Eq 19)
+//   rho [d(Phi u)/dt + div(Phi u u)] = -Phi grad P + mu lap(Phi u) + beta (u_p - u)   (Eq 18)
+//
+// on a uniform grid of cubic cells with staggered velocities. The unknown on the faces is
+// the superficial velocity m = Phi u, which Eq 18 and 19 are written in.
+//
+// One step of dt (grains frozen as given):
+//  - Convection div(m u) in the flux form of Morinishi et al. (1998, J. Comput. Phys. 143,
+//    90-124, scheme "Div.-S4"): fourth-order central differences and fourth-order
+//    interpolation of the transporting flux where the stencil (three cells either way along
+//    the derivative, two across) meets no wall, plate or open face; the second-order form
+//    "Div.-S2" (the classic MAC fluxes) elsewhere. The paper: fourth-order central
+//    differences for convection, second order for the other terms.
+//  - Diffusion (mu/rho) lap(m), second order; no-slip walls and plates by mirror ghost
+//    values (-m, plus twice a wall's velocity), free faces by symmetric ones (+m), open
+//    faces by zero normal gradient (+m).
+//  - Time: Heun's second-order Runge-Kutta (the explicit trapezoidal rule) for convection
+//    and diffusion. Drag and pressure are implicit (backward Euler) at each of the two
+//    stages, so that a stage solves
+//        rho (m - m*) / dt = -Phi grad p + beta (u_p - m / Phi),   div m = -dPhi/dt,
+//    i.e. m = a m* + b u_p - K grad p with a = rho Phi / (rho Phi + beta dt),
+//    b = beta dt Phi / (rho Phi + beta dt), K = dt Phi^2 / (rho Phi + beta dt), and the
+//    pressure equation div(K grad p) = div(a m* + b u_p) + dPhi/dt. The drag relaxation
+//    (beta dt / (rho Phi) up to about 1e3 in the packed bed) then bounds nothing: the air
+//    relaxes to the grain velocity in one step, and the step is bounded by the air's own
+//    Courant number and viscous limit.
+//  - The pressure equation is solved by multigrid-preconditioned conjugate gradients
+//    (pressure_solver.hpp) until no cell keeps a divergence error |div m + dPhi/dt| above
+//    pressure_tolerance times the largest divergence the projection removes.
+//  - Gravity on the air is left out: rho g, about 12 N/m3 at 1 atm, would only add a
+//    hydrostatic pressure gradient whose buoyancy on the grains, (1 - Phi) rho g, is 5e-4
+//    of their weight (rho_p = 2500 kg/m3).
+//
+// Boundaries: each face of the box a wall (no-slip, optionally moving along itself), free
+// (slip: no normal flow, no tangential stress), periodic, or open (p = 0 gauge on the face,
+// zero normal gradient of the velocity, air may enter or leave); thin no-slip plates on
+// planes of the grid inside the box, such as the hopper bottom.
+
+#include "mac_grid.hpp"
+#include "pressure_solver.hpp"
+
+#include <grainflow/air.hpp>
+#include <grainflow/model_context.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace grainflow::projection {
+
+/// The plugin's parameter schema (every parameter with type, unit, default, range and description).
+extern const char* const kParameterSchema;
+
+class ProjectionSolver final : public AirSolver {
+ public:
+  /// Builds the solver from validated parameters (defaults filled in); throws
+  /// ParameterError for parameters that do not fit the domain or each other.
+  ProjectionSolver(const ModelContext& context, const nlohmann::json& parameters);
+
+  AirGrid grid() const override;
+  double max_time_step_s() const override;
+  void advance(double dt_s, const AirCoupling& grains) override;
+  /// The pressure iterations of both projections of the last step; the residual and the
+  /// divergence error of the second, after which the velocity is reported.
+  AirStepReport last_step() const override { return report_; }
+  std::array<std::span<const double>, 3> drag_on_grains_N_per_m3() const override {
+    return {grain_drag_[0], grain_drag_[1], grain_drag_[2]};
+  }
+  std::array<std::span<const double>, 3> velocity_m_per_s() const override;
+  std::span<const double> pressure_Pa() const override { return pressure_Pa_; }
+  std::array<std::span<const double>, 3> pressure_gradient_Pa_per_m() const override;
+  double gas_density_kg_per_m3() const override { return density_kg_per_m3_; }
+  double gas_viscosity_Pa_s() const override { return viscosity_Pa_s_; }
+  double ambient_pressure_Pa() const override { return ambient_pressure_Pa_; }
+  std::vector<double> save_state() const override;
+  void restore_state(std::span<const double> state) override;
+
+  /// Net volume flow of air out of the domain through its open faces, sum of m . n over
+  /// them times the face area (m^3/s), after the last step.
+  double open_boundary_outflow_m3_per_s() const;
+  /// max |div(Phi u) + dPhi/dt| before the last projection of the last step: the
+  /// divergence it removed, down to pressure_tolerance times this (per second).
+  double removed_divergence_per_s() const { return removed_divergence_per_s_; }
+
+ private:
+  /// What a cell face is: fluid inside the air, or one of the kinds of boundary.
+  enum class FaceKind : std::uint8_t { fluid, wall, free, open };
+  /// How a stencil reaches past a face to its neighbour along one direction.
+  enum class Neighbour : std::uint8_t { regular, no_slip, mirror };
+
+  using FaceField = std::array<std::vector<double>, 3>;
+
+  void read_boundaries(const nlohmann::json& parameters);
+  void add_plate(const std::array<double, 3>& min_m, const std::array<double, 3>& max_m, const std::string& path,
+                 const std::string& plane_path);
+  void build_stencil_codes();
+  Neighbour crossing(int c, const std::array<int, 3>& x, int d, int side) const;
+  bool fourth_order_fits(int c, const std::array<int, 3>& x, int d) const;
+  bool fluid(int axis, const std::array<int, 3>& x) const;
+
+  void set_coupling(double dt_s, const AirCoupling& grains);
+  void tendency(const FaceField& m, FaceField& out);
+  double convection(int c, std::size_t face, const std::array<int, 3>& x, const FaceField& m) const;
+  double diffusion(int c, std::size_t face, const std::array<int, 3>& x, const FaceField& m) const;
+  double wall_velocity(int c, const std::array<int, 3>& x, int d, int side) const;
+  void project(const FaceField& m_star, std::span<const double> rate_per_s, FaceField& m);
+  double face_pressure_gradient(int c, const std::array<int, 3>& x) const;
+  void update_outputs();
+  /// The drag of the last projection on the grains, from the faces to the cells.
+  void assign_grain_drag();
+
+  std::ptrdiff_t offset(int lattice, int axis, int s, int x) const {
+    return offsets_[std::size_t(lattice)][std::size_t(axis)][std::size_t((s + 3) * lattices_[lattice].n[axis] + x)];
+  }
+
+  // Gas and numerics.
+  double density_kg_per_m3_ = 0, viscosity_Pa_s_ = 0, ambient_pressure_Pa_ = 0, kinematic_viscosity_m2_per_s_ = 0;
+  double courant_number_ = 0, viscous_number_ = 0, max_time_step_s_ = 0, pressure_tolerance_ = 0;
+  int max_pressure_iterations_ = 0;
+
+  // Grid and boundaries.
+  CellGrid grid_;
+  std::array<double, 3> origin_m_{};
+  double cell_size_m_ = 0;
+  Lattice cells_;
+  std::array<Lattice, 3> lattices_;  ///< faces normal to x, y, z
+  std::array<std::vector<FaceKind>, 3> kind_;
+  std::array<FaceKind, 6> box_faces_{};  ///< x_min, x_max, y_min, y_max, z_min, z_max
+  std::array<std::array<double, 3>, 6> wall_velocity_m_per_s_{};
+  double max_wall_speed_m_per_s_ = 0;
+  /// Per face and direction: bits 0-1 the neighbour below, 2-3 above, 4 fourth-order convection.
+  std::array<std::array<std::vector<std::uint8_t>, 3>, 3> code_;
+  std::array<std::array<std::vector<std::ptrdiff_t>, 3>, 3> offsets_;  ///< [lattice][axis][(s + 3) n + x]
+  std::array<std::vector<std::ptrdiff_t>, 3> cell_below_;  ///< per axis and coordinate: to the cell below (wrapped)
+  std::unique_ptr<PressureSolver> pressure_solver_;
+
+  // State: superficial velocity on the faces, gauge pressure at the cells.
+  FaceField m_;
+  std::vector<double> pressure_Pa_;
+
+  // The grains of this step, on the faces (and their solid fraction at the cells).
+  FaceField void_fraction_, relaxation_, drag_source_, conductance_, velocity_, face_beta_, face_grain_velocity_;
+  std::vector<double> cell_solid_fraction_;
+  FaceField m0_, m1_, rate0_, rate1_, star_;  ///< Runge-Kutta stages
+  std::vector<double> rhs_;
+
+  // Outputs.
+  std::array<std::vector<double>, 3> cell_velocity_, cell_gradient_, grain_drag_;
+  double max_speed_m_per_s_ = 0, removed_divergence_per_s_ = 0;
+  AirStepReport report_;
+  ModelContext context_;
+};
+
+}  // namespace grainflow::projection

@@ -1,0 +1,24 @@
+# Reference tests of the air solver "projection" (plugins/projection): each test names its
+# reference and tolerance. The physics tests link the solver's library directly; one test
+# loads the built plugin through the core's registry.
+include(doctest)
+
+add_executable(grainflow_air_tests
+  test_main.cpp
+  test_cavity.cpp
+  test_implicit_drag.cpp
+  test_mass_conservation.cpp
+  test_packed_bed.cpp
+  test_parameters.cpp
+  test_poiseuille.cpp
+  test_pressure_solver.cpp)
+target_link_libraries(grainflow_air_tests PRIVATE grainflow_core grainflow_projection_solver doctest::doctest)
+target_compile_definitions(grainflow_air_tests PRIVATE
+  GRAINFLOW_AIR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  GRAINFLOW_AIR_PLUGIN_FILE="$<TARGET_FILE:projection>")
+add_dependencies(grainflow_air_tests projection)
+doctest_discover_tests(grainflow_air_tests PROPERTIES TIMEOUT 1200)
+
+# Cost per air step on the paper's grid (80 x 4 x 200 cells): grainflow_air_benchmark [steps].
+add_executable(grainflow_air_benchmark benchmark.cpp)
+target_link_libraries(grainflow_air_benchmark PRIVATE grainflow_core grainflow_projection_solver)

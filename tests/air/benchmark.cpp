@@ -1,0 +1,59 @@
+// Cost of one air step on the paper's grid, 80 x 4 x 200 cells of 1.25 mm with the hopper
+// bottom, in two flows:
+//   source: air at first at rest, set moving by a prescribed dPhi/dt (grains arriving in
+//           the bin, leaving the hopper) with a packed bed in the hopper (Phi 0.4,
+//           beta 3e4 kg/(m3 s)), open top;
+//   cavity: the top a wall moving at 1 m/s along x (a lid-driven cavity), no grains.
+// Steps of max_time_step_s(). Usage: grainflow_air_benchmark [steps per flow, default 200];
+// OMP_NUM_THREADS=1 for one core.
+
+#include "air_test_support.hpp"
+
+#include <chrono>
+#include <ctime>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+using namespace grainflow;
+using nlohmann::json;
+
+namespace {
+
+void run(const char* name, const json& parameters, bool source, int steps) {
+  auto air = air_test::make_solver(parameters, {0, 0, 0}, {0.1, 0.005, 0.25});
+  const AirGrid grid = air->grid();
+  air_test::Grains grains(grid);
+  if (source) air_test::hopper_like_load(grid, grains);
+  const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
+  long iterations = 0;
+  double worst_divergence = 0, t = 0;
+  for (int s = 0; s < steps; ++s) {
+    const double dt = air->max_time_step_s();
+    air->advance(dt, grains.coupling());
+    t += dt;
+    iterations += air->last_step().pressure_iterations;
+    worst_divergence = std::max(worst_divergence, air->last_step().max_divergence_error_per_s);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  double fastest = 0;
+  for (const auto& u : air->velocity_m_per_s())
+    for (double v : u) fastest = std::max(fastest, std::abs(v));
+  std::printf("%-7s %d steps to t = %.4g s: %.2f ms per step (wall), %.2f ms of processor time per step (all "
+              "threads), %.2f pressure iterations per step (2 solves), max |div(Phi u) + dPhi/dt| %.3g 1/s, "
+              "max |u| %.3g m/s\n",
+              name, steps, t, 1e3 * seconds / steps, 1e3 * cpu_seconds / steps, double(iterations) / steps,
+              worst_divergence, fastest);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int steps = argc > 1 ? std::atoi(argv[1]) : 200;
+  run("source", {{"hopper_bottom", {{"enabled", true}}}}, true, steps);
+  run("cavity", {{"faces", {{"z_max", "wall"}}}, {"wall_velocity_m_per_s", {{"z_max", {1.0, 0.0, 0.0}}}}}, false,
+      steps);
+  return 0;
+}

@@ -1,0 +1,92 @@
+// The plugin as the core sees it: loaded by the core's plugin registry from the built
+// library, its schema complete (every leaf with type, default and description, numbers
+// with a unit), the model it creates identical to the solver linked directly; and the
+// ParameterError messages for parameters that do not fit the domain, naming the JSON path.
+
+#include "air_test_support.hpp"
+#include "plugin_registry.hpp"
+
+#include <doctest/doctest.h>
+
+using namespace grainflow;
+using nlohmann::json;
+
+namespace {
+
+const Eigen::Vector3d kLower(0, 0, 0), kUpper(0.1, 0.005, 0.25);
+
+/// The path and message of the ParameterError that building the solver throws.
+std::pair<std::string, std::string> refusal(const json& parameters, const Eigen::Vector3d& upper = kUpper) {
+  try {
+    air_test::make_solver(parameters, kLower, upper);
+  } catch (const ParameterError& e) {
+    return {e.path(), e.what()};
+  }
+  return {"", "accepted"};
+}
+
+}  // namespace
+
+TEST_CASE("the projection plugin loads through the core's registry and matches the linked solver") {
+  PluginRegistry registry;
+  REQUIRE(registry.load_file(GRAINFLOW_AIR_PLUGIN_FILE));
+  const LoadedPlugin* plugin = registry.find(PluginKind::air, "projection");
+  REQUIRE(plugin != nullptr);
+  for_each_schema_leaf(plugin->parameter_schema, "", [](const std::string& path, const nlohmann::ordered_json& leaf) {
+    INFO(path);
+    CHECK(leaf.contains("type"));
+    CHECK(leaf.contains("description"));
+    CHECK((leaf.contains("default") || path.find("/plates/") != std::string::npos));
+    if (leaf.value("type", "") == "number" || leaf.value("type", "") == "integer") CHECK(leaf.contains("unit"));
+  });
+
+  const json parameters = {{"hopper_bottom", {{"enabled", true}}}};
+  const json resolved = air_test::resolve(plugin->parameter_schema, parameters);
+  ModelContext context = air_test::domain(kLower, kUpper);
+  std::string log;
+  context.log_info = [&](std::string_view line) { log += std::string(line) + "\n"; };
+  ModelPtr<AirSolver> loaded(static_cast<AirSolver*>(plugin->manifest->create(context, resolved)),
+                             ModelDeleter<AirSolver>{plugin->manifest->destroy});
+  auto linked = air_test::make_solver(parameters, kLower, kUpper);
+  CHECK(loaded->grid().cells == std::array<int, 3>{80, 4, 200});
+  CHECK(log.find("4 levels (80x4x200, 40x2x100, 20x1x50, 10x1x25), coarsest factorised") != std::string::npos);
+  CHECK(loaded->gas_density_kg_per_m3() == doctest::Approx(101325.0 / (287 * 293)));
+  CHECK(loaded->ambient_pressure_Pa() == 101325.0);
+  CHECK(loaded->gas_viscosity_Pa_s() == 1.81e-5);
+  // Air at rest before the first step.
+  double speed = 0;
+  for (const auto& u : loaded->velocity_m_per_s())
+    for (double v : u) speed = std::max(speed, std::abs(v));
+  CHECK(speed == 0.0);
+
+  air_test::Grains grains(loaded->grid());
+  for (std::size_t c = 0; c < grains.rate_per_s.size(); ++c) grains.rate_per_s[c] = (c % 7 == 0) ? -1.0 : 0.0;
+  loaded->advance(1e-4, grains.coupling());
+  linked->advance(1e-4, grains.coupling());
+  double difference = 0, scale = 0;
+  for (std::size_t c = 0; c < grains.rate_per_s.size(); ++c) {
+    difference = std::max(difference, std::abs(loaded->pressure_Pa()[c] - linked->pressure_Pa()[c]));
+    scale = std::max(scale, std::abs(linked->pressure_Pa()[c]));
+  }
+  CHECK(scale > 0);
+  CHECK(difference <= 1e-12 * scale);
+}
+
+TEST_CASE("parameters that do not fit the domain are refused with their path") {
+  CHECK(refusal({{"cell_size_m", 0.0013}}).first == "/cell_size_m");
+  CHECK(refusal({{"faces", {{"x_min", "periodic"}}}}).first == "/faces/x_max");
+  CHECK(refusal({{"wall_velocity_m_per_s", {{"z_max", {1.0, 0.0, 0.0}}}}}).first == "/wall_velocity_m_per_s/z_max");
+  CHECK(refusal({{"wall_velocity_m_per_s", {{"z_min", {0.0, 0.0, 1.0}}}}}).first == "/wall_velocity_m_per_s/z_min");
+  const auto plate = [](json min_m, json max_m) { return json{{"plates", {{{"min_m", min_m}, {"max_m", max_m}}}}}; };
+  CHECK(refusal(plate({0, 0, 0.1}, {0.05, 0.005, 0.1})).first == "");  // on the plane z = 80 cells
+  const auto off_grid = refusal(plate({0, 0, 0.1006}, {0.05, 0.005, 0.1006}));
+  CHECK(off_grid.first == "/plates/0/min_m");
+  CHECK(off_grid.second.find("found 0.1006 m") != std::string::npos);
+  CHECK(refusal(plate({0, 0, 0.1}, {0.05, 0.0, 0.1})).first == "/plates/0");            // flat on two axes
+  CHECK(refusal(plate({0.06, 0, 0.1}, {0.05, 0.005, 0.1})).first == "/plates/0/max_m");  // max < min
+  CHECK(refusal(plate({0, 0, 0.1}, {0.2, 0.005, 0.1})).first == "/plates/0/max_m");      // beyond the domain
+  CHECK(refusal(plate({0, 0, 0.25}, {0.05, 0.005, 0.25})).first == "/plates/0/min_m");   // on the box's face
+  CHECK(refusal(plate({0, 0, 0.1}, {0.0005, 0.005, 0.1})).first == "/plates/0");         // covers no face centre
+  CHECK(refusal({{"hopper_bottom", {{"enabled", true}, {"slit_width_m", 0.2}}}}).first == "/hopper_bottom/slit_width_m");
+  CHECK(refusal({{"hopper_bottom", {{"enabled", true}, {"height_m", 0.1001}}}}).first == "/hopper_bottom/height_m");
+}
