@@ -177,20 +177,26 @@ def velocity_profiles(grid_pvd, path, vacuum_grid_pvd=None, t=0.2, above_outlet_
     g = grid_at(grid_pvd, t)
     if g is None:
         return
-    t, arrays, origin, spacing, cells = g
-    x, z = cell_centres_mm(origin, spacing, cells, 0), cell_centres_mm(origin, spacing, cells, 2)
-    k = int(np.argmin(abs(z - (OUTLET_HEIGHT_M + above_outlet_m) * 1e3)))
+    height_mm = (OUTLET_HEIGHT_M + above_outlet_m) * 1e3
+
+    def profile(grid, name):
+        """x [mm] and the y-mean of the z component of `name` in the layer at height_mm."""
+        _, arrays, origin, spacing, cells = grid
+        z = cell_centres_mm(origin, spacing, cells, 2)
+        k = int(np.argmin(abs(z - height_mm)))
+        return cell_centres_mm(origin, spacing, cells, 0), arrays[name][k, :, :, 2].mean(axis=0)
+
     fig, ax = plt.subplots(figsize=(6, 3.8))
-    ax.plot(x, arrays["velocity_m_per_s"][k, :, :, 2].mean(axis=0), label="grains u_pz")
+    ax.plot(*profile(g, "velocity_m_per_s"), label="grains u_pz")
     if vacuum_grid_pvd and os.path.exists(vacuum_grid_pvd):
         v = grid_at(vacuum_grid_pvd, t)
         if v is not None:
-            ax.plot(x, v[1]["velocity_m_per_s"][k, :, :, 2].mean(axis=0), label="grains u_pz* (vacuum)")
-    if "air_velocity_m_per_s" in arrays:
-        ax.plot(x, arrays["air_velocity_m_per_s"][k, :, :, 2].mean(axis=0), label="air u_z")
+            ax.plot(*profile(v, "velocity_m_per_s"), label="grains u_pz* (vacuum)")
+    if "air_velocity_m_per_s" in g[1]:
+        ax.plot(*profile(g, "air_velocity_m_per_s"), label="air u_z")
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("vertical velocity [m/s]")
-    ax.set_title(f"z = {z[k]:.1f} mm ({above_outlet_m * 1e3:.0f} mm above the outlet), t = {t:.2f} s (Fig. 12)",
+    ax.set_title(f"z = {height_mm:.0f} mm ({above_outlet_m * 1e3:.0f} mm above the outlet), t = {t:.2f} s (Fig. 12)",
                  fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend()

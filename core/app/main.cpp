@@ -186,9 +186,12 @@ int main(int argc, char** argv) {
     const ResolvedCase resolved = resolve_case(document, registry);
     Simulation simulation(resolved);
     if (args.command == "check") {
-      std::cout << fmt::format("{}: valid ({} particles, constitutive {}, boundary {})\n", resolved.source,
+      std::cout << fmt::format("{}: valid ({} particles, constitutive {}, boundary {}, {})\n", resolved.source,
                                simulation.solver().store().size(), resolved.constitutive.plugin->manifest->name,
-                               resolved.boundary.plugin->manifest->name);
+                               resolved.boundary.plugin->manifest->name,
+                               resolved.air ? fmt::format("drag {}, air {}", resolved.drag->plugin->manifest->name,
+                                                          resolved.air->plugin->manifest->name)
+                                            : std::string("vacuum"));
       return exit_ok;
     }
     install_interrupt_handler();

@@ -143,6 +143,8 @@ const nlohmann::ordered_json& case_schema() {
         "description": "Depths below the outlet where the width of the falling stream is measured (section 5.2)."},
       "stream_packing_threshold": {"type": "number", "unit": "1", "default": 0.05, "exclusiveMinimum": 0,
         "description": "The stream is where the sampled packing fraction exceeds this."},
+      "stream_min_fall_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 0.1, "minimum": 0,
+        "description": "... and the grains fall faster than this, so that the pile growing in the bin does not count as stream."},
       "interaction_region_x_m": {"type": "array", "unit": "m", "minItems": 2, "maxItems": 2,
         "items": {"type": "number"}, "default": [0.02, 0.08],
         "description": "x range of the interaction term S_pz over the gravity term (section 5.2: 20-80 mm)."},

@@ -55,6 +55,7 @@ HopperAnalysis::HopperAnalysis(const json& c, double particle_mass_kg, double pa
   stream_depths_m_ = c.at("stream_depths_below_outlet_m").get<std::vector<double>>();
   stream_width_sums_m_.assign(stream_depths_m_.size(), 0.0);
   stream_threshold_ = c.at("stream_packing_threshold");
+  stream_min_fall_speed_m_per_s_ = c.at("stream_min_fall_speed_m_per_s");
   interaction_x0_ = c.at("interaction_region_x_m")[0];
   interaction_x1_ = c.at("interaction_region_x_m")[1];
   interaction_height_m_ = c.at("interaction_height_above_outlet_m");
@@ -94,12 +95,16 @@ double HopperAnalysis::interaction_over_gravity(const GrainAirExchange& air) con
 
 void HopperAnalysis::measure_stream(const ParticleSampler& sampler) {
   // The width of the falling stream at each depth below the outlet: the length along x, in
-  // the y mid-plane, where the sampled packing fraction exceeds the threshold.
+  // the y mid-plane, where the sampled packing fraction exceeds the threshold and the grains
+  // fall (the pile in the bin, at rest, is not stream).
   const double step = 0.25e-3, y = 0.5 * (outlet_y0_ + outlet_y1_);
   for (std::size_t d = 0; d < stream_depths_m_.size(); ++d) {
     double width = 0;
-    for (double x = lower_[0] + 0.5 * step; x < upper_[0]; x += step)
-      if (sampler.at({x, y, plane_z_ - stream_depths_m_[d]}).packing_fraction > stream_threshold_) width += step;
+    for (double x = lower_[0] + 0.5 * step; x < upper_[0]; x += step) {
+      const ParticleSampler::Sample s = sampler.at({x, y, plane_z_ - stream_depths_m_[d]});
+      if (s.packing_fraction > stream_threshold_ && s.velocity_m_per_s[2] < -stream_min_fall_speed_m_per_s_)
+        width += step;
+    }
     stream_width_sums_m_[d] += width;
   }
   ++stream_samples_;

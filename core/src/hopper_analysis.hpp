@@ -67,6 +67,7 @@ class HopperAnalysis {
   // The falling stream and the air.
   std::vector<double> stream_depths_m_, stream_width_sums_m_;
   double stream_threshold_ = 0.05;
+  double stream_min_fall_speed_m_per_s_ = 0;
   int stream_samples_ = 0;
   double interaction_x0_, interaction_x1_, interaction_height_m_, interaction_time_s_;
   std::optional<double> interaction_at_time_;
