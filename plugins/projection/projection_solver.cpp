@@ -612,6 +612,21 @@ void ProjectionSolver::advance(double dt, const AirCoupling& grains) {
   project(star_, grains.void_fraction_rate_per_s, m_);
   update_outputs();
   assign_grain_drag();
+  warn_if_compressible();
+}
+
+void ProjectionSolver::warn_if_compressible() {
+  // The air is taken incompressible (Eq 19), which holds while the gauge pressure is small
+  // against the ambient: at 10 Pa a sealed bin filling with grains breaks it.
+  if (warned_compressible_) return;
+  double largest = 0;
+  for (double p : pressure_Pa_) largest = std::max(largest, std::abs(p));
+  if (largest <= kIncompressibleGaugeFraction * ambient_pressure_Pa_) return;
+  warned_compressible_ = true;
+  context_.log_warning(fmt::format(
+      "air (projection): the gauge pressure reached {:.3g} Pa, {:.0f} % of the ambient {:.3g} Pa; the incompressible "
+      "model (Eq 19) assumes it stays below {:.0f} %, so the air's pressures and flows are not trustworthy here",
+      largest, 100 * largest / ambient_pressure_Pa_, ambient_pressure_Pa_, 100 * kIncompressibleGaugeFraction));
 }
 
 void ProjectionSolver::assign_grain_drag() {

@@ -117,6 +117,11 @@ class ProjectionSolver final : public AirSolver {
   void update_outputs();
   /// The drag of the last projection on the grains, from the faces to the cells.
   void assign_grain_drag();
+  /// Warns once when the gauge pressure leaves the incompressible range.
+  void warn_if_compressible();
+  /// Largest gauge pressure, as a fraction of the ambient, the incompressible model accepts.
+  static constexpr double kIncompressibleGaugeFraction = 0.05;
+  bool warned_compressible_ = false;
 
   std::ptrdiff_t offset(int lattice, int axis, int s, int x) const {
     return offsets_[std::size_t(lattice)][std::size_t(axis)][std::size_t((s + 3) * lattices_[lattice].n[axis] + x)];
