@@ -31,7 +31,7 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(grainflow_tests grainflow almansi infinitesimal mirror_walls projection schiller_naumann stokes gidaspow
                  test_stale_abi test_wrong_fingerprint)
-doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200)
+doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # A third party builds the example plugin of docs/plugin-guide.md against the installed
 # SDK with find_package(grainflow) and runs a case with it.
@@ -39,7 +39,7 @@ add_test(NAME external_plugin
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/external_plugin -DGENERATOR=${CMAKE_GENERATOR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/external_plugin.cmake)
-set_tests_properties(external_plugin PROPERTIES TIMEOUT 600)
+set_tests_properties(external_plugin PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # The air solver's reference tests (plugins/projection).
 add_subdirectory(air)

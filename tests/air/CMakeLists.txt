@@ -17,7 +17,7 @@ target_compile_definitions(grainflow_air_tests PRIVATE
   GRAINFLOW_AIR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   GRAINFLOW_AIR_PLUGIN_FILE="$<TARGET_FILE:projection>")
 add_dependencies(grainflow_air_tests projection)
-doctest_discover_tests(grainflow_air_tests PROPERTIES TIMEOUT 1200)
+doctest_discover_tests(grainflow_air_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # Cost per air step on the paper's grid (80 x 4 x 200 cells): grainflow_air_benchmark [steps].
 add_executable(grainflow_air_benchmark benchmark.cpp)
