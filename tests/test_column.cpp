@@ -12,8 +12,10 @@
 
 using namespace grainflow;
 
-TEST_CASE("the granular column settles and the walls carry its weight within 2 %") {
-  const CaseDocument document = read_case(test::source_dir() / "cases" / "column.json", {});
+namespace {
+
+void check_column_settles(const std::vector<std::string>& overrides) {
+  const CaseDocument document = read_case(test::source_dir() / "cases" / "column.json", overrides);
   const ResolvedCase resolved = resolve_case(document, test::registry());
   Simulation simulation(resolved);
   test::TempDir out("grainflow-column");
@@ -43,4 +45,13 @@ TEST_CASE("the granular column settles and the walls carry its weight within 2 %
     if (x < 0 || x > width || z < 0 || z > height || y < -skin || y > depth + skin) ++outside;
   }
   CHECK(outside == 0);
+}
+
+}  // namespace
+
+TEST_CASE("the granular column settles and the walls carry its weight within 2 %") { check_column_settles({}); }
+
+// The same equilibrium reached with the one-evaluation integrator (issue 5).
+TEST_CASE("with the leapfrog integrator the column settles and the walls carry its weight within 2 %") {
+  check_column_settles({"sph.integrator=leapfrog"});
 }

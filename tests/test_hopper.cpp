@@ -79,13 +79,15 @@ TEST_CASE("coarse hopper: outputs are complete and grains leave through the slit
   CHECK(summary["status"] == "done");
 }
 
-TEST_CASE("a run continued from a checkpoint equals the uninterrupted run bit for bit, with one thread") {
+namespace {
+
+void check_restart_is_exact(const std::string& integrator) {
   const int threads = omp_get_max_threads();
   omp_set_num_threads(1);
   test::TempDir dir("grainflow-restart");
   const std::vector<std::string> overrides = {"run.settle.enabled=false", "run.end_time_s=0.004",
                                               "output.checkpoint_interval_s=0.002", "output.snapshot_interval_s=0",
-                                              "output.grid.enabled=false"};
+                                              "output.grid.enabled=false", "sph.integrator=" + integrator};
   {
     Simulation whole(coarse_hopper(overrides));
     RunOptions options;
@@ -119,12 +121,23 @@ TEST_CASE("a run continued from a checkpoint equals the uninterrupted run bit fo
   const CheckpointInfo ib = load(dir.path() / "continued" / "final.chk", b);
   CHECK(ia.clock.steps == ib.clock.steps);
   CHECK(ia.clock.time_s == ib.clock.time_s);
+  CHECK(ia.clock.lagged_update_time_step_s == ib.clock.lagged_update_time_step_s);
   REQUIRE(a.size() == b.size());
   for (std::size_t f = 0; f < a.field_count(); ++f)
     for (int c = 0; c < a.field(f).spec.components; ++c) {
       CAPTURE(a.field(f).spec.name);
       CHECK(std::memcmp(a.component(f, c), b.component(f, c), a.size() * sizeof(double)) == 0);
     }
+}
+
+}  // namespace
+
+TEST_CASE("a run continued from a checkpoint equals the uninterrupted run bit for bit, with one thread") {
+  // Both integrators: the leapfrog's checkpoint also carries its pending update of rho_b and F.
+  for (const std::string integrator : {"midpoint_rk2", "leapfrog"}) {
+    CAPTURE(integrator);
+    check_restart_is_exact(integrator);
+  }
 }
 
 TEST_CASE("a damaged checkpoint is refused with exit code 2") {

@@ -39,6 +39,7 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
   header["steps"] = info.clock.steps;
   header["first_time_step_s"] = info.clock.first_time_step_s;
   header["last_time_step_s"] = info.clock.last_time_step_s;
+  header["lagged_update_time_step_s"] = info.clock.lagged_update_time_step_s;
   header["removed_walls"] = info.removed_walls;
   header["plugins"] = info.plugins;
   header["particles"] = store.size();
@@ -101,6 +102,8 @@ CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::
   info.clock.steps = header.at("steps");
   info.clock.first_time_step_s = header.at("first_time_step_s");
   info.clock.last_time_step_s = header.at("last_time_step_s");
+  // Leapfrog's pending update of rho_b and F; checkpoints from before the leapfrog have none.
+  info.clock.lagged_update_time_step_s = header.value("lagged_update_time_step_s", 0.0);
   info.removed_walls = header.at("removed_walls").get<std::vector<std::string>>();
   info.plugins = header.at("plugins");
   info.particle_mass_kg = header.at("particle_mass_kg");

@@ -89,6 +89,9 @@ class GrainAirExchange {
   // Per particle: its cells and normalised weights (offsets into weights_).
   std::vector<std::uint32_t> weight_offsets_;
   std::vector<Weight> weights_;
+  /// Each thread's weights for its contiguous block of particles, kept between air steps
+  /// so that the deposit allocates nothing once the lists have grown to size.
+  std::vector<std::vector<Weight>> thread_weights_;
   // Per cell.
   std::vector<double> solid_fraction_, void_fraction_, previous_void_fraction_, void_fraction_rate_, beta_;
   std::array<std::vector<double>, 3> grain_velocity_;

@@ -1,5 +1,7 @@
 #include "neighbour_list.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -57,10 +59,9 @@ void build_neighbour_list(const CellGrid& grid, std::span<const double> x, std::
   }
   const auto dims = grid.cells();
 
-  // Visits the candidates of query point i in a fixed order; returns how many it kept.
-  const auto scan = [&](std::size_t i, std::uint32_t* write) {
+  // Visits the candidates of query point i in a fixed order, appending those kept to `list`.
+  const auto scan = [&](std::size_t i, std::vector<std::uint32_t>& list) {
     const auto c = grid.cell_of(x[i], y[i], z[i]);
-    std::uint32_t kept = 0;
     for (int dz = -1; dz <= 1; ++dz) {
       const int cz = c[2] + dz;
       if (cz < 0 || cz >= dims[2]) continue;
@@ -78,22 +79,35 @@ void build_neighbour_list(const CellGrid& grid, std::span<const double> x, std::
             const double range = radius[i] + radius[j] + skin_m;
             if (rx * rx + ry * ry + rz * rz >= range * range) continue;
             if (filter && !filter(std::uint32_t(i), j)) continue;
-            if (write) write[kept] = j;
-            ++kept;
+            list.push_back(j);
           }
         }
       }
     }
-    return kept;
   };
 
+  // One scan: thread t lists the query points [q t / T, q (t + 1) / T) in a list of its own;
+  // joined in thread order they are the lists in point order, whatever the number of threads.
   out.offsets.assign(query_count + 1, 0);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < query_count; ++i) out.offsets[i + 1] = scan(i, nullptr);
+  std::vector<std::vector<std::uint32_t>> thread_lists(static_cast<std::size_t>(omp_get_max_threads()));
+#pragma omp parallel num_threads(int(thread_lists.size()))
+  {
+    const std::size_t t = std::size_t(omp_get_thread_num()), T = std::size_t(omp_get_num_threads());
+    std::vector<std::uint32_t>& list = thread_lists[t];
+    list.reserve(64 * (query_count / T + 1));
+    for (std::size_t i = query_count * t / T; i < query_count * (t + 1) / T; ++i) {
+      const std::size_t before = list.size();
+      scan(i, list);
+      out.offsets[i + 1] = std::uint32_t(list.size() - before);
+    }
+  }
   std::partial_sum(out.offsets.begin(), out.offsets.end(), out.offsets.begin());
   out.indices.resize(out.offsets[query_count]);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < query_count; ++i) scan(i, out.indices.data() + out.offsets[i]);
+  std::size_t at = 0;
+  for (const auto& list : thread_lists) {
+    std::copy(list.begin(), list.end(), out.indices.begin() + std::ptrdiff_t(at));
+    at += list.size();
+  }
 }
 
 }  // namespace grainflow

@@ -145,6 +145,7 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   s.artificial_viscosity_beta = sph["artificial_viscosity_beta"];
   s.deformation_gradient = sph["deformation_gradient"] == "half_sphere" ? DeformationGradientMethod::half_sphere
                                                                         : DeformationGradientMethod::rate_integration;
+  s.integrator = sph["integrator"] == "leapfrog" ? Integrator::leapfrog : Integrator::midpoint_rk2;
   s.half_sphere_radius_factor = sph["half_sphere_radius_factor"];
   s.velocity_gradient_correction = sph["velocity_gradient_correction"];
   s.smoothing_length_min_factor = sph["smoothing_length_min_factor"];
@@ -199,6 +200,16 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
       for (long i = 0; i < counts[0]; ++i)
         positions.push_back(bed_lower + spacing * Eigen::Vector3d(double(i) + 0.5, double(j) + 0.5, double(k) + 0.5));
   solver_->add_particles(positions, packing * rho_p);
+}
+
+double Simulation::step() {
+  double max_dt = std::numeric_limits<double>::infinity();
+  if (exchange_) {
+    if (solver_->time_s() >= exchange_->next_exchange_time_s() - 1e-12)
+      exchange_->exchange(*solver_, solver_->fields().air_acceleration);
+    max_dt = exchange_->next_exchange_time_s() - solver_->time_s();
+  }
+  return solver_->step(max_dt);
 }
 
 Simulation::~Simulation() {
@@ -324,14 +335,7 @@ class Simulation::Run {
         progress.finish();
         return false;
       }
-      // The air advances on its own step; the grains take as many of theirs as fit in it.
-      double max_dt = std::numeric_limits<double>::infinity();
-      if (sim_.exchange_) {
-        if (solver_.time_s() >= sim_.exchange_->next_exchange_time_s() - 1e-12)
-          sim_.exchange_->exchange(solver_, solver_.fields().air_acceleration);
-        max_dt = sim_.exchange_->next_exchange_time_s() - solver_.time_s();
-      }
-      const double dt = solver_.step(max_dt);
+      const double dt = sim_.step();
       wall_force_.add(dt, solver_.wall_force_N());
       observe(dt);
       progress.update(solver_.time_s(), solver_.step_count(), dt, extra());

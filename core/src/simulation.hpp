@@ -41,6 +41,10 @@ class Simulation {
   /// Runs the case; returns an ExitCode.
   int run(const RunOptions& options);
 
+  /// One step of the grains, preceded by the air's step when one is due: the air advances
+  /// on its own, longer step and the grains divide it evenly. Returns the grains' step [s].
+  double step();
+
   SphSolver& solver() { return *solver_; }
   /// The grain-air coupling; null in a vacuum.
   GrainAirExchange* exchange() { return exchange_.get(); }

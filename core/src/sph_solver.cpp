@@ -34,6 +34,23 @@ void set_identity(double* const* matrix, std::size_t i) {
   for (int c = 0; c < 9; ++c) matrix[c][i] = (c % 4 == 0) ? 1.0 : 0.0;
 }
 
+/// The three component columns of a vector field.
+std::array<double*, 3> vector_columns(ParticleStore& store, ParticleStore::FieldId field) {
+  return {store.component(field, 0), store.component(field, 1), store.component(field, 2)};
+}
+
+/// dF/dt = L F for particle i: L row major, nine values per particle; F as nine columns.
+std::array<double, 9> deformation_rate_of(const double* velocity_gradient, double* const* F, std::size_t i) {
+  std::array<double, 9> rate{};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) {
+      double sum = 0;
+      for (int k = 0; k < 3; ++k) sum += velocity_gradient[9 * i + a * 3 + k] * F[k * 3 + b][i];
+      rate[a * 3 + b] = sum;
+    }
+  return rate;
+}
+
 }  // namespace
 
 SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Boundary& boundary,
@@ -321,6 +338,8 @@ void SphSolver::pack_ghost_stress() {
       p.s[c] = sign * src.s[c];
     }
     p.c = src.c;
+    p.rho = src.rho;  // as packed with the kinematics, or advanced since (leapfrog)
+    p.volume = src.volume;
   }
 }
 
@@ -550,13 +569,8 @@ void SphSolver::constitutive_pass(bool commit) {
       }
     }
     if (!half_sphere) {
-      // dF/dt = L F
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) {
-          double sum = 0;
-          for (int k = 0; k < 3; ++k) sum += velocity_gradient_[9 * i + a * 3 + k] * Fc[k * 3 + b][i];
-          deformation_rate_[9 * i + a * 3 + b] = sum;
-        }
+      const std::array<double, 9> rate = deformation_rate_of(velocity_gradient_.data(), Fc, i);
+      std::copy(rate.begin(), rate.end(), deformation_rate_.begin() + 9 * i);
     }
   }
 }
@@ -642,13 +656,34 @@ void SphSolver::force_pass() {
   wall_force_N_ = total;
 }
 
-void SphSolver::evaluate_rates(bool commit) {
+void SphSolver::evaluate_rates(bool commit, double lagged_update_dt_s) {
   pack_kinematics();
   kinematics_pass();
   if (settings_.deformation_gradient == DeformationGradientMethod::half_sphere) half_sphere_pass();
+  if (lagged_update_dt_s > 0) advance_density_and_deformation(lagged_update_dt_s);
   constitutive_pass(commit);
   pack_ghost_stress();
   force_pass();
+}
+
+void SphSolver::advance_density_and_deformation(double dt_s) {
+  ScopedTimer timer(times_.integration);
+  const std::size_t n = store_.size();
+  const double m0 = settings_.particle_mass_kg;
+  double* rho = store_.component(fields_.bulk_density, 0);
+  double* F[9];
+  for (int c = 0; c < 9; ++c) F[c] = store_.component(fields_.deformation_gradient, c);
+  const bool integrate_F = settings_.deformation_gradient == DeformationGradientMethod::rate_integration;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    rho[i] += dt_s * density_rate_[i];  // Eq 16
+    points_[i].rho = rho[i];
+    points_[i].volume = m0 / rho[i];
+    if (integrate_F) {
+      const std::array<double, 9> rate = deformation_rate_of(velocity_gradient_.data(), F, i);
+      for (int c = 0; c < 9; ++c) F[c][i] += dt_s * rate[c];
+    }
+  }
 }
 
 void SphSolver::refresh_pair_points() {
@@ -660,6 +695,7 @@ void SphSolver::restore_clock_state(const ClockState& c) {
   time_s_ = c.time_s;
   first_dt_ = c.first_time_step_s;
   last_dt_ = c.last_time_step_s;
+  lagged_update_dt_ = c.lagged_update_time_step_s;
   steps_ = c.steps;
   rebuild_needed_ = true;
 }
@@ -689,32 +725,9 @@ double SphSolver::courant_time_step() const {
   return dt;
 }
 
-double SphSolver::step(double time_to_sync_s) {
+void SphSolver::midpoint_rk2_update(double dt) {
   const std::size_t n = store_.size();
-  update_smoothing_lengths();
-  if (!neighbour_lists_valid()) rebuild();
-  evaluate_rates(true);
-  const double courant_dt = courant_time_step();
-  last_courant_dt_ = courant_dt;
-  const double dt = time_to_sync_s <= courant_dt ? time_to_sync_s
-                    : std::isfinite(time_to_sync_s) ? time_to_sync_s / std::ceil(time_to_sync_s / courant_dt)
-                                                    : courant_dt;
-  if (!std::isfinite(dt) || dt <= 0)
-    throw InstabilityError(fmt::format("time step is {} s at t = {:.6f} s: no particle gives a Courant limit", dt,
-                                       time_s_));
-  if (first_dt_ == 0) first_dt_ = courant_dt;
-  if (courant_dt < 1e-3 * first_dt_)
-    throw InstabilityError(fmt::format(
-        "time step collapsed to {:.3e} s at t = {:.6f} s (the first step was {:.3e} s): a particle is accelerating "
-        "without bound; see the last snapshot",
-        courant_dt, time_s_, first_dt_));
-
-  double* x[3];
-  double* v[3];
-  for (int a = 0; a < 3; ++a) {
-    x[a] = store_.component(fields_.position, a);
-    v[a] = store_.component(fields_.velocity, a);
-  }
+  const auto x = vector_columns(store_, fields_.position), v = vector_columns(store_, fields_.velocity);
   double* rho = store_.component(fields_.bulk_density, 0);
   double* F[9];
   for (int c = 0; c < 9; ++c) F[c] = store_.component(fields_.deformation_gradient, c);
@@ -752,12 +765,59 @@ double SphSolver::step(double time_to_sync_s) {
       if (integrate_F)
         for (int c = 0; c < 9; ++c) F[c][i] = deformation_gradient_n_[9 * i + c] + dt * deformation_rate_[9 * i + c];
     }
-    if (damping_time_s_ > 0) {
-      const double factor = std::exp(-dt / damping_time_s_);
+  }
+}
+
+void SphSolver::leapfrog_update(double dt) {
+  ScopedTimer timer(times_.integration);
+  const std::size_t n = store_.size();
+  const auto x = vector_columns(store_, fields_.position), v = vector_columns(store_, fields_.velocity);
 #pragma omp parallel for schedule(static)
-      for (std::size_t i = 0; i < n; ++i)
-        for (int a = 0; a < 3; ++a) v[a][i] *= factor;
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      position_n_[a][i] = x[a][i];  // the boundary's previous_position_m
+      v[a][i] += dt * acceleration_[a][i];
+      x[a][i] += dt * v[a][i];
     }
+}
+
+double SphSolver::step(double time_to_sync_s) {
+  const std::size_t n = store_.size();
+  const bool leapfrog = settings_.integrator == Integrator::leapfrog;
+  update_smoothing_lengths();
+  if (!neighbour_lists_valid()) rebuild();
+  // Non-zero only after a leapfrog step (a checkpoint of a leapfrog run, too).
+  evaluate_rates(true, lagged_update_dt_);
+  lagged_update_dt_ = 0;
+  const double courant_dt = courant_time_step();
+  last_courant_dt_ = courant_dt;
+  const double dt = time_to_sync_s <= courant_dt ? time_to_sync_s
+                    : std::isfinite(time_to_sync_s) ? time_to_sync_s / std::ceil(time_to_sync_s / courant_dt)
+                                                    : courant_dt;
+  if (!std::isfinite(dt) || dt <= 0)
+    throw InstabilityError(fmt::format("time step is {} s at t = {:.6f} s: no particle gives a Courant limit", dt,
+                                       time_s_));
+  if (first_dt_ == 0) first_dt_ = courant_dt;
+  if (courant_dt < 1e-3 * first_dt_)
+    throw InstabilityError(fmt::format(
+        "time step collapsed to {:.3e} s at t = {:.6f} s (the first step was {:.3e} s): a particle is accelerating "
+        "without bound; see the last snapshot",
+        courant_dt, time_s_, first_dt_));
+
+  if (leapfrog) {
+    leapfrog_update(dt);
+    lagged_update_dt_ = dt;
+  } else {
+    midpoint_rk2_update(dt);
+  }
+  if (damping_time_s_ > 0) {
+    ScopedTimer timer(times_.integration);
+    double* v[3];
+    for (int a = 0; a < 3; ++a) v[a] = store_.component(fields_.velocity, a);
+    const double factor = std::exp(-dt / damping_time_s_);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) v[a][i] *= factor;
   }
   {
     ScopedTimer timer(times_.boundary);

@@ -2,10 +2,11 @@
 // SPH solver for the granular continuum (paper section 2.1, Eq 15-17, Appendix A).
 //
 // State per particle: position x, velocity u, bulk density rho_b, reference position X
-// (and the deformation gradient F when it is integrated in time). One time step is the
-// paper's second-order Runge-Kutta (midpoint) scheme: rates at t_n, a half step, rates at
-// the midpoint, the full step. The constitutive law's history is committed with the rates
-// at t_n, once per step.
+// (and the deformation gradient F when it is integrated in time). One time step is, by
+// default, the paper's second-order Runge-Kutta (midpoint) scheme: rates at t_n, a half
+// step, rates at the midpoint, the full step. The case may name a leapfrog instead (one
+// evaluation of the rates per step, see Integrator). The constitutive law's history is
+// committed with the rates at t_n, once per step.
 
 #include "kernel.hpp"
 #include "neighbour_list.hpp"
@@ -27,6 +28,17 @@ namespace grainflow {
 
 enum class DeformationGradientMethod { half_sphere, rate_integration };
 
+/// Time integration of the grains (case: sph.integrator); docs/model.md section 2.
+enum class Integrator {
+  /// The paper's: rates at t_n and at the midpoint, two evaluations of the rates per step.
+  midpoint_rk2,
+  /// Symplectic kick-drift, one evaluation per step: u += dt a(t_n), x += dt u. rho_b and F
+  /// advance by the same dt at the start of the next evaluation, with the velocity gradient
+  /// of the new velocity (so that stress and velocity update each other as a symplectic
+  /// pair, and acoustic waves neither grow nor decay).
+  leapfrog,
+};
+
 struct SphSettings {
   double particle_mass_kg = 0;               ///< m0, equal for all particles
   double lattice_spacing_m = 0;              ///< h0
@@ -39,6 +51,7 @@ struct SphSettings {
   double artificial_viscosity_alpha = 0.1;
   double artificial_viscosity_beta = 0.2;
   DeformationGradientMethod deformation_gradient = DeformationGradientMethod::half_sphere;
+  Integrator integrator = Integrator::midpoint_rk2;
   double half_sphere_radius_factor = 1.2;
   bool velocity_gradient_correction = true;
   double smoothing_length_min_factor = 0.8;
@@ -75,7 +88,7 @@ class SphSolver {
   /// Adds particles at rest at the given positions (reference = position).
   void add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3);
 
-  /// One RK2 step; returns the step taken [s]. With a finite time_to_sync_s (the time left
+  /// One step of the integrator; returns the step taken [s]. With a finite time_to_sync_s (the time left
   /// until the air's next exchange) the steps divide that interval evenly: the step is
   /// time_to_sync_s / ceil(time_to_sync_s / Courant step), so the grains arrive at the sync
   /// time without a sliver of a step.
@@ -137,8 +150,10 @@ class SphSolver {
   struct ClockState {
     double time_s = 0, first_time_step_s = 0, last_time_step_s = 0;
     std::uint64_t steps = 0;
+    /// Leapfrog: the step by which rho_b and F still have to advance (0: none).
+    double lagged_update_time_step_s = 0;
   };
-  ClockState clock_state() const { return {time_s_, first_dt_, last_dt_, steps_}; }
+  ClockState clock_state() const { return {time_s_, first_dt_, last_dt_, steps_, lagged_update_dt_}; }
   void restore_clock_state(const ClockState& c);
   Boundary& boundary() { return boundary_; }
 
@@ -159,7 +174,13 @@ class SphSolver {
   void half_sphere_pass();
   void constitutive_pass(bool commit);
   void force_pass();
-  void evaluate_rates(bool commit);
+  /// The rates at the current state; with lagged_update_dt_s > 0 (leapfrog) rho_b and F
+  /// first advance by that step with the velocity gradient just computed.
+  void evaluate_rates(bool commit, double lagged_update_dt_s = 0);
+  void advance_density_and_deformation(double dt_s);
+  /// The state update of one step from the rates at t_n (evaluated by step()).
+  void midpoint_rk2_update(double dt);
+  void leapfrog_update(double dt);
   double courant_time_step() const;
   void check_health(const char* where) const;
   void resize_work_arrays();
@@ -204,6 +225,7 @@ class SphSolver {
   double time_s_ = 0;
   double damping_time_s_ = 0;
   double last_dt_ = 0;
+  double lagged_update_dt_ = 0;
   double last_courant_dt_ = 0;
   double first_dt_ = 0;
   std::uint64_t steps_ = 0;

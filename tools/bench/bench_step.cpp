@@ -1,4 +1,4 @@
-// grainflow-bench: times the grain step of a case.
+// grainflow-bench: times the grain step of a case, and the air step of a case with air.
 //
 //   grainflow-bench CASE [--set path=value]... [--from CHECKPOINT] [--steps N] [--repeats R]
 //                   [--warmup W] [--threads 1,2] [--csv FILE]
@@ -7,7 +7,10 @@
 // time a flowing state), then R repeats of
 // N steps; prints the median milliseconds per step, particle-steps per second per core and
 // the share of each stage, and appends one CSV row per thread count (with the date, the git
-// revision and the machine) so that two versions can be compared in one table.
+// revision and the machine) so that two versions can be compared in one table. With air the
+// steps are the run's (the air's step every so many grain steps, see Simulation::step()), and
+// the air step is reported apart: its milliseconds and the shares of particle-to-grid
+// (deposit), air solve and grid-to-grains.
 
 #include "case.hpp"
 #include "checkpoint.hpp"
@@ -17,6 +20,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -33,6 +37,13 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t m = v.size() / 2;
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+/// The process's peak resident memory [bytes].
+double peak_resident_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) * 1024.0;  // Linux: kilobytes
 }
 
 std::string cpu_model() {
@@ -88,9 +99,10 @@ int main(int argc, char** argv) {
       const bool fresh = !std::ifstream(csv).good();
       out.open(csv, std::ios::app);
       if (fresh)
-        out << "date,git_revision,cpu,case,threads,particles,steps,repeats,ms_per_step_median,ms_per_step_min,"
-               "particle_steps_per_s_per_core,share_neighbour_search,share_ghosts,share_kinematics,"
-               "share_constitutive,share_forces,share_integration,share_boundary\n";
+        out << "date,git_revision,cpu,case,integrator,threads,particles,steps,repeats,ms_per_step_median,"
+               "ms_per_step_min,particle_steps_per_s_per_core,share_neighbour_search,share_ghosts,share_kinematics,"
+               "share_constitutive,share_forces,share_integration,share_boundary,air_steps,ms_per_air_step,"
+               "share_deposit,share_air_solve,share_grid_to_grains,air_share_of_wall_time,peak_memory_bytes_per_particle\n";
     }
     double single_thread_ms = 0;
     for (int threads : thread_counts) {
@@ -102,13 +114,22 @@ int main(int argc, char** argv) {
         const CheckpointInfo info = read_checkpoint(from, solver.store(), missing, ignored);
         solver.restore_clock_state(info.clock);
         for (const auto& wall : info.removed_walls) solver.boundary().remove_wall(wall);
+        if (GrainAirExchange* air = simulation.exchange()) {
+          if (!info.air_state.empty()) air->restore_state(info.air_state);
+          else air->start_at(solver.time_s());
+        }
       }
-      for (int s = 0; s < warmup; ++s) solver.step();
+      GrainAirExchange* air = simulation.exchange();
+      if (air && from.empty()) air->start_at(solver.time_s());
+      for (int s = 0; s < warmup; ++s) simulation.step();
       std::vector<double> ms;
-      StageTimes before = solver.stage_times();
+      const StageTimes before = solver.stage_times();
+      const GrainAirExchange::Totals air_before = air ? air->totals() : GrainAirExchange::Totals{};
+      double wall_s = 0;
       for (int r = 0; r < repeats; ++r) {
         const double start = omp_get_wtime();
-        for (int s = 0; s < steps; ++s) solver.step();
+        for (int s = 0; s < steps; ++s) simulation.step();
+        wall_s += omp_get_wtime() - start;
         ms.push_back(1e3 * (omp_get_wtime() - start) / steps);
       }
       const StageTimes& after = solver.stage_times();
@@ -123,21 +144,47 @@ int main(int argc, char** argv) {
       const double rate = double(n) / (med * 1e-3) / threads;
       fmt::print("{:>7} {:>9} {:>12.3f} {:>14.3e}", threads, n, med, rate);
       for (double s : stages) fmt::print(" {:>8.1f}%", 100 * s / total);
-      fmt::print(" [{} list entries, {:.1f} per particle, {} rebuilds]", solver.neighbours().indices.size(), double(solver.neighbours().indices.size()) / double(n), solver.neighbour_rebuilds());
+      fmt::print(" [{} list entries, {:.1f} per particle, {} rebuilds; peak memory {:.0f} bytes per particle]",
+                 solver.neighbours().indices.size(), double(solver.neighbours().indices.size()) / double(n),
+                 solver.neighbour_rebuilds(), peak_resident_bytes() / double(n));
       if (threads == 1) single_thread_ms = med;
       if (threads > 1 && single_thread_ms > 0)
         fmt::print("   parallel efficiency {:.2f} of {}", single_thread_ms / med / threads, threads);
       fmt::print("\n");
+      // The air step: its stages, from the coupling's own clocks over the timed steps.
+      std::uint64_t air_steps = 0;
+      double air_ms = 0, air_stages[3] = {0, 0, 0}, air_total = 0;
+      if (air) {
+        const GrainAirExchange::Totals& now = air->totals();
+        air_steps = now.exchanges - air_before.exchanges;
+        air_stages[0] = now.deposit_wall_s - air_before.deposit_wall_s;
+        air_stages[1] = now.air_solve_wall_s - air_before.air_solve_wall_s;
+        air_stages[2] = now.grid_to_grains_wall_s - air_before.grid_to_grains_wall_s;
+        air_total = air_stages[0] + air_stages[1] + air_stages[2];
+        air_ms = air_steps > 0 ? 1e3 * air_total / double(air_steps) : 0.0;
+        fmt::print("        air: {} air steps, {:.2f} ms per air step (deposit {:.1f}%, air solve {:.1f}%, grid to "
+                   "grains {:.1f}%), {:.1f}% of the wall time; {:.2f} pressure iterations per air step\n",
+                   air_steps, air_ms, 100 * air_stages[0] / air_total, 100 * air_stages[1] / air_total,
+                   100 * air_stages[2] / air_total, 100 * air_total / wall_s,
+                   air_steps > 0 ? double(now.pressure_iterations - air_before.pressure_iterations) / double(air_steps)
+                                 : 0.0);
+      }
       if (out) {
         char host[256] = {0};
         gethostname(host, sizeof host - 1);
         const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
         char date[32];
         std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
-        out << fmt::format("{},{},\"{}\",{},{},{},{},{},{:.4f},{:.4f},{:.4e}", date, git_revision(), cpu_model(),
-                           case_file, threads, n, steps, repeats, med, *std::min_element(ms.begin(), ms.end()), rate);
+        out << fmt::format("{},{},\"{}\",{},{},{},{},{},{},{:.4f},{:.4f},{:.4e}", date, git_revision(), cpu_model(),
+                           case_file, resolved.config["sph"]["integrator"].get<std::string>(), threads, n, steps,
+                           repeats, med, *std::min_element(ms.begin(), ms.end()), rate);
         for (double s : stages) out << fmt::format(",{:.4f}", s / total);
-        out << "\n";
+        if (air_steps > 0)
+          out << fmt::format(",{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}", air_steps, air_ms, air_stages[0] / air_total,
+                             air_stages[1] / air_total, air_stages[2] / air_total, air_total / wall_s);
+        else
+          out << ",0,,,,,";
+        out << fmt::format(",{:.0f}\n", peak_resident_bytes() / double(n));
       }
     }
     return 0;
