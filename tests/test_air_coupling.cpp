@@ -184,7 +184,9 @@ TEST_CASE("coarse hopper in air: outputs, the air fields, and momentum exchanged
   CHECK((on_grains + on_air).norm() <= 1e-12 * on_grains.norm());
   // The pressure solver met its tolerance at every air step (projection's default 1e-8).
   CHECK(summary["air"]["pressure_residual_max"].get<double>() <= 1e-8);
-  CHECK(summary["air"]["steps"].get<int>() >= 200);
+  // The air took its own steps, none longer than projection's max_time_step_s (2e-4 s):
+  // at least 100 in the 20 ms.
+  CHECK(summary["air"]["steps"].get<int>() >= 100);
   // Grains leave the hopper through the slit and nowhere else, as in the vacuum.
   const json& h = summary["hopper"];
   CHECK(h["mass_conservation"]["hopper_loss_kg"].get<double>() ==

@@ -9,7 +9,9 @@
 #include <doctest/doctest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <fstream>
+#include <iterator>
 
 using namespace grainflow;
 using nlohmann::json;
@@ -138,6 +140,44 @@ TEST_CASE("a run continued from a checkpoint equals the uninterrupted run bit fo
     CAPTURE(integrator);
     check_restart_is_exact(integrator);
   }
+}
+
+TEST_CASE("a run continued into its own folder keeps the earlier series: series.csv equals the uninterrupted run's") {
+  // Reference: the restart is exact with one thread (test above), so the continued run
+  // writes the rows the uninterrupted run wrote after the checkpoint, character for
+  // character, after the rows kept from before it.
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  test::TempDir dir("grainflow-continue-in-place");
+  const std::vector<std::string> overrides = {"run.settle.enabled=false", "run.end_time_s=0.004",
+                                              "output.checkpoint_interval_s=0.002", "output.snapshot_interval_s=0.001",
+                                              "output.grid.enabled=false"};
+  const auto read = [](const std::filesystem::path& file) {
+    std::ifstream in(file);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  RunOptions options;
+  options.output_directory = dir.path() / "run";
+  {
+    Simulation whole(coarse_hopper(overrides));
+    REQUIRE(whole.run(options) == exit_ok);
+  }
+  const std::string series = read(dir.path() / "run" / "series.csv"),
+                    snapshots = read(dir.path() / "run" / "particles.pvd");
+  std::vector<std::filesystem::path> checkpoints;  // the earliest: mid-run, about t = 0.002 s
+  for (const auto& e : std::filesystem::directory_iterator(dir.path() / "run" / "checkpoints"))
+    checkpoints.push_back(e.path());
+  REQUIRE(!checkpoints.empty());
+  const std::filesystem::path checkpoint = *std::min_element(checkpoints.begin(), checkpoints.end());
+  {
+    Simulation continued(coarse_hopper(overrides));
+    options.from_checkpoint = checkpoint;
+    REQUIRE(continued.run(options) == exit_ok);
+  }
+  omp_set_num_threads(threads);
+  CHECK(std::count(series.begin(), series.end(), '\n') > 4);
+  CHECK(read(dir.path() / "run" / "series.csv") == series);
+  CHECK(read(dir.path() / "run" / "particles.pvd") == snapshots);
 }
 
 TEST_CASE("a damaged checkpoint is refused with exit code 2") {

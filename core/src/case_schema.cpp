@@ -50,7 +50,7 @@ const nlohmann::ordered_json& case_schema() {
       "artificial_viscosity_beta": {"type": "number", "unit": "1", "default": 0.2, "minimum": 0,
         "description": "Quadratic coefficient of Monaghan's artificial viscosity."},
       "integrator": {"type": "string", "enum": ["midpoint_rk2", "leapfrog"], "default": "midpoint_rk2",
-        "description": "Time integration: the paper's midpoint Runge-Kutta (two evaluations of the rates per step) or a symplectic leapfrog (one; docs/model.md section 2.4)."},
+        "description": "Time integration: the paper's midpoint Runge-Kutta (two evaluations of the rates per step) or a symplectic leapfrog (one; docs/model.md section 1, time integration)."},
       "deformation_gradient": {"type": "string", "enum": ["half_sphere", "rate_integration"], "default": "rate_integration",
         "description": "F from the paper's half-sphere estimator (Appendix A) or from integrating dF/dt = L F."},
       "half_sphere_radius_factor": {"type": "number", "unit": "1", "default": 1.2, "exclusiveMinimum": 0, "maximum": 2,

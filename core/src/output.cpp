@@ -2,17 +2,48 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace grainflow {
 
 namespace fs = std::filesystem;
 
-CsvSeries::CsvSeries(const fs::path& file, std::vector<std::string> columns) : out_(file), columns_(columns.size()) {
+bool same_written_time(double a_s, double b_s) {
+  return std::abs(a_s - b_s) <= 1e-8 * std::max(std::abs(a_s), std::abs(b_s)) + 1e-15;
+}
+
+namespace {
+
+/// t at or before until_s, as written with 9 significant digits.
+bool not_after(double t_s, double until_s) { return t_s < until_s || same_written_time(t_s, until_s); }
+
+}  // namespace
+
+CsvSeries::CsvSeries(const fs::path& file, std::vector<std::string> columns, std::optional<double> keep_rows_until_s)
+    : columns_(columns.size()) {
+  std::string header;
+  for (std::size_t c = 0; c < columns.size(); ++c) header += (c ? "," : "") + columns[c];
+  std::vector<std::string> kept;
+  if (keep_rows_until_s) {
+    std::ifstream in(file);
+    std::string line;
+    if (in && std::getline(in, line) && line == header)
+      while (std::getline(in, line) && !line.empty()) {
+        const double t = std::strtod(line.c_str(), nullptr);
+        if (!not_after(t, *keep_rows_until_s)) break;
+        kept.push_back(line);
+        last_kept_time_s_ = t;
+      }
+  }
+  out_.open(file);
   if (!out_) throw std::runtime_error("cannot write " + file.string());
-  for (std::size_t c = 0; c < columns.size(); ++c) out_ << (c ? "," : "") << columns[c];
-  out_ << '\n';
+  out_ << header << '\n';
+  for (const auto& line : kept) out_ << line << '\n';
+  kept_rows_ = kept.size();
 }
 
 void CsvSeries::add_row(const std::vector<double>& values) {
@@ -109,6 +140,21 @@ void write_particles_vtu(const fs::path& file, const ParticleStore& store, Parti
 void PvdCollection::add(double time_s, const std::string& relative_file) {
   entries_.emplace_back(time_s, relative_file);
   write();
+}
+
+std::size_t PvdCollection::keep_entries_until(double time_s) {
+  std::ifstream in(file_);
+  std::string line;
+  const std::string time_key = "timestep=\"", file_key = "file=\"";
+  while (std::getline(in, line)) {
+    const auto t = line.find(time_key), f = line.find(file_key);
+    if (t == std::string::npos || f == std::string::npos) continue;
+    const double entry_time = std::strtod(line.c_str() + t + time_key.size(), nullptr);
+    const auto file_end = line.find('"', f + file_key.size());
+    if (file_end == std::string::npos || !not_after(entry_time, time_s)) continue;
+    entries_.emplace_back(entry_time, line.substr(f + file_key.size(), file_end - f - file_key.size()));
+  }
+  return entries_.size();
 }
 
 void PvdCollection::write() const {

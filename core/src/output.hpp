@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,13 +15,25 @@ namespace grainflow {
 /// A CSV file whose header names each column with its unit ("t_s", "max_speed_m_per_s").
 class CsvSeries {
  public:
-  CsvSeries(const std::filesystem::path& file, std::vector<std::string> columns);
+  /// Starts the file. With keep_rows_until_s (a run continued from a checkpoint into the
+  /// folder of the run it came from) the rows the file already holds up to that time are
+  /// kept, if its header is this one; the continued run's rows follow them.
+  CsvSeries(const std::filesystem::path& file, std::vector<std::string> columns,
+            std::optional<double> keep_rows_until_s = std::nullopt);
   void add_row(const std::vector<double>& values);
+  std::size_t kept_rows() const { return kept_rows_; }
+  /// The time of the last row kept, if any.
+  std::optional<double> last_kept_time_s() const { return last_kept_time_s_; }
 
  private:
   std::ofstream out_;
   std::size_t columns_;
+  std::size_t kept_rows_ = 0;
+  std::optional<double> last_kept_time_s_;
 };
+
+/// Whether two times written with 9 significant digits are the same instant.
+bool same_written_time(double a_s, double b_s);
 
 /// An extra per-particle array for a snapshot (derived quantities such as packing).
 struct ExtraArray {
@@ -41,6 +54,13 @@ class PvdCollection {
   explicit PvdCollection(std::filesystem::path file) : file_(std::move(file)) {}
   void add(double time_s, const std::string& relative_file);
   void write() const;
+  /// Takes over the entries up to time_s from the collection already in the file (a run
+  /// continued into the folder of the run it came from); returns how many.
+  std::size_t keep_entries_until(double time_s);
+  std::size_t size() const { return entries_.size(); }
+  std::optional<double> last_time_s() const {
+    return entries_.empty() ? std::nullopt : std::optional<double>(entries_.back().first);
+  }
 
  private:
   std::filesystem::path file_;

@@ -282,7 +282,16 @@ class Simulation::Run {
  private:
   void prepare_output() {
     fs::create_directories(out_dir_ / "snapshots");
-    file_sink_ = std::make_shared<spdlog::sinks::basic_file_sink_mt>((out_dir_ / "grainflow.log").string(), true);
+    // A run continued from a checkpoint taken after t = 0 keeps what its folder already holds
+    // from before the checkpoint's time (the run it came from, if the folder is that run's):
+    // the log, the series rows (run_to_end()) and the snapshot collections' entries.
+    continuing_ = !options_.from_checkpoint.empty() && solver_.time_s() > 0;
+    file_sink_ =
+        std::make_shared<spdlog::sinks::basic_file_sink_mt>((out_dir_ / "grainflow.log").string(), !continuing_);
+    if (continuing_) {
+      for (PvdCollection* collection : {&pvd_, &grid_pvd_}) collection->keep_entries_until(solver_.time_s());
+      snapshot_index_ = int(pvd_.size());  // new snapshot files after the kept ones
+    }
     spdlog::default_logger()->sinks().push_back(file_sink_);
     json run_info;
     run_info["grainflow"] = {{"version", GRAINFLOW_VERSION},
@@ -414,19 +423,33 @@ class Simulation::Run {
       for (const char* name : {"air_time_step_s", "air_pressure_iterations", "air_pressure_residual",
                                "air_max_divergence_error_per_s"})
         columns.emplace_back(name);
-    CsvSeries series(out_dir_ / "series.csv", columns);
     const double start = solver_.time_s();
+    CsvSeries series(out_dir_ / "series.csv", columns,
+                     continuing_ ? std::optional<double>(start) : std::nullopt);
+    if (series.kept_rows() > 0)
+      spdlog::info("continuing {}: kept its {} rows up to t = {:.6f} s and {} snapshots",
+                   (out_dir_ / "series.csv").string(), series.kept_rows(), start, pvd_.size());
     apply_events();
-    write_snapshot("");
-    write_row(series);
+    // The state at the start, unless the folder already holds it (continued in place).
+    const auto held = [&](std::optional<double> t) { return continuing_ && t && same_written_time(*t, start); };
+    if (!held(pvd_.last_time_s())) write_snapshot("");
+    if (!held(series.last_kept_time_s())) write_row(series);
     Progress progress("run", start, end_time_, progress_interval_);
     const double wall_start = omp_get_wtime();
-    double next_row = start + series_interval_, next_snapshot = start + snapshot_interval_;
-    double next_checkpoint = start + checkpoint_interval_;
+    // Rows, snapshots and checkpoints at whole multiples of their intervals, so that a
+    // continued run keeps the schedule of the run it continues.
+    const auto next_multiple = [&](double interval) {
+      return interval > 0 ? (std::floor(start / interval * (1 + 1e-12)) + 1) * interval : start;
+    };
+    double next_row = next_multiple(series_interval_), next_snapshot = next_multiple(snapshot_interval_);
+    double next_checkpoint = next_multiple(checkpoint_interval_);
     std::size_t snapshot_at = 0, grid_at = 0;
     while (snapshot_at < snapshot_times_.size() && snapshot_times_[snapshot_at] <= start) ++snapshot_at;
     while (grid_at < grid_times_.size() && grid_times_[grid_at] < start) ++grid_at;
-    if (grid_at < grid_times_.size() && grid_times_[grid_at] <= start) write_grid(grid_at++);
+    if (grid_at < grid_times_.size() && grid_times_[grid_at] <= start) {
+      if (continuing_) ++grid_at;  // written by the run this one continues
+      else write_grid(grid_at++);
+    }
     const bool completed = advance(
         progress, [&] { return solver_.time_s() >= end_time_; },
         [&](double) {
@@ -645,6 +668,7 @@ class Simulation::Run {
   fs::path out_dir_;
   std::shared_ptr<spdlog::sinks::sink> file_sink_;
   PvdCollection pvd_, settle_pvd_, grid_pvd_;
+  bool continuing_ = false;  ///< from a checkpoint after t = 0: the folder's earlier output is kept
   TrailingAverage wall_force_;
   GridSpec grid_;
   double series_interval_ = 0, snapshot_interval_ = 0, checkpoint_interval_ = 0, progress_interval_ = 0;

@@ -127,13 +127,19 @@ ParticleView SphSolver::particle_view() {
 
 void SphSolver::resize_work_arrays() {
   const std::size_t n = store_.size();
+  // Only what the integrator and the deformation-gradient method use (memory per particle).
+  const bool rk2 = settings_.integrator == Integrator::midpoint_rk2;
+  const bool half_sphere = settings_.deformation_gradient == DeformationGradientMethod::half_sphere;
+  const std::size_t rk2_n = rk2 ? n : 0, integrated_F_n = rk2 && !half_sphere ? n : 0;
   density_rate_.resize(n);
-  for (auto* group : {&acceleration_, &wall_acceleration_, &position_n_, &velocity_n_})
+  for (auto* group : {&acceleration_, &wall_acceleration_, &position_n_})
     for (auto& v : *group) v.resize(n);
-  for (auto* matrices : {&velocity_gradient_, &estimated_deformation_gradient_, &deformation_rate_,
-                         &deformation_gradient_n_})
-    matrices->resize(9 * n);
-  density_n_.resize(n);
+  for (auto& v : velocity_n_) v.resize(rk2_n);
+  density_n_.resize(rk2_n);
+  velocity_gradient_.resize(9 * n);
+  estimated_deformation_gradient_.resize(half_sphere ? 9 * n : 0);
+  deformation_rate_.resize(9 * integrated_F_n);
+  deformation_gradient_n_.resize(9 * integrated_F_n);
   history_next_.resize(n * history_size_);
 }
 
@@ -568,7 +574,7 @@ void SphSolver::constitutive_pass(bool commit) {
         }
       }
     }
-    if (!half_sphere) {
+    if (!deformation_rate_.empty()) {  // the midpoint rule's dF/dt (the leapfrog's is in its update)
       const std::array<double, 9> rate = deformation_rate_of(velocity_gradient_.data(), Fc, i);
       std::copy(rate.begin(), rate.end(), deformation_rate_.begin() + 9 * i);
     }

@@ -215,7 +215,7 @@ class SphSolver {
   // 3x3 matrices per particle, row major, 9 consecutive values each (one memory stream).
   std::vector<double> velocity_gradient_;                 ///< L_ab
   std::vector<double> estimated_deformation_gradient_;    ///< half sphere
-  std::vector<double> deformation_rate_;                  ///< dF/dt = L F
+  std::vector<double> deformation_rate_;                  ///< dF/dt = L F (midpoint rule with F integrated)
   std::vector<double> history_next_;                      ///< history_size_ per particle
   // State at t_n for the Runge-Kutta step.
   std::array<std::vector<double>, 3> position_n_, velocity_n_;
