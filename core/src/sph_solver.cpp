@@ -818,8 +818,7 @@ double SphSolver::step(double time_to_sync_s) {
   }
   if (damping_time_s_ > 0) {
     ScopedTimer timer(times_.integration);
-    double* v[3];
-    for (int a = 0; a < 3; ++a) v[a] = store_.component(fields_.velocity, a);
+    const auto v = vector_columns(store_, fields_.velocity);
     const double factor = std::exp(-dt / damping_time_s_);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i)

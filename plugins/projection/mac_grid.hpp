@@ -33,6 +33,17 @@ struct Lattice {
   }
 };
 
+/// Calls visit(x) once for every point x of the lattice, k slowest and i fastest, in
+/// parallel over (k, j) when the lattice has at least min_parallel_points points: what
+/// visit writes for one point must not depend on what it writes for another.
+template <class Visit>
+void for_each_point(const Lattice& L, std::size_t min_parallel_points, Visit&& visit) {
+#pragma omp parallel for collapse(2) schedule(static) if (L.size() >= min_parallel_points)
+  for (int k = 0; k < L.n[2]; ++k)
+    for (int j = 0; j < L.n[1]; ++j)
+      for (int i = 0; i < L.n[0]; ++i) visit(std::array<int, 3>{i, j, k});
+}
+
 /// Coordinate x + s on an axis of n points: wrapped where the axis is periodic, -1 where
 /// it falls outside.
 inline int shifted(int x, int s, int n, bool periodic) {

@@ -374,36 +374,32 @@ void ProjectionSolver::set_coupling(double dt, const AirCoupling& g) {
   for (std::size_t i = 0; i < n; ++i) cell_solid_fraction_[i] = 1.0 - g.void_fraction[i];
   for (int c = 0; c < 3; ++c) {
     const Lattice& L = lattices_[c];
-#pragma omp parallel for collapse(2) schedule(static) if (L.size() >= kParallelPoints)
-    for (int k = 0; k < L.n[2]; ++k)
-      for (int j = 0; j < L.n[1]; ++j)
-        for (int i = 0; i < L.n[0]; ++i) {
-          const std::array<int, 3> x{i, j, k};
-          const std::size_t f = L.index(x);
-          // Cell-centre values interpolated to the face: the mean of the cells on either side.
-          double phi = 0, beta = 0, up = 0, count = 0;
-          for (int t = -1; t <= 0; ++t) {
-            auto y = x;
-            y[c] = shifted(x[c], t, grid_.cells[c], grid_.periodic[c]);
-            if (y[c] < 0) continue;
-            const std::size_t cell = cells_.index(y);
-            phi += g.void_fraction[cell];
-            beta += g.exchange_coefficient_kg_per_m3_s[cell];
-            up += g.grain_velocity_m_per_s[c][cell];
-            count += 1;
-          }
-          phi /= count;
-          beta /= count;
-          up /= count;
-          const bool active = kind_[c][f] == FaceKind::fluid || kind_[c][f] == FaceKind::open;
-          const double denominator = rho * phi + beta * dt;
-          face_beta_[c][f] = active ? beta : 0.0;
-          face_grain_velocity_[c][f] = up;
-          void_fraction_[c][f] = phi;
-          relaxation_[c][f] = rho * phi / denominator;
-          drag_source_[c][f] = active ? beta * dt * phi * up / denominator : 0.0;
-          conductance_[c][f] = active ? dt * phi * phi / denominator : 0.0;
-        }
+    for_each_point(L, kParallelPoints, [&](const std::array<int, 3>& x) {
+      const std::size_t f = L.index(x);
+      // Cell-centre values interpolated to the face: the mean of the cells on either side.
+      double phi = 0, beta = 0, up = 0, count = 0;
+      for (int t = -1; t <= 0; ++t) {
+        auto y = x;
+        y[c] = shifted(x[c], t, grid_.cells[c], grid_.periodic[c]);
+        if (y[c] < 0) continue;
+        const std::size_t cell = cells_.index(y);
+        phi += g.void_fraction[cell];
+        beta += g.exchange_coefficient_kg_per_m3_s[cell];
+        up += g.grain_velocity_m_per_s[c][cell];
+        count += 1;
+      }
+      phi /= count;
+      beta /= count;
+      up /= count;
+      const bool active = kind_[c][f] == FaceKind::fluid || kind_[c][f] == FaceKind::open;
+      const double denominator = rho * phi + beta * dt;
+      face_beta_[c][f] = active ? beta : 0.0;
+      face_grain_velocity_[c][f] = up;
+      void_fraction_[c][f] = phi;
+      relaxation_[c][f] = rho * phi / denominator;
+      drag_source_[c][f] = active ? beta * dt * phi * up / denominator : 0.0;
+      conductance_[c][f] = active ? dt * phi * phi / denominator : 0.0;
+    });
   }
   pressure_solver_->set_coefficients(conductance_);
 }
@@ -514,19 +510,15 @@ void ProjectionSolver::tendency(const FaceField& m, FaceField& out) {
   const double nu = kinematic_viscosity_m2_per_s_;
   for (int c = 0; c < 3; ++c) {
     const Lattice& L = lattices_[c];
-#pragma omp parallel for collapse(2) schedule(static) if (L.size() >= kParallelPoints)
-    for (int k = 0; k < L.n[2]; ++k)
-      for (int j = 0; j < L.n[1]; ++j)
-        for (int i = 0; i < L.n[0]; ++i) {
-          const std::size_t f = L.index(i, j, k);
-          const FaceKind kind = kind_[c][f];
-          if (kind != FaceKind::fluid && kind != FaceKind::open) {
-            out[c][f] = 0;
-            continue;
-          }
-          const std::array<int, 3> x{i, j, k};
-          out[c][f] = -convection(c, f, x, m) + nu * diffusion(c, f, x, m);
-        }
+    for_each_point(L, kParallelPoints, [&](const std::array<int, 3>& x) {
+      const std::size_t f = L.index(x);
+      const FaceKind kind = kind_[c][f];
+      if (kind != FaceKind::fluid && kind != FaceKind::open) {
+        out[c][f] = 0;
+        return;
+      }
+      out[c][f] = -convection(c, f, x, m) + nu * diffusion(c, f, x, m);
+    });
   }
 }
 
@@ -561,13 +553,10 @@ void ProjectionSolver::project(const FaceField& m_star, std::span<const double> 
     return div / cell_size_m_;
   };
   const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
-#pragma omp parallel for collapse(2) schedule(static) if (cells_.size() >= kParallelPoints)
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        const std::size_t cell = cells_.index(i, j, k);
-        rhs_[cell] = -(divergence(i, j, k) + rate_per_s[cell]);
-      }
+  for_each_point(cells_, kParallelPoints, [&](const std::array<int, 3>& x) {
+    const std::size_t cell = cells_.index(x);
+    rhs_[cell] = -(divergence(x[0], x[1], x[2]) + rate_per_s[cell]);
+  });
   removed_divergence_per_s_ = 0;
   for (double r : rhs_) removed_divergence_per_s_ = std::max(removed_divergence_per_s_, std::abs(r));
   const auto result = pressure_solver_->solve(rhs_, pressure_Pa_, pressure_tolerance_, max_pressure_iterations_);
@@ -579,13 +568,10 @@ void ProjectionSolver::project(const FaceField& m_star, std::span<const double> 
                                      result.relative_residual, result.iterations, pressure_tolerance_));
   for (int c = 0; c < 3; ++c) {
     const Lattice& L = lattices_[c];
-#pragma omp parallel for collapse(2) schedule(static) if (L.size() >= kParallelPoints)
-    for (int k = 0; k < L.n[2]; ++k)
-      for (int j = 0; j < L.n[1]; ++j)
-        for (int i = 0; i < L.n[0]; ++i) {
-          const std::size_t f = L.index(i, j, k);
-          if (conductance_[c][f] > 0) m[c][f] -= conductance_[c][f] * face_pressure_gradient(c, {i, j, k});
-        }
+    for_each_point(L, kParallelPoints, [&](const std::array<int, 3>& x) {
+      const std::size_t f = L.index(x);
+      if (conductance_[c][f] > 0) m[c][f] -= conductance_[c][f] * face_pressure_gradient(c, x);
+    });
   }
   double worst = 0;
 #pragma omp parallel for collapse(2) reduction(max : worst) schedule(static) if (cells_.size() >= kParallelPoints)
@@ -634,31 +620,26 @@ void ProjectionSolver::assign_grain_drag() {
   // whole step; the grains get the opposite. Each face's share goes to its cells in
   // proportion to their solid fractions, so that no cell without grains holds any and the
   // sum over cells is exactly the sum over faces.
-  const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
   for (int c = 0; c < 3; ++c) {
     const Lattice& L = lattices_[c];
     const auto face_force = [&](std::size_t f) {
       return face_beta_[c][f] > 0 ? face_beta_[c][f] * (m_[c][f] / void_fraction_[c][f] - face_grain_velocity_[c][f]) : 0.0;
     };
-#pragma omp parallel for collapse(2) schedule(static) if (cells_.size() >= kParallelPoints)
-    for (int k = 0; k < nz; ++k)
-      for (int j = 0; j < ny; ++j)
-        for (int i = 0; i < nx; ++i) {
-          const std::array<int, 3> x{i, j, k};
-          const std::size_t cell = cells_.index(x);
-          const double own = cell_solid_fraction_[cell];
-          double force = 0;
-          for (int side = 0; side < 2; ++side) {  // the faces below and above the cell along c
-            auto face = x;
-            face[c] = side == 0 ? x[c] : shifted(x[c], 1, L.n[c], grid_.periodic[c]);
-            auto other = x;
-            other[c] = shifted(x[c], side == 0 ? -1 : 1, grid_.cells[c], grid_.periodic[c]);
-            const bool inside = other[c] >= 0 && other[c] < grid_.cells[c];
-            const double neighbour = inside ? cell_solid_fraction_[cells_.index(other)] : 0.0;
-            if (own + neighbour > 0) force += face_force(L.index(face)) * own / (own + neighbour);
-          }
-          grain_drag_[c][cell] = force;
-        }
+    for_each_point(cells_, kParallelPoints, [&](const std::array<int, 3>& x) {
+      const std::size_t cell = cells_.index(x);
+      const double own = cell_solid_fraction_[cell];
+      double force = 0;
+      for (int side = 0; side < 2; ++side) {  // the faces below and above the cell along c
+        auto face = x;
+        face[c] = side == 0 ? x[c] : shifted(x[c], 1, L.n[c], grid_.periodic[c]);
+        auto other = x;
+        other[c] = shifted(x[c], side == 0 ? -1 : 1, grid_.cells[c], grid_.periodic[c]);
+        const bool inside = other[c] >= 0 && other[c] < grid_.cells[c];
+        const double neighbour = inside ? cell_solid_fraction_[cells_.index(other)] : 0.0;
+        if (own + neighbour > 0) force += face_force(L.index(face)) * own / (own + neighbour);
+      }
+      grain_drag_[c][cell] = force;
+    });
   }
 }
 
@@ -694,31 +675,26 @@ void ProjectionSolver::update_outputs() {
     for (std::size_t f = 0; f < m_[c].size(); ++f)
       if (conductance_[c][f] > 0) fastest = std::max(fastest, std::abs(m_[c][f] / void_fraction_[c][f]));
   max_speed_m_per_s_ = fastest;
-  const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
   for (int c = 0; c < 3; ++c) {
     const Lattice& L = lattices_[c];
-#pragma omp parallel for collapse(2) schedule(static) if (cells_.size() >= kParallelPoints)
-    for (int k = 0; k < nz; ++k)
-      for (int j = 0; j < ny; ++j)
-        for (int i = 0; i < nx; ++i) {
-          const std::array<int, 3> lo{i, j, k};
-          auto hi = lo;
-          hi[c] = shifted(lo[c], 1, L.n[c], grid_.periodic[c]);
-          const std::size_t a = L.index(lo), b = L.index(hi), cell = cells_.index(lo);
-          // Velocity: mean of the interstitial velocities on the two faces. Pressure
-          // gradient: mean over the faces that conduct (one-sided beside a wall or plate).
-          cell_velocity_[c][cell] = 0.5 * (m_[c][a] / void_fraction_[c][a] + m_[c][b] / void_fraction_[c][b]);
-          double gradient = 0, count = 0;
-          if (conductance_[c][a] > 0) {
-            gradient += face_pressure_gradient(c, lo);
-            count += 1;
-          }
-          if (conductance_[c][b] > 0) {
-            gradient += face_pressure_gradient(c, hi);
-            count += 1;
-          }
-          cell_gradient_[c][cell] = count > 0 ? gradient / count : 0.0;
-        }
+    for_each_point(cells_, kParallelPoints, [&](const std::array<int, 3>& lo) {
+      auto hi = lo;
+      hi[c] = shifted(lo[c], 1, L.n[c], grid_.periodic[c]);
+      const std::size_t a = L.index(lo), b = L.index(hi), cell = cells_.index(lo);
+      // Velocity: mean of the interstitial velocities on the two faces. Pressure
+      // gradient: mean over the faces that conduct (one-sided beside a wall or plate).
+      cell_velocity_[c][cell] = 0.5 * (m_[c][a] / void_fraction_[c][a] + m_[c][b] / void_fraction_[c][b]);
+      double gradient = 0, count = 0;
+      if (conductance_[c][a] > 0) {
+        gradient += face_pressure_gradient(c, lo);
+        count += 1;
+      }
+      if (conductance_[c][b] > 0) {
+        gradient += face_pressure_gradient(c, hi);
+        count += 1;
+      }
+      cell_gradient_[c][cell] = count > 0 ? gradient / count : 0.0;
+    });
   }
 }
 
