@@ -1,5 +1,7 @@
 #include "grain_air_exchange.hpp"
 
+#include "ordered_lists.hpp"
+
 #include <fmt/format.h>
 #include <omp.h>
 
@@ -35,76 +37,56 @@ void GrainAirExchange::deposit(const SphSolver& solver) {
   const bool plates = boundary_.filters_pairs();
 
   // Each particle's cells within its support 2h, their kernel weights normalised to one;
-  // cells beyond a plate from the particle are left out. Thread t fills its own list for
-  // particles [n t / T, n (t + 1) / T), so that the lists joined in thread order are in
-  // particle order whatever the number of threads.
-  weight_offsets_.assign(n + 1, 0);
-  const int threads = omp_get_max_threads();
-  thread_weights_.resize(std::size_t(threads));
-  for (auto& list : thread_weights_) list.clear();  // the region may get fewer threads than asked for
-#pragma omp parallel num_threads(threads)
-  {
-    const std::size_t t = std::size_t(omp_get_thread_num()), T = std::size_t(omp_get_num_threads());
-    std::vector<Weight>& list = thread_weights_[t];
-    std::array<std::vector<double>, 3> offset2;  // squared distance to the cell centres along each axis
-    for (std::size_t i = n * t / T; i < n * (t + 1) / T; ++i) {
-      const Eigen::Vector3d x(store.component(f.position, 0)[i], store.component(f.position, 1)[i],
-                              store.component(f.position, 2)[i]);
-      const double h = store.component(f.smoothing_length, 0)[i], reach = 2.0 * h;
-      const bool near_plate = plates && boundary_.near_interior_wall(x, reach);
-      std::array<int, 3> lo{}, hi{};
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = int(std::floor((x[a] - reach - grid_.origin_m[a]) / dx));
-        hi[a] = int(std::floor((x[a] + reach - grid_.origin_m[a]) / dx));
-        if (!grid_.periodic[a]) {
-          lo[a] = std::max(lo[a], 0);
-          hi[a] = std::min(hi[a], grid_.cells[a] - 1);
-        }
-        offset2[a].resize(std::size_t(std::max(0, hi[a] - lo[a] + 1)));
-        for (int c = lo[a]; c <= hi[a]; ++c)
-          offset2[a][std::size_t(c - lo[a])] = std::pow(grid_.origin_m[a] + (c + 0.5) * dx - x[a], 2);
+  // cells beyond a plate from the particle are left out.
+  build_ordered_lists(n, thread_weights_, weight_offsets_, weights_, [&](std::size_t i, std::vector<Weight>& list) {
+    // Squared distances to the cell centres along each axis, kept per thread between calls.
+    static thread_local std::array<std::vector<double>, 3> offset2;
+    const Eigen::Vector3d x(store.component(f.position, 0)[i], store.component(f.position, 1)[i],
+                            store.component(f.position, 2)[i]);
+    const double h = store.component(f.smoothing_length, 0)[i], reach = 2.0 * h;
+    const bool near_plate = plates && boundary_.near_interior_wall(x, reach);
+    std::array<int, 3> lo{}, hi{};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = int(std::floor((x[a] - reach - grid_.origin_m[a]) / dx));
+      hi[a] = int(std::floor((x[a] + reach - grid_.origin_m[a]) / dx));
+      if (!grid_.periodic[a]) {
+        lo[a] = std::max(lo[a], 0);
+        hi[a] = std::min(hi[a], grid_.cells[a] - 1);
       }
-      const std::size_t first = list.size();
-      double total = 0;
-      for (int k = lo[2]; k <= hi[2]; ++k)
-        for (int j = lo[1]; j <= hi[1]; ++j) {
-          const double r2_kj = offset2[2][std::size_t(k - lo[2])] + offset2[1][std::size_t(j - lo[1])];
-          if (r2_kj >= reach * reach) continue;
-          for (int c = lo[0]; c <= hi[0]; ++c) {
-            const double r2 = r2_kj + offset2[0][std::size_t(c - lo[0])];
-            if (r2 >= reach * reach) continue;
-            const double w = kernel_.value(std::sqrt(r2), h);
-            if (w <= 0) continue;
-            if (near_plate) {
-              const Eigen::Vector3d centre(grid_.origin_m[0] + (c + 0.5) * dx, grid_.origin_m[1] + (j + 0.5) * dx,
-                                           grid_.origin_m[2] + (k + 0.5) * dx);
-              if (!boundary_.pair_visible(x, centre)) continue;
-            }
-            const int ci = ((c % nx) + nx) % nx, cj = ((j % ny) + ny) % ny, ck = ((k % nz) + nz) % nz;
-            list.push_back({std::uint32_t((std::size_t(ck) * ny + cj) * nx + ci), w});
-            total += w;
+      offset2[a].resize(std::size_t(std::max(0, hi[a] - lo[a] + 1)));
+      for (int c = lo[a]; c <= hi[a]; ++c)
+        offset2[a][std::size_t(c - lo[a])] = std::pow(grid_.origin_m[a] + (c + 0.5) * dx - x[a], 2);
+    }
+    const std::size_t first = list.size();
+    double total = 0;
+    for (int k = lo[2]; k <= hi[2]; ++k)
+      for (int j = lo[1]; j <= hi[1]; ++j) {
+        const double r2_kj = offset2[2][std::size_t(k - lo[2])] + offset2[1][std::size_t(j - lo[1])];
+        if (r2_kj >= reach * reach) continue;
+        for (int c = lo[0]; c <= hi[0]; ++c) {
+          const double r2 = r2_kj + offset2[0][std::size_t(c - lo[0])];
+          if (r2 >= reach * reach) continue;
+          const double w = kernel_.value(std::sqrt(r2), h);
+          if (w <= 0) continue;
+          if (near_plate) {
+            const Eigen::Vector3d centre(grid_.origin_m[0] + (c + 0.5) * dx, grid_.origin_m[1] + (j + 0.5) * dx,
+                                         grid_.origin_m[2] + (k + 0.5) * dx);
+            if (!boundary_.pair_visible(x, centre)) continue;
           }
+          const int ci = ((c % nx) + nx) % nx, cj = ((j % ny) + ny) % ny, ck = ((k % nz) + nz) % nz;
+          list.push_back({std::uint32_t((std::size_t(ck) * ny + cj) * nx + ci), w});
+          total += w;
         }
-      if (total > 0) {
-        for (std::size_t k = first; k < list.size(); ++k) list[k].weight /= total;
-      } else {  // no cell centre within reach: all of it in the cell that holds the particle
-        std::array<int, 3> c{};
-        for (int a = 0; a < 3; ++a)
-          c[a] = std::clamp(int(std::floor((x[a] - grid_.origin_m[a]) / dx)), 0, grid_.cells[a] - 1);
-        list.push_back({std::uint32_t((std::size_t(c[2]) * ny + c[1]) * nx + c[0]), 1.0});
       }
-      weight_offsets_[i + 1] = std::uint32_t(list.size() - first);  // a count until the prefix sum below
+    if (total > 0) {
+      for (std::size_t k = first; k < list.size(); ++k) list[k].weight /= total;
+    } else {  // no cell centre within reach: all of it in the cell that holds the particle
+      std::array<int, 3> c{};
+      for (int a = 0; a < 3; ++a)
+        c[a] = std::clamp(int(std::floor((x[a] - grid_.origin_m[a]) / dx)), 0, grid_.cells[a] - 1);
+      list.push_back({std::uint32_t((std::size_t(c[2]) * ny + c[1]) * nx + c[0]), 1.0});
     }
-  }
-  for (std::size_t i = 0; i < n; ++i) weight_offsets_[i + 1] += weight_offsets_[i];
-  weights_.resize(weight_offsets_[n]);
-  {
-    std::size_t at = 0;
-    for (const auto& list : thread_weights_) {
-      std::copy(list.begin(), list.end(), weights_.begin() + std::ptrdiff_t(at));
-      at += list.size();
-    }
-  }
+  });
 
   // Solid volume and grain momentum per cell, summed in particle order (deterministic).
   const double grain_volume = solver.settings().particle_mass_kg / context_.particle_density_kg_per_m3;

@@ -1,6 +1,6 @@
 #include "neighbour_list.hpp"
 
-#include <omp.h>
+#include "ordered_lists.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -86,28 +86,9 @@ void build_neighbour_list(const CellGrid& grid, std::span<const double> x, std::
     }
   };
 
-  // One scan: thread t lists the query points [q t / T, q (t + 1) / T) in a list of its own;
-  // joined in thread order they are the lists in point order, whatever the number of threads.
-  out.offsets.assign(query_count + 1, 0);
-  std::vector<std::vector<std::uint32_t>> thread_lists(static_cast<std::size_t>(omp_get_max_threads()));
-#pragma omp parallel num_threads(int(thread_lists.size()))
-  {
-    const std::size_t t = std::size_t(omp_get_thread_num()), T = std::size_t(omp_get_num_threads());
-    std::vector<std::uint32_t>& list = thread_lists[t];
-    list.reserve(64 * (query_count / T + 1));
-    for (std::size_t i = query_count * t / T; i < query_count * (t + 1) / T; ++i) {
-      const std::size_t before = list.size();
-      scan(i, list);
-      out.offsets[i + 1] = std::uint32_t(list.size() - before);
-    }
-  }
-  std::partial_sum(out.offsets.begin(), out.offsets.end(), out.offsets.begin());
-  out.indices.resize(out.offsets[query_count]);
-  std::size_t at = 0;
-  for (const auto& list : thread_lists) {
-    std::copy(list.begin(), list.end(), out.indices.begin() + std::ptrdiff_t(at));
-    at += list.size();
-  }
+  // One scan per point, in a list of each thread's own, joined in point order.
+  std::vector<std::vector<std::uint32_t>> scratch;
+  build_ordered_lists(query_count, scratch, out.offsets, out.indices, scan);
 }
 
 }  // namespace grainflow
