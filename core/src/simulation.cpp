@@ -202,6 +202,49 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   solver_->add_particles(positions, packing * rho_p);
 }
 
+json Simulation::plugins() const {
+  json list = json::array();
+  std::vector<const ModelChoice*> chosen = {&resolved_.constitutive, &resolved_.boundary};
+  if (resolved_.drag) chosen.push_back(&*resolved_.drag);
+  if (resolved_.air) chosen.push_back(&*resolved_.air);
+  for (const ModelChoice* choice : chosen) {
+    const PluginManifest* m = choice->plugin->manifest;
+    list.push_back({{"kind", kind_name(m->kind)}, {"name", m->name}, {"version", m->version},
+                    {"file", choice->plugin->file.string()}});
+  }
+  return list;
+}
+
+CheckpointInfo Simulation::restore(const fs::path& file) {
+  std::vector<std::string> missing, ignored;
+  const CheckpointInfo info = read_checkpoint(file, solver_->store(), missing, ignored);
+  if (std::abs(info.particle_mass_kg - solver_->settings().particle_mass_kg) > 1e-12 * info.particle_mass_kg)
+    throw InputError(fmt::format("{}: expected particles of the case's mass {} kg (from its bed), found {} kg; the "
+                                 "checkpoint was written for another bed",
+                                 file.string(), solver_->settings().particle_mass_kg, info.particle_mass_kg));
+  for (const auto& name : missing)
+    spdlog::warn("{}: no field \"{}\" in the checkpoint; it starts from its initial value", file.string(), name);
+  for (const auto& name : ignored)
+    spdlog::warn("{}: the checkpoint's field \"{}\" is not used by this case", file.string(), name);
+  if (info.plugins != plugins())
+    spdlog::info("{}: written by the plugins {}; this run uses {}", file.string(), info.plugins.dump(),
+                 plugins().dump());
+  solver_->restore_clock_state(info.clock);
+  for (const auto& wall : info.removed_walls) {
+    solver_->boundary().remove_wall(wall);
+    for (auto& e : events_)
+      if (e.remove_wall == wall) e.done = true;
+  }
+  if (analysis_) {
+    if (info.analysis.is_null()) analysis_->start(*solver_);
+    else analysis_->restore(info.analysis);
+  }
+  // A vacuum's checkpoint starts the air at rest; an air run's goes on with its air.
+  if (exchange_ && !info.air_state.empty()) exchange_->restore_state(info.air_state);
+  else if (exchange_) exchange_->start_at(solver_->time_s());
+  return info;
+}
+
 double Simulation::step() {
   double max_dt = std::numeric_limits<double>::infinity();
   if (exchange_) {
@@ -305,7 +348,7 @@ class Simulation::Run {
                              {"command_line", options_.command_line},
                              {"started_utc", utc_now()},
                              {"threads", omp_get_max_threads()}};
-    run_info["plugins"] = plugins();
+    run_info["plugins"] = sim_.plugins();
     json case_copy = c_;
     case_copy["run"]["end_time_s"] = end_time_;
     run_info["case"] = case_copy;
@@ -321,19 +364,6 @@ class Simulation::Run {
   }
 
  private:
-  json plugins() const {
-    json list = json::array();
-    std::vector<const ModelChoice*> chosen = {&sim_.resolved_.constitutive, &sim_.resolved_.boundary};
-    if (sim_.resolved_.drag) chosen.push_back(&*sim_.resolved_.drag);
-    if (sim_.resolved_.air) chosen.push_back(&*sim_.resolved_.air);
-    for (const ModelChoice* choice : chosen) {
-      const PluginManifest* m = choice->plugin->manifest;
-      list.push_back({{"kind", kind_name(m->kind)}, {"name", m->name}, {"version", m->version},
-                      {"file", choice->plugin->file.string()}});
-    }
-    return list;
-  }
-
   double vertical_ratio(const Eigen::Vector3d& force) const { return force.dot(down_) / weight_N_; }
 
   /// Steps until `done()`; after each step `observe(dt)`. False if interrupted first.
@@ -582,7 +612,7 @@ class Simulation::Run {
     CheckpointInfo info;
     info.clock = solver_.clock_state();
     info.removed_walls = removed_walls_;
-    info.plugins = plugins();
+    info.plugins = sim_.plugins();
     info.particle_mass_kg = solver_.settings().particle_mass_kg;
     if (sim_.analysis_) info.analysis = sim_.analysis_->state();
     if (sim_.exchange_) info.air_state = sim_.exchange_->save_state();
@@ -594,33 +624,8 @@ class Simulation::Run {
   }
 
   void restore(const fs::path& file) {
-    std::vector<std::string> missing, ignored;
-    const CheckpointInfo info = read_checkpoint(file, solver_.store(), missing, ignored);
-    if (std::abs(info.particle_mass_kg - solver_.settings().particle_mass_kg) > 1e-12 * info.particle_mass_kg)
-      throw InputError(fmt::format("{}: expected particles of the case's mass {} kg (from its bed), found {} kg; the "
-                                   "checkpoint was written for another bed",
-                                   file.string(), solver_.settings().particle_mass_kg, info.particle_mass_kg));
-    for (const auto& name : missing)
-      spdlog::warn("{}: no field \"{}\" in the checkpoint; it starts from its initial value", file.string(), name);
-    for (const auto& name : ignored)
-      spdlog::warn("{}: the checkpoint's field \"{}\" is not used by this case", file.string(), name);
-    if (info.plugins != plugins())
-      spdlog::info("{}: written by the plugins {}; this run uses {}", file.string(), info.plugins.dump(),
-                   plugins().dump());
-    solver_.restore_clock_state(info.clock);
-    for (const auto& wall : info.removed_walls) {
-      solver_.boundary().remove_wall(wall);
-      removed_walls_.push_back(wall);
-      for (auto& e : sim_.events_)
-        if (e.remove_wall == wall) e.done = true;
-    }
-    if (sim_.analysis_) {
-      if (info.analysis.is_null()) sim_.analysis_->start(solver_);
-      else sim_.analysis_->restore(info.analysis);
-    }
-    // A vacuum's checkpoint starts the air at rest; an air run's goes on with its air.
-    if (sim_.exchange_ && !info.air_state.empty()) sim_.exchange_->restore_state(info.air_state);
-    else if (sim_.exchange_) sim_.exchange_->start_at(solver_.time_s());
+    const CheckpointInfo info = sim_.restore(file);
+    removed_walls_.insert(removed_walls_.end(), info.removed_walls.begin(), info.removed_walls.end());
     spdlog::info("continuing from {} at t = {:.6f} s (step {})", file.string(), info.clock.time_s, info.clock.steps);
   }
 

@@ -3,6 +3,7 @@
 // the run to the end time, and every output file.
 
 #include "case.hpp"
+#include "checkpoint.hpp"
 #include "grain_air_exchange.hpp"
 #include "hopper_analysis.hpp"
 #include "particle_store.hpp"
@@ -40,6 +41,14 @@ class Simulation {
 
   /// Runs the case; returns an ExitCode.
   int run(const RunOptions& options);
+
+  /// Reads a checkpoint into the particles, the solver's clock, the walls, the events, the
+  /// analysis and the air (an air case from a vacuum's checkpoint starts its air at rest);
+  /// throws InputError where it was written for another bed. Returns what it read.
+  CheckpointInfo restore(const std::filesystem::path& file);
+
+  /// The chosen plugins (kind, name, version, file), as run.json and checkpoints record them.
+  nlohmann::json plugins() const;
 
   /// One step of the grains, preceded by the air's step when one is due: the air advances
   /// on its own, longer step and the grains divide it evenly. Returns the grains' step [s].

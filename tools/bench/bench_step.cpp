@@ -13,7 +13,6 @@
 // (deposit), air solve and grid-to-grains.
 
 #include "case.hpp"
-#include "checkpoint.hpp"
 #include "input_error.hpp"
 #include "simulation.hpp"
 
@@ -109,18 +108,9 @@ int main(int argc, char** argv) {
       omp_set_num_threads(threads);
       Simulation simulation(resolved);
       SphSolver& solver = simulation.solver();
-      if (!from.empty()) {
-        std::vector<std::string> missing, ignored;
-        const CheckpointInfo info = read_checkpoint(from, solver.store(), missing, ignored);
-        solver.restore_clock_state(info.clock);
-        for (const auto& wall : info.removed_walls) solver.boundary().remove_wall(wall);
-        if (GrainAirExchange* air = simulation.exchange()) {
-          if (!info.air_state.empty()) air->restore_state(info.air_state);
-          else air->start_at(solver.time_s());
-        }
-      }
       GrainAirExchange* air = simulation.exchange();
-      if (air && from.empty()) air->start_at(solver.time_s());
+      if (!from.empty()) simulation.restore(from);
+      else if (air) air->start_at(solver.time_s());
       for (int s = 0; s < warmup; ++s) simulation.step();
       std::vector<double> ms;
       const StageTimes before = solver.stage_times();
@@ -129,8 +119,9 @@ int main(int argc, char** argv) {
       for (int r = 0; r < repeats; ++r) {
         const double start = omp_get_wtime();
         for (int s = 0; s < steps; ++s) simulation.step();
-        wall_s += omp_get_wtime() - start;
-        ms.push_back(1e3 * (omp_get_wtime() - start) / steps);
+        const double elapsed_s = omp_get_wtime() - start;
+        wall_s += elapsed_s;
+        ms.push_back(1e3 * elapsed_s / steps);
       }
       const StageTimes& after = solver.stage_times();
       const double stages[7] = {after.neighbour_search - before.neighbour_search, after.ghosts - before.ghosts,
@@ -154,20 +145,19 @@ int main(int argc, char** argv) {
       // The air step: its stages, from the coupling's own clocks over the timed steps.
       std::uint64_t air_steps = 0;
       double air_ms = 0, air_stages[3] = {0, 0, 0}, air_total = 0;
-      if (air) {
+      if (air && air->totals().exchanges > air_before.exchanges) {
         const GrainAirExchange::Totals& now = air->totals();
         air_steps = now.exchanges - air_before.exchanges;
         air_stages[0] = now.deposit_wall_s - air_before.deposit_wall_s;
         air_stages[1] = now.air_solve_wall_s - air_before.air_solve_wall_s;
         air_stages[2] = now.grid_to_grains_wall_s - air_before.grid_to_grains_wall_s;
         air_total = air_stages[0] + air_stages[1] + air_stages[2];
-        air_ms = air_steps > 0 ? 1e3 * air_total / double(air_steps) : 0.0;
+        air_ms = 1e3 * air_total / double(air_steps);
         fmt::print("        air: {} air steps, {:.2f} ms per air step (deposit {:.1f}%, air solve {:.1f}%, grid to "
                    "grains {:.1f}%), {:.1f}% of the wall time; {:.2f} pressure iterations per air step\n",
                    air_steps, air_ms, 100 * air_stages[0] / air_total, 100 * air_stages[1] / air_total,
                    100 * air_stages[2] / air_total, 100 * air_total / wall_s,
-                   air_steps > 0 ? double(now.pressure_iterations - air_before.pressure_iterations) / double(air_steps)
-                                 : 0.0);
+                   double(now.pressure_iterations - air_before.pressure_iterations) / double(air_steps));
       }
       if (out) {
         char host[256] = {0};
