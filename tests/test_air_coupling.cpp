@@ -3,6 +3,7 @@
 // air, and the coarse hopper in air for a few milliseconds after the slit opens, whose
 // exchanged momentum sums to zero.
 
+#include "hopper_checks.hpp"
 #include "simulation.hpp"
 #include "test_support.hpp"
 
@@ -188,7 +189,5 @@ TEST_CASE("coarse hopper in air: outputs, the air fields, and momentum exchanged
   // at least 100 in the 20 ms.
   CHECK(summary["air"]["steps"].get<int>() >= 100);
   // Grains leave the hopper through the slit and nowhere else, as in the vacuum.
-  const json& h = summary["hopper"];
-  CHECK(h["mass_conservation"]["hopper_loss_kg"].get<double>() ==
-        doctest::Approx(h["discharged_mass_kg"].get<double>()).epsilon(1e-12));
+  test::check_discharge_through_outlet_only(summary, simulation.solver());
 }

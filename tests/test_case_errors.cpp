@@ -47,7 +47,7 @@ TEST_CASE("a valid small case runs and writes its outputs (the control for the e
   CHECK(ok.wrote_output);
 }
 
-TEST_CASE("an unknown key, a wrong type, a value out of range and an unknown plugin give exit code 2") {
+TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin or a 2-D case that is not plane give exit code 2") {
   struct Bad {
     const char* what;
     json document;
@@ -68,6 +68,12 @@ TEST_CASE("an unknown key, a wrong type, a value out of range and an unknown plu
   cross_check["constitutive"] = {{"model", "almansi"}, {"parameters", {{"A2_0_Pa", 3e6}}}};
   json bad_plate = valid_case("");
   bad_plate["boundary"]["parameters"]["plates"] = json::array({{{"name", "p"}, {"min_m", {0, 0, 0.01}}, {"max_m", {0.01, 0.005, 0.02}}}});
+  json plane_with_depth = valid_case("");
+  plane_with_depth["dimensions"] = 2;  // bed.counts[1] is 2
+  json plane_half_sphere = valid_case("");
+  plane_half_sphere["dimensions"] = 2;
+  plane_half_sphere["bed"]["counts"][1] = 1;
+  plane_half_sphere["sph"]["deformation_gradient"] = "half_sphere";
   const Bad cases[] = {
       {"unknown key", unknown_key, "/sph/courant", "one of the keys"},
       {"wrong type", wrong_type, "/bed/spacing_m", "expected a number > 0 (m), found string \"fine\""},
@@ -76,6 +82,8 @@ TEST_CASE("an unknown key, a wrong type, a value out of range and an unknown plu
       {"plugin parameter out of range", bad_parameter, "/constitutive/parameters/A1_0_Pa", "expected a number > 0"},
       {"plugin cross-check", cross_check, "/constitutive/parameters/A2_0_Pa", "A2_0_Pa < A1_0_Pa"},
       {"plugin geometry", bad_plate, "/boundary/parameters/plates/0", "exactly one axis"},
+      {"2-D bed with depth", plane_with_depth, "/bed/counts/1", "expected 1 with \"dimensions\": 2"},
+      {"2-D half sphere", plane_half_sphere, "/sph/deformation_gradient", "expected \"rate_integration\""},
   };
   for (const Bad& bad : cases) {
     CAPTURE(bad.what);

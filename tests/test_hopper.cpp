@@ -3,6 +3,7 @@
 // nowhere else, mass conserved to round-off. And a checkpoint continued equals the run that
 // was not interrupted, bit for bit, with one thread.
 #include "checkpoint.hpp"
+#include "hopper_checks.hpp"
 #include "simulation.hpp"
 #include "test_support.hpp"
 
@@ -57,28 +58,8 @@ TEST_CASE("coarse hopper: outputs are complete and grains leave through the slit
 
   json summary;
   std::ifstream(out.path() / "summary.json") >> summary;
-  const json& h = summary["hopper"];
-  const double m0 = simulation.solver().settings().particle_mass_kg;
-  // Grains have left through the slit (the bottom layer falls 1.25 mm in 16 ms).
-  CHECK(h["discharged_mass_kg"].get<double>() > 10 * m0);
-  // Nowhere else: the hopper lost exactly what crossed the outlet plane inside the outlet.
-  CHECK(h["mass_conservation"]["hopper_loss_kg"].get<double>() ==
-        doctest::Approx(h["discharged_mass_kg"].get<double>()).epsilon(1e-12));
-  CHECK(h["mass_conservation"]["total_kg"].get<double>() ==
-        doctest::Approx(m0 * double(simulation.solver().store().size())).epsilon(1e-12));
-  // Every particle in the box, none below the bin floor or through a plate.
-  const ParticleStore& store = simulation.solver().store();
-  const auto& f = simulation.solver().fields();
-  for (std::size_t i = 0; i < store.size(); ++i) {
-    const double x = store.component(f.position, 0)[i], y = store.component(f.position, 1)[i],
-                 z = store.component(f.position, 2)[i];
-    REQUIRE(x >= 0);
-    REQUIRE(x <= 0.1);
-    REQUIRE(y >= 0);
-    REQUIRE(y <= 0.005);
-    REQUIRE(z >= 0);
-  }
-  CHECK(summary["status"] == "done");
+  test::check_discharge_through_outlet_only(summary, simulation.solver());
+  test::check_particles_in_box(simulation.solver());
 }
 
 namespace {

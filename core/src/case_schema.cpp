@@ -20,6 +20,8 @@ const nlohmann::ordered_json& case_schema() {
       "particle_density_kg_per_m3": {"type": "number", "unit": "kg/m^3", "default": 2500, "exclusiveMinimum": 0,
         "description": "Density of the grain material rho_p."}
     }},
+    "dimensions": {"type": "integer", "minimum": 2, "maximum": 3, "default": 3,
+      "description": "3, or 2 for the plane x-z: one layer of particles on the domain's mid-plane in y, each standing for the whole depth of the slab (2-D kernel, no front and rear faces; docs/model.md section 9). bed.counts[1] must then be 1."},
     "gravity_m_per_s2": {"type": "array", "unit": "m/s^2", "minItems": 3, "maxItems": 3,
       "items": {"type": "number"}, "default": [0, 0, -9.8],
       "description": "Gravitational acceleration g; its direction is the 'vertical' of the constitutive law."},
@@ -36,7 +38,7 @@ const nlohmann::ordered_json& case_schema() {
       "counts": {"type": "array", "minItems": 3, "maxItems": 3, "items": {"type": "integer", "minimum": 1},
         "description": "Particles along x, y and z (Table 1: 60 x 3 x 50)."},
       "spacing_m": {"type": "number", "unit": "m", "default": 1.6667e-3, "exclusiveMinimum": 0,
-        "description": "Lattice spacing; the particle mass is m0 = rho_p packing spacing^3."},
+        "description": "Lattice spacing; the particle mass is m0 = rho_p packing spacing^3 (2-D: rho_p packing spacing^2 times the domain's depth in y)."},
       "packing_fraction": {"type": "number", "unit": "1", "default": 0.6, "exclusiveMinimum": 0, "maximum": 0.74,
         "description": "Initial rho_b/rho_p."}
     }},
@@ -58,7 +60,7 @@ const nlohmann::ordered_json& case_schema() {
       "velocity_gradient_correction": {"type": "boolean", "default": true,
         "description": "Multiply the SPH velocity gradient by the kernel-gradient correction matrix (exact for linear fields)."},
       "smoothing_length_min_factor": {"type": "number", "unit": "1", "default": 0.8, "exclusiveMinimum": 0, "maximum": 1,
-        "description": "h = (m0/rho_b)^(1/3) is kept at or above this times the lattice spacing."},
+        "description": "h = (m0/rho_b)^(1/d) is kept at or above this times the lattice spacing."},
       "smoothing_length_max_factor": {"type": "number", "unit": "1", "default": 1.5, "minimum": 1, "maximum": 3,
         "description": "h is kept at or below this times the lattice spacing (dilute stream)."},
       "neighbour_skin_factor": {"type": "number", "unit": "1", "default": 0.2, "minimum": 0, "maximum": 1,

@@ -44,6 +44,7 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
   header["plugins"] = info.plugins;
   header["particles"] = store.size();
   header["particle_mass_kg"] = info.particle_mass_kg;
+  header["dimensions"] = info.dimensions;
   header["analysis"] = info.analysis;
   header["air_state_values"] = info.air_state.size();
   json fields = json::array();
@@ -107,6 +108,7 @@ CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::
   info.removed_walls = header.at("removed_walls").get<std::vector<std::string>>();
   info.plugins = header.at("plugins");
   info.particle_mass_kg = header.at("particle_mass_kg");
+  info.dimensions = header.value("dimensions", 3);  // checkpoints from before the 2-D mode are 3-D
   info.analysis = header.value("analysis", json());
   const std::size_t n = header.at("particles");
   store.resize(n);

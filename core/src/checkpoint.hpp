@@ -22,6 +22,7 @@ struct CheckpointInfo {
   std::vector<std::string> removed_walls;
   nlohmann::json plugins;  ///< [{kind, name, version}]
   double particle_mass_kg = 0;
+  int dimensions = 3;
   nlohmann::json analysis;  ///< the measurements' own state (HopperAnalysis::state()), or null
   std::vector<double> air_state;  ///< the air and its coupling (GrainAirExchange::save_state()), or empty
 };

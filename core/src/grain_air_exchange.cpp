@@ -20,7 +20,7 @@ constexpr double kMinVoidFraction = 0.26;
 
 GrainAirExchange::GrainAirExchange(AirSolver& air, const DragLaw& drag, const Boundary& boundary,
                                    const ModelContext& context)
-    : air_(air), drag_(drag), boundary_(boundary), context_(context), grid_(air.grid()) {
+    : air_(air), drag_(drag), boundary_(boundary), context_(context), grid_(air.grid()), kernel_(context.dimensions) {
   cells_ = std::size_t(grid_.cells[0]) * grid_.cells[1] * grid_.cells[2];
   for (auto* v : {&solid_fraction_, &void_fraction_, &previous_void_fraction_, &void_fraction_rate_, &beta_})
     v->assign(cells_, 0.0);
@@ -35,6 +35,7 @@ void GrainAirExchange::deposit(const SphSolver& solver) {
   const double dx = grid_.cell_size_m;
   const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
   const bool plates = boundary_.filters_pairs();
+  const bool plane = context_.dimensions == 2;
 
   // Each particle's cells within its support 2h, their kernel weights normalised to one;
   // cells beyond a plate from the particle are left out.
@@ -53,9 +54,13 @@ void GrainAirExchange::deposit(const SphSolver& solver) {
         lo[a] = std::max(lo[a], 0);
         hi[a] = std::min(hi[a], grid_.cells[a] - 1);
       }
+      if (plane && a == 1) {  // 2-D: the particle stands for the whole depth, every cell along y alike
+        lo[a] = 0;
+        hi[a] = grid_.cells[a] - 1;
+      }
       offset2[a].resize(std::size_t(std::max(0, hi[a] - lo[a] + 1)));
       for (int c = lo[a]; c <= hi[a]; ++c)
-        offset2[a][std::size_t(c - lo[a])] = std::pow(grid_.origin_m[a] + (c + 0.5) * dx - x[a], 2);
+        offset2[a][std::size_t(c - lo[a])] = plane && a == 1 ? 0.0 : std::pow(grid_.origin_m[a] + (c + 0.5) * dx - x[a], 2);
     }
     const std::size_t first = list.size();
     double total = 0;

@@ -84,7 +84,7 @@ class GrainAirExchange {
   ModelContext context_;
   AirGrid grid_;
   std::size_t cells_ = 0;
-  CubicSplineKernel kernel_{3};
+  CubicSplineKernel kernel_;
 
   // Per particle: its cells and normalised weights (offsets into weights_).
   std::vector<std::uint32_t> weight_offsets_;

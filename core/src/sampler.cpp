@@ -8,10 +8,15 @@
 
 namespace grainflow {
 
-ParticleSampler::ParticleSampler(std::span<const SphSolver::PairPoint> points, double particle_mass_kg,
-                                 double particle_density_kg_per_m3, const Eigen::Vector3d& lower_m,
-                                 const Eigen::Vector3d& upper_m)
-    : points_(points), mass_(particle_mass_kg), density_(particle_density_kg_per_m3) {
+ParticleSampler::ParticleSampler(std::span<const SphSolver::PairPoint> points, const SphSettings& settings)
+    : points_(points),
+      mass_(settings.pair_mass()),
+      density_(settings.particle_density_kg_per_m3),
+      plane_(settings.dimensions == 2),
+      plane_y_m_(0.5 * (settings.domain_min_m[1] + settings.domain_max_m[1])),
+      kernel_(settings.dimensions) {
+  const Eigen::Vector3d& lower_m = settings.domain_min_m;
+  const Eigen::Vector3d& upper_m = settings.domain_max_m;
   double h_max = 0;
   for (const auto& p : points) h_max = std::max(h_max, p.h);
   const double range = h_max > 0 ? 2.0 * h_max : (upper_m - lower_m).maxCoeff();  // no points: one cell
@@ -31,7 +36,8 @@ ParticleSampler::ParticleSampler(std::span<const SphSolver::PairPoint> points, d
 
 ParticleSampler::Sample ParticleSampler::at(const Eigen::Vector3d& x) const {
   Sample s;
-  const auto c = grid_.cell_of(x[0], x[1], x[2]);
+  const double y = plane_ ? plane_y_m_ : x[1];  // 2-D: every point of a line along y samples the same
+  const auto c = grid_.cell_of(x[0], y, x[2]);
   const auto dims = grid_.cells();
   for (int dz = -1; dz <= 1; ++dz)
     for (int dy = -1; dy <= 1; ++dy)
@@ -41,7 +47,7 @@ ParticleSampler::Sample ParticleSampler::at(const Eigen::Vector3d& x) const {
         const std::size_t cell = grid_.linear(n);
         for (std::uint32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
           const auto& p = points_[sorted_[k]];
-          const double r = std::sqrt((x[0] - p.x) * (x[0] - p.x) + (x[1] - p.y) * (x[1] - p.y) + (x[2] - p.z) * (x[2] - p.z));
+          const double r = std::sqrt((x[0] - p.x) * (x[0] - p.x) + (y - p.y) * (y - p.y) + (x[2] - p.z) * (x[2] - p.z));
           const double w = kernel_.value(r, p.h);
           if (w == 0) continue;
           s.packing_fraction += mass_ * w / density_;

@@ -17,9 +17,9 @@ namespace grainflow {
 
 class ParticleSampler {
  public:
-  /// Samples `points` (real particles and ghosts, so that walls are complete).
-  ParticleSampler(std::span<const SphSolver::PairPoint> points, double particle_mass_kg,
-                  double particle_density_kg_per_m3, const Eigen::Vector3d& lower_m, const Eigen::Vector3d& upper_m);
+  /// Samples `points` (real particles and ghosts, so that walls are complete) with the
+  /// solver's kernel and mass; in 2-D nothing varies along y and distances are in x-z.
+  ParticleSampler(std::span<const SphSolver::PairPoint> points, const SphSettings& settings);
 
   struct Sample {
     double packing_fraction = 0;  ///< sum_j m0 W(x - x_j, h_j) / rho_p: falls to 0 across a free surface
@@ -32,9 +32,11 @@ class ParticleSampler {
  private:
   std::span<const SphSolver::PairPoint> points_;
   double mass_, density_;
+  bool plane_;        ///< 2-D: the particles lie on the plane y = plane_y_m_
+  double plane_y_m_;
   CellGrid grid_;
   std::vector<std::uint32_t> cell_start_, sorted_;
-  CubicSplineKernel kernel_{3};
+  CubicSplineKernel kernel_;
 };
 
 /// A uniform grid of cells (the air grid of the paper: 80 x 4 x 200 cells of 1.25 mm).

@@ -110,7 +110,29 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
                                    source, bed_lower[a], top, a, lower[a], upper[a]));
   }
 
+  // 2-D (docs/model.md section 9): one layer of particles on the mid-plane y, each standing
+  // for the domain's whole depth.
+  const int dimensions = c["dimensions"];
+  const double slab_depth_m = upper[1] - lower[1];
+  if (dimensions == 2) {
+    if (counts[1] != 1)
+      throw InputError(fmt::format("{}: /bed/counts/1: expected 1 with \"dimensions\": 2 (one layer in the plane "
+                                   "x-z, standing for the whole depth), found {}",
+                                   source, counts[1]));
+    const Eigen::Vector3d g = vector3(c["gravity_m_per_s2"]);
+    if (g[1] != 0)
+      throw InputError(fmt::format("{}: /gravity_m_per_s2/1: expected 0 with \"dimensions\": 2 (the plane x-z), "
+                                   "found {} m/s^2",
+                                   source, g[1]));
+    if (c["sph"]["deformation_gradient"] == "half_sphere")
+      throw InputError(fmt::format("{}: /sph/deformation_gradient: expected \"rate_integration\" with "
+                                   "\"dimensions\": 2 (the half-sphere estimator of Appendix A is three-dimensional), "
+                                   "found \"half_sphere\"",
+                                   source));
+  }
+
   const double rho_p = c["material"]["particle_density_kg_per_m3"];
+  context_.dimensions = dimensions;
   context_.particle_diameter_m = c["material"]["particle_diameter_m"];
   context_.particle_density_kg_per_m3 = rho_p;
   context_.gravity_m_per_s2 = vector3(c["gravity_m_per_s2"]);
@@ -134,7 +156,9 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   const json& sph = c["sph"];
   SphSettings s;
   s.particle_density_kg_per_m3 = rho_p;
-  s.particle_mass_kg = packing * rho_p * spacing * spacing * spacing;
+  s.dimensions = dimensions;
+  s.slab_depth_m = slab_depth_m;
+  s.particle_mass_kg = packing * rho_p * spacing * spacing * (dimensions == 2 ? slab_depth_m : spacing);
   s.lattice_spacing_m = spacing;
   s.gravity_m_per_s2 = context_.gravity_m_per_s2;
   s.domain_min_m = lower;
@@ -199,6 +223,8 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
     for (long j = 0; j < counts[1]; ++j)
       for (long i = 0; i < counts[0]; ++i)
         positions.push_back(bed_lower + spacing * Eigen::Vector3d(double(i) + 0.5, double(j) + 0.5, double(k) + 0.5));
+  if (dimensions == 2)
+    for (auto& x : positions) x[1] = 0.5 * (lower[1] + upper[1]);
   solver_->add_particles(positions, packing * rho_p);
 }
 
@@ -218,6 +244,9 @@ json Simulation::plugins() const {
 CheckpointInfo Simulation::restore(const fs::path& file) {
   std::vector<std::string> missing, ignored;
   const CheckpointInfo info = read_checkpoint(file, solver_->store(), missing, ignored);
+  if (info.dimensions != solver_->settings().dimensions)
+    throw InputError(fmt::format("{}: expected a checkpoint of a {}-D case, found one written by a {}-D case", file.string(),
+                                 solver_->settings().dimensions, info.dimensions));
   if (std::abs(info.particle_mass_kg - solver_->settings().particle_mass_kg) > 1e-12 * info.particle_mass_kg)
     throw InputError(fmt::format("{}: expected particles of the case's mass {} kg (from its bed), found {} kg; the "
                                  "checkpoint was written for another bed",
@@ -531,9 +560,7 @@ class Simulation::Run {
     std::vector<double> row = {solver_.time_s()};
     if (sim_.analysis_) {
       solver_.refresh_pair_points();
-      const ParticleSampler sampler(solver_.pair_points(), solver_.settings().particle_mass_kg,
-                                    sim_.context_.particle_density_kg_per_m3, sim_.context_.domain_min_m,
-                                    sim_.context_.domain_max_m);
+      const ParticleSampler sampler(solver_.pair_points(), solver_.settings());
       for (double v : sim_.analysis_->row(solver_, sampler, sim_.exchange_.get())) row.push_back(v);
     }
     for (double v : {solver_.kinetic_energy_J(), solver_.max_speed_m_per_s(), vertical_ratio(solver_.wall_force_N()),
@@ -573,9 +600,7 @@ class Simulation::Run {
   void write_grid(std::size_t index) {
     fs::create_directories(out_dir_ / "grids");
     solver_.refresh_pair_points();
-    const ParticleSampler sampler(solver_.pair_points(), solver_.settings().particle_mass_kg,
-                                  sim_.context_.particle_density_kg_per_m3, sim_.context_.domain_min_m,
-                                  sim_.context_.domain_max_m);
+    const ParticleSampler sampler(solver_.pair_points(), solver_.settings());
     const std::string file = fmt::format("grids/grid_{:04d}.vti", index);
     std::vector<GridArray> arrays = sample_grid(sampler, grid_);
     if (sim_.exchange_) append_air_fields(arrays);
@@ -614,6 +639,7 @@ class Simulation::Run {
     info.removed_walls = removed_walls_;
     info.plugins = sim_.plugins();
     info.particle_mass_kg = solver_.settings().particle_mass_kg;
+    info.dimensions = solver_.settings().dimensions;
     if (sim_.analysis_) info.analysis = sim_.analysis_->state();
     if (sim_.exchange_) info.air_state = sim_.exchange_->save_state();
     write_checkpoint(file, solver_.store(), info);

@@ -55,7 +55,14 @@ std::array<double, 9> deformation_rate_of(const double* velocity_gradient, doubl
 
 SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Boundary& boundary,
                      ParticleStore& store)
-    : settings_(settings), law_(law), boundary_(boundary), store_(store) {
+    : settings_(settings), law_(law), boundary_(boundary), store_(store), kernel_(settings.dimensions) {
+  if (settings_.dimensions != 2 && settings_.dimensions != 3)
+    throw std::invalid_argument(fmt::format("the SPH solver works in 2 or 3 dimensions, not {}", settings_.dimensions));
+  if (settings_.dimensions == 2 && settings_.deformation_gradient == DeformationGradientMethod::half_sphere)
+    throw std::invalid_argument("the half-sphere estimator (Appendix A) is three-dimensional; in 2-D use "
+                                "rate_integration");
+  if (settings_.dimensions == 2 && !(settings_.slab_depth_m > 0))
+    throw std::invalid_argument("2-D needs the depth of the slab its particles stand for");
   fields_.position = store_.add_field(spec("position_m", 3, "m", 0, "particle centre x"));
   fields_.velocity = store_.add_field(spec("velocity_m_per_s", 3, "m/s", 0, "grain velocity u_p"));
   fields_.bulk_density = store_.add_field(spec("bulk_density_kg_per_m3", 1, "kg/m^3", 0, "bulk density rho_b (Eq 16)"));
@@ -64,7 +71,7 @@ SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Bo
   fields_.stress = store_.add_field(
       spec("stress_Pa", 6, "Pa", 0, "Cauchy stress tau_ps + tau_pd, tension positive: xx yy zz xy yz zx"));
   fields_.smoothing_length =
-      store_.add_field(spec("smoothing_length_m", 1, "m", settings.lattice_spacing_m, "h = (m0/rho_b)^(1/3)"));
+      store_.add_field(spec("smoothing_length_m", 1, "m", settings.lattice_spacing_m, "h = (m0/rho_b)^(1/d), d = 2 or 3"));
   fields_.wave_speed = store_.add_field(spec("wave_speed_m_per_s", 1, "m/s", 0, "longitudinal wave speed from the law"));
   fields_.deformation_gradient =
       store_.add_field(spec("deformation_gradient", 9, "1", 0, "F = dx/dX, row major (Eq 11)"));
@@ -149,9 +156,10 @@ void SphSolver::update_smoothing_lengths() {
   double* h = store_.component(fields_.smoothing_length, 0);
   const double lo = settings_.smoothing_length_min_factor * settings_.lattice_spacing_m;
   const double hi = settings_.smoothing_length_max_factor * settings_.lattice_spacing_m;
-  const double m0 = settings_.particle_mass_kg;
+  const double m0 = settings_.pair_mass();
+  const bool plane = settings_.dimensions == 2;  // h = (m0/rho_b)^(1/d)
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) h[i] = std::clamp(std::cbrt(m0 / rho[i]), lo, hi);
+  for (std::size_t i = 0; i < n; ++i) h[i] = std::clamp(plane ? std::sqrt(m0 / rho[i]) : std::cbrt(m0 / rho[i]), lo, hi);
 }
 
 bool SphSolver::neighbour_lists_valid() const {
@@ -278,7 +286,7 @@ void SphSolver::pack_kinematics() {
   }
   const double* rho = store_.component(fields_.bulk_density, 0);
   const double* h = store_.component(fields_.smoothing_length, 0);
-  const double m0 = settings_.particle_mass_kg;
+  const double m0 = settings_.pair_mass();
   const bool half_sphere = !reference_points_.empty();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -407,12 +415,13 @@ KinematicSums kinematic_sums(const Point& pi, const Point* pts, const std::uint3
 void SphSolver::kinematics_pass() {
   ScopedTimer timer(times_.kinematics);
   const std::size_t n = store_.size();
-  const double m0 = settings_.particle_mass_kg;
+  const double m0 = settings_.pair_mass();
   const PairPoint* pts = points_.data();
   const std::uint32_t* offsets = neighbours_.offsets.data();
   const std::uint32_t* index = neighbours_.indices.data();
   const CubicSplineKernel kernel = kernel_;
   const bool correct = settings_.velocity_gradient_correction;
+  const bool plane = settings_.dimensions == 2;
   pair_gradient_factor_.resize(neighbours_.indices.size() / 8);
   simd::v8d* pair_f = pair_gradient_factor_.data();
   double* neighbour_count = store_.component(fields_.neighbour_count, 0);
@@ -435,6 +444,8 @@ void SphSolver::kinematics_pass() {
       // Exact for linear velocity fields. A particle on a flat free surface has det M of
       // about 1/8; below 0.1 (edges, corners, the dilute stream) the neighbourhood is too
       // sparse for the inverse not to amplify noise, and L stays uncorrected.
+      // In 2-D nothing varies along y and M_yy is 0: the identity stands in for it.
+      if (plane) M(1, 1) = 1;
       if (M.determinant() > 0.1) L = (L * M.inverse()).eval();
     }
     for (int c = 0; c < 9; ++c) velocity_gradient_[9 * i + c] = L(c / 3, c % 3);
@@ -584,9 +595,10 @@ void SphSolver::constitutive_pass(bool commit) {
 void SphSolver::force_pass() {
   ScopedTimer timer(times_.forces);
   const std::size_t n = store_.size();
-  const double m0 = settings_.particle_mass_kg;
+  const double m0 = settings_.pair_mass();
   const double minus_half_alpha = -0.5 * settings_.artificial_viscosity_alpha;
   const double beta = settings_.artificial_viscosity_beta;
+  const bool plane = settings_.dimensions == 2;
   const Eigen::Vector3d gravity = settings_.gravity_m_per_s2;
   const PairPoint* pts = points_.data();
   const double* wall = wall_weight_.data();
@@ -642,7 +654,7 @@ void SphSolver::force_pass() {
     const double ax = simd::sum(axv), ay = simd::sum(ayv), az = simd::sum(azv);
     const double wx = simd::sum(wxv), wy = simd::sum(wyv), wz = simd::sum(wzv);
     acceleration_[0][i] = m0 * ax + gravity[0] + air[0][i];
-    acceleration_[1][i] = m0 * ay + gravity[1] + air[1][i];
+    acceleration_[1][i] = plane ? 0.0 : m0 * ay + gravity[1] + air[1][i];  // 2-D: no motion along y
     acceleration_[2][i] = m0 * az + gravity[2] + air[2][i];
     wall_acceleration_[0][i] = m0 * wx;
     wall_acceleration_[1][i] = m0 * wy;
@@ -656,7 +668,7 @@ void SphSolver::force_pass() {
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < blocks; ++b)
     for (std::size_t i = b * block; i < std::min(n, (b + 1) * block); ++i)
-      for (int a = 0; a < 3; ++a) partial[b][a] -= m0 * wall_acceleration_[a][i];
+      for (int a = 0; a < 3; ++a) partial[b][a] -= settings_.particle_mass_kg * wall_acceleration_[a][i];
   Eigen::Vector3d total = Eigen::Vector3d::Zero();
   for (const auto& p : partial) total += p;
   wall_force_N_ = total;
@@ -675,7 +687,7 @@ void SphSolver::evaluate_rates(bool commit, double lagged_update_dt_s) {
 void SphSolver::advance_density_and_deformation(double dt_s) {
   ScopedTimer timer(times_.integration);
   const std::size_t n = store_.size();
-  const double m0 = settings_.particle_mass_kg;
+  const double m0 = settings_.pair_mass();
   double* rho = store_.component(fields_.bulk_density, 0);
   double* F[9];
   for (int c = 0; c < 9; ++c) F[c] = store_.component(fields_.deformation_gradient, c);

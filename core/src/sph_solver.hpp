@@ -40,7 +40,11 @@ enum class Integrator {
 };
 
 struct SphSettings {
-  double particle_mass_kg = 0;               ///< m0, equal for all particles
+  /// 3, or 2 for the plane x-z: the particles then stand for a slab of depth slab_depth_m
+  /// with nothing varying along y (2-D kernel, h = (m0/rho_b)^(1/2); docs/model.md section 9).
+  int dimensions = 3;
+  double slab_depth_m = 0;                   ///< 2-D only: the y extent one particle stands for
+  double particle_mass_kg = 0;               ///< m0, equal for all particles (in 2-D: over the slab's depth)
   double lattice_spacing_m = 0;              ///< h0
   double particle_density_kg_per_m3 = 2500;  ///< rho_p
   Eigen::Vector3d gravity_m_per_s2{0, 0, -9.8};
@@ -57,6 +61,10 @@ struct SphSettings {
   double smoothing_length_min_factor = 0.8;
   double smoothing_length_max_factor = 1.5;
   double neighbour_skin_factor = 0.2;
+
+  /// The mass in the SPH sums (Eq 15-17): m0 in 3-D [kg]; m0 per unit depth in 2-D [kg/m],
+  /// so that sum m W_2d is still a bulk density in kg/m^3.
+  double pair_mass() const { return dimensions == 2 ? particle_mass_kg / slab_depth_m : particle_mass_kg; }
 };
 
 /// Wall-clock seconds spent in each stage of the step, accumulated.
@@ -189,7 +197,7 @@ class SphSolver {
   const ConstitutiveLaw& law_;
   Boundary& boundary_;
   ParticleStore& store_;
-  CubicSplineKernel kernel_{3};
+  CubicSplineKernel kernel_;
   Fields fields_{};
   std::size_t history_size_ = 0;
 

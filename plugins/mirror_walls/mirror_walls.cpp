@@ -11,7 +11,7 @@
 // |tau_tn / tau_nn| < wall_friction, the wall-parallel velocity is multiplied by
 // friction_velocity_factor every step. No particle passes through a solid wall, a free
 // boundary or a plate: one that crossed in a step is put back at its mirror point with
-// no normal velocity.
+// no normal velocity. In 2-D (the plane x-z) the front and rear faces are left out.
 
 #include <grainflow/boundary.hpp>
 #include <grainflow/plugin.hpp>
@@ -113,6 +113,14 @@ class MirrorWalls final : public grainflow::Boundary {
         throw ParameterError(std::string("/faces/") + names[2 * a + (lo ? 1 : 0)],
                              fmt::format("expected \"periodic\" like {}, found \"{}\"", names[2 * a + (lo ? 0 : 1)],
                                          p["faces"][names[2 * a + (lo ? 1 : 0)]].get<std::string>()));
+    }
+    if (context.dimensions == 2) {
+      // The plane x-z: nothing varies along y, so the front and rear faces have no ghosts,
+      // no friction and nothing to keep out.
+      if (faces_[2] == FaceType::solid || faces_[3] == FaceType::solid)
+        context.log_warning("mirror_walls: in 2-D the solid front and rear faces are left out (their friction "
+                            "has no place in the plane x-z)");
+      faces_[2] = faces_[3] = FaceType::open;
     }
     nlohmann::json plates = p.at("plates");
     const auto& bottom = p.at("hopper_bottom");

@@ -19,7 +19,7 @@ struct ModelContext {
   Eigen::Vector3d domain_max_m = Eigen::Vector3d::Zero();
   double initial_spacing_m = 0;             ///< SPH lattice spacing, h0 = (m0/rho_b0)^(1/3)
   double initial_bulk_density_kg_per_m3 = 0;
-  int dimensions = 3;
+  int dimensions = 3;                       ///< 3, or 2: the plane x-z, nothing varies along y
   /// Messages go through the core's log; a model never prints by itself.
   std::function<void(std::string_view)> log_info = [](std::string_view) {};
   std::function<void(std::string_view)> log_warning = [](std::string_view) {};
