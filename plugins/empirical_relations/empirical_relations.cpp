@@ -186,8 +186,9 @@ void Relations::cap_friction(Eigen::Matrix3d& sigma) const {
   const double pressure = -sigma.trace() / 3.0;
   if (pressure <= 0) return;
   Eigen::Matrix3d deviator = sigma + pressure * Eigen::Matrix3d::Identity();
-  const double norm = deviator.norm(), limit = p_.friction_cap * pressure;
-  if (norm > limit) sigma = -pressure * Eigen::Matrix3d::Identity() + (limit / norm) * deviator;
+  const double norm2 = deviator.squaredNorm(), limit = p_.friction_cap * pressure;
+  if (norm2 > limit * limit)  // the square root only for a stress outside the cone
+    sigma = -pressure * Eigen::Matrix3d::Identity() + (limit / std::sqrt(norm2)) * deviator;
 }
 
 Eigen::Matrix3d Relations::linear_increment(const Eigen::Matrix3d& dE, double bulk_density, double mean_stress_Pa,
@@ -238,15 +239,13 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
     const double main_strain = n.dot(E * n);
     const double increment = main_strain - h[kMainStrainPrevious];  // > 0: compression along gravity decreases
     const auto state = LoadingState(int(h[kState]));
-    const Eigen::Matrix3d envelope = envelope_stress(E, rho, h[kStiffening]);
-    const double envelope_main = n.dot(envelope * n);
     next[kMainStrainPrevious] = main_strain;
     next[kStrainNorm] = E.norm();
 
     bool at_zero = false;
     if (state == LoadingState::loading) {
-      sigma = envelope;
-      if (increment > 0 && envelope_main < 0) {  // end of loading: unloading begins here (C)
+      sigma = envelope_stress(E, rho, h[kStiffening]);
+      if (increment > 0 && n.dot(sigma * n) < 0) {  // end of loading: unloading begins here (C)
         next[kState] = double(LoadingState::unloading);
         pack(sigma, next, kPathStress);
         pack(E, next, kPathStrain);
@@ -263,7 +262,7 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
       if (n.dot(sigma * n) >= 0) {
         at_zero = true;  // end of unloading (D1): the reference is reset
       } else if (main_strain <= n.dot(turn_strain * n)) {
-        sigma = envelope;  // back at the turning point: on the envelope again, yielding (F)
+        sigma = envelope_stress(E, rho, h[kStiffening]);  // back at the turning point: on the envelope again, yielding (F)
         next[kState] = double(LoadingState::loading);
       } else {
         next[kState] = double(increment < 0 ? LoadingState::reloading : LoadingState::unloading);
