@@ -838,8 +838,18 @@ double SphSolver::step(double time_to_sync_s) {
   }
   {
     ScopedTimer timer(times_.boundary);
-    ParticleView view = particle_view();
-    last_report_ = boundary_.after_step(view);
+    const ParticleView all = particle_view();
+    std::size_t reflected = 0, damped = 0;
+#pragma omp parallel reduction(+ : reflected, damped)
+    {  // each thread hands the boundary its own block of particles
+      const std::size_t threads = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
+      const std::size_t first = n * t / threads, last = n * (t + 1) / threads;
+      ParticleView view = all.block(first, last - first);
+      const BoundaryStepReport report = boundary_.after_step(view);
+      reflected += report.reflected;
+      damped += report.damped;
+    }
+    last_report_ = BoundaryStepReport{reflected, damped};
   }
   time_s_ += dt;
   last_dt_ = dt;

@@ -31,6 +31,20 @@ struct ParticleView {
   Eigen::Vector3d position(std::size_t i) const {
     return {position_m[0][i], position_m[1][i], position_m[2][i]};
   }
+  /// The particles first, first + 1, ..., first + n - 1 as a view of their own.
+  ParticleView block(std::size_t first, std::size_t n) const {
+    ParticleView v = *this;
+    v.count = n;
+    for (int a = 0; a < 3; ++a) {
+      v.position_m[a] += first;
+      v.velocity_m_per_s[a] += first;
+      v.reference_position_m[a] += first;
+      v.previous_position_m[a] += first;
+    }
+    for (auto& s : v.stress_Pa) s += first;
+    v.smoothing_length_m += first;
+    return v;
+  }
   Eigen::Matrix3d stress(std::size_t i) const {
     Eigen::Matrix3d s;
     s << stress_Pa[0][i], stress_Pa[3][i], stress_Pa[5][i],
@@ -93,7 +107,9 @@ class Boundary {
   /// alike). Called before the core rebuilds its neighbour lists.
   virtual void wrap_periodic(ParticleView& particles) const = 0;
 
-  /// After each time step: wall friction and no penetration of any wall.
+  /// After each time step: wall friction and no penetration of any wall. The core calls it
+  /// concurrently on disjoint blocks of the particles (ParticleView::block), so it must act
+  /// on each particle on its own.
   virtual BoundaryStepReport after_step(ParticleView& particles) const = 0;
 
   /// Names of the walls a case may remove during a run (gates), and their removal.
