@@ -40,6 +40,8 @@ const char* const kParameterSchema = R"json({
       "description": "Where the density cut-off factor falls below this (packing 0.465 with the defaults), the grains have separated: the particle keeps no strain, its reference follows it."},
     "friction_cap": {"type": "number", "unit": "1", "default": 1.6, "minimum": 0,
       "description": "The rate-independent stress keeps |dev tau| <= friction_cap p (p the mean pressure) in every frame; 0: off. The default equals A4_0 shear_strain_scale, the strength Eq 4-6 give to a pure shear."},
+    "normal_deviator_cap": {"type": "number", "unit": "1", "default": 0, "minimum": 0,
+      "description": "The normal components of the rate-independent deviator keep max_i |tau_ii + p| <= normal_deviator_cap p (scaled together, shear untouched), which bounds the ratio of horizontal to vertical normal stress from below; 0: off."},
     "tension_cutoff": {"type": "boolean", "default": true,
       "description": "Normal stresses of Eq 1-3 are clipped at zero: a cohesionless material carries no tension."},
     "unloading_stiffness_ratio": {"type": "number", "unit": "1", "default": 4, "minimum": 1,
@@ -73,6 +75,7 @@ Parameters read_parameters(const ModelContext& context, const nlohmann::json& j)
   p.tension_cutoff = j.at("tension_cutoff");
   p.dilute_reset_factor = j.at("dilute_reset_factor");
   p.friction_cap = j.at("friction_cap");
+  p.normal_deviator_cap = j.at("normal_deviator_cap");
   p.unloading_stiffness_ratio = j.at("unloading_stiffness_ratio");
   p.reloading_stiffness_ratio = j.at("reloading_stiffness_ratio");
   p.rate_dependent_stress = j.at("rate_dependent_stress");
@@ -182,9 +185,17 @@ void Relations::cap_friction(Eigen::Matrix3d& sigma) const {
   // Eq 4-6 bound the shear components in the x, y, z frame only; a difference of normal
   // stresses (the same shear seen in a frame turned by 45 degrees) has no such bound. The
   // cap gives the stress the same frictional strength in every frame.
-  if (p_.friction_cap <= 0) return;
   const double pressure = -sigma.trace() / 3.0;
   if (pressure <= 0) return;
+  if (p_.normal_deviator_cap > 0) {
+    // The normal part of the deviator, scaled as a whole so that its trace stays zero.
+    double largest = 0;
+    for (int a = 0; a < 3; ++a) largest = std::max(largest, std::abs(sigma(a, a) + pressure));
+    const double limit = p_.normal_deviator_cap * pressure;
+    if (largest > limit)
+      for (int a = 0; a < 3; ++a) sigma(a, a) = -pressure + (limit / largest) * (sigma(a, a) + pressure);
+  }
+  if (p_.friction_cap <= 0) return;
   Eigen::Matrix3d deviator = sigma + pressure * Eigen::Matrix3d::Identity();
   const double norm2 = deviator.squaredNorm(), limit = p_.friction_cap * pressure;
   if (norm2 > limit * limit)  // the square root only for a stress outside the cone

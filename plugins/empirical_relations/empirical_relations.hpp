@@ -40,6 +40,7 @@ struct Parameters {
   bool tension_cutoff;               ///< normal stresses of Eq 1-3 are not allowed to become tensile
   double dilute_reset_factor;        ///< below this cut-off factor the particle keeps no strain
   double friction_cap;               ///< |dev tau| <= friction_cap p in every frame (0: off)
+  double normal_deviator_cap;        ///< max_i |tau_ii + p| <= normal_deviator_cap p (0: off)
   double unloading_stiffness_ratio;  ///< R_u: unloading slope over the initial one
   double reloading_stiffness_ratio;  ///< R_r: reloading slope over the initial one
   bool rate_dependent_stress;        ///< add tau_pd of Eq 13-14
