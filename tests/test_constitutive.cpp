@@ -213,6 +213,29 @@ TEST_CASE("confined compression gives horizontal over vertical normal stress nea
   }
 }
 
+TEST_CASE("normal_deviator_cap holds the normal stress differences at the cap, mean stress and shear unchanged") {
+  // Reference: the definition in docs/model.md section 3: max_i |tau_ii + p| <= c p, the
+  // normal part of the deviator scaled as a whole. A lateral stretch under vertical
+  // compression (tau_xx/tau_zz = 0.25 without the cap) with a small shear, inside the
+  // friction cone so that the friction cap does not act. Tolerance: round-off.
+  const double cap = 0.35;
+  MaterialPointDriver free_point("almansi"), capped_point("almansi", json{{"normal_deviator_cap", cap}});
+  Eigen::Matrix3d F = sheared(1e-5, 1e-4);
+  F(0, 0) = 1 + 0.5e-4;
+  const Eigen::Matrix3d free = free_point.at(F), capped = capped_point.at(F);
+  const double p = -free.trace() / 3;
+  REQUIRE(p > 0);
+  const Eigen::Matrix3d free_deviator = free + p * Eigen::Matrix3d::Identity();
+  REQUIRE(free_deviator.norm() < 1.6 * p);                        // the friction cap is not active
+  REQUIRE(free_deviator.diagonal().cwiseAbs().maxCoeff() > cap * p);  // the normal cap is
+  CHECK(-capped.trace() / 3 == doctest::Approx(p).epsilon(1e-12));
+  CHECK((capped + p * Eigen::Matrix3d::Identity()).diagonal().cwiseAbs().maxCoeff() ==
+        doctest::Approx(cap * p).epsilon(1e-12));
+  CHECK(capped(0, 2) == free(0, 2));
+  CHECK(capped(0, 0) / capped(2, 2) > (2 - cap) / (2 + 2 * cap) - 0.1);  // the ratio is lifted toward 0.61
+  CHECK(free(0, 0) / free(2, 2) < 0.3);
+}
+
 TEST_CASE("the wave speed gives the paper's Courant step of 2e-6 s at h = 1.67 mm") {
   // Reference: section 2.1, dt = 2e-6 s from the Courant condition; with courant_number 0.3,
   // dt = 0.3 h / c. Tolerance 5 %.
