@@ -51,6 +51,18 @@ std::array<double, 9> deformation_rate_of(const double* velocity_gradient, doubl
   return rate;
 }
 
+/// The calling thread's share of the particles 0..n-1 for a pass over their neighbour lists:
+/// consecutive particles holding an equal share of the list entries (offsets[n] in all), so
+/// that a thread with the dense bed does not wait for one with the dilute stream.
+std::pair<std::size_t, std::size_t> thread_block_by_entries(const std::uint32_t* offsets, std::size_t n) {
+  const std::size_t threads = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
+  const auto boundary = [&](std::size_t k) {
+    const std::uint64_t target = std::uint64_t(offsets[n]) * k / threads;
+    return k == threads ? n : std::size_t(std::lower_bound(offsets, offsets + n, target) - offsets);
+  };
+  return {boundary(t), boundary(t + 1)};
+}
+
 }  // namespace
 
 SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Boundary& boundary,
@@ -159,7 +171,8 @@ void SphSolver::update_smoothing_lengths() {
   const double m0 = settings_.pair_mass();
   const bool plane = settings_.dimensions == 2;  // h = (m0/rho_b)^(1/d)
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) h[i] = std::clamp(plane ? std::sqrt(m0 / rho[i]) : std::cbrt(m0 / rho[i]), lo, hi);
+  for (std::size_t i = 0; i < n; ++i)
+    h[i] = std::clamp(plane ? std::sqrt(m0 / rho[i]) : std::cbrt(m0 / rho[i]), lo, hi);
 }
 
 bool SphSolver::neighbour_lists_valid() const {
@@ -430,25 +443,28 @@ void SphSolver::kinematics_pass() {
   //   Eq 16: d rho_i/dt = sum_j m0 (u_i - u_j) . g
   //   L_i = sum_j V_j (u_j - u_i) (x) g = -sum_j V_j f du (x) dx
   //   M_i = -sum_j V_j f dx (x) dx, the kernel-gradient correction (symmetric).
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const KinematicSums sums = kinematic_sums(pts[i], pts, index, offsets[i], offsets[i + 1], m0, kernel, pair_f);
-    density_rate_[i] = sums.drho;
-    neighbour_count[i] = sums.neighbours;
-    Eigen::Matrix3d L;
-    L << sums.L[0], sums.L[1], sums.L[2], sums.L[3], sums.L[4], sums.L[5], sums.L[6], sums.L[7], sums.L[8];
-    if (correct) {
-      const double* m = sums.M;
-      Eigen::Matrix3d M;
-      M << m[0], m[3], m[5], m[3], m[1], m[4], m[5], m[4], m[2];
-      // Exact for linear velocity fields. A particle on a flat free surface has det M of
-      // about 1/8; below 0.1 (edges, corners, the dilute stream) the neighbourhood is too
-      // sparse for the inverse not to amplify noise, and L stays uncorrected.
-      // In 2-D nothing varies along y and M_yy is 0: the identity stands in for it.
-      if (plane) M(1, 1) = 1;
-      if (M.determinant() > 0.1) L = (L * M.inverse()).eval();
+#pragma omp parallel
+  {
+    const auto [first, last] = thread_block_by_entries(offsets, n);
+    for (std::size_t i = first; i < last; ++i) {
+      const KinematicSums sums = kinematic_sums(pts[i], pts, index, offsets[i], offsets[i + 1], m0, kernel, pair_f);
+      density_rate_[i] = sums.drho;
+      neighbour_count[i] = sums.neighbours;
+      Eigen::Matrix3d L;
+      L << sums.L[0], sums.L[1], sums.L[2], sums.L[3], sums.L[4], sums.L[5], sums.L[6], sums.L[7], sums.L[8];
+      if (correct) {
+        const double* m = sums.M;
+        Eigen::Matrix3d M;
+        M << m[0], m[3], m[5], m[3], m[1], m[4], m[5], m[4], m[2];
+        // Exact for linear velocity fields. A particle on a flat free surface has det M of
+        // about 1/8; below 0.1 (edges, corners, the dilute stream) the neighbourhood is too
+        // sparse for the inverse not to amplify noise, and L stays uncorrected.
+        // In 2-D nothing varies along y and M_yy is 0: the identity stands in for it.
+        if (plane) M(1, 1) = 1;
+        if (M.determinant() > 0.1) L = (L * M.inverse()).eval();
+      }
+      for (int c = 0; c < 9; ++c) velocity_gradient_[9 * i + c] = L(c / 3, c % 3);
     }
-    for (int c = 0; c < 9; ++c) velocity_gradient_[9 * i + c] = L(c / 3, c % 3);
   }
 }
 
@@ -608,57 +624,60 @@ void SphSolver::force_pass() {
   const double* air[3] = {store_.component(fields_.air_acceleration, 0), store_.component(fields_.air_acceleration, 1),
                           store_.component(fields_.air_acceleration, 2)};
 
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    using simd::v8d;
-    const PairPoint& pi = pts[i];
-    const v8d xi = simd::broadcast(pi.x), yi = simd::broadcast(pi.y), zi = simd::broadcast(pi.z),
-              hi = simd::broadcast(pi.h), vxi = simd::broadcast(pi.vx), vyi = simd::broadcast(pi.vy),
-              vzi = simd::broadcast(pi.vz), rhoi = simd::broadcast(pi.rho), ci = simd::broadcast(pi.c);
-    v8d si[6];
-    for (int c = 0; c < 6; ++c) si[c] = simd::broadcast(pi.s[c]);
-    v8d axv{}, ayv{}, azv{}, wxv{}, wyv{}, wzv{};
-    for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; k += 8) {
-      v8d rows[8], a[8], b[8];  // a: x y z h vx vy vz volume; b: rho c s0..s5 of eight neighbours
-      for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]]);
-      simd::transpose8(rows, a);
-      for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]].rho);
-      simd::transpose8(rows, b);
-      v8d w;
-      for (int l = 0; l < 8; ++l) w[l] = wall[index[k + l]];
-      const v8d f = pair_f[k / 8];
-      const v8d dx = xi - a[0], dy = yi - a[1], dz = zi - a[2];
-      // Monaghan's artificial viscosity between approaching particles (vdotx < 0):
-      //   Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij, mu_ij = h_ij vdotx / (r^2 + 0.01 h_ij^2),
-      // written with one division.
-      const v8d vdotx = (vxi - a[4]) * dx + (vyi - a[5]) * dy + (vzi - a[6]) * dz;
-      const v8d hij = 0.5 * (hi + a[3]);
-      const v8d approach = vdotx < 0 ? hij * vdotx : v8d{};  // h_ij vdotx, or 0
-      const v8d denominator = dx * dx + dy * dy + dz * dz + 0.01 * hij * hij;
-      const v8d viscous = approach * (minus_half_alpha * (ci + b[1]) * denominator + beta * approach) /
-                          (denominator * denominator * 0.5 * (rhoi + b[0]));
-      // Eq 17: m0 (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I) . grad_i W_ij, grad_i W_ij = f dx
-      // (m0 applied to the sums).
-      const v8d sxx = si[0] + b[2] - viscous, syy = si[1] + b[3] - viscous, szz = si[2] + b[4] - viscous;
-      const v8d sxy = si[3] + b[5], syz = si[4] + b[6], szx = si[5] + b[7];
-      const v8d fx = f * (sxx * dx + sxy * dy + szx * dz);
-      const v8d fy = f * (sxy * dx + syy * dy + syz * dz);
-      const v8d fz = f * (szx * dx + syz * dy + szz * dz);
-      axv += fx;
-      ayv += fy;
-      azv += fz;
-      wxv += w * fx;
-      wyv += w * fy;
-      wzv += w * fz;
+#pragma omp parallel
+  {
+    const auto [first, last] = thread_block_by_entries(offsets, n);
+    for (std::size_t i = first; i < last; ++i) {
+      using simd::v8d;
+      const PairPoint& pi = pts[i];
+      const v8d xi = simd::broadcast(pi.x), yi = simd::broadcast(pi.y), zi = simd::broadcast(pi.z),
+                hi = simd::broadcast(pi.h), vxi = simd::broadcast(pi.vx), vyi = simd::broadcast(pi.vy),
+                vzi = simd::broadcast(pi.vz), rhoi = simd::broadcast(pi.rho), ci = simd::broadcast(pi.c);
+      v8d si[6];
+      for (int c = 0; c < 6; ++c) si[c] = simd::broadcast(pi.s[c]);
+      v8d axv{}, ayv{}, azv{}, wxv{}, wyv{}, wzv{};
+      for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; k += 8) {
+        v8d rows[8], a[8], b[8];  // a: x y z h vx vy vz volume; b: rho c s0..s5 of eight neighbours
+        for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]]);
+        simd::transpose8(rows, a);
+        for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]].rho);
+        simd::transpose8(rows, b);
+        v8d w;
+        for (int l = 0; l < 8; ++l) w[l] = wall[index[k + l]];
+        const v8d f = pair_f[k / 8];
+        const v8d dx = xi - a[0], dy = yi - a[1], dz = zi - a[2];
+        // Monaghan's artificial viscosity between approaching particles (vdotx < 0):
+        //   Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij, mu_ij = h_ij vdotx / (r^2 + 0.01 h_ij^2),
+        // written with one division.
+        const v8d vdotx = (vxi - a[4]) * dx + (vyi - a[5]) * dy + (vzi - a[6]) * dz;
+        const v8d hij = 0.5 * (hi + a[3]);
+        const v8d approach = vdotx < 0 ? hij * vdotx : v8d{};  // h_ij vdotx, or 0
+        const v8d denominator = dx * dx + dy * dy + dz * dz + 0.01 * hij * hij;
+        const v8d viscous = approach * (minus_half_alpha * (ci + b[1]) * denominator + beta * approach) /
+                            (denominator * denominator * 0.5 * (rhoi + b[0]));
+        // Eq 17: m0 (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I) . grad_i W_ij, grad_i W_ij = f dx
+        // (m0 applied to the sums).
+        const v8d sxx = si[0] + b[2] - viscous, syy = si[1] + b[3] - viscous, szz = si[2] + b[4] - viscous;
+        const v8d sxy = si[3] + b[5], syz = si[4] + b[6], szx = si[5] + b[7];
+        const v8d fx = f * (sxx * dx + sxy * dy + szx * dz);
+        const v8d fy = f * (sxy * dx + syy * dy + syz * dz);
+        const v8d fz = f * (szx * dx + syz * dy + szz * dz);
+        axv += fx;
+        ayv += fy;
+        azv += fz;
+        wxv += w * fx;
+        wyv += w * fy;
+        wzv += w * fz;
+      }
+      const double ax = simd::sum(axv), ay = simd::sum(ayv), az = simd::sum(azv);
+      const double wx = simd::sum(wxv), wy = simd::sum(wyv), wz = simd::sum(wzv);
+      acceleration_[0][i] = m0 * ax + gravity[0] + air[0][i];
+      acceleration_[1][i] = plane ? 0.0 : m0 * ay + gravity[1] + air[1][i];  // 2-D: no motion along y
+      acceleration_[2][i] = m0 * az + gravity[2] + air[2][i];
+      wall_acceleration_[0][i] = m0 * wx;
+      wall_acceleration_[1][i] = m0 * wy;
+      wall_acceleration_[2][i] = m0 * wz;
     }
-    const double ax = simd::sum(axv), ay = simd::sum(ayv), az = simd::sum(azv);
-    const double wx = simd::sum(wxv), wy = simd::sum(wyv), wz = simd::sum(wzv);
-    acceleration_[0][i] = m0 * ax + gravity[0] + air[0][i];
-    acceleration_[1][i] = plane ? 0.0 : m0 * ay + gravity[1] + air[1][i];  // 2-D: no motion along y
-    acceleration_[2][i] = m0 * az + gravity[2] + air[2][i];
-    wall_acceleration_[0][i] = m0 * wx;
-    wall_acceleration_[1][i] = m0 * wy;
-    wall_acceleration_[2][i] = m0 * wz;
   }
   // Force of the grains on the walls: minus the walls' force on the grains. Summed in
   // fixed blocks, so that the result does not depend on the number of threads.
