@@ -74,6 +74,10 @@ TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin
   plane_half_sphere["dimensions"] = 2;
   plane_half_sphere["bed"]["counts"][1] = 1;
   plane_half_sphere["sph"]["deformation_gradient"] = "half_sphere";
+  json plane_gravity = valid_case("");
+  plane_gravity["dimensions"] = 2;
+  plane_gravity["bed"]["counts"][1] = 1;
+  plane_gravity["gravity_m_per_s2"] = {0, -9.8, 0};
   const Bad cases[] = {
       {"unknown key", unknown_key, "/sph/courant", "one of the keys"},
       {"wrong type", wrong_type, "/bed/spacing_m", "expected a number > 0 (m), found string \"fine\""},
@@ -84,6 +88,7 @@ TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin
       {"plugin geometry", bad_plate, "/boundary/parameters/plates/0", "exactly one axis"},
       {"2-D bed with depth", plane_with_depth, "/bed/counts/1", "expected 1 with \"dimensions\": 2"},
       {"2-D half sphere", plane_half_sphere, "/sph/deformation_gradient", "expected \"rate_integration\""},
+      {"2-D gravity along y", plane_gravity, "/gravity_m_per_s2/1", "expected 0 with \"dimensions\": 2"},
   };
   for (const Bad& bad : cases) {
     CAPTURE(bad.what);
