@@ -23,6 +23,20 @@ ResolvedCase plane_case(const char* file, const std::vector<std::string>& overri
   return resolve_case(read_case(test::source_dir() / "cases" / file, all), test::registry());
 }
 
+/// The coarse hopper case `file` in 2-D (40 x 33 particles), its settling cut to 5 ms, to
+/// `end_time_s` after the opening.
+ResolvedCase coarse_plane_hopper(const char* file, const std::string& end_time_s, const std::string& grid_override) {
+  return plane_case(file, {"bed.counts=[40, 1, 33]", "run.settle.max_time_s=0.005", "run.settle.on_timeout=continue",
+                           "run.end_time_s=" + end_time_s, "output.snapshot_times_s=[0.0]", grid_override});
+}
+
+/// Runs `simulation` with its outputs in `folder`.
+void run_into(Simulation& simulation, const std::filesystem::path& folder) {
+  RunOptions options;
+  options.output_directory = folder;
+  REQUIRE(simulation.run(options) == exit_ok);
+}
+
 }  // namespace
 
 // cases/column.json in 2-D. References:
@@ -39,9 +53,7 @@ ResolvedCase plane_case(const char* file, const std::vector<std::string>& overri
 TEST_CASE("2-D column: the walls carry its weight, K = A2/A1, and the 2-D kernel samples the packing") {
   Simulation simulation(plane_case("column.json", {"bed.counts=[60, 1, 50]", "sph.integrator=leapfrog"}));
   test::TempDir out("grainflow-plane-column");
-  RunOptions options;
-  options.output_directory = out.path();
-  REQUIRE(simulation.run(options) == exit_ok);
+  run_into(simulation, out.path());
 
   json summary;
   std::ifstream(out.path() / "summary.json") >> summary;
@@ -86,13 +98,8 @@ TEST_CASE("2-D column: the walls carry its weight, K = A2/A1, and the 2-D kernel
 // every particle on the mid-plane with no velocity along y.
 TEST_CASE("2-D coarse hopper: grains leave through the slit only and stay in the plane") {
   test::TempDir out("grainflow-plane-hopper");
-  Simulation simulation(plane_case("hopper_vacuum_coarse.json",
-                                   {"bed.counts=[40, 1, 33]", "run.settle.max_time_s=0.005",
-                                    "run.settle.on_timeout=continue", "run.end_time_s=0.03",
-                                    "output.snapshot_times_s=[0.0]", "output.grid.times_s=[0.03]"}));
-  RunOptions options;
-  options.output_directory = out.path();
-  REQUIRE(simulation.run(options) == exit_ok);
+  Simulation simulation(coarse_plane_hopper("hopper_vacuum_coarse.json", "0.03", "output.grid.times_s=[0.03]"));
+  run_into(simulation, out.path());
 
   json summary;
   std::ifstream(out.path() / "summary.json") >> summary;
@@ -114,13 +121,8 @@ TEST_CASE("2-D coarse hopper: grains leave through the slit only and stay in the
 // air loses, to round-off (1e-12 of the force), as in 3-D (test_air_coupling.cpp).
 TEST_CASE("2-D coarse hopper in air: the air sees a slab uniform along y, and momentum is exchanged exactly") {
   test::TempDir out("grainflow-plane-air");
-  Simulation simulation(plane_case("hopper_air_coarse.json",
-                                   {"bed.counts=[40, 1, 33]", "run.settle.max_time_s=0.005",
-                                    "run.settle.on_timeout=continue", "run.end_time_s=0.01",
-                                    "output.snapshot_times_s=[0.0]", "output.grid.enabled=false"}));
-  RunOptions options;
-  options.output_directory = out.path();
-  REQUIRE(simulation.run(options) == exit_ok);
+  Simulation simulation(coarse_plane_hopper("hopper_air_coarse.json", "0.01", "output.grid.enabled=false"));
+  run_into(simulation, out.path());
 
   const GrainAirExchange& exchange = *simulation.exchange();
   const AirGrid& grid = exchange.grid();

@@ -60,7 +60,8 @@ void GrainAirExchange::deposit(const SphSolver& solver) {
       }
       offset2[a].resize(std::size_t(std::max(0, hi[a] - lo[a] + 1)));
       for (int c = lo[a]; c <= hi[a]; ++c)
-        offset2[a][std::size_t(c - lo[a])] = plane && a == 1 ? 0.0 : std::pow(grid_.origin_m[a] + (c + 0.5) * dx - x[a], 2);
+        offset2[a][std::size_t(c - lo[a])] =
+            plane && a == 1 ? 0.0 : std::pow(grid_.origin_m[a] + (c + 0.5) * dx - x[a], 2);
     }
     const std::size_t first = list.size();
     double total = 0;

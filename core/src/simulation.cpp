@@ -245,8 +245,8 @@ CheckpointInfo Simulation::restore(const fs::path& file) {
   std::vector<std::string> missing, ignored;
   const CheckpointInfo info = read_checkpoint(file, solver_->store(), missing, ignored);
   if (info.dimensions != solver_->settings().dimensions)
-    throw InputError(fmt::format("{}: expected a checkpoint of a {}-D case, found one written by a {}-D case", file.string(),
-                                 solver_->settings().dimensions, info.dimensions));
+    throw InputError(fmt::format("{}: expected a checkpoint of a {}-D case, found one written by a {}-D case",
+                                 file.string(), solver_->settings().dimensions, info.dimensions));
   if (std::abs(info.particle_mass_kg - solver_->settings().particle_mass_kg) > 1e-12 * info.particle_mass_kg)
     throw InputError(fmt::format("{}: expected particles of the case's mass {} kg (from its bed), found {} kg; the "
                                  "checkpoint was written for another bed",

@@ -82,8 +82,8 @@ SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Bo
       spec("reference_position_m", 3, "m", 0, "X, the position in the reference configuration (Eq 11)"));
   fields_.stress = store_.add_field(
       spec("stress_Pa", 6, "Pa", 0, "Cauchy stress tau_ps + tau_pd, tension positive: xx yy zz xy yz zx"));
-  fields_.smoothing_length =
-      store_.add_field(spec("smoothing_length_m", 1, "m", settings.lattice_spacing_m, "h = (m0/rho_b)^(1/d), d = 2 or 3"));
+  fields_.smoothing_length = store_.add_field(
+      spec("smoothing_length_m", 1, "m", settings.lattice_spacing_m, "h = (m0/rho_b)^(1/d), d = 2 or 3"));
   fields_.wave_speed = store_.add_field(spec("wave_speed_m_per_s", 1, "m/s", 0, "longitudinal wave speed from the law"));
   fields_.deformation_gradient =
       store_.add_field(spec("deformation_gradient", 9, "1", 0, "F = dx/dX, row major (Eq 11)"));

@@ -177,14 +177,15 @@ Eigen::Matrix3d Relations::envelope_stress(const Eigen::Matrix3d& E_in, double b
   if (p_.tension_cutoff)
     for (int a = 0; a < 3; ++a) sigma(a, a) = std::min(sigma(a, a), 0.0);
   shear_stresses(E, p_.A4_0 * g_shear, p_.A5_0 * g_shear, p_.A6_0 * g_shear, mean_normal_stress(sigma), sigma);
-  cap_friction(sigma);
+  cap_deviator(sigma);
   return sigma;
 }
 
-void Relations::cap_friction(Eigen::Matrix3d& sigma) const {
+void Relations::cap_deviator(Eigen::Matrix3d& sigma) const {
   // Eq 4-6 bound the shear components in the x, y, z frame only; a difference of normal
   // stresses (the same shear seen in a frame turned by 45 degrees) has no such bound. The
-  // cap gives the stress the same frictional strength in every frame.
+  // friction cap gives the stress the same frictional strength in every frame; the
+  // normal-deviator cap (an ablation, off by default) bounds the normal differences alone.
   const double pressure = -sigma.trace() / 3.0;
   if (pressure <= 0) return;
   if (p_.normal_deviator_cap > 0) {
@@ -269,11 +270,12 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
       sigma = turn_stress + linear_increment(E - turn_strain, rho, mean_normal_stress(turn_stress), R_u);
       if (p_.tension_cutoff)
         for (int a = 0; a < 3; ++a) sigma(a, a) = std::min(sigma(a, a), 0.0);
-      cap_friction(sigma);
+      cap_deviator(sigma);
       if (n.dot(sigma * n) >= 0) {
         at_zero = true;  // end of unloading (D1): the reference is reset
       } else if (main_strain <= n.dot(turn_strain * n)) {
-        sigma = envelope_stress(E, rho, h[kStiffening]);  // back at the turning point: on the envelope again, yielding (F)
+        // Back at the turning point: on the envelope again, yielding (F).
+        sigma = envelope_stress(E, rho, h[kStiffening]);
         next[kState] = double(LoadingState::loading);
       } else {
         next[kState] = double(increment < 0 ? LoadingState::reloading : LoadingState::unloading);

@@ -77,7 +77,8 @@ class Relations {
 
  private:
   double density_cutoff(double bulk_density) const;
-  void cap_friction(Eigen::Matrix3d& sigma) const;
+  /// The friction cap and the normal-deviator cap on the rate-independent stress.
+  void cap_deviator(Eigen::Matrix3d& sigma) const;
   /// Linear elastic increment with the initial stiffness times `ratio` (unloading, reloading).
   Eigen::Matrix3d linear_increment(const Eigen::Matrix3d& dE, double bulk_density, double mean_stress_Pa,
                                    double ratio) const;
