@@ -46,8 +46,9 @@ void run_into(Simulation& simulation, const std::filesystem::path& folder) {
 // - plane strain, uniaxial compression: with E_xx = E_yy = 0 Eq 1-3 give
 //   tau_xx / tau_zz = tau_yy / tau_zz = A2/A1 = 2/3 (section 5.1). Tolerance 0.15: the
 //   settled bed has unloaded and reloaded (Fig. 2) while it rang, and its stress lies on
-//   the elastic lines from those turning points (measured: 0.77 and 0.71 here, 0.75 and
-//   0.70 in the 3-D column, interior particles);
+//   the elastic lines from those turning points (measured on the interior particles: 0.79
+//   and 0.72 at the end of this run; right after settling 0.77 and 0.71, and 0.75 and 0.70
+//   in the 3-D column);
 // - the 2-D kernel's interpolation of the packing fraction in the interior equals the
 //   particles' own rho_b/rho_p within 2 % (the kernel integrates to one over the plane).
 TEST_CASE("2-D column: the walls carry its weight, K = A2/A1, and the 2-D kernel samples the packing") {
