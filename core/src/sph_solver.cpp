@@ -51,6 +51,12 @@ std::array<double, 9> deformation_rate_of(const double* velocity_gradient, doubl
   return rate;
 }
 
+/// The calling thread's equal share of the particles 0..n-1 (inside a parallel region).
+std::pair<std::size_t, std::size_t> thread_block(std::size_t n) {
+  const std::size_t threads = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
+  return {n * t / threads, n * (t + 1) / threads};
+}
+
 /// The calling thread's share of the particles 0..n-1 for a pass over their neighbour lists:
 /// consecutive particles holding an equal share of the list entries (offsets[n] in all), so
 /// that a thread with the dense bed does not wait for one with the dilute stream.
@@ -861,8 +867,7 @@ double SphSolver::step(double time_to_sync_s) {
     std::size_t reflected = 0, damped = 0;
 #pragma omp parallel reduction(+ : reflected, damped)
     {  // each thread hands the boundary its own block of particles
-      const std::size_t threads = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
-      const std::size_t first = n * t / threads, last = n * (t + 1) / threads;
+      const auto [first, last] = thread_block(n);
       ParticleView view = all.block(first, last - first);
       const BoundaryStepReport report = boundary_.after_step(view);
       reflected += report.reflected;
