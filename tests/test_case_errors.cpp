@@ -182,3 +182,15 @@ TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there 
   CHECK(output.find("test_wrong_fingerprint.so") != std::string::npos);
   CHECK(output.find("build fingerprint") != std::string::npos);
 }
+
+TEST_CASE("every case file under cases/ passes grainflow check") {
+  int checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(test::source_dir() / "cases")) {
+    if (entry.path().extension() != ".json") continue;
+    const auto result = test::run_cli("check '" + entry.path().string() + "'");
+    INFO(entry.path().filename().string() << ": " << result.output);
+    CHECK(result.exit_code == 0);
+    ++checked;
+  }
+  CHECK(checked > 0);
+}

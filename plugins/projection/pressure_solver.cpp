@@ -195,6 +195,17 @@ void PressureSolver::restrict_weights(const Level& fine, Level& coarse) const {
           coarse.face_weight[a][cf.index(i, j, k)] = share * sum;
         }
   }
+  coarse.storage.clear();
+  if (!fine.storage.empty()) {
+    // The mean of S over the children, as the restriction takes the mean of the residual.
+    coarse.storage.assign(coarse.cells.size(), 0.0);
+    const int sx = coarse.coarsened[0] ? 1 : 0, sy = coarse.coarsened[1] ? 1 : 0, sz = coarse.coarsened[2] ? 1 : 0;
+    const double share = 1.0 / double(1 << (sx + sy + sz));
+    for (int k = 0; k < fine.grid.cells[2]; ++k)
+      for (int j = 0; j < fine.grid.cells[1]; ++j)
+        for (int i = 0; i < fine.grid.cells[0]; ++i)
+          coarse.storage[coarse.cells.index(i >> sx, j >> sy, k >> sz)] += share * fine.storage[fine.cells.index(i, j, k)];
+  }
   build_stencil(coarse);
 }
 
@@ -225,13 +236,18 @@ void PressureSolver::build_stencil(Level& level) {
           if (has_lo) level.lower[a][c] = wl;
           if (has_hi) level.upper[a][c] = wu;
         }
+        if (!level.storage.empty()) diagonal += level.storage[c];
         level.diagonal[c] = diagonal;
         level.inverse_diagonal[c] = diagonal > 0 ? 1.0 / diagonal : 0.0;
       }
 }
 
-void PressureSolver::set_coefficients(const std::array<std::vector<double>, 3>& K) {
+void PressureSolver::set_coefficients(const std::array<std::vector<double>, 3>& K, std::span<const double> storage) {
   Level& fine = levels_.front();
+  if (!storage.empty() && storage.size() != fine.cells.size())
+    throw std::invalid_argument(fmt::format("pressure solver: {} storage coefficients given, the grid has {} cells",
+                                            storage.size(), fine.cells.size()));
+  fine.storage.assign(storage.begin(), storage.end());
   for (int a = 0; a < 3; ++a) {
     if (K[a].size() != fine.faces[a].size())
       throw std::invalid_argument(fmt::format("pressure solver: {} coefficients given along axis {}, the grid has "
@@ -264,12 +280,14 @@ void PressureSolver::factorise_coarsest() {
   }
   mean_diagonal = n > 0 ? mean_diagonal / double(n) : 1.0;
   // A closed region: A + s 1 1^T over it is definite and gives the zero-mean solution for a
-  // compatible right-hand side.
-  for (std::size_t c = 0; c < cells.size(); ++c)
-    for (std::size_t e = 0; e < cells.size(); ++e)
-      if (L.floating[c] >= 0 && L.floating[c] == L.floating[e])
-        coarsest_matrix_(Eigen::Index(c), Eigen::Index(e)) +=
-            (mean_diagonal > 0 ? mean_diagonal : 1.0) / L.floating_cells[std::size_t(L.floating[c])];
+  // compatible right-hand side (with S > 0, A is definite already).
+  if (L.storage.empty()) {
+    for (std::size_t c = 0; c < cells.size(); ++c)
+      for (std::size_t e = 0; e < cells.size(); ++e)
+        if (L.floating[c] >= 0 && L.floating[c] == L.floating[e])
+          coarsest_matrix_(Eigen::Index(c), Eigen::Index(e)) +=
+              (mean_diagonal > 0 ? mean_diagonal : 1.0) / L.floating_cells[std::size_t(L.floating[c])];
+  }
   coarsest_factor_.compute(coarsest_matrix_);
   if (coarsest_factor_.info() != Eigen::Success)
     throw std::runtime_error("pressure solver: the coarsest-level matrix is not positive definite");
@@ -340,7 +358,7 @@ void PressureSolver::smooth(Level& L, bool forward) {
 }
 
 void PressureSolver::remove_floating_mean(const Level& L, double* v) {
-  if (L.floating_cells.empty()) return;
+  if (L.floating_cells.empty() || !L.storage.empty()) return;
   std::vector<double> sum(L.floating_cells.size(), 0.0);
   const int* region = L.floating.data();
   const std::size_t n = L.cells.size();

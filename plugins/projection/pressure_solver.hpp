@@ -2,9 +2,10 @@
 // The pressure equation of the projection (model-notes section 3, "pressure equation from
 // the divergence of Eq 18"): on a cell-centred grid
 //
-//   A p = -div(K grad p) = b,
+//   A p = S p - div(K grad p) = b,
 //
-// with K > 0 given on the faces. With the drag implicit, K = dt Phi^2 / (rho Phi + beta dt)
+// with K > 0 given on the faces and S >= 0 at the cells (0 for incompressible air; the
+// compressibility Phi / (P0 dt) of the isothermal gas otherwise). With the drag implicit, K = dt Phi^2 / (rho Phi + beta dt)
 // varies between free air and the packed bed (by a factor of about 20 at dt = 1e-4 s). A face that does not
 // conduct (K = 0) is a solid wall or plate; a boundary face that conducts holds p = 0 on
 // it (an open face, ghost value -p of the cell inside).
@@ -21,7 +22,8 @@
 // fewer, factorised by dense Cholesky (the 80 x 4 x 200 grid: 4 levels down to 10 x 1 x 25),
 // or where no axis has an even count, smoothed then by 40 symmetric sweeps. A region closed
 // on all sides (no open face) leaves p defined up to a constant: the right-hand side is made
-// compatible (its mean over the region removed) and the mean of p over the region is zero.
+// compatible (its mean over the region removed) and the mean of p over the region is zero;
+// with S > 0 every region is definite. The coarse S is the mean of the fine S below it.
 
 #include "mac_grid.hpp"
 
@@ -42,8 +44,9 @@ class PressureSolver {
   PressureSolver(const CellGrid& grid, const std::array<std::vector<std::uint8_t>, 3>& conducting);
 
   /// Sets K on the faces (on grid.face_lattice(a); > 0 on conducting faces, ignored on the
-  /// others) and rebuilds the coarse levels and the coarsest factorisation.
-  void set_coefficients(const std::array<std::vector<double>, 3>& K);
+  /// others) and S at the cells (empty: S = 0; else > 0 at every cell), and rebuilds the
+  /// coarse levels and the coarsest factorisation.
+  void set_coefficients(const std::array<std::vector<double>, 3>& K, std::span<const double> storage = {});
 
   /// out = A p for the current coefficients.
   void apply(std::span<const double> p, std::span<double> out) const;
@@ -72,6 +75,7 @@ class PressureSolver {
     // The operator in stencil form: (A p)_c = diagonal_c p_c - sum_a (lower_a p_lower + upper_a p_upper).
     std::array<std::vector<double>, 3> lower, upper;  ///< 0 where there is no neighbour cell
     std::array<std::vector<std::ptrdiff_t>, 3> lower_offset, upper_offset;  ///< per coordinate along the axis
+    std::vector<double> storage;  ///< S at the cells; empty for S = 0
     std::vector<double> diagonal, inverse_diagonal;
     std::vector<int> floating;  ///< per cell: its closed region (no open face), or -1
     std::vector<double> floating_cells;  ///< cells in each closed region
@@ -89,6 +93,7 @@ class PressureSolver {
   static void apply(const Level& level, const double* p, double* out);
   static void residual(const Level& level, const double* x, const double* b, double* r);
   static void smooth(Level& level, bool forward);
+  /// Removes the mean over each closed region (none where S > 0).
   static void remove_floating_mean(const Level& level, double* v);
   void vcycle(std::size_t l);
   void precondition(const double* r, double* z);

@@ -1,5 +1,7 @@
 #include "projection_solver.hpp"
 
+#include "tridiagonal.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -25,7 +27,11 @@ const char* const kParameterSchema = R"json({
     "courant_number": {"type": "number", "unit": "1", "default": 0.25, "exclusiveMinimum": 0, "maximum": 1,
       "description": "Largest max|u| dt / cell_size_m the step allows. Heun's method with central convection is only kept stable by viscosity and needs a small value."},
     "viscous_number": {"type": "number", "unit": "1", "default": 0.125, "exclusiveMinimum": 0, "maximum": 0.16666666666666666,
-      "description": "Largest (mu / rho) dt / cell_size_m^2 the step allows; explicit second-order diffusion with Heun's method is stable up to 1/6 in 3-D."},
+      "description": "Largest (mu / rho) dt / cell_size_m^2 the step allows with explicit viscous diffusion; explicit second-order diffusion with Heun's method is stable up to 1/6 in 3-D. Not used with implicit viscous diffusion."},
+    "viscous_diffusion": {"type": "string", "enum": ["explicit", "implicit"], "default": "explicit",
+      "description": "explicit: the viscous term by Heun's method, the step bounded by viscous_number. implicit: the viscous term and the drag by backward Euler in delta form with approximate factorisation (one tridiagonal solve per axis and velocity component), which lifts that bound; for thin air, whose mu / rho (0.15 m^2/s at 10 Pa) bounds the explicit step to 1.6e-6 s on 1.25 mm cells."},
+    "compressible": {"type": "boolean", "default": false,
+      "description": "false: incompressible air, Eq 19 (the paper). true: an isothermal ideal gas, d(rho Phi)/dt + div(rho Phi u) = 0 with rho = (P0 + p) / (R T), for thin air, where the gauge pressure is not small against the ambient (10 Pa); the momentum equation keeps the ambient density."},
     "max_time_step_s": {"type": "number", "unit": "s", "default": 2e-4, "exclusiveMinimum": 0,
       "description": "Upper bound of the step, also for air at rest (2e-4 s: the coarse hopper in air gives the same Q, stream widths and S_pz as with 1e-4 s, docs/performance.md)."},
     "pressure_tolerance": {"type": "number", "unit": "1", "default": 1e-8, "exclusiveMinimum": 0, "exclusiveMaximum": 1,
@@ -89,6 +95,8 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
   kinematic_viscosity_m2_per_s_ = viscosity_Pa_s_ / density_kg_per_m3_;
   courant_number_ = p.at("courant_number");
   viscous_number_ = p.at("viscous_number");
+  implicit_viscosity_ = p.at("viscous_diffusion").get<std::string>() == "implicit";
+  compressible_ = p.at("compressible");
   max_time_step_s_ = p.at("max_time_step_s");
   pressure_tolerance_ = p.at("pressure_tolerance");
   max_pressure_iterations_ = p.at("max_pressure_iterations").get<int>();
@@ -138,10 +146,13 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
   pressure_solver_ = std::make_unique<PressureSolver>(grid_, conducting);
 
   for (FaceField* field : {&m_, &void_fraction_, &relaxation_, &drag_source_, &conductance_, &velocity_,
-                           &face_beta_, &face_grain_velocity_, &m1_, &rate0_, &rate1_, &star_})
+                           &face_beta_, &face_grain_velocity_, &m1_, &rate0_, &rate1_, &star_, &density_ratio_,
+                           &pressure_conductance_, &increment_})
     for (int c = 0; c < 3; ++c) (*field)[c].assign(lattices_[c].size(), 0.0);
   pressure_Pa_.assign(cells_.size(), 0.0);
   rhs_.assign(cells_.size(), 0.0);
+  storage_.assign(compressible_ ? cells_.size() : 0, 0.0);
+  stored_mass_.assign(cells_.size(), 0.0);
   cell_solid_fraction_.assign(cells_.size(), 0.0);
   for (int c = 0; c < 3; ++c) {
     cell_velocity_[c].assign(cells_.size(), 0.0);
@@ -159,10 +170,12 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
   std::string faces;
   for (int f = 0; f < 6; ++f)
     faces += fmt::format("{}{} {}", f ? ", " : "", kFaceNames[f], p.at("faces").at(kFaceNames[f]).get<std::string>());
-  context.log_info(fmt::format("air (projection): {} x {} x {} cells of {} m, rho {:.4g} kg/m3, mu {:.4g} Pa s; {}; "
-                               "{} plate faces; pressure by {}",
-                               grid_.cells[0], grid_.cells[1], grid_.cells[2], cell_size_m_, density_kg_per_m3_,
-                               viscosity_Pa_s_, faces, plate_faces, pressure_solver_->describe()));
+  context.log_info(fmt::format("air (projection): {} x {} x {} cells of {} m, {} gas, rho {:.4g} kg/m3, mu {:.4g} "
+                               "Pa s, {} viscous diffusion; {}; {} plate faces; pressure by {}",
+                               grid_.cells[0], grid_.cells[1], grid_.cells[2], cell_size_m_,
+                               compressible_ ? "compressible (isothermal)" : "incompressible", density_kg_per_m3_,
+                               viscosity_Pa_s_, implicit_viscosity_ ? "implicit" : "explicit", faces, plate_faces,
+                               pressure_solver_->describe()));
 }
 
 void ProjectionSolver::read_boundaries(const json& p) {
@@ -371,13 +384,23 @@ void ProjectionSolver::set_coupling(double dt, const AirCoupling& g) {
                                               "{} kg/(m3 s); expected a void fraction in (0, 1] and a coefficient >= 0",
                                               i, g.void_fraction[i], g.exchange_coefficient_kg_per_m3_s[i]));
   const double rho = density_kg_per_m3_;
+  step_s_ = dt;
   for (std::size_t i = 0; i < n; ++i) cell_solid_fraction_[i] = 1.0 - g.void_fraction[i];
+  // The compressible gas: per cell, Phi_new p / (P0 dt) - div((P_f / P0) K grad p) on the
+  // left of the pressure equation, the mass at the step's start Phi_old p_old / (P0 dt) on
+  // the right (both over the ambient density, as the incompressible equation is written).
+  const double P0 = ambient_pressure_Pa_;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double old_phi = g.void_fraction[i] - dt * g.void_fraction_rate_per_s[i];
+    stored_mass_[i] = compressible_ ? old_phi * pressure_Pa_[i] / (P0 * dt) : 0.0;
+    if (compressible_) storage_[i] = g.void_fraction[i] / (P0 * dt);
+  }
   for (int c = 0; c < 3; ++c) {
     const Lattice& L = lattices_[c];
     for_each_point(L, kParallelPoints, [&](const std::array<int, 3>& x) {
       const std::size_t f = L.index(x);
       // Cell-centre values interpolated to the face: the mean of the cells on either side.
-      double phi = 0, beta = 0, up = 0, count = 0;
+      double phi = 0, beta = 0, up = 0, pressure = 0, count = 0;
       for (int t = -1; t <= 0; ++t) {
         auto y = x;
         y[c] = shifted(x[c], t, grid_.cells[c], grid_.periodic[c]);
@@ -386,11 +409,15 @@ void ProjectionSolver::set_coupling(double dt, const AirCoupling& g) {
         phi += g.void_fraction[cell];
         beta += g.exchange_coefficient_kg_per_m3_s[cell];
         up += g.grain_velocity_m_per_s[c][cell];
+        pressure += pressure_Pa_[cell];
         count += 1;
       }
       phi /= count;
       beta /= count;
       up /= count;
+      // The gas density at the step's start over the ambient's; 1 on a face of the box (an
+      // open face holds p = 0).
+      density_ratio_[c][f] = compressible_ && count == 2 ? 1 + pressure / (count * P0) : 1.0;
       const bool active = kind_[c][f] == FaceKind::fluid || kind_[c][f] == FaceKind::open;
       const double denominator = rho * phi + beta * dt;
       face_beta_[c][f] = active ? beta : 0.0;
@@ -399,9 +426,10 @@ void ProjectionSolver::set_coupling(double dt, const AirCoupling& g) {
       relaxation_[c][f] = rho * phi / denominator;
       drag_source_[c][f] = active ? beta * dt * phi * up / denominator : 0.0;
       conductance_[c][f] = active ? dt * phi * phi / denominator : 0.0;
+      pressure_conductance_[c][f] = density_ratio_[c][f] * conductance_[c][f];
     });
   }
-  pressure_solver_->set_coefficients(conductance_);
+  pressure_solver_->set_coefficients(pressure_conductance_, storage_);
 }
 
 double ProjectionSolver::wall_velocity(int c, const std::array<int, 3>& x, int d, int side) const {
@@ -533,8 +561,10 @@ double ProjectionSolver::face_pressure_gradient(int c, const std::array<int, 3>&
   return (pressure_Pa_[above] - pressure_Pa_[std::size_t(std::ptrdiff_t(above) + cell_below_[c][std::size_t(x[c])])]) / cell_size_m_;
 }
 
-void ProjectionSolver::project(const FaceField& m_star, std::span<const double> rate_per_s, FaceField& m) {
-  // m = a m* + b u_p - K grad p with div m = -dPhi/dt.
+void ProjectionSolver::project(const FaceField& base, const FaceField& m_star, std::span<const double> rate_per_s,
+                               FaceField& m) {
+  // m = a m* + b u_p - K grad p with the gas's mass conserved: div m = -dPhi/dt, or for the
+  // compressible gas (Phi_new P - Phi_old P_old) / dt + div((P_f / P0) m) = 0.
   for (int c = 0; c < 3; ++c) {
     const std::ptrdiff_t n = std::ptrdiff_t(lattices_[c].size());
 #pragma omp parallel for schedule(static) if (lattices_[c].size() >= kParallelPoints)
@@ -543,19 +573,21 @@ void ProjectionSolver::project(const FaceField& m_star, std::span<const double> 
       m[c][i] = conductance_[c][i] > 0 ? relaxation_[c][i] * m_star[c][i] + drag_source_[c][i] : 0.0;
     }
   }
-  const auto divergence = [&](int i, int j, int k) {
+  if (implicit_viscosity_) implicit_viscous_correction(base, m);
+  const auto mass_flux_divergence = [&](int i, int j, int k) {
     const std::array<int, 3> x{i, j, k};
     double div = 0;
     for (int c = 0; c < 3; ++c) {
-      const std::ptrdiff_t below = std::ptrdiff_t(lattices_[c].index(x));
-      div += m[c][std::size_t(below + offset(c, c, 1, x[c]))] - m[c][std::size_t(below)];
+      const std::size_t below = lattices_[c].index(x);
+      const std::size_t above = std::size_t(std::ptrdiff_t(below) + offset(c, c, 1, x[c]));
+      div += density_ratio_[c][above] * m[c][above] - density_ratio_[c][below] * m[c][below];
     }
     return div / cell_size_m_;
   };
   const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
   for_each_point(cells_, kParallelPoints, [&](const std::array<int, 3>& x) {
     const std::size_t cell = cells_.index(x);
-    rhs_[cell] = -(divergence(x[0], x[1], x[2]) + rate_per_s[cell]);
+    rhs_[cell] = -(mass_flux_divergence(x[0], x[1], x[2]) + rate_per_s[cell]) + stored_mass_[cell];
   });
   removed_divergence_per_s_ = 0;
   for (double r : rhs_) removed_divergence_per_s_ = std::max(removed_divergence_per_s_, std::abs(r));
@@ -577,9 +609,92 @@ void ProjectionSolver::project(const FaceField& m_star, std::span<const double> 
 #pragma omp parallel for collapse(2) reduction(max : worst) schedule(static) if (cells_.size() >= kParallelPoints)
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i)
-        worst = std::max(worst, std::abs(divergence(i, j, k) + rate_per_s[cells_.index(i, j, k)]));
+      for (int i = 0; i < nx; ++i) {
+        const std::size_t cell = cells_.index(i, j, k);
+        const double stored = compressible_ ? storage_[cell] * pressure_Pa_[cell] - stored_mass_[cell] : 0.0;
+        worst = std::max(worst, std::abs(mass_flux_divergence(i, j, k) + rate_per_s[cell] + stored));
+      }
   report_.max_divergence_error_per_s = worst;
+}
+
+void ProjectionSolver::implicit_viscous_correction(const FaceField& base, FaceField& m) {
+  // Backward Euler for the viscous term and the drag in delta form (Beam and Warming 1978;
+  // Douglas and Gunn 1964): with D = 1 + beta dt / (rho Phi) = 1 / a per face and
+  // s = nu dt / h^2, the explicit increment r = (m - K grad p_last) - base, m on entry being
+  // a m* + b u_p, becomes dm = [D - s h^2 lap]^-1 D r, approximated by the factors
+  //   (D - s h^2 Lx) D^-1 (D - s h^2 Ly) D^-1 (D - s h^2 Lz) dm = D r,
+  // and m = base + dm + K grad p_last. Where r = 0 (a steady state) dm = 0: the steady
+  // states are the explicit scheme's; for s -> 0, dm = r and m is unchanged.
+  const double s = kinematic_viscosity_m2_per_s_ * step_s_ / (cell_size_m_ * cell_size_m_);
+  for (int c = 0; c < 3; ++c) {
+    const Lattice& L = lattices_[c];
+    for_each_point(L, kParallelPoints, [&](const std::array<int, 3>& x) {
+      const std::size_t f = L.index(x);
+      increment_[c][f] = conductance_[c][f] > 0
+                             ? m[c][f] - conductance_[c][f] * face_pressure_gradient(c, x) - base[c][f]
+                             : 0.0;
+    });
+    for (int d = 0; d < 3; ++d) solve_viscous_lines(c, d, s, increment_[c]);
+    for_each_point(L, kParallelPoints, [&](const std::array<int, 3>& x) {
+      const std::size_t f = L.index(x);
+      if (conductance_[c][f] > 0)
+        m[c][f] = base[c][f] + increment_[c][f] + conductance_[c][f] * face_pressure_gradient(c, x);
+    });
+  }
+}
+
+void ProjectionSolver::solve_viscous_lines(int c, int d, double s, std::vector<double>& v) const {
+  // v <- (D - s h^2 L_d)^-1 D v on every line of faces normal to c along d. The row of a
+  // face: D + s (2 + its no-slip sides - its mirror sides) on the diagonal, -s to each
+  // regular neighbour that is air (the others hold m = 0); the faces without air keep 0.
+  const Lattice& L = lattices_[c];
+  const int n = L.n[d], e1 = d == 0 ? 1 : 0, e2 = d == 2 ? 1 : 2;
+  const std::ptrdiff_t stride = L.stride(d);
+  const bool periodic = grid_.periodic[d];
+  const int lines = L.n[e1] * L.n[e2];
+  const auto& code = code_[std::size_t(c)][std::size_t(d)];
+#pragma omp parallel if (L.size() >= kParallelPoints)
+  {
+    std::vector<double> buffer(std::size_t(7 * n));
+    const std::span<double> all(buffer);
+    const auto part = [&](int k) { return all.subspan(std::size_t(k * n), std::size_t(n)); };
+    const std::span<double> lower = part(0), diagonal = part(1), upper = part(2), x = part(3);
+    const TridiagonalWork work{part(4), part(5), part(6)};
+#pragma omp for schedule(static)
+    for (int line = 0; line < lines; ++line) {
+      std::array<int, 3> start{};
+      start[std::size_t(e1)] = line % L.n[e1];
+      start[std::size_t(e2)] = line / L.n[e1];
+      const std::size_t first = L.index(start);
+      const auto face = [&](int i) { return std::size_t(std::ptrdiff_t(first) + i * stride); };
+      for (int i = 0; i < n; ++i) {
+        const std::size_t f = face(i);
+        lower[std::size_t(i)] = upper[std::size_t(i)] = 0;
+        if (!(conductance_[c][f] > 0)) {
+          diagonal[std::size_t(i)] = 1;
+          x[std::size_t(i)] = 0;
+          continue;
+        }
+        const double D = 1 / relaxation_[c][f];
+        double sides = 2;
+        for (int side = 0; side < 2; ++side) {
+          const auto kind = Neighbour((code[f] >> (2 * side)) & 3u);
+          if (kind == Neighbour::no_slip) sides += 1;
+          if (kind == Neighbour::mirror) sides -= 1;
+          if (kind != Neighbour::regular) continue;
+          const int j = shifted(i, side ? 1 : -1, n, periodic);
+          if (conductance_[c][face(j)] > 0) (side ? upper : lower)[std::size_t(i)] = -s;
+        }
+        diagonal[std::size_t(i)] = D + s * sides;
+        x[std::size_t(i)] = D * v[f];
+      }
+      if (periodic)
+        solve_cyclic_tridiagonal(lower, diagonal, upper, x, work);
+      else
+        solve_tridiagonal(lower, diagonal, upper, x, work.factor);
+      for (int i = 0; i < n; ++i) v[face(i)] = x[std::size_t(i)];
+    }
+  }
 }
 
 void ProjectionSolver::advance(double dt, const AirCoupling& grains) {
@@ -588,16 +703,34 @@ void ProjectionSolver::advance(double dt, const AirCoupling& grains) {
   report_ = AirStepReport{};
   // Heun: m1 = P(m + dt R(m)), m_next = P(m + dt/2 (R(m) + R(m1))), P the implicit drag
   // and projection of one step dt.
-  tendency(m_, rate0_);
+  m0_ = m_;  // the step's start, the base of both stages' implicit viscous step
+  tendency(m0_, rate0_);
   for (int c = 0; c < 3; ++c)
-    for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m_[c][f] + dt * rate0_[c][f];
-  project(star_, grains.void_fraction_rate_per_s, m1_);
+    for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m0_[c][f] + dt * rate0_[c][f];
+  project(m0_, star_, grains.void_fraction_rate_per_s, m1_);
   tendency(m1_, rate1_);
   for (int c = 0; c < 3; ++c)
-    for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m_[c][f] + 0.5 * dt * (rate0_[c][f] + rate1_[c][f]);
-  project(star_, grains.void_fraction_rate_per_s, m_);
+    for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m0_[c][f] + 0.5 * dt * (rate0_[c][f] + rate1_[c][f]);
+  project(m0_, star_, grains.void_fraction_rate_per_s, m_);
   update_outputs();
   assign_grain_drag();
+  check_pressure_range();
+}
+
+void ProjectionSolver::check_pressure_range() {
+  if (compressible_) {
+    // The absolute pressure must stay positive; it cannot while the step resolves the
+    // compression, so a negative one is a step far too long for the flow.
+    const auto lowest = std::min_element(pressure_Pa_.begin(), pressure_Pa_.end());
+    if (lowest != pressure_Pa_.end() && !(ambient_pressure_Pa_ + *lowest > 0)) {
+      const auto x = cells_.point(std::size_t(lowest - pressure_Pa_.begin()));
+      throw std::runtime_error(fmt::format(
+          "air (projection): the absolute pressure fell to {:.3g} Pa at cell ({}, {}, {}) (ambient {:.3g} Pa): the air "
+          "step does not resolve the compression; lower max_time_step_s or courant_number",
+          ambient_pressure_Pa_ + *lowest, x[0], x[1], x[2], ambient_pressure_Pa_));
+    }
+    return;
+  }
   warn_if_compressible();
 }
 
@@ -701,7 +834,9 @@ void ProjectionSolver::update_outputs() {
 AirGrid ProjectionSolver::grid() const { return AirGrid{grid_.cells, cell_size_m_, origin_m_, grid_.periodic}; }
 
 double ProjectionSolver::max_time_step_s() const {
-  double dt = std::min(max_time_step_s_, viscous_number_ * cell_size_m_ * cell_size_m_ / kinematic_viscosity_m2_per_s_);
+  double dt = max_time_step_s_;
+  if (!implicit_viscosity_)
+    dt = std::min(dt, viscous_number_ * cell_size_m_ * cell_size_m_ / kinematic_viscosity_m2_per_s_);
   const double speed = std::max(max_speed_m_per_s_, max_wall_speed_m_per_s_);
   if (speed > 0) dt = std::min(dt, courant_number_ * cell_size_m_ / speed);
   return dt;

@@ -1,6 +1,6 @@
 #pragma once
-// The air solver of plugin "projection": the volume-averaged incompressible air of the
-// paper's section 2.2 (Eq 18, 19; model-notes section 3) with Phi the void fraction,
+// The air solver of plugin "projection": the volume-averaged air of the paper's section
+// 2.2 (Eq 18, 19; model-notes section 3) with Phi the void fraction,
 //
 //   d(Phi)/dt + div(Phi u) = 0                                                  (Eq 19)
 //   rho [d(Phi u)/dt + div(Phi u u)] = -Phi grad P + mu lap(Phi u) + beta (u_p - u)   (Eq 18)
@@ -28,6 +28,17 @@
 //    (beta dt / (rho Phi) up to about 1e3 in the packed bed) then bounds nothing: the air
 //    relaxes to the grain velocity in one step, and the step is bounded by the air's own
 //    Courant number and viscous limit.
+//  - Option viscous_diffusion "implicit": the viscous term and the drag by backward Euler
+//    in delta form about the step's start m_n (Beam and Warming 1978), approximately
+//    factorised (Douglas and Gunn 1964) into one tridiagonal solve per axis and component:
+//    with D = 1 / a and s = nu dt / h^2, the explicit increment r = a m* + b u_p -
+//    K grad p_last - m_n becomes dm with (D - s h^2 Lx) D^-1 (D - s h^2 Ly) D^-1
+//    (D - s h^2 Lz) dm = D r, then m = m_n + dm - K grad (p - p_last). Steady states are the
+//    explicit scheme's; the viscous bound on the step goes.
+//  - Option compressible: an isothermal ideal gas, rho = (P0 + p) / (R T), in place of
+//    Eq 19: per cell (Phi_new P - Phi_old P_old) / dt + div((P_f / P0) m) = 0 with P_f the
+//    face's pressure at the step's start, which adds Phi_new / (P0 dt) p to the pressure
+//    equation's operator. The momentum equation keeps the ambient density.
 //  - The pressure equation is solved by multigrid-preconditioned conjugate gradients
 //    (pressure_solver.hpp) until no cell keeps a divergence error |div m + dPhi/dt| above
 //    pressure_tolerance times the largest divergence the projection removes.
@@ -112,12 +123,19 @@ class ProjectionSolver final : public AirSolver {
   double convection(int c, std::size_t face, const std::array<int, 3>& x, const FaceField& m) const;
   double diffusion(int c, std::size_t face, const std::array<int, 3>& x, const FaceField& m) const;
   double wall_velocity(int c, const std::array<int, 3>& x, int d, int side) const;
-  void project(const FaceField& m_star, std::span<const double> rate_per_s, FaceField& m);
+  /// One stage's implicit drag and projection of m* (and with implicit viscosity its viscous
+  /// step, in delta form about `base`, the step's start) into m.
+  void project(const FaceField& base, const FaceField& m_star, std::span<const double> rate_per_s, FaceField& m);
+  void implicit_viscous_correction(const FaceField& base, FaceField& m);
+  /// v <- (D - s h^2 L_d)^-1 D v on the lines along d of the faces normal to c.
+  void solve_viscous_lines(int c, int d, double s, std::vector<double>& v) const;
   double face_pressure_gradient(int c, const std::array<int, 3>& x) const;
   void update_outputs();
   /// The drag of the last projection on the grains, from the faces to the cells.
   void assign_grain_drag();
-  /// Warns once when the gauge pressure leaves the incompressible range.
+  /// Compressible gas: stops on a non-positive absolute pressure. Incompressible: warns once
+  /// when the gauge pressure leaves the incompressible range.
+  void check_pressure_range();
   void warn_if_compressible();
   /// Largest gauge pressure, as a fraction of the ambient, the incompressible model accepts.
   static constexpr double kIncompressibleGaugeFraction = 0.05;
@@ -131,6 +149,7 @@ class ProjectionSolver final : public AirSolver {
   double density_kg_per_m3_ = 0, viscosity_Pa_s_ = 0, ambient_pressure_Pa_ = 0, kinematic_viscosity_m2_per_s_ = 0;
   double courant_number_ = 0, viscous_number_ = 0, max_time_step_s_ = 0, pressure_tolerance_ = 0;
   int max_pressure_iterations_ = 0;
+  bool implicit_viscosity_ = false, compressible_ = false;
 
   // Grid and boundaries.
   CellGrid grid_;
@@ -155,6 +174,13 @@ class ProjectionSolver final : public AirSolver {
   // The grains of this step, on the faces (and their solid fraction at the cells).
   FaceField void_fraction_, relaxation_, drag_source_, conductance_, velocity_, face_beta_, face_grain_velocity_;
   std::vector<double> cell_solid_fraction_;
+  double step_s_ = 0;
+  // The compressible gas (all 1 and 0 for the incompressible one): the density at the step's
+  // start over the ambient's on the faces, the conductance the pressure equation sees
+  // (density ratio times K), and at the cells Phi_new / (P0 dt) and Phi_old p_old / (P0 dt).
+  FaceField density_ratio_, pressure_conductance_;
+  std::vector<double> storage_, stored_mass_;
+  FaceField increment_;  ///< the implicit viscous step's dm
   FaceField m0_, m1_, rate0_, rate1_, star_;  ///< Runge-Kutta stages
   std::vector<double> rhs_;
 

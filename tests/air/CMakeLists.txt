@@ -7,6 +7,8 @@ add_executable(grainflow_air_tests
   test_main.cpp
   test_cavity.cpp
   test_implicit_drag.cpp
+  test_implicit_viscosity.cpp
+  test_compressible.cpp
   test_mass_conservation.cpp
   test_packed_bed.cpp
   test_parameters.cpp

@@ -11,21 +11,35 @@
 // for 40 s (about 23 decay times H^2 / (pi^2 nu) of the slowest mode).
 // Tolerance: 1 % of u_max at every cell (measured: 0.39 %, the (h / H)^2 of the mirror-ghost
 // wall condition, which shifts the discrete parabola by G h^2 / (8 mu)).
+// The same with implicit viscous diffusion at nu dt / h^2 = 7.5, 60 times the explicit
+// step (u_max 1e-4 m/s, so that the Courant limit stays above it): its steady state is the
+// explicit scheme's (delta form), so the same tolerance holds after 80 steps in place of
+// about 4800 (measured: 0.39 % as well).
 
 #include "air_test_support.hpp"
 
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <string>
 
 using namespace grainflow;
 using nlohmann::json;
 
 TEST_CASE("plane Poiseuille flow driven by a uniform body force matches the parabola") {
-  const double h = 1e-3, height = 16e-3, u_max = 0.01;
-  const json parameters = {{"cell_size_m", h}, {"max_time_step_s", 1.0},
-                           {"faces", {{"x_min", "periodic"}, {"x_max", "periodic"}, {"y_min", "periodic"},
-                                      {"y_max", "periodic"}, {"z_min", "wall"}, {"z_max", "wall"}}}};
+  const double h = 1e-3, height = 16e-3;
+  double u_max = 0.01;
+  json parameters = {{"cell_size_m", h}, {"max_time_step_s", 1.0},
+                     {"faces", {{"x_min", "periodic"}, {"x_max", "periodic"}, {"y_min", "periodic"},
+                                {"y_max", "periodic"}, {"z_min", "wall"}, {"z_max", "wall"}}}};
+  std::string diffusion = "explicit";
+  SUBCASE("explicit viscous diffusion") {}
+  SUBCASE("implicit viscous diffusion, 60 times the explicit step") {
+    diffusion = "implicit";
+    u_max = 1e-4;
+    parameters["max_time_step_s"] = 0.5;
+  }
+  parameters["viscous_diffusion"] = diffusion;
   auto air = air_test::make_solver(parameters, {0, 0, 0}, {4 * h, h, height});
   const AirGrid grid = air->grid();
   const double mu = air->gas_viscosity_Pa_s();
@@ -36,10 +50,12 @@ TEST_CASE("plane Poiseuille flow driven by a uniform body force matches the para
   std::fill(grains.beta.begin(), grains.beta.end(), force_N_per_m3 / grain_speed);
 
   double t = 0;
+  int steps = 0;
   while (t < 40) {
     const double dt = air->max_time_step_s();
     air->advance(dt, grains.coupling());
     t += dt;
+    ++steps;
   }
   const auto u = air->velocity_m_per_s()[0];
   double worst = 0;
@@ -49,6 +65,7 @@ TEST_CASE("plane Poiseuille flow driven by a uniform body force matches the para
       const double exact = force_N_per_m3 * z * (height - z) / (2 * mu);
       worst = std::max(worst, std::abs(u[air_test::cell_index(grid, i, 0, k)] - exact));
     }
-  MESSAGE("Poiseuille, 16 cells across: largest deviation from the parabola " << worst / u_max * 100 << " % of u_max");
+  MESSAGE("Poiseuille, 16 cells across, " << diffusion << " viscous diffusion, " << steps
+          << " steps: largest deviation from the parabola " << worst / u_max * 100 << " % of u_max");
   CHECK(worst <= 0.01 * u_max);
 }

@@ -5,7 +5,8 @@
 //   p = sin(pi x) cos(2 pi y) cos(pi z);
 // and the same closed on all sides but y (walls x = 0, 1 as well): p = cos(pi x) cos(2 pi y)
 // cos(pi z), defined up to a constant (the solver returns the zero-mean one, as is the exact
-// solution's mean over the cell centres). f follows from p and K analytically.
+// solution's mean over the cell centres); and the closed box with a storage term S p added
+// (the compressible gas), where p is unique. f follows from p, K and S analytically.
 // Tolerance: the relative residual reaches the requested 1e-8, and the error at the cell
 // centres falls at second order: error(n) / error(2n) >= 3.5 (4 for exact second order;
 // measured 3.92 and 3.98), with at most 20 iterations on every grid (measured 6-8: the
@@ -28,6 +29,8 @@ constexpr double pi = std::numbers::pi;
 
 struct Manufactured {
   bool open_x = true;
+  double storage = 0;  ///< S = storage (1 + x) in S p - div(K grad p) = f
+  double S(double x) const { return storage * (1 + x); }
   double X(double x) const { return open_x ? std::sin(pi * x) : std::cos(pi * x); }
   double dX(double x) const { return open_x ? pi * std::cos(pi * x) : -pi * std::sin(pi * x); }
   double d2X(double x) const { return -pi * pi * X(x); }
@@ -46,12 +49,12 @@ struct Manufactured {
 
   double K(double x, double y, double z) const { return A(x) * B(y) * C(z); }
   double p(double x, double y, double z) const { return X(x) * Y(y) * Z(z); }
-  /// f = -div(K grad p) for K = A B C and p = X Y Z.
+  /// f = S p - div(K grad p) for K = A B C and p = X Y Z.
   double f(double x, double y, double z) const {
     const double dx = (dA(x) * dX(x) + A(x) * d2X(x)) * B(y) * C(z) * Y(y) * Z(z);
     const double dy = (dB(y) * dY(y) + B(y) * d2Y(y)) * A(x) * C(z) * X(x) * Z(z);
     const double dz = (dC(z) * dZ(z) + C(z) * d2Z(z)) * A(x) * B(y) * X(x) * Y(y);
-    return -(dx + dy + dz);
+    return S(x) * p(x, y, z) - (dx + dy + dz);
   }
 };
 
@@ -82,8 +85,11 @@ Solved solve(const Manufactured& m, int n) {
     }
   }
   PressureSolver solver(grid, conducting);
-  solver.set_coefficients(K);
   const Lattice cells = grid.cell_lattice();
+  std::vector<double> storage;
+  if (m.storage > 0)
+    for (std::size_t c = 0; c < cells.size(); ++c) storage.push_back(m.S((cells.point(c)[0] + 0.5) / n));
+  solver.set_coefficients(K, storage);
   std::vector<double> b(cells.size()), p(cells.size(), 0.0);
   for (std::size_t c = 0; c < cells.size(); ++c) {
     const auto x = cells.point(c);
@@ -122,4 +128,12 @@ TEST_CASE("pressure solver: manufactured variable-coefficient solution, open, pe
 
 TEST_CASE("pressure solver: manufactured solution in a closed box (p up to a constant)") {
   check_convergence(Manufactured{false}, "walls x and z, periodic y");
+}
+
+TEST_CASE("pressure solver: with the storage term S p of the compressible gas, closed box, p unique") {
+  // S from 10 to 20 (weak against K / h^2, 4e3 and more on the 64^3 grid) and from 1e4 to
+  // 2e4 (the packed bed at 10 Pa, where S dominates); the closed box then has a unique p,
+  // not one up to a constant.
+  check_convergence(Manufactured{false, 10}, "closed box, S = 10 (1 + x)");
+  check_convergence(Manufactured{false, 1e4}, "closed box, S = 1e4 (1 + x)");
 }
