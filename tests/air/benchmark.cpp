@@ -3,7 +3,9 @@
 //   source: air at first at rest, set moving by a prescribed dPhi/dt (grains arriving in
 //           the bin, leaving the hopper) with a packed bed in the hopper (Phi 0.4,
 //           beta 3e4 kg/(m3 s)), open top;
-//   cavity: the top a wall moving at 1 m/s along x (a lid-driven cavity), no grains.
+//   cavity: the top a wall moving at 1 m/s along x (a lid-driven cavity), no grains;
+// and the source flow with the implicit viscous step (at 1 atm), and at 10 Pa with the
+// compressible gas and the implicit viscous step (as cases/hopper_10pa.json).
 // Steps of max_time_step_s(). Usage: grainflow_air_benchmark [steps per flow, default 200];
 // OMP_NUM_THREADS=1 for one core.
 
@@ -41,7 +43,7 @@ void run(const char* name, const json& parameters, bool source, int steps) {
   double fastest = 0;
   for (const auto& u : air->velocity_m_per_s())
     for (double v : u) fastest = std::max(fastest, std::abs(v));
-  std::printf("%-7s %d steps to t = %.4g s: %.2f ms per step (wall), %.2f ms of processor time per step (all "
+  std::printf("%-15s %d steps to t = %.4g s: %.2f ms per step (wall), %.2f ms of processor time per step (all "
               "threads), %.2f pressure iterations per step (2 solves), max |div(Phi u) + dPhi/dt| %.3g 1/s, "
               "max |u| %.3g m/s\n",
               name, steps, t, 1e3 * seconds / steps, 1e3 * cpu_seconds / steps, double(iterations) / steps,
@@ -52,7 +54,11 @@ void run(const char* name, const json& parameters, bool source, int steps) {
 
 int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::atoi(argv[1]) : 200;
-  run("source", {{"hopper_bottom", {{"enabled", true}}}}, true, steps);
+  const json bottom = {{"enabled", true}};
+  run("source", {{"hopper_bottom", bottom}}, true, steps);
+  run("source-implicit", {{"hopper_bottom", bottom}, {"viscous_diffusion", "implicit"}}, true, steps);
+  run("source-10Pa", {{"hopper_bottom", bottom}, {"pressure_Pa", 10}, {"compressible", true},
+                      {"viscous_diffusion", "implicit"}}, true, steps);
   run("cavity", {{"faces", {{"z_max", "wall"}}}, {"wall_velocity_m_per_s", {{"z_max", {1.0, 0.0, 0.0}}}}}, false,
       steps);
   return 0;
