@@ -553,8 +553,7 @@ void SphSolver::constitutive_pass(bool commit) {
   }
   const std::size_t hs = history_size_;
 
-  // Dynamic schedules here and in the pair loops: the work per particle varies (dilute
-  // stream, dense bed) and each particle's result does not depend on which thread made it.
+  // Each particle's result does not depend on which thread made it.
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     MaterialPoint point;

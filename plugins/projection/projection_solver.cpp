@@ -29,7 +29,7 @@ const char* const kParameterSchema = R"json({
     "viscous_number": {"type": "number", "unit": "1", "default": 0.125, "exclusiveMinimum": 0, "maximum": 0.16666666666666666,
       "description": "Largest (mu / rho) dt / cell_size_m^2 the step allows with explicit viscous diffusion; explicit second-order diffusion with Heun's method is stable up to 1/6 in 3-D. Not used with implicit viscous diffusion."},
     "viscous_diffusion": {"type": "string", "enum": ["explicit", "implicit"], "default": "explicit",
-      "description": "explicit: the viscous term by Heun's method, the step bounded by viscous_number. implicit: the viscous term and the drag by backward Euler in delta form with approximate factorisation (one tridiagonal solve per axis and velocity component), which lifts that bound; for thin air, whose mu / rho (0.15 m^2/s at 10 Pa) bounds the explicit step to 1.6e-6 s on 1.25 mm cells."},
+      "description": "explicit: the viscous term by Heun's method, the step bounded by viscous_number. implicit: the viscous term and the drag by backward Euler in delta form with approximate factorisation (one tridiagonal solve per axis and velocity component), which lifts that bound; for thin air, whose mu / rho (0.15 m^2/s at 10 Pa) bounds the explicit step to 1.3e-6 s on 1.25 mm cells (viscous_number 0.125)."},
     "compressible": {"type": "boolean", "default": false,
       "description": "false: incompressible air, Eq 19 (the paper). true: an isothermal ideal gas, d(rho Phi)/dt + div(rho Phi u) = 0 with rho = (P0 + p) / (R T), for thin air, where the gauge pressure is not small against the ambient (10 Pa); the momentum equation keeps the ambient density."},
     "max_time_step_s": {"type": "number", "unit": "s", "default": 2e-4, "exclusiveMinimum": 0,
