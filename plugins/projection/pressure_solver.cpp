@@ -195,17 +195,9 @@ void PressureSolver::restrict_weights(const Level& fine, Level& coarse) const {
           coarse.face_weight[a][cf.index(i, j, k)] = share * sum;
         }
   }
-  coarse.storage.clear();
-  if (!fine.storage.empty()) {
-    // The mean of S over the children, as the restriction takes the mean of the residual.
-    coarse.storage.assign(coarse.cells.size(), 0.0);
-    const int sx = coarse.coarsened[0] ? 1 : 0, sy = coarse.coarsened[1] ? 1 : 0, sz = coarse.coarsened[2] ? 1 : 0;
-    const double share = 1.0 / double(1 << (sx + sy + sz));
-    for (int k = 0; k < fine.grid.cells[2]; ++k)
-      for (int j = 0; j < fine.grid.cells[1]; ++j)
-        for (int i = 0; i < fine.grid.cells[0]; ++i)
-          coarse.storage[coarse.cells.index(i >> sx, j >> sy, k >> sz)] += share * fine.storage[fine.cells.index(i, j, k)];
-  }
+  // S restricted as the residual is.
+  coarse.storage.assign(fine.storage.empty() ? 0 : coarse.cells.size(), 0.0);
+  if (!fine.storage.empty()) restrict_mean(fine, coarse, fine.storage.data(), coarse.storage.data());
   build_stencil(coarse);
 }
 
@@ -369,6 +361,16 @@ void PressureSolver::remove_floating_mean(const Level& L, double* v) {
     if (region[c] >= 0) v[c] -= sum[std::size_t(region[c])];
 }
 
+void PressureSolver::restrict_mean(const Level& fine, const Level& coarse, const double* in, double* out) {
+  const int sx = coarse.coarsened[0] ? 1 : 0, sy = coarse.coarsened[1] ? 1 : 0, sz = coarse.coarsened[2] ? 1 : 0;
+  const double share = 1.0 / double(1 << (sx + sy + sz));
+  std::fill(out, out + coarse.cells.size(), 0.0);
+  for (int k = 0; k < fine.grid.cells[2]; ++k)
+    for (int j = 0; j < fine.grid.cells[1]; ++j)
+      for (int i = 0; i < fine.grid.cells[0]; ++i)
+        out[coarse.cells.index(i >> sx, j >> sy, k >> sz)] += share * in[fine.cells.index(i, j, k)];
+}
+
 void PressureSolver::vcycle(std::size_t l) {
   Level& L = levels_[l];
   std::fill(L.x.begin(), L.x.end(), 0.0);
@@ -386,13 +388,9 @@ void PressureSolver::vcycle(std::size_t l) {
   residual(L, L.x.data(), L.b.data(), L.r.data());
   Level& C = levels_[l + 1];
   // Restriction: mean of the children; prolongation: the parent's value.
-  const double share = 1.0 / double((C.coarsened[0] ? 2 : 1) * (C.coarsened[1] ? 2 : 1) * (C.coarsened[2] ? 2 : 1));
-  std::fill(C.b.begin(), C.b.end(), 0.0);
+  restrict_mean(L, C, L.r.data(), C.b.data());
   const int nx = L.grid.cells[0], ny = L.grid.cells[1], nz = L.grid.cells[2];
   const int sx = C.coarsened[0] ? 1 : 0, sy = C.coarsened[1] ? 1 : 0, sz = C.coarsened[2] ? 1 : 0;
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) C.b[C.cells.index(i >> sx, j >> sy, k >> sz)] += share * L.r[L.cells.index(i, j, k)];
   vcycle(l + 1);
 #pragma omp parallel for collapse(2) schedule(static) if (L.cells.size() >= kParallelPoints)
   for (int k = 0; k < nz; ++k)

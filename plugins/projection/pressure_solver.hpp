@@ -5,10 +5,11 @@
 //   A p = S p - div(K grad p) = b,
 //
 // with K > 0 given on the faces and S >= 0 at the cells (0 for incompressible air; the
-// compressibility Phi / (P0 dt) of the isothermal gas otherwise). With the drag implicit, K = dt Phi^2 / (rho Phi + beta dt)
-// varies between free air and the packed bed (by a factor of about 20 at dt = 1e-4 s). A face that does not
-// conduct (K = 0) is a solid wall or plate; a boundary face that conducts holds p = 0 on
-// it (an open face, ghost value -p of the cell inside).
+// compressibility Phi / (P0 dt) of the isothermal gas otherwise). With the drag implicit,
+// K = dt Phi^2 / (rho Phi + beta dt) varies between free air and the packed bed (by a
+// factor of about 20 at dt = 1e-4 s). A face that does not conduct (K = 0) is a solid wall
+// or plate; a boundary face that conducts holds p = 0 on it (an open face, ghost value -p of
+// the cell inside).
 //
 // Solved by conjugate gradients preconditioned with one geometric multigrid V-cycle:
 // cell-centred coarsening by 2 along every axis whose cell count is even; coarse face
@@ -95,6 +96,8 @@ class PressureSolver {
   static void smooth(Level& level, bool forward);
   /// Removes the mean over each closed region (none where S > 0).
   static void remove_floating_mean(const Level& level, double* v);
+  /// out (on the coarse cells) = the mean of `in` over each coarse cell's fine children.
+  static void restrict_mean(const Level& fine, const Level& coarse, const double* in, double* out);
   void vcycle(std::size_t l);
   void precondition(const double* r, double* z);
 
