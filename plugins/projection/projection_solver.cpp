@@ -116,6 +116,11 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
     origin_m_[a] = lo;
   }
   read_boundaries(p);
+  const double viscous_bound_s = viscous_number_ * cell_size_m_ * cell_size_m_ / kinematic_viscosity_m2_per_s_;
+  if (!implicit_viscosity_ && viscous_bound_s < kSmallViscousBound_s)
+    context.log_warning(fmt::format("air (projection): mu / rho = {:.3g} m^2/s bounds the explicit viscous step to "
+                                    "{:.3g} s on {} m cells; \"viscous_diffusion\": \"implicit\" lifts that bound",
+                                    kinematic_viscosity_m2_per_s_, viscous_bound_s, cell_size_m_));
   for (int L = 0; L < 3; ++L)
     for (int a = 0; a < 3; ++a) {
       const int n = lattices_[L].n[a];
@@ -744,7 +749,8 @@ void ProjectionSolver::warn_if_compressible() {
   warned_compressible_ = true;
   context_.log_warning(fmt::format(
       "air (projection): the gauge pressure reached {:.3g} Pa, {:.0f} % of the ambient {:.3g} Pa; the incompressible "
-      "model (Eq 19) assumes it stays below {:.0f} %, so the air's pressures and flows are not trustworthy here",
+      "model (Eq 19) assumes it stays below {:.0f} %, so the air's pressures and flows are not trustworthy here; "
+      "\"compressible\": true takes the air as an isothermal gas",
       largest, 100 * largest / ambient_pressure_Pa_, ambient_pressure_Pa_, 100 * kIncompressibleGaugeFraction));
 }
 

@@ -139,6 +139,9 @@ class ProjectionSolver final : public AirSolver {
   void warn_if_compressible();
   /// Largest gauge pressure, as a fraction of the ambient, the incompressible model accepts.
   static constexpr double kIncompressibleGaugeFraction = 0.05;
+  /// An explicit viscous bound below this (s) is reported at start-up with its remedy: the
+  /// grains' step is a few microseconds, and the air would need several steps per grain step.
+  static constexpr double kSmallViscousBound_s = 1e-5;
   bool warned_compressible_ = false;
 
   std::ptrdiff_t offset(int lattice, int axis, int s, int x) const {
