@@ -649,55 +649,68 @@ void ProjectionSolver::implicit_viscous_correction(const FaceField& base, FaceFi
 }
 
 void ProjectionSolver::solve_viscous_lines(int c, int d, double s, std::vector<double>& v) const {
-  // v <- (D - s h^2 L_d)^-1 D v on every line of faces normal to c along d. The row of a
-  // face: D + s (2 + its no-slip sides - its mirror sides) on the diagonal, -s to each
-  // regular neighbour that is air (the others hold m = 0); the faces without air keep 0.
+  // v <- (D - s h^2 L_d)^-1 D v on every line of faces normal to c along d, kLines
+  // neighbouring lines at a time. The row of a face: D + s (2 + its no-slip sides - its
+  // mirror sides) on the diagonal, -s to each regular neighbour that is air (the others hold
+  // m = 0); the faces without air, and the lanes of a batch without a line, keep 0.
   const Lattice& L = lattices_[c];
   const int n = L.n[d], e1 = d == 0 ? 1 : 0, e2 = d == 2 ? 1 : 2;
   const std::ptrdiff_t stride = L.stride(d);
   const bool periodic = grid_.periodic[d];
   const int lines = L.n[e1] * L.n[e2];
+  const int batches = (lines + int(kLines) - 1) / int(kLines);
   const auto& code = code_[std::size_t(c)][std::size_t(d)];
 #pragma omp parallel if (L.size() >= kParallelPoints)
   {
-    std::vector<double> buffer(std::size_t(7 * n));
-    const std::span<double> all(buffer);
-    const auto part = [&](int k) { return all.subspan(std::size_t(k * n), std::size_t(n)); };
-    const std::span<double> lower = part(0), diagonal = part(1), upper = part(2), x = part(3);
-    const TridiagonalWork work{part(4), part(5), part(6)};
+    const std::size_t size = std::size_t(n) * kLines;
+    std::vector<double> buffer(7 * size);
+    double* lower = buffer.data();
+    double* diagonal = lower + size;
+    double* upper = diagonal + size;
+    double* x = upper + size;
+    const TridiagonalWork work{{x + size, size}, {x + 2 * size, size}, {x + 3 * size, size}};
 #pragma omp for schedule(static)
-    for (int line = 0; line < lines; ++line) {
-      std::array<int, 3> start{};
-      start[std::size_t(e1)] = line % L.n[e1];
-      start[std::size_t(e2)] = line / L.n[e1];
-      const std::size_t first = L.index(start);
-      const auto face = [&](int i) { return std::size_t(std::ptrdiff_t(first) + i * stride); };
-      for (int i = 0; i < n; ++i) {
-        const std::size_t f = face(i);
-        lower[std::size_t(i)] = upper[std::size_t(i)] = 0;
-        if (!(conductance_[c][f] > 0)) {
-          diagonal[std::size_t(i)] = 1;
-          x[std::size_t(i)] = 0;
-          continue;
-        }
-        const double D = 1 / relaxation_[c][f];
-        double sides = 2;
-        for (int side = 0; side < 2; ++side) {
-          const auto kind = Neighbour((code[f] >> (2 * side)) & 3u);
-          if (kind == Neighbour::no_slip) sides += 1;
-          if (kind == Neighbour::mirror) sides -= 1;
-          if (kind != Neighbour::regular) continue;
-          const int j = shifted(i, side ? 1 : -1, n, periodic);
-          if (conductance_[c][face(j)] > 0) (side ? upper : lower)[std::size_t(i)] = -s;
-        }
-        diagonal[std::size_t(i)] = D + s * sides;
-        x[std::size_t(i)] = D * v[f];
+    for (int batch = 0; batch < batches; ++batch) {
+      std::size_t first[kLines];
+      bool used[kLines];
+      for (std::size_t b = 0; b < kLines; ++b) {
+        const int line = batch * int(kLines) + int(b);
+        used[b] = line < lines;
+        std::array<int, 3> start{};
+        start[std::size_t(e1)] = (used[b] ? line : 0) % L.n[e1];
+        start[std::size_t(e2)] = (used[b] ? line : 0) / L.n[e1];
+        first[b] = L.index(start);
       }
+      const auto face = [&](std::size_t b, int i) { return std::size_t(std::ptrdiff_t(first[b]) + i * stride); };
+      for (int i = 0; i < n; ++i)
+        for (std::size_t b = 0; b < kLines; ++b) {
+          const std::size_t at = std::size_t(i) * kLines + b, f = face(b, i);
+          lower[at] = upper[at] = 0;
+          if (!used[b] || !(conductance_[c][f] > 0)) {
+            diagonal[at] = 1;
+            x[at] = 0;
+            continue;
+          }
+          const double D = 1 / relaxation_[c][f];
+          double sides = 2;
+          for (int side = 0; side < 2; ++side) {
+            const auto kind = Neighbour((code[f] >> (2 * side)) & 3u);
+            if (kind == Neighbour::no_slip) sides += 1;
+            if (kind == Neighbour::mirror) sides -= 1;
+            if (kind != Neighbour::regular) continue;
+            const int j = shifted(i, side ? 1 : -1, n, periodic);
+            if (conductance_[c][face(b, j)] > 0) (side ? upper : lower)[at] = -s;
+          }
+          diagonal[at] = D + s * sides;
+          x[at] = D * v[f];
+        }
       if (periodic)
-        solve_cyclic_tridiagonal(lower, diagonal, upper, x, work);
+        solve_cyclic_tridiagonal(std::size_t(n), lower, diagonal, upper, x, work);
       else
-        solve_tridiagonal(lower, diagonal, upper, x, work.factor);
-      for (int i = 0; i < n; ++i) v[face(i)] = x[std::size_t(i)];
+        solve_tridiagonal(std::size_t(n), lower, diagonal, upper, x, work.factor.data());
+      for (int i = 0; i < n; ++i)
+        for (std::size_t b = 0; b < kLines; ++b)
+          if (used[b]) v[face(b, i)] = x[std::size_t(i) * kLines + b];
     }
   }
 }
