@@ -16,7 +16,8 @@
 
 namespace grainflow::projection {
 
-/// Lines solved together (one AVX-512 register of doubles).
+/// Lines solved together (eight doubles: one AVX-512 register where GRAINFLOW_NATIVE_ARCH
+/// builds for such a processor).
 constexpr std::size_t kLines = 8;
 
 /// Scratch space of a batch: three arrays of n * kLines values.
