@@ -20,6 +20,7 @@ add_executable(grainflow_tests
   test_kernel.cpp
   test_mirror_walls.cpp
   test_neighbours.cpp
+  test_particle_store.cpp
   test_plane.cpp
   test_plugins.cpp
   test_hopper.cpp

@@ -109,7 +109,10 @@ void check_restart_is_exact(const std::string& integrator) {
   for (std::size_t f = 0; f < a.field_count(); ++f)
     for (int c = 0; c < a.field(f).spec.components; ++c) {
       CAPTURE(a.field(f).spec.name);
-      CHECK(std::memcmp(a.component(f, c), b.component(f, c), a.size() * sizeof(double)) == 0);
+      const auto column_a = a.column(f, c), column_b = b.column(f, c);
+      std::size_t differing = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) differing += std::memcmp(&column_a[i], &column_b[i], sizeof(double)) != 0;
+      CHECK(differing == 0);
     }
 }
 

@@ -66,9 +66,13 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
     const std::uint64_t length = text.size();
     put(&length, sizeof length);
     put(text.data(), text.size());
+    std::vector<double> values(store.size());  // one component of one field, contiguous
     for (std::size_t f = 0; f < store.field_count(); ++f)
-      for (int c = 0; c < store.field(f).spec.components; ++c)
-        put(store.component(f, c), store.size() * sizeof(double));
+      for (int c = 0; c < store.field(f).spec.components; ++c) {
+        const ParticleStore::ConstColumn column = store.column(f, c);
+        for (std::size_t i = 0; i < values.size(); ++i) values[i] = column[i];
+        put(values.data(), values.size() * sizeof(double));
+      }
     put(info.air_state.data(), info.air_state.size() * sizeof(double));
     out.write(reinterpret_cast<const char*>(&sum.hash), sizeof sum.hash);
     if (!out) throw std::runtime_error("error while writing " + partial.string());
@@ -121,8 +125,11 @@ CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::
     if (at + bytes_needed > bytes.size() - 8) fail("field data shorter than its header says");
     const auto id = store.find(name);
     if (id && store.field(*id).spec.components == components) {
-      for (int c = 0; c < components; ++c)
-        std::memcpy(store.component(*id, c), bytes.data() + at + std::size_t(c) * n * sizeof(double), n * sizeof(double));
+      for (int c = 0; c < components; ++c) {
+        const ParticleStore::Column column = store.column(*id, c);
+        const char* values = bytes.data() + at + std::size_t(c) * n * sizeof(double);
+        for (std::size_t i = 0; i < n; ++i) std::memcpy(&column[i], values + i * sizeof(double), sizeof(double));
+      }
       loaded[*id] = true;
     } else {
       ignored.push_back(name);

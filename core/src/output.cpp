@@ -99,25 +99,25 @@ void write_particles_vtu(const fs::path& file, const ParticleStore& store, Parti
   out << header;
 
   std::vector<double> interleaved;
-  const auto write_block = [&](const std::vector<const double*>& components, std::size_t stride) {
+  const auto write_block = [&](const std::vector<ParticleStore::ConstColumn>& components) {
     interleaved.resize(n * components.size());
     for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t c = 0; c < components.size(); ++c) interleaved[i * components.size() + c] = components[c][i * stride];
+      for (std::size_t c = 0; c < components.size(); ++c) interleaved[i * components.size() + c] = components[c][i];
     const std::uint64_t bytes = interleaved.size() * sizeof(double);
     out.write(reinterpret_cast<const char*>(&bytes), sizeof(bytes));
     out.write(reinterpret_cast<const char*>(interleaved.data()), std::streamsize(bytes));
   };
   const auto field_block = [&](std::size_t f) {
-    std::vector<const double*> comps;
-    for (int c = 0; c < store.field(f).spec.components; ++c) comps.push_back(store.component(f, c));
-    write_block(comps, 1);
+    std::vector<ParticleStore::ConstColumn> comps;
+    for (int c = 0; c < store.field(f).spec.components; ++c) comps.push_back(store.column(f, c));
+    write_block(comps);
   };
   for (std::size_t f = 0; f < store.field_count(); ++f)
     if (f != position_field) field_block(f);
   for (const auto& e : extras) {
-    std::vector<const double*> comps;
-    for (int c = 0; c < e.components; ++c) comps.push_back(e.values.data() + std::size_t(c) * n);
-    write_block(comps, 1);
+    std::vector<ParticleStore::ConstColumn> comps;
+    for (int c = 0; c < e.components; ++c) comps.push_back({e.values.data() + std::size_t(c) * n, 1});
+    write_block(comps);
   }
   field_block(position_field);
   std::vector<std::int64_t> ints(n);

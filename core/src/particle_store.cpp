@@ -1,16 +1,39 @@
 #include "particle_store.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace grainflow {
 
+void ParticleStore::check_new_name(const std::string& name) const {
+  if (find(name)) throw std::invalid_argument("particle field \"" + name + "\" is registered twice");
+}
+
 ParticleStore::FieldId ParticleStore::add_field(const FieldSpec& spec) {
-  if (find(spec.name)) throw std::invalid_argument("particle field \"" + spec.name + "\" is registered twice");
-  Field f;
-  f.spec = spec;
-  f.components.assign(std::size_t(spec.components), std::vector<double>(size_, spec.initial_value));
+  check_new_name(spec.name);
+  Field f{spec, buffers_.size(), 0, false};
+  for (int c = 0; c < spec.components; ++c)
+    buffers_.push_back(Buffer{1, {spec.initial_value}, std::vector<double>(size_, spec.initial_value)});
   fields_.push_back(std::move(f));
   return fields_.size() - 1;
+}
+
+std::vector<ParticleStore::FieldId> ParticleStore::add_interleaved_fields(const std::vector<FieldSpec>& specs) {
+  if (specs.empty()) return {};
+  Buffer rows;
+  rows.width = 0;
+  std::vector<FieldId> ids;
+  for (const auto& spec : specs) {
+    check_new_name(spec.name);  // also against the fields of this call added before it
+    fields_.push_back(Field{spec, buffers_.size(), rows.width, true});
+    ids.push_back(fields_.size() - 1);
+    rows.width += std::size_t(spec.components);
+    rows.initial.insert(rows.initial.end(), std::size_t(spec.components), spec.initial_value);
+  }
+  rows.values.resize(size_ * rows.width);
+  for (std::size_t i = 0; i < size_; ++i) std::copy(rows.initial.begin(), rows.initial.end(), rows.values.begin() + i * rows.width);
+  buffers_.push_back(std::move(rows));
+  return ids;
 }
 
 std::optional<ParticleStore::FieldId> ParticleStore::find(const std::string& name) const {
@@ -19,27 +42,57 @@ std::optional<ParticleStore::FieldId> ParticleStore::find(const std::string& nam
   return std::nullopt;
 }
 
+double* ParticleStore::component(FieldId field, int c) {
+  const Field& f = fields_[field];
+  if (f.interleaved) throw std::logic_error("ParticleStore::component: field \"" + f.spec.name + "\" is interleaved");
+  return buffers_[f.buffer + std::size_t(c)].values.data();
+}
+
+const double* ParticleStore::component(FieldId field, int c) const {
+  return const_cast<ParticleStore*>(this)->component(field, c);
+}
+
+ParticleStore::Column ParticleStore::column(FieldId field, int c) {
+  const Field& f = fields_[field];
+  if (!f.interleaved) return {buffers_[f.buffer + std::size_t(c)].values.data(), 1};
+  Buffer& b = buffers_[f.buffer];
+  return {b.values.data() + f.offset + std::size_t(c), b.width};
+}
+
+ParticleStore::ConstColumn ParticleStore::column(FieldId field, int c) const {
+  const Column column = const_cast<ParticleStore*>(this)->column(field, c);
+  return {column.data, column.stride};
+}
+
+ParticleStore::Column ParticleStore::rows(FieldId field) {
+  const Field& f = fields_[field];
+  if (!f.interleaved) throw std::logic_error("ParticleStore::rows: field \"" + f.spec.name + "\" is not interleaved");
+  Buffer& b = buffers_[f.buffer];
+  return {b.values.data() + f.offset, b.width};
+}
+
 void ParticleStore::resize(std::size_t count) {
-  for (auto& f : fields_)
-    for (auto& c : f.components) c.resize(count, f.spec.initial_value);
+  for (auto& b : buffers_) {
+    b.values.resize(count * b.width);
+    for (std::size_t i = size_; i < count; ++i) std::copy(b.initial.begin(), b.initial.end(), b.values.begin() + i * b.width);
+  }
   size_ = count;
 }
 
 void ParticleStore::permute(std::span<const std::uint32_t> order) {
   if (order.size() != size_) throw std::logic_error("ParticleStore::permute: wrong permutation size");
-  scratch_.resize(size_);
-  for (auto& f : fields_) {
-    for (auto& c : f.components) {
-      for (std::size_t i = 0; i < size_; ++i) scratch_[i] = c[order[i]];
-      std::copy(scratch_.begin(), scratch_.end(), c.begin());
-    }
+  for (auto& b : buffers_) {
+    const std::size_t w = b.width;
+    scratch_.resize(size_ * w);
+    for (std::size_t i = 0; i < size_; ++i)
+      std::copy_n(b.values.begin() + std::size_t(order[i]) * w, w, scratch_.begin() + i * w);
+    std::copy(scratch_.begin(), scratch_.end(), b.values.begin());
   }
 }
 
 std::size_t ParticleStore::bytes() const {
   std::size_t total = 0;
-  for (const auto& f : fields_)
-    for (const auto& c : f.components) total += c.capacity() * sizeof(double);
+  for (const auto& b : buffers_) total += b.values.capacity() * sizeof(double);
   return total;
 }
 

@@ -30,22 +30,20 @@ FieldSpec spec(std::string name, int components, std::string unit, double initia
   return FieldSpec{std::move(name), components, std::move(unit), initial, std::move(description)};
 }
 
-void set_identity(double* const* matrix, std::size_t i) {
-  for (int c = 0; c < 9; ++c) matrix[c][i] = (c % 4 == 0) ? 1.0 : 0.0;
-}
+constexpr std::array<double, 9> kIdentity = {1, 0, 0, 0, 1, 0, 0, 0, 1};  // row major
 
 /// The three component columns of a vector field.
 std::array<double*, 3> vector_columns(ParticleStore& store, ParticleStore::FieldId field) {
   return {store.component(field, 0), store.component(field, 1), store.component(field, 2)};
 }
 
-/// dF/dt = L F for particle i: L row major, nine values per particle; F as nine columns.
-std::array<double, 9> deformation_rate_of(const double* velocity_gradient, double* const* F, std::size_t i) {
+/// dF/dt = L F, both row major.
+std::array<double, 9> deformation_rate_of(const double* L, const double* F) {
   std::array<double, 9> rate{};
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) {
       double sum = 0;
-      for (int k = 0; k < 3; ++k) sum += velocity_gradient[9 * i + a * 3 + k] * F[k * 3 + b][i];
+      for (int k = 0; k < 3; ++k) sum += L[a * 3 + k] * F[k * 3 + b];
       rate[a * 3 + b] = sum;
     }
   return rate;
@@ -91,8 +89,6 @@ SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Bo
   fields_.smoothing_length = store_.add_field(
       spec("smoothing_length_m", 1, "m", settings.lattice_spacing_m, "h = (m0/rho_b)^(1/d), d = 2 or 3"));
   fields_.wave_speed = store_.add_field(spec("wave_speed_m_per_s", 1, "m/s", 0, "longitudinal wave speed from the law"));
-  fields_.deformation_gradient =
-      store_.add_field(spec("deformation_gradient", 9, "1", 0, "F = dx/dX, row major (Eq 11)"));
   fields_.air_acceleration = store_.add_field(spec(
       "air_acceleration_m_per_s2", 3, "m/s^2", 0,
       "acceleration the air gives the grain, (S_p - (1 - Phi) grad P) / rho_b of Eq 17; 0 in a vacuum"));
@@ -100,28 +96,29 @@ SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Bo
       store_.add_field(spec("neighbour_count", 1, "1", 0, "particles within 2h (ghosts included); 20-60 in the paper"));
   fields_.reset_inverse = store_.add_field(
       spec("reset_deformation_inverse", 9, "1", 0, "half sphere: F_est^-1 at the last reference reset"));
+  // F and the law's history share one row per particle: the constitutive pass reads them
+  // together, as one memory stream (docs/performance.md, "Cost per particle").
+  std::vector<FieldSpec> constitutive_state{spec("deformation_gradient", 9, "1", 0, "F = dx/dX, row major (Eq 11)")};
   for (const auto& h : law_.history_fields()) {
-    if (store_.find(h.name))
+    if (store_.find(h.name) || h.name == constitutive_state.front().name)
       throw std::invalid_argument("the constitutive law's history field \"" + h.name +
                                   "\" has the name of a core field; rename it");
-    fields_.history.push_back(store_.add_field(h));
+    constitutive_state.push_back(h);
     history_size_ += std::size_t(h.components);
   }
   if (history_size_ > kMaxHistory)
     throw std::invalid_argument(fmt::format("the constitutive law asks for {} history values per particle; at most {}",
                                             history_size_, kMaxHistory));
+  const auto ids = store_.add_interleaved_fields(constitutive_state);
+  fields_.deformation_gradient = ids.front();
+  fields_.history.assign(ids.begin() + 1, ids.end());
   skin_m_ = settings_.neighbour_skin_factor * settings_.lattice_spacing_m;
 }
 
 void SphSolver::add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3) {
   const std::size_t first = store_.size();
   store_.resize(first + positions.size());
-  double* F[9];
-  double* G[9];
-  for (int c = 0; c < 9; ++c) {
-    F[c] = store_.component(fields_.deformation_gradient, c);
-    G[c] = store_.component(fields_.reset_inverse, c);
-  }
+  const ParticleStore::Column F = store_.rows(fields_.deformation_gradient);
   for (std::size_t k = 0; k < positions.size(); ++k) {
     const std::size_t i = first + k;
     for (int a = 0; a < 3; ++a) {
@@ -130,8 +127,8 @@ void SphSolver::add_particles(const std::vector<Eigen::Vector3d>& positions, dou
       store_.component(fields_.velocity, a)[i] = 0;
     }
     store_.component(fields_.bulk_density, 0)[i] = bulk_density_kg_per_m3;
-    set_identity(F, i);
-    set_identity(G, i);
+    std::copy(kIdentity.begin(), kIdentity.end(), F.row(i));
+    for (int c = 0; c < 9; ++c) store_.component(fields_.reset_inverse, c)[i] = kIdentity[c];
   }
   rebuild_needed_ = true;
 }
@@ -165,7 +162,6 @@ void SphSolver::resize_work_arrays() {
   estimated_deformation_gradient_.resize(half_sphere ? 9 * n : 0);
   deformation_rate_.resize(9 * integrated_F_n);
   deformation_gradient_n_.resize(9 * integrated_F_n);
-  history_next_.resize(n * history_size_);
 }
 
 void SphSolver::update_smoothing_lengths() {
@@ -531,16 +527,10 @@ void SphSolver::constitutive_pass(bool commit) {
   const Eigen::Vector3d main_direction = settings_.gravity_m_per_s2.norm() > 0
                                              ? Eigen::Vector3d(settings_.gravity_m_per_s2.normalized())
                                              : Eigen::Vector3d(0, 0, -1);
-  std::vector<double*> history_columns;
-  for (std::size_t f = 0; f < fields_.history.size(); ++f)
-    for (int c = 0; c < store_.field(fields_.history[f]).spec.components; ++c)
-      history_columns.push_back(store_.component(fields_.history[f], c));
-  double* Fc[9];  // the stored deformation gradient, row major
+  // A particle's row: the stored deformation gradient F (row major), then the history.
+  const ParticleStore::Column state = store_.rows(fields_.deformation_gradient);
   double* Gc[9];  // half sphere: inverse of the estimate at the last reference reset
-  for (int c = 0; c < 9; ++c) {
-    Fc[c] = store_.component(fields_.deformation_gradient, c);
-    Gc[c] = store_.component(fields_.reset_inverse, c);
-  }
+  for (int c = 0; c < 9; ++c) Gc[c] = store_.component(fields_.reset_inverse, c);
   double* stress[6];
   for (int c = 0; c < 6; ++c) stress[c] = store_.component(fields_.stress, c);
   double* wave = store_.component(fields_.wave_speed, 0);
@@ -556,6 +546,8 @@ void SphSolver::constitutive_pass(bool commit) {
   // Each particle's result does not depend on which thread made it.
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
+    double* const F = state.row(i);
+    double* const history = F + 9;
     MaterialPoint point;
     Eigen::Matrix3d estimated;  // half sphere: F relative to the lattice labels X
     for (int c = 0; c < 9; ++c) {
@@ -567,15 +559,13 @@ void SphSolver::constitutive_pass(bool commit) {
       Eigen::Matrix3d reset_inverse;
       for (int c = 0; c < 9; ++c) reset_inverse(c / 3, c % 3) = Gc[c][i];
       point.deformation_gradient = estimated * reset_inverse;
-      for (int c = 0; c < 9; ++c) Fc[c][i] = point.deformation_gradient(c / 3, c % 3);
+      for (int c = 0; c < 9; ++c) F[c] = point.deformation_gradient(c / 3, c % 3);
     } else {
-      for (int c = 0; c < 9; ++c) point.deformation_gradient(c / 3, c % 3) = Fc[c][i];
+      for (int c = 0; c < 9; ++c) point.deformation_gradient(c / 3, c % 3) = F[c];
     }
     point.bulk_density_kg_per_m3 = rho[i];
     point.main_direction = main_direction;
-    double history[kMaxHistory];
-    for (std::size_t k = 0; k < hs; ++k) history[k] = history_columns[k][i];
-    double* next = history_next_.data() + i * hs;
+    double next[kMaxHistory];
     MaterialResponse response;
     law_.evaluate(point, std::span<const double>(history, hs), std::span<double>(next, hs), response);
     const Eigen::Matrix3d& s = response.stress_Pa;
@@ -591,7 +581,7 @@ void SphSolver::constitutive_pass(bool commit) {
     for (int c = 0; c < 6; ++c) packed.s[c] = stress[c][i] * inv_rho2;
     packed.c = wave[i];
     if (commit) {
-      for (std::size_t k = 0; k < hs; ++k) history_columns[k][i] = next[k];
+      std::copy_n(next, hs, history);
       if (response.reset_reference) {
         // The current configuration becomes the particle's reference. With the half-sphere
         // estimator the lattice labels X stay (moving X_i would jolt the neighbours'
@@ -602,12 +592,12 @@ void SphSolver::constitutive_pass(bool commit) {
           for (int c = 0; c < 9; ++c) Gc[c][i] = inverse(c / 3, c % 3);
         } else {
           for (int a = 0; a < 3; ++a) X[a][i] = x[a][i];
-          set_identity(Fc, i);
+          std::copy(kIdentity.begin(), kIdentity.end(), F);
         }
       }
     }
     if (!deformation_rate_.empty()) {  // the midpoint rule's dF/dt (the leapfrog's is in its update)
-      const std::array<double, 9> rate = deformation_rate_of(velocity_gradient_.data(), Fc, i);
+      const std::array<double, 9> rate = deformation_rate_of(&velocity_gradient_[9 * i], F);
       std::copy(rate.begin(), rate.end(), deformation_rate_.begin() + 9 * i);
     }
   }
@@ -713,8 +703,7 @@ void SphSolver::advance_density_and_deformation(double dt_s) {
   const std::size_t n = store_.size();
   const double m0 = settings_.pair_mass();
   double* rho = store_.component(fields_.bulk_density, 0);
-  double* F[9];
-  for (int c = 0; c < 9; ++c) F[c] = store_.component(fields_.deformation_gradient, c);
+  const ParticleStore::Column F = store_.rows(fields_.deformation_gradient);
   const bool integrate_F = settings_.deformation_gradient == DeformationGradientMethod::rate_integration;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -722,8 +711,9 @@ void SphSolver::advance_density_and_deformation(double dt_s) {
     points_[i].rho = rho[i];
     points_[i].volume = m0 / rho[i];
     if (integrate_F) {
-      const std::array<double, 9> rate = deformation_rate_of(velocity_gradient_.data(), F, i);
-      for (int c = 0; c < 9; ++c) F[c][i] += dt_s * rate[c];
+      double* const Fi = F.row(i);
+      const std::array<double, 9> rate = deformation_rate_of(&velocity_gradient_[9 * i], Fi);
+      for (int c = 0; c < 9; ++c) Fi[c] += dt_s * rate[c];
     }
   }
 }
@@ -771,8 +761,7 @@ void SphSolver::midpoint_rk2_update(double dt) {
   const std::size_t n = store_.size();
   const auto x = vector_columns(store_, fields_.position), v = vector_columns(store_, fields_.velocity);
   double* rho = store_.component(fields_.bulk_density, 0);
-  double* F[9];
-  for (int c = 0; c < 9; ++c) F[c] = store_.component(fields_.deformation_gradient, c);
+  const ParticleStore::Column F = store_.rows(fields_.deformation_gradient);
   const bool integrate_F = settings_.deformation_gradient == DeformationGradientMethod::rate_integration;
   {
     ScopedTimer timer(times_.integration);
@@ -788,8 +777,8 @@ void SphSolver::midpoint_rk2_update(double dt) {
       rho[i] += 0.5 * dt * density_rate_[i];
       if (integrate_F)
         for (int c = 0; c < 9; ++c) {
-          deformation_gradient_n_[9 * i + c] = F[c][i];
-          F[c][i] += 0.5 * dt * deformation_rate_[9 * i + c];
+          deformation_gradient_n_[9 * i + c] = F.row(i)[c];
+          F.row(i)[c] += 0.5 * dt * deformation_rate_[9 * i + c];
         }
     }
   }
@@ -805,7 +794,7 @@ void SphSolver::midpoint_rk2_update(double dt) {
       }
       rho[i] = density_n_[i] + dt * density_rate_[i];
       if (integrate_F)
-        for (int c = 0; c < 9; ++c) F[c][i] = deformation_gradient_n_[9 * i + c] + dt * deformation_rate_[9 * i + c];
+        for (int c = 0; c < 9; ++c) F.row(i)[c] = deformation_gradient_n_[9 * i + c] + dt * deformation_rate_[9 * i + c];
     }
   }
 }

@@ -224,7 +224,6 @@ class SphSolver {
   std::vector<double> velocity_gradient_;                 ///< L_ab
   std::vector<double> estimated_deformation_gradient_;    ///< half sphere
   std::vector<double> deformation_rate_;                  ///< dF/dt = L F (midpoint rule with F integrated)
-  std::vector<double> history_next_;                      ///< history_size_ per particle
   // State at t_n for the Runge-Kutta step.
   std::array<std::vector<double>, 3> position_n_, velocity_n_;
   std::vector<double> density_n_;
