@@ -178,7 +178,7 @@ void GrainAirExchange::exchange(SphSolver& solver, ParticleStore::FieldId air_ac
     fx[i] = force[0];
     fy[i] = force[1];
     fz[i] = force[2];
-    for (int a = 0; a < 3; ++a) store.component(air_acceleration, a)[i] = force[a] / m0 - grad[a] / rho_p;
+    for (int a = 0; a < 3; ++a) store.column(air_acceleration, a)[i] = force[a] / m0 - grad[a] / rho_p;
   }
   force_on_grains_N_.setZero();
   for (std::size_t i = 0; i < n; ++i) force_on_grains_N_ += Eigen::Vector3d(fx[i], fy[i], fz[i]);

@@ -89,9 +89,9 @@ SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Bo
   fields_.smoothing_length = store_.add_field(
       spec("smoothing_length_m", 1, "m", settings.lattice_spacing_m, "h = (m0/rho_b)^(1/d), d = 2 or 3"));
   fields_.wave_speed = store_.add_field(spec("wave_speed_m_per_s", 1, "m/s", 0, "longitudinal wave speed from the law"));
-  fields_.air_acceleration = store_.add_field(spec(
+  fields_.air_acceleration = store_.add_interleaved_fields({spec(
       "air_acceleration_m_per_s2", 3, "m/s^2", 0,
-      "acceleration the air gives the grain, (S_p - (1 - Phi) grad P) / rho_b of Eq 17; 0 in a vacuum"));
+      "acceleration the air gives the grain, (S_p - (1 - Phi) grad P) / rho_b of Eq 17; 0 in a vacuum")})[0];
   fields_.neighbour_count =
       store_.add_field(spec("neighbour_count", 1, "1", 0, "particles within 2h (ghosts included); 20-60 in the paper"));
   fields_.reset_inverse = store_.add_field(
@@ -154,8 +154,9 @@ void SphSolver::resize_work_arrays() {
   const bool half_sphere = settings_.deformation_gradient == DeformationGradientMethod::half_sphere;
   const std::size_t rk2_n = rk2 ? n : 0, integrated_F_n = rk2 && !half_sphere ? n : 0;
   density_rate_.resize(n);
-  for (auto* group : {&acceleration_, &wall_acceleration_, &position_n_})
-    for (auto& v : *group) v.resize(n);
+  acceleration_.resize(3 * n);
+  wall_acceleration_.resize(3 * n);
+  for (auto& v : position_n_) v.resize(n);
   for (auto& v : velocity_n_) v.resize(rk2_n);
   density_n_.resize(rk2_n);
   velocity_gradient_.resize(9 * n);
@@ -374,6 +375,21 @@ void SphSolver::pack_ghost_stress() {
 
 namespace {
 
+/// How many particles ahead the pair loops ask for their neighbours' records. The records
+/// of a particle's neighbours lie in three layers of cells, far apart in memory once the
+/// particles no longer fit in the caches, and the hardware does not see those loads
+/// coming: at 1,008,000 particles this takes a third to a half off the pair passes
+/// (docs/performance.md, "Cost per particle").
+constexpr std::size_t kPrefetchDistance = 3;
+
+/// Asks for the cache line `byte_offset` bytes into every neighbour record of particle i.
+template <class Point>
+void prefetch_neighbours(const Point* pts, const std::uint32_t* offsets, const std::uint32_t* index, std::size_t i,
+                         std::size_t byte_offset) {
+  for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k)
+    __builtin_prefetch(reinterpret_cast<const char*>(&pts[index[k]]) + byte_offset);
+}
+
 /// Sums of one particle's kinematics over its neighbours (see kinematics_pass()).
 struct KinematicSums {
   double drho, L[9], M[6], neighbours;
@@ -449,6 +465,7 @@ void SphSolver::kinematics_pass() {
   {
     const auto [first, last] = thread_block_by_entries(offsets, n);
     for (std::size_t i = first; i < last; ++i) {
+      if (i + kPrefetchDistance < last) prefetch_neighbours(pts, offsets, index, i + kPrefetchDistance, 0);
       const KinematicSums sums = kinematic_sums(pts[i], pts, index, offsets[i], offsets[i + 1], m0, kernel, pair_f);
       density_rate_[i] = sums.drho;
       neighbour_count[i] = sums.neighbours;
@@ -616,13 +633,16 @@ void SphSolver::force_pass() {
   const std::uint32_t* offsets = neighbours_.offsets.data();
   const std::uint32_t* index = neighbours_.indices.data();
   const simd::v8d* pair_f = pair_gradient_factor_.data();  // from this stage's kinematics pass
-  const double* air[3] = {store_.component(fields_.air_acceleration, 0), store_.component(fields_.air_acceleration, 1),
-                          store_.component(fields_.air_acceleration, 2)};
+  const ParticleStore::Column air = store_.rows(fields_.air_acceleration);
 
 #pragma omp parallel
   {
     const auto [first, last] = thread_block_by_entries(offsets, n);
     for (std::size_t i = first; i < last; ++i) {
+      if (i + kPrefetchDistance < last) {  // both lines of the records, one sweep each (faster than one sweep for both)
+        prefetch_neighbours(pts, offsets, index, i + kPrefetchDistance, 0);
+        prefetch_neighbours(pts, offsets, index, i + kPrefetchDistance, offsetof(PairPoint, rho));
+      }
       using simd::v8d;
       const PairPoint& pi = pts[i];
       const v8d xi = simd::broadcast(pi.x), yi = simd::broadcast(pi.y), zi = simd::broadcast(pi.z),
@@ -638,7 +658,8 @@ void SphSolver::force_pass() {
         for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]].rho);
         simd::transpose8(rows, b);
         v8d w;
-        for (int l = 0; l < 8; ++l) w[l] = wall[index[k + l]];
+        // Only ghosts (index n and above) can be walls: real neighbours leave the weights unread.
+        for (int l = 0; l < 8; ++l) w[l] = index[k + l] >= n ? wall[index[k + l]] : 0.0;
         const v8d f = pair_f[k / 8];
         const v8d dx = xi - a[0], dy = yi - a[1], dz = zi - a[2];
         // Monaghan's artificial viscosity between approaching particles (vdotx < 0):
@@ -666,12 +687,14 @@ void SphSolver::force_pass() {
       }
       const double ax = simd::sum(axv), ay = simd::sum(ayv), az = simd::sum(azv);
       const double wx = simd::sum(wxv), wy = simd::sum(wyv), wz = simd::sum(wzv);
-      acceleration_[0][i] = m0 * ax + gravity[0] + air[0][i];
-      acceleration_[1][i] = plane ? 0.0 : m0 * ay + gravity[1] + air[1][i];  // 2-D: no motion along y
-      acceleration_[2][i] = m0 * az + gravity[2] + air[2][i];
-      wall_acceleration_[0][i] = m0 * wx;
-      wall_acceleration_[1][i] = m0 * wy;
-      wall_acceleration_[2][i] = m0 * wz;
+      double* const a = &acceleration_[3 * i];
+      a[0] = m0 * ax + gravity[0] + air.row(i)[0];
+      a[1] = plane ? 0.0 : m0 * ay + gravity[1] + air.row(i)[1];  // 2-D: no motion along y
+      a[2] = m0 * az + gravity[2] + air.row(i)[2];
+      double* const wall_a = &wall_acceleration_[3 * i];
+      wall_a[0] = m0 * wx;
+      wall_a[1] = m0 * wy;
+      wall_a[2] = m0 * wz;
     }
   }
   // Force of the grains on the walls: minus the walls' force on the grains. Summed in
@@ -682,7 +705,7 @@ void SphSolver::force_pass() {
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < blocks; ++b)
     for (std::size_t i = b * block; i < std::min(n, (b + 1) * block); ++i)
-      for (int a = 0; a < 3; ++a) partial[b][a] -= settings_.particle_mass_kg * wall_acceleration_[a][i];
+      for (int a = 0; a < 3; ++a) partial[b][a] -= settings_.particle_mass_kg * wall_acceleration_[3 * i + a];
   Eigen::Vector3d total = Eigen::Vector3d::Zero();
   for (const auto& p : partial) total += p;
   wall_force_N_ = total;
@@ -749,8 +772,8 @@ double SphSolver::courant_time_step() const {
 #pragma omp parallel for schedule(static) reduction(min : dt)
   for (std::size_t i = 0; i < n; ++i) {
     const double speed = std::sqrt(v[0][i] * v[0][i] + v[1][i] * v[1][i] + v[2][i] * v[2][i]);
-    const double a = std::sqrt(acceleration_[0][i] * acceleration_[0][i] + acceleration_[1][i] * acceleration_[1][i] +
-                               acceleration_[2][i] * acceleration_[2][i]);
+    const double* const acc = &acceleration_[3 * i];
+    const double a = std::sqrt(acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2]);
     if (c[i] + speed > 0) dt = std::min(dt, cn * h[i] / (c[i] + speed));
     if (a > 0) dt = std::min(dt, ff * std::sqrt(h[i] / a));
   }
@@ -771,7 +794,7 @@ void SphSolver::midpoint_rk2_update(double dt) {
         position_n_[a][i] = x[a][i];
         velocity_n_[a][i] = v[a][i];
         x[a][i] += 0.5 * dt * v[a][i];
-        v[a][i] += 0.5 * dt * acceleration_[a][i];
+        v[a][i] += 0.5 * dt * acceleration_[3 * i + a];
       }
       density_n_[i] = rho[i];
       rho[i] += 0.5 * dt * density_rate_[i];
@@ -790,7 +813,7 @@ void SphSolver::midpoint_rk2_update(double dt) {
     for (std::size_t i = 0; i < n; ++i) {
       for (int a = 0; a < 3; ++a) {
         x[a][i] = position_n_[a][i] + dt * v[a][i];
-        v[a][i] = velocity_n_[a][i] + dt * acceleration_[a][i];
+        v[a][i] = velocity_n_[a][i] + dt * acceleration_[3 * i + a];
       }
       rho[i] = density_n_[i] + dt * density_rate_[i];
       if (integrate_F)
@@ -807,7 +830,7 @@ void SphSolver::leapfrog_update(double dt) {
   for (std::size_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a) {
       position_n_[a][i] = x[a][i];  // the boundary's previous_position_m
-      v[a][i] += dt * acceleration_[a][i];
+      v[a][i] += dt * acceleration_[3 * i + a];
       x[a][i] += dt * v[a][i];
     }
 }
