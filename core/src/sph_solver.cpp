@@ -658,8 +658,7 @@ void SphSolver::force_pass() {
         for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]].rho);
         simd::transpose8(rows, b);
         v8d w;
-        // Only ghosts (index n and above) can be walls: real neighbours leave the weights unread.
-        for (int l = 0; l < 8; ++l) w[l] = index[k + l] >= n ? wall[index[k + l]] : 0.0;
+        for (int l = 0; l < 8; ++l) w[l] = wall[index[k + l]];
         const v8d f = pair_f[k / 8];
         const v8d dx = xi - a[0], dy = yi - a[1], dz = zi - a[2];
         // Monaghan's artificial viscosity between approaching particles (vdotx < 0):
