@@ -381,6 +381,11 @@ namespace {
 /// coming: at 1,008,000 particles this takes a third to a half off the pair passes
 /// (docs/performance.md, "Cost per particle").
 constexpr std::size_t kPrefetchDistance = 3;
+/// Whether the pair loops prefetch: only once the records (ghosts included) outgrow the
+/// caches. Below that the caches hold them and asking costs more than it brings (column, 1
+/// thread: 2-4 % slower with 9000 and 18,000 particles, 2.8 and 5.5 MB of records; 5-20 %
+/// faster with 36,000, 10.8 MB; the flowing 9000-particle hopper has 3.9 MB).
+bool prefetch_pays(std::size_t records) { return records * sizeof(SphSolver::PairPoint) > (std::size_t(8) << 20); }
 
 /// Asks for the cache line `byte_offset` bytes into every neighbour record of particle i.
 template <class Point>
@@ -455,6 +460,7 @@ void SphSolver::kinematics_pass() {
   const bool plane = settings_.dimensions == 2;
   pair_gradient_factor_.resize(neighbours_.indices.size() / 8);
   simd::v8d* pair_f = pair_gradient_factor_.data();
+  const bool prefetch = prefetch_pays(points_.size());
   double* neighbour_count = store_.component(fields_.neighbour_count, 0);
 
   // With g = grad_i W_ij = f dx (f kept for the force pass of this stage):
@@ -465,7 +471,7 @@ void SphSolver::kinematics_pass() {
   {
     const auto [first, last] = thread_block_by_entries(offsets, n);
     for (std::size_t i = first; i < last; ++i) {
-      if (i + kPrefetchDistance < last) prefetch_neighbours(pts, offsets, index, i + kPrefetchDistance, 0);
+      if (prefetch && i + kPrefetchDistance < last) prefetch_neighbours(pts, offsets, index, i + kPrefetchDistance, 0);
       const KinematicSums sums = kinematic_sums(pts[i], pts, index, offsets[i], offsets[i + 1], m0, kernel, pair_f);
       density_rate_[i] = sums.drho;
       neighbour_count[i] = sums.neighbours;
@@ -634,12 +640,13 @@ void SphSolver::force_pass() {
   const std::uint32_t* index = neighbours_.indices.data();
   const simd::v8d* pair_f = pair_gradient_factor_.data();  // from this stage's kinematics pass
   const ParticleStore::Column air = store_.rows(fields_.air_acceleration);
+  const bool prefetch = prefetch_pays(points_.size());
 
 #pragma omp parallel
   {
     const auto [first, last] = thread_block_by_entries(offsets, n);
     for (std::size_t i = first; i < last; ++i) {
-      if (i + kPrefetchDistance < last) {  // both lines of the records, one sweep each (faster than one sweep for both)
+      if (prefetch && i + kPrefetchDistance < last) {  // both lines, one sweep each (faster than one sweep for both)
         prefetch_neighbours(pts, offsets, index, i + kPrefetchDistance, 0);
         prefetch_neighbours(pts, offsets, index, i + kPrefetchDistance, offsetof(PairPoint, rho));
       }
