@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -25,11 +26,17 @@ TEST_CASE("neighbour lists equal brute force on random particles with random rad
   const double range = 2 * 0.05 + skin;
   const CellGrid grid(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0.3, 1), range);
   // A filter that refuses pairs straddling x = 0.5, like a plate would.
-  const PairFilter filter = [&](std::uint32_t i, std::uint32_t j) { return (x[i] - 0.5) * (x[j] - 0.5) > 0; };
+  // Flagging only the points near the plane must not change the lists.
+  std::vector<std::uint8_t> near_plane(n);
+  for (std::size_t i = 0; i < n; ++i) near_plane[i] = std::abs(x[i] - 0.5) < range;
+  const auto straddles = [&](std::uint32_t i, std::uint32_t j) { return (x[i] - 0.5) * (x[j] - 0.5) > 0; };
   for (PairListKind kind : {PairListKind::full, PairListKind::half}) {
-    for (bool filtered : {false, true}) {
+    for (int filtered : {0, 1, 2}) {  // none, asked about every pair, asked about flagged pairs
       NeighbourList list;
-      build_neighbour_list(grid, x, y, z, r, queries, skin, filtered ? filter : PairFilter{}, kind, list);
+      PairFilter filter;
+      if (filtered > 0) filter.accepts = straddles;
+      if (filtered == 2) filter.concerned = near_plane;
+      build_neighbour_list(grid, x, y, z, r, queries, skin, filter, kind, list);
       for (std::size_t i = 0; i < queries; ++i) {
         std::set<std::uint32_t> expected;
         for (std::size_t j = 0; j < n; ++j) {
@@ -37,7 +44,7 @@ TEST_CASE("neighbour lists equal brute force on random particles with random rad
           if (kind == PairListKind::half && j < queries && j < i) continue;
           const double d2 = (x[i] - x[j]) * (x[i] - x[j]) + (y[i] - y[j]) * (y[i] - y[j]) + (z[i] - z[j]) * (z[i] - z[j]);
           const double reach = r[i] + r[j] + skin;
-          if (d2 < reach * reach && (!filtered || filter(std::uint32_t(i), std::uint32_t(j))))
+          if (d2 < reach * reach && (!filtered || straddles(std::uint32_t(i), std::uint32_t(j))))
             expected.insert(std::uint32_t(j));
         }
         const std::set<std::uint32_t> found(list.indices.begin() + list.offsets[i],

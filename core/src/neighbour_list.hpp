@@ -24,6 +24,10 @@ class CellGrid {
   std::array<int, 3> cell_of(double x, double y, double z) const;
   std::size_t linear(const std::array<int, 3>& c) const { return (std::size_t(c[2]) * cells_[1] + c[1]) * cells_[0] + c[0]; }
   std::size_t linear_cell_of(double x, double y, double z) const { return linear(cell_of(x, y, z)); }
+  /// The corner of cell c with the lowest coordinates (c may lie beyond the grid).
+  Eigen::Vector3d cell_lower_corner_m(const std::array<int, 3>& c) const {
+    return {lower_[0] + c[0] * size_[0], lower_[1] + c[1] * size_[1], lower_[2] + c[2] * size_[2]};
+  }
 
  private:
   Eigen::Vector3d lower_ = Eigen::Vector3d::Zero();
@@ -41,10 +45,18 @@ struct NeighbourList {
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> indices;
   std::size_t size(std::size_t i) const { return offsets[i + 1] - offsets[i]; }
+  /// Each thread's part of the lists while they are built, kept so that rebuilds allocate nothing.
+  std::vector<std::vector<std::uint32_t>> build_scratch;
 };
 
-/// Accepts or refuses a pair (i, j) that is within range; i is a query point.
-using PairFilter = std::function<bool(std::uint32_t i, std::uint32_t j)>;
+/// Accepts or refuses pairs (i, j) within range; i is a query point.
+struct PairFilter {
+  /// Empty: every pair is accepted.
+  std::function<bool(std::uint32_t i, std::uint32_t j)> accepts;
+  /// One flag per point, or empty: when given, a pair of two unflagged points is accepted
+  /// without asking `accepts` (the points near an interior wall are the flagged ones).
+  std::span<const std::uint8_t> concerned;
+};
 
 /// Which pairs among the query points a list holds.
 enum class PairListKind {
@@ -53,7 +65,7 @@ enum class PairListKind {
 };
 
 /// Lists, for each query point i < query_count, the points j with
-/// |x_i - x_j| < radius[i] + radius[j] + skin_m that `filter` accepts (no filter: all).
+/// |x_i - x_j| < radius[i] + radius[j] + skin_m that `filter` accepts.
 /// `radius` has one entry per point (the smoothing length h, so that the range is the
 /// support 2 h_ij plus the skin).
 void build_neighbour_list(const CellGrid& grid, std::span<const double> x, std::span<const double> y,

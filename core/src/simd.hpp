@@ -4,6 +4,10 @@
 // transpose that turns eight neighbours' records into eight fields: the neighbour loops
 // load whole cache lines instead of gathering one field at a time.
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 namespace grainflow::simd {
 
 using v8d = double __attribute__((vector_size(64)));
@@ -32,6 +36,18 @@ inline v8d sqrt(v8d x) {
   v8d r;
   for (int l = 0; l < 8; ++l) r[l] = __builtin_sqrt(x[l]);
   return r;
+}
+
+/// Bit l set where a[l] < b[l].
+inline unsigned less_mask(v8d a, v8d b) {
+#if defined(__AVX512F__)
+  return _mm512_cmp_pd_mask(a, b, _CMP_LT_OQ);  // one instruction where GCC's generic code takes a dozen
+#else
+  const auto less = a < b;  // -1 or 0 per lane
+  unsigned bits = 0;
+  for (int l = 0; l < 8; ++l) bits |= unsigned(less[l] & 1) << l;
+  return bits;
+#endif
 }
 
 /// Sum of the eight lanes, in a fixed order.

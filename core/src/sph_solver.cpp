@@ -246,7 +246,7 @@ void SphSolver::rebuild() {
     radius[k] = points_[k].h;
   }
   PairFilter filter;
-  std::vector<unsigned char> near_wall;
+  std::vector<std::uint8_t> near_wall;
   if (boundary_.filters_pairs()) {
     // A pair can only be hidden by an interior wall if one of its points lies within the
     // interaction range of that wall; the boundary is asked only about those pairs.
@@ -254,8 +254,8 @@ void SphSolver::rebuild() {
 #pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < all; ++k)
       near_wall[k] = boundary_.near_interior_wall({coordinates[0][k], coordinates[1][k], coordinates[2][k]}, range);
-    filter = [this, &coordinates, &near_wall, n](std::uint32_t i, std::uint32_t j) {
-      if (!near_wall[i] && !near_wall[j]) return true;
+    filter.concerned = near_wall;
+    filter.accepts = [this, &coordinates, n](std::uint32_t i, std::uint32_t j) {
       const auto at = [&](std::size_t k) {
         return Eigen::Vector3d(coordinates[0][k], coordinates[1][k], coordinates[2][k]);
       };
