@@ -94,18 +94,35 @@ void GrainAirExchange::deposit(const SphSolver& solver) {
     }
   });
 
-  // Solid volume and grain momentum per cell, summed in particle order (deterministic).
+  // Solid volume and grain momentum per cell, each cell's sum in particle order whatever the
+  // number of threads: each thread sums the cells of its own range, split where the weights
+  // are halved (the particles are sorted by position, so that is near the cells' middle).
   const double grain_volume = solver.settings().particle_mass_kg / context_.particle_density_kg_per_m3;
   const double cell_volume = dx * dx * dx;
   std::fill(solid_fraction_.begin(), solid_fraction_.end(), 0.0);
   for (auto& v : grain_velocity_) std::fill(v.begin(), v.end(), 0.0);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t k = weight_offsets_[i]; k < weight_offsets_[i + 1]; ++k) {
-      const Weight& w = weights_[k];
-      solid_fraction_[w.cell] += grain_volume * w.weight / cell_volume;
-      for (int a = 0; a < 3; ++a)
-        grain_velocity_[a][w.cell] += grain_volume * w.weight * store.component(f.velocity, a)[i] / cell_volume;
-    }
+  const double* velocity[3] = {store.component(f.velocity, 0), store.component(f.velocity, 1),
+                               store.component(f.velocity, 2)};
+#pragma omp parallel
+  {
+    const std::size_t t = std::size_t(omp_get_thread_num()), T = std::size_t(omp_get_num_threads());
+    const auto split = [&](std::size_t part) {  // non-decreasing in part, whatever the weights' order
+      std::uint32_t cell = 0;
+      for (std::size_t p = 1; p <= part; ++p)
+        cell = p == T || weights_.empty() ? std::uint32_t(cells_)
+                                          : std::max(cell, weights_[weights_.size() * p / T].cell);
+      return cell;
+    };
+    const std::uint32_t first = split(t), last = split(t + 1);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t k = weight_offsets_[i]; k < weight_offsets_[i + 1]; ++k) {
+        const Weight& w = weights_[k];
+        if (w.cell < first || w.cell >= last) continue;
+        solid_fraction_[w.cell] += grain_volume * w.weight / cell_volume;
+        for (int a = 0; a < 3; ++a) grain_velocity_[a][w.cell] += grain_volume * w.weight * velocity[a][i] / cell_volume;
+      }
+  }
+#pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < cells_; ++c) {
     const double solid = solid_fraction_[c];
     for (int a = 0; a < 3; ++a) grain_velocity_[a][c] = solid > 0 ? grain_velocity_[a][c] / solid : 0.0;
