@@ -183,7 +183,8 @@ void build_neighbour_list(const CellGrid& grid, std::span<const double> x, std::
   };
 
   // One scan per point, in a list of each thread's own, joined in point order.
-  build_ordered_lists(query_count, out.build_scratch, out.offsets, out.indices, scan);
+  std::vector<std::vector<std::uint32_t>> scratch;
+  build_ordered_lists(query_count, scratch, out.offsets, out.indices, scan);
 }
 
 }  // namespace grainflow

@@ -45,8 +45,6 @@ struct NeighbourList {
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> indices;
   std::size_t size(std::size_t i) const { return offsets[i + 1] - offsets[i]; }
-  /// Each thread's part of the lists while they are built, kept so that rebuilds allocate nothing.
-  std::vector<std::vector<std::uint32_t>> build_scratch;
 };
 
 /// Accepts or refuses pairs (i, j) within range; i is a query point.
