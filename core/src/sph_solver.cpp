@@ -550,8 +550,13 @@ void SphSolver::constitutive_pass(bool commit) {
   const Eigen::Vector3d main_direction = settings_.gravity_m_per_s2.norm() > 0
                                              ? Eigen::Vector3d(settings_.gravity_m_per_s2.normalized())
                                              : Eigen::Vector3d(0, 0, -1);
-  // A particle's row: the stored deformation gradient F (row major), then the history.
+  // A particle's row: the stored deformation gradient F (row major), then the history
+  // fields, one after the other in the law's order (registered so in the constructor).
   const ParticleStore::Column state = store_.rows(fields_.deformation_gradient);
+  const std::size_t history_at =
+      fields_.history.empty()
+          ? 0
+          : store_.field(fields_.history.front()).offset - store_.field(fields_.deformation_gradient).offset;
   double* Gc[9];  // half sphere: inverse of the estimate at the last reference reset
   for (int c = 0; c < 9; ++c) Gc[c] = store_.component(fields_.reset_inverse, c);
   double* stress[6];
@@ -570,7 +575,7 @@ void SphSolver::constitutive_pass(bool commit) {
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     double* const F = state.row(i);
-    double* const history = F + 9;
+    double* const history = F + history_at;
     MaterialPoint point;
     Eigen::Matrix3d estimated;  // half sphere: F relative to the lattice labels X
     for (int c = 0; c < 9; ++c) {
