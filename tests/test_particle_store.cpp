@@ -5,6 +5,8 @@
 
 #include <doctest/doctest.h>
 
+#include <numeric>
+#include <random>
 #include <stdexcept>
 #include <vector>
 
@@ -49,6 +51,32 @@ TEST_CASE("interleaved and separate fields hold, grow and sort alike") {
   CHECK(store.rows(rows[0]).row(5)[0] == 7.0);
   CHECK(store.column(rows[1], 0)[4] == 5.0);
   CHECK(store.column(rows[1], 0)[3] == 1000.0);
+}
+
+TEST_CASE("permuting in place moves every row of every buffer as a copy would") {
+  // Reference: new particle k is old particle order[k]; a random order with several cycles
+  // and fixed points, on a contiguous field and on interleaved rows.
+  ParticleStore store;
+  const auto separate = store.add_field(spec("a", 2, 0));
+  const auto rows = store.add_interleaved_fields({spec("b", 3, 0), spec("c", 1, 0)});
+  const std::size_t n = 1000;
+  store.resize(n);
+  const auto value = [](std::size_t particle, int field, int c) { return 10.0 * double(particle) + 3.0 * field + c; };
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 2; ++c) store.component(separate, c)[i] = value(i, 0, c);
+    for (int c = 0; c < 3; ++c) store.column(rows[0], c)[i] = value(i, 1, c);
+    store.column(rows[1], 0)[i] = value(i, 2, 0);
+  }
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  std::mt19937 rng(11);
+  for (std::size_t k = 0; k < n; k += 7) std::swap(order[k], order[rng() % n]);  // leaves fixed points
+  store.permute(order);
+  for (std::size_t k = 0; k < n; ++k) {
+    for (int c = 0; c < 2; ++c) REQUIRE(store.component(separate, c)[k] == value(order[k], 0, c));
+    for (int c = 0; c < 3; ++c) REQUIRE(store.column(rows[0], c)[k] == value(order[k], 1, c));
+    REQUIRE(store.column(rows[1], 0)[k] == value(order[k], 2, 0));
+  }
 }
 
 TEST_CASE("the store refuses a contiguous view of interleaved fields and names used twice") {

@@ -81,12 +81,27 @@ void ParticleStore::resize(std::size_t count) {
 
 void ParticleStore::permute(std::span<const std::uint32_t> order) {
   if (order.size() != size_) throw std::logic_error("ParticleStore::permute: wrong permutation size");
+  // In place, cycle by cycle (new row i is old row order[i]): one row of scratch per buffer
+  // instead of a copy of the widest buffer. Between two neighbour-list builds the particles
+  // move little, so the cycles are short and stay within the caches.
+  std::vector<std::uint8_t> placed(size_);
+  std::vector<double> held;
   for (auto& b : buffers_) {
     const std::size_t w = b.width;
-    scratch_.resize(size_ * w);
-    for (std::size_t i = 0; i < size_; ++i)
-      std::copy_n(b.values.begin() + std::size_t(order[i]) * w, w, scratch_.begin() + i * w);
-    std::copy(scratch_.begin(), scratch_.end(), b.values.begin());
+    double* values = b.values.data();
+    std::fill(placed.begin(), placed.end(), 0);
+    held.resize(w);
+    for (std::size_t start = 0; start < size_; ++start) {
+      if (placed[start] || order[start] == start) continue;
+      std::copy_n(values + start * w, w, held.begin());
+      std::size_t i = start;
+      for (std::size_t from = order[i]; from != start; i = from, from = order[i]) {
+        std::copy_n(values + from * w, w, values + i * w);
+        placed[i] = 1;
+      }
+      std::copy_n(held.begin(), w, values + i * w);
+      placed[i] = 1;
+    }
   }
 }
 

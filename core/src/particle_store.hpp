@@ -85,7 +85,6 @@ class ParticleStore {
   std::vector<Field> fields_;
   std::vector<Buffer> buffers_;
   std::size_t size_ = 0;
-  std::vector<double> scratch_;
 };
 
 }  // namespace grainflow
