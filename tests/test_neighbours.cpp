@@ -55,6 +55,15 @@ TEST_CASE("neighbour lists equal brute force on random particles with random rad
   }
 }
 
+TEST_CASE("neighbour lists of no query points are empty") {
+  const std::vector<double> x = {0.1, 0.2}, y = {0.1, 0.1}, z = {0.1, 0.1}, r = {0.05, 0.05};
+  const CellGrid grid(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1), 0.2);
+  NeighbourList list;
+  build_neighbour_list(grid, x, y, z, r, 0, 0.01, PairFilter{}, PairListKind::full, list);
+  CHECK(list.offsets == std::vector<std::uint32_t>{0});
+  CHECK(list.indices.empty());
+}
+
 TEST_CASE("cell sort order groups points by cell and is a permutation") {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> coord(0.0, 1.0);

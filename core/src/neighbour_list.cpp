@@ -96,7 +96,8 @@ void build_neighbour_list(const CellGrid& grid, std::span<const double> x, std::
     for (std::size_t i = 0; i < n; ++i) binned[fill[cell_of_point[i]]++] = std::uint32_t(i);
   }
   const auto dims = grid.cells();
-  const double query_radius_max = *std::max_element(radius.begin(), radius.begin() + std::ptrdiff_t(query_count));
+  const double query_radius_max =
+      query_count ? *std::max_element(radius.begin(), radius.begin() + std::ptrdiff_t(query_count)) : 0.0;
   std::vector<CellCandidates> candidates(static_cast<std::size_t>(omp_get_max_threads()));
 
   // The candidates of every query point inside the box [lo, hi]: the points of the 27 cells
