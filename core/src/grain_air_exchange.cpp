@@ -95,8 +95,9 @@ void GrainAirExchange::deposit(const SphSolver& solver) {
   });
 
   // Solid volume and grain momentum per cell, each cell's sum in particle order whatever the
-  // number of threads: each thread sums the cells of its own range, split where the weights
-  // are halved (the particles are sorted by position, so that is near the cells' middle).
+  // number of threads: each thread reads all the weights and sums those of its own range of
+  // cells, split where the weights are halved (the particles are sorted by position, so that
+  // is near the cells' middle).
   const double grain_volume = solver.settings().particle_mass_kg / context_.particle_density_kg_per_m3;
   const double cell_volume = dx * dx * dx;
   std::fill(solid_fraction_.begin(), solid_fraction_.end(), 0.0);

@@ -59,8 +59,8 @@ struct CellCandidates {
   std::vector<std::uint32_t> index;
   std::vector<std::uint64_t> within;  ///< one bit per candidate: within range of the query point
 
-  /// Room for `most` candidates and the padding.
-  void reserve(std::size_t most) {
+  /// Sizes the columns for `most` candidates and the padding.
+  void make_room(std::size_t most) {
     for (auto* v : {&x, &y, &z, &radius}) v->resize(most + 8);
     index.resize(most + 8);
   }
@@ -122,7 +122,7 @@ void build_neighbour_list(const CellGrid& grid, std::span<const double> x, std::
         }
       }
     }
-    c.reserve(most);
+    c.make_room(most);
     // Every point written, the next one over it unless it is near enough (no branches).
     std::size_t m = 0;
     double *cx = c.x.data(), *cy = c.y.data(), *cz = c.z.data(), *cr = c.radius.data();
