@@ -60,6 +60,12 @@ TEST_CASE("coarse hopper: outputs are complete and grains leave through the slit
   std::ifstream(out.path() / "summary.json") >> summary;
   test::check_discharge_through_outlet_only(summary, simulation.solver());
   test::check_particles_in_box(simulation.solver());
+  // Compression everywhere in a bed under gravity: both stress ratios are positive numbers.
+  const json& ratio = summary["hopper"]["stress_ratio_quasi_static"]["at_end"];
+  for (const char* key : {"horizontal_over_vertical", "whole_field_horizontal_over_vertical"}) {
+    REQUIRE_MESSAGE(ratio[key].is_number(), key);
+    CHECK_MESSAGE(ratio[key].get<double>() > 0, key);
+  }
 }
 
 namespace {

@@ -200,24 +200,32 @@ double HopperAnalysis::hopper_surface_angle_deg(const SphSolver& solver) const {
 json HopperAnalysis::stress_ratio(const SphSolver& solver) const {
   // Quasi-static zones: hopper particles beside the outlet (more than 5 mm from its edges),
   // slower than quasi_static_speed, at least two lattice spacings above the bottom and
-  // below the free surface of their column. Ratio of the sums of tau_xx and tau_zz.
+  // below the free surface of their column. Ratio of the sums of tau_xx and tau_zz; the
+  // same over every particle, hopper and bin (the paper's "roughly two thirds" is said of
+  // the whole field of Fig. 9, section 5.1).
   const ParticleStore& store = solver.store();
   const auto& f = solver.fields();
   const std::size_t n = store.size();
   const double* x = store.component(f.position, 0);
   const double* z = store.component(f.position, 2);
   const auto profile = surface(solver, true);
-  double sxx = 0, szz = 0;
+  const double* tau_xx = store.component(f.stress, 0);
+  const double* tau_zz = store.component(f.stress, 2);
+  double sxx = 0, szz = 0, field_xx = 0, field_zz = 0;
   std::size_t count = 0;
   for (std::size_t i = 0; i < n; ++i) {
+    field_xx += tau_xx[i];
+    field_zz += tau_zz[i];
     if (z[i] < plane_z_ + 2 * h0_ || (x[i] > outlet_x0_ - 0.005 && x[i] < outlet_x1_ + 0.005)) continue;
     if (speed_squared(store, f, i) >= quasi_static_speed_ * quasi_static_speed_) continue;
     if (z[i] > surface_height(profile, x[i], column_width_m_) - 2 * h0_) continue;
-    sxx += store.component(f.stress, 0)[i];
-    szz += store.component(f.stress, 2)[i];
+    sxx += tau_xx[i];
+    szz += tau_zz[i];
     ++count;
   }
-  return {{"horizontal_over_vertical", count > 0 && szz != 0 ? json(sxx / szz) : json()}, {"particles", count}};
+  return {{"horizontal_over_vertical", count > 0 && szz != 0 ? json(sxx / szz) : json()},
+          {"particles", count},
+          {"whole_field_horizontal_over_vertical", field_zz != 0 ? json(field_xx / field_zz) : json()}};
 }
 
 json HopperAnalysis::interior_speed(const SphSolver& solver) const {
