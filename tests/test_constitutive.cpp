@@ -37,12 +37,13 @@ class MaterialPointDriver {
     next_.resize(history_.size());
   }
 
-  /// Stress at total deformation F (relative to the initial configuration).
-  Eigen::Matrix3d at(const Eigen::Matrix3d& F, const Eigen::Matrix3d& L = Eigen::Matrix3d::Zero()) {
+  /// Stress at total deformation F (relative to the initial configuration) and bulk density.
+  Eigen::Matrix3d at(const Eigen::Matrix3d& F, const Eigen::Matrix3d& L = Eigen::Matrix3d::Zero(),
+                     double bulk_density_kg_per_m3 = rho_b) {
     MaterialPoint p;
     p.deformation_gradient = F * reference_inverse_;
     p.velocity_gradient_per_s = L;
-    p.bulk_density_kg_per_m3 = rho_b;
+    p.bulk_density_kg_per_m3 = bulk_density_kg_per_m3;
     p.main_direction = Eigen::Vector3d(0, 0, -1);
     MaterialResponse r;
     law_->evaluate(p, history_, next_, r);
@@ -176,6 +177,41 @@ TEST_CASE("almansi: unloading to zero stress resets the reference, and reloading
   const double s2 = point.at(compressed(eps += de))(2, 2);
   CHECK(point.loading_state() == 0);
   CHECK((s2 - s1) / de == doctest::Approx(R_r * slope_A).epsilon(0.03));
+}
+
+TEST_CASE("almansi: a separated grain carries no rate-independent stress until compacted back to recompaction_packing") {
+  // Reference: docs/model.md section 3, "Separated grains": below packing 0.465 (cut-off
+  // factor 1e-3) a point has separated; with recompaction_packing it stays free of
+  // rate-independent stress, its reference following it, until its packing is back at that
+  // value, and then loads from there; with 0 it loads as soon as it is denser than 0.465.
+  // A dilute point at 0.45 compacted vertically. Exact: no stress is zero to the last bit.
+  constexpr double dilute = 0.45, target = 0.58;
+  for (const double recompaction : {0.0, target}) {
+    CAPTURE(recompaction);
+    MaterialPointDriver point("almansi", json{{"recompaction_packing", recompaction}});
+    const Eigen::Matrix3d at_rest = Eigen::Matrix3d::Zero();
+    CHECK(point.at(Eigen::Matrix3d::Identity(), at_rest, dilute * rho_p).norm() == 0);
+    CHECK(point.loading_state() == (recompaction > 0 ? 3 : 0));
+    for (const double compacted : {0.50, 0.55, 0.57, 0.59, 0.60}) {
+      CAPTURE(compacted);
+      Eigen::Matrix3d F = Eigen::Matrix3d::Identity();
+      F(2, 2) = dilute / compacted;  // mass conservation: volume ratio = packing ratio
+      const Eigen::Matrix3d s = point.at(F, at_rest, compacted * rho_p);
+      if (compacted < recompaction) {
+        CHECK(s.norm() == 0);
+        CHECK(point.loading_state() == 3);
+      } else {
+        CHECK(s(2, 2) < -1e3);  // Pa: loading from the last reference
+        CHECK(point.loading_state() == 0);
+      }
+    }
+    // Compacted once, a point that dilates again below recompaction_packing, but stays
+    // denser than the separation, unloads: it does not separate again.
+    Eigen::Matrix3d F = Eigen::Matrix3d::Identity();
+    F(2, 2) = dilute / 0.57;
+    point.at(F, at_rest, 0.57 * rho_p);
+    CHECK(point.loading_state() != 3);
+  }
 }
 
 TEST_CASE("a pure rigid rotation gives zero Almansi stress and non-zero infinitesimal stress") {

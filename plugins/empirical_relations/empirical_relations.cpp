@@ -38,6 +38,8 @@ const char* const kParameterSchema = R"json({
       "description": "Exponent of the density cut-off (section 2.1: 96)."},
     "dilute_reset_factor": {"type": "number", "unit": "1", "default": 1.0e-3, "minimum": 0, "maximum": 1,
       "description": "Where the density cut-off factor falls below this (packing 0.465 with the defaults), the grains have separated: the particle keeps no strain, its reference follows it."},
+    "recompaction_packing": {"type": "number", "unit": "1", "default": 0, "minimum": 0, "maximum": 0.74,
+      "description": "A particle that separated (dilute_reset_factor) carries no rate-independent stress until compacted back to this packing fraction, where its reference is reset; 0: it loads again as soon as it is denser than the separation."},
     "friction_cap": {"type": "number", "unit": "1", "default": 1.6, "minimum": 0,
       "description": "The rate-independent stress keeps |dev tau| <= friction_cap p (p the mean pressure) in every frame; 0: off. The default equals A4_0 shear_strain_scale, the strength Eq 4-6 give to a pure shear."},
     "normal_deviator_cap": {"type": "number", "unit": "1", "default": 0, "minimum": 0,
@@ -74,6 +76,7 @@ Parameters read_parameters(const ModelContext& context, const nlohmann::json& j)
   p.cutoff_exponent = j.at("cutoff_exponent");
   p.tension_cutoff = j.at("tension_cutoff");
   p.dilute_reset_factor = j.at("dilute_reset_factor");
+  p.recompaction_packing = j.at("recompaction_packing");
   p.friction_cap = j.at("friction_cap");
   p.normal_deviator_cap = j.at("normal_deviator_cap");
   p.unloading_stiffness_ratio = j.at("unloading_stiffness_ratio");
@@ -142,7 +145,7 @@ Relations::Relations(const Parameters& p)
 
 std::vector<FieldSpec> Relations::history_fields() {
   return {
-      {"loading_state", 1, "1", 0, "0 on the loading envelope, 1 unloading, 2 reloading toward the turning point (Fig. 2)"},
+      {"loading_state", 1, "1", 0, "0 on the loading envelope, 1 unloading, 2 reloading toward the turning point (Fig. 2), 3 separated until compacted back to recompaction_packing"},
       {"envelope_stiffening", 1, "1", 1, "strain amplification of the loading envelope: 1, or R_r after a reference reset"},
       {"main_strain_previous", 1, "1", 0, "strain along gravity at the last step, to detect the end of loading"},
       {"strain_norm", 1, "1", 0, "|E| = (E_ij E_ij)^(1/2) of the law's strain measure"},
@@ -244,13 +247,21 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
 
   Eigen::Matrix3d sigma;
   const double cutoff = density_cutoff(rho);
-  if (strain_is_degenerate || cutoff < p_.dilute_reset_factor) {
+  // Separated grains stay so, free of rate-independent stress, until compacted back to
+  // recompaction_packing (docs/model.md section 3, "Separated grains").
+  const bool below_recompaction = rho < p_.recompaction_packing * p_.particle_density_kg_per_m3;
+  const bool compacting = LoadingState(int(h[kState])) == LoadingState::separated && below_recompaction;
+  if (strain_is_degenerate || cutoff < p_.dilute_reset_factor || compacting) {
     end_of_path_at_zero_stress();
+    if (!strain_is_degenerate && below_recompaction) next[kState] = double(LoadingState::separated);
     sigma.setZero();
   } else {
     const double main_strain = n.dot(E * n);
     const double increment = main_strain - h[kMainStrainPrevious];  // > 0: compression along gravity decreases
-    const auto state = LoadingState(int(h[kState]));
+    // A point compacted back from separation loads from the reference reset a step ago.
+    const auto stored = LoadingState(int(h[kState]));
+    const auto state = stored == LoadingState::separated ? LoadingState::loading : stored;
+    next[kState] = double(state);
     next[kMainStrainPrevious] = main_strain;
     next[kStrainNorm] = E.norm();
 
