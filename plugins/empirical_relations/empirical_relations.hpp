@@ -40,7 +40,7 @@ struct Parameters {
   double cutoff_exponent;            ///< ... by the factor (rho_b / (cutoff_packing rho_p))^exponent
   bool tension_cutoff;               ///< normal stresses of Eq 1-3 are not allowed to become tensile
   double dilute_reset_factor;        ///< below this cut-off factor the particle keeps no strain
-  double recompaction_packing;  ///< separated particles carry no stress below this packing (0: off)
+  double recompaction_packing;       ///< separated particles carry no stress below this packing (0: off)
   double friction_cap;               ///< |dev tau| <= friction_cap p in every frame (0: off)
   double normal_deviator_cap;        ///< max_i |tau_ii + p| <= normal_deviator_cap p (0: off)
   double unloading_stiffness_ratio;  ///< R_u: unloading slope over the initial one
