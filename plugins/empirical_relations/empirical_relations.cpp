@@ -250,10 +250,11 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
   // Separated grains stay so, free of rate-independent stress, until compacted back to
   // recompaction_packing (docs/model.md section 3, "Separated grains").
   const bool below_recompaction = rho < p_.recompaction_packing * p_.particle_density_kg_per_m3;
-  const bool compacting = LoadingState(int(h[kState])) == LoadingState::separated && below_recompaction;
-  if (strain_is_degenerate || cutoff < p_.dilute_reset_factor || compacting) {
+  const bool separated = (cutoff < p_.dilute_reset_factor || LoadingState(int(h[kState])) == LoadingState::separated) &&
+                         below_recompaction;
+  if (strain_is_degenerate || cutoff < p_.dilute_reset_factor || separated) {
     end_of_path_at_zero_stress();
-    if (!strain_is_degenerate && below_recompaction) next[kState] = double(LoadingState::separated);
+    if (separated) next[kState] = double(LoadingState::separated);
     sigma.setZero();
   } else {
     const double main_strain = n.dot(E * n);
