@@ -249,10 +249,10 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
   const double cutoff = density_cutoff(rho);
   // Separated grains stay so, free of rate-independent stress, until compacted back to
   // recompaction_packing (docs/model.md section 3, "Separated grains").
+  const bool dilute = cutoff < p_.dilute_reset_factor;
   const bool below_recompaction = rho < p_.recompaction_packing * p_.particle_density_kg_per_m3;
-  const bool separated = (cutoff < p_.dilute_reset_factor || LoadingState(int(h[kState])) == LoadingState::separated) &&
-                         below_recompaction;
-  if (strain_is_degenerate || cutoff < p_.dilute_reset_factor || separated) {
+  const bool separated = (dilute || LoadingState(int(h[kState])) == LoadingState::separated) && below_recompaction;
+  if (strain_is_degenerate || dilute || separated) {
     end_of_path_at_zero_stress();
     if (separated) next[kState] = double(LoadingState::separated);
     sigma.setZero();
