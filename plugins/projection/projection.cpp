@@ -6,7 +6,7 @@
 
 #include <grainflow/plugin.hpp>
 
-GRAINFLOW_PLUGIN(grainflow::projection::ProjectionSolver, "projection", "1.1.0",
+GRAINFLOW_PLUGIN(grainflow::projection::ProjectionSolver, "projection", "1.2.0",
                  "Volume-averaged air on a staggered grid (Eq 18, 19; incompressible or isothermal): 4th-order convection, Heun RK2, "
                  "implicit drag, multigrid-preconditioned pressure",
                  grainflow::projection::kParameterSchema)

@@ -32,6 +32,8 @@ const char* const kParameterSchema = R"json({
       "description": "explicit: the viscous term by Heun's method, the step bounded by viscous_number. implicit: the viscous term and the drag by backward Euler in delta form with approximate factorisation (one tridiagonal solve per axis and velocity component), which lifts that bound; for thin air, whose mu / rho (0.15 m^2/s at 10 Pa) bounds the explicit step to 1.3e-6 s on 1.25 mm cells (viscous_number 0.125)."},
     "compressible": {"type": "boolean", "default": false,
       "description": "false: incompressible air, Eq 19 (the paper). true: an isothermal ideal gas, d(rho Phi)/dt + div(rho Phi u) = 0 with rho = (P0 + p) / (R T), for thin air, where the gauge pressure is not small against the ambient (10 Pa); the momentum equation keeps the ambient density."},
+    "grain_displacement": {"type": "boolean", "default": true,
+      "description": "true: the gas's mass balance counts the volume the grains take up or leave, div(Phi u) = -dPhi/dt (Eq 19), so that a bin filling with grains pushes its air out. false: an ablation, div(Phi u) = 0 (dPhi/dt left out of the mass balance, and of the compressible gas's storage): the grains move through the gas without displacing it, and only the drag moves it."},
     "max_time_step_s": {"type": "number", "unit": "s", "default": 2e-4, "exclusiveMinimum": 0,
       "description": "Upper bound of the step, also for air at rest (2e-4 s: the coarse hopper in air gives the same Q, stream widths and S_pz as with 1e-4 s, docs/performance.md)."},
     "pressure_tolerance": {"type": "number", "unit": "1", "default": 1e-8, "exclusiveMinimum": 0, "exclusiveMaximum": 1,
@@ -97,6 +99,7 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
   viscous_number_ = p.at("viscous_number");
   implicit_viscosity_ = p.at("viscous_diffusion").get<std::string>() == "implicit";
   compressible_ = p.at("compressible");
+  grain_displacement_ = p.at("grain_displacement");
   max_time_step_s_ = p.at("max_time_step_s");
   pressure_tolerance_ = p.at("pressure_tolerance");
   max_pressure_iterations_ = p.at("max_pressure_iterations").get<int>();
@@ -390,13 +393,17 @@ void ProjectionSolver::set_coupling(double dt, const AirCoupling& g) {
                                               i, g.void_fraction[i], g.exchange_coefficient_kg_per_m3_s[i]));
   const double rho = density_kg_per_m3_;
   step_s_ = dt;
+  if (grain_displacement_)
+    void_fraction_rate_per_s_.assign(g.void_fraction_rate_per_s.begin(), g.void_fraction_rate_per_s.end());
+  else
+    void_fraction_rate_per_s_.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) cell_solid_fraction_[i] = 1.0 - g.void_fraction[i];
   // The compressible gas: per cell, Phi_new p / (P0 dt) - div((P_f / P0) K grad p) on the
   // left of the pressure equation, the mass at the step's start Phi_old p_old / (P0 dt) on
   // the right (both over the ambient density, as the incompressible equation is written).
   const double P0 = ambient_pressure_Pa_;
   for (std::size_t i = 0; i < n; ++i) {
-    const double old_phi = g.void_fraction[i] - dt * g.void_fraction_rate_per_s[i];
+    const double old_phi = g.void_fraction[i] - dt * void_fraction_rate_per_s_[i];
     stored_mass_[i] = compressible_ ? old_phi * pressure_Pa_[i] / (P0 * dt) : 0.0;
     if (compressible_) storage_[i] = g.void_fraction[i] / (P0 * dt);
   }
@@ -566,8 +573,8 @@ double ProjectionSolver::face_pressure_gradient(int c, const std::array<int, 3>&
   return (pressure_Pa_[above] - pressure_Pa_[std::size_t(std::ptrdiff_t(above) + cell_below_[c][std::size_t(x[c])])]) / cell_size_m_;
 }
 
-void ProjectionSolver::project(const FaceField& base, const FaceField& m_star, std::span<const double> rate_per_s,
-                               FaceField& m) {
+void ProjectionSolver::project(const FaceField& base, const FaceField& m_star, FaceField& m) {
+  const std::vector<double>& rate_per_s = void_fraction_rate_per_s_;
   // m = a m* + b u_p - K grad p with the gas's mass conserved: div m = -dPhi/dt, or for the
   // compressible gas (Phi_new P - Phi_old P_old) / dt + div((P_f / P0) m) = 0.
   for (int c = 0; c < 3; ++c) {
@@ -725,11 +732,11 @@ void ProjectionSolver::advance(double dt, const AirCoupling& grains) {
   tendency(m0_, rate0_);
   for (int c = 0; c < 3; ++c)
     for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m0_[c][f] + dt * rate0_[c][f];
-  project(m0_, star_, grains.void_fraction_rate_per_s, m1_);
+  project(m0_, star_, m1_);
   tendency(m1_, rate1_);
   for (int c = 0; c < 3; ++c)
     for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m0_[c][f] + 0.5 * dt * (rate0_[c][f] + rate1_[c][f]);
-  project(m0_, star_, grains.void_fraction_rate_per_s, m_);
+  project(m0_, star_, m_);
   update_outputs();
   assign_grain_drag();
   check_pressure_range();

@@ -39,6 +39,8 @@
 //    Eq 19: per cell (Phi_new P - Phi_old P_old) / dt + div((P_f / P0) m) = 0 with P_f the
 //    face's pressure at the step's start, which adds Phi_new / (P0 dt) p to the pressure
 //    equation's operator. The momentum equation keeps the ambient density.
+//  - Option grain_displacement false (an ablation): dPhi/dt is left out of the mass
+//    balance, div m = 0; the grains then move through the gas without displacing it.
 //  - The pressure equation is solved by multigrid-preconditioned conjugate gradients
 //    (pressure_solver.hpp) until no cell keeps a divergence error |div m + dPhi/dt| above
 //    pressure_tolerance times the largest divergence the projection removes.
@@ -125,7 +127,7 @@ class ProjectionSolver final : public AirSolver {
   double wall_velocity(int c, const std::array<int, 3>& x, int d, int side) const;
   /// One stage's implicit drag and projection of m* (and with implicit viscosity its viscous
   /// step, in delta form about `base`, the step's start) into m.
-  void project(const FaceField& base, const FaceField& m_star, std::span<const double> rate_per_s, FaceField& m);
+  void project(const FaceField& base, const FaceField& m_star, FaceField& m);
   void implicit_viscous_correction(const FaceField& base, FaceField& m);
   /// v <- (D - s h^2 L_d)^-1 D v on the lines along d of the faces normal to c.
   void solve_viscous_lines(int c, int d, double s, std::vector<double>& v) const;
@@ -152,7 +154,7 @@ class ProjectionSolver final : public AirSolver {
   double density_kg_per_m3_ = 0, viscosity_Pa_s_ = 0, ambient_pressure_Pa_ = 0, kinematic_viscosity_m2_per_s_ = 0;
   double courant_number_ = 0, viscous_number_ = 0, max_time_step_s_ = 0, pressure_tolerance_ = 0;
   int max_pressure_iterations_ = 0;
-  bool implicit_viscosity_ = false, compressible_ = false;
+  bool implicit_viscosity_ = false, compressible_ = false, grain_displacement_ = true;
 
   // Grid and boundaries.
   CellGrid grid_;
@@ -177,6 +179,7 @@ class ProjectionSolver final : public AirSolver {
   // The grains of this step, on the faces (and their solid fraction at the cells).
   FaceField void_fraction_, relaxation_, drag_source_, conductance_, velocity_, face_beta_, face_grain_velocity_;
   std::vector<double> cell_solid_fraction_;
+  std::vector<double> void_fraction_rate_per_s_;  ///< dPhi/dt the mass balance sees (zero without grain_displacement)
   double step_s_ = 0;
   // The compressible gas (all 1 and 0 for the incompressible one): the density at the step's
   // start over the ambient's on the faces, the conductance the pressure equation sees

@@ -12,11 +12,17 @@
 // from rest the removed divergence is dPhi/dt itself, so there the error is also below
 // 1e-8 max |dPhi/dt|; later the drag factor rho Phi / (rho Phi + beta dt), which varies at
 // the bed's edges, adds to the right-hand side.
+//
+// The ablation grain_displacement = false leaves dPhi/dt out of the mass balance,
+// div(Phi u) = 0: under the same load, with the grains at rest, nothing drives the air, so
+// the outflow is zero and so is every face velocity (to 1e-12 of the displacing case's
+// outflow, a bound on round-off; measured: exactly 0).
 
 #include "air_test_support.hpp"
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 
 using namespace grainflow;
@@ -56,4 +62,26 @@ TEST_CASE("mass conservation: the outflow through the open faces is -integral of
     if (s == 0) CHECK(report.max_divergence_error_per_s <= 1e-8 * largest);
     CHECK(report.pressure_residual <= 1e-8);
   }
+}
+
+TEST_CASE("mass conservation without grain displacement: the same load moves no air") {
+  const auto outflow_after_one_step = [](bool displacement, double& fastest_m_per_s) {
+    const json parameters = {{"grain_displacement", displacement}, {"hopper_bottom", {{"enabled", true}}}};
+    auto air = air_test::make_solver(parameters, {0, 0, 0}, {0.1, 0.005, 0.25});
+    air_test::Grains grains(air->grid());
+    air_test::hopper_like_load(air->grid(), grains);
+    air->advance(air->max_time_step_s(), grains.coupling());
+    fastest_m_per_s = 0;
+    for (const auto& component : air->velocity_m_per_s())
+      for (double u : component) fastest_m_per_s = std::max(fastest_m_per_s, std::abs(u));
+    return air->open_boundary_outflow_m3_per_s();
+  };
+  double fastest_displacing = 0, fastest = 0;
+  const double displacing = outflow_after_one_step(true, fastest_displacing);
+  const double outflow = outflow_after_one_step(false, fastest);
+  MESSAGE("outflow through the top " << displacing << " m3/s with the grains' displacement (fastest air "
+          << fastest_displacing << " m/s), " << outflow << " m3/s without (fastest " << fastest << " m/s)");
+  REQUIRE(std::abs(displacing) > 0);
+  CHECK(std::abs(outflow) <= 1e-12 * std::abs(displacing));
+  CHECK(fastest <= 1e-12 * fastest_displacing);
 }
