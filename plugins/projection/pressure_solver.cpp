@@ -26,11 +26,24 @@ double largest(const std::vector<double>& a) {
   return m;
 }
 
+/// a . b summed in fixed blocks of kDotBlock entries, each in index order, and the blocks'
+/// sums in block order: the same bits for any number of threads (an OpenMP reduction's
+/// order, and so its rounding, follows the thread count, and a run in air would then
+/// depend on it).
 double dot(const std::vector<double>& a, const std::vector<double>& b) {
+  constexpr std::size_t kDotBlock = 4096;
+  const std::size_t n = a.size(), blocks = (n + kDotBlock - 1) / kDotBlock;
+  std::vector<double> partial(blocks, 0.0);
+  const std::ptrdiff_t m = std::ptrdiff_t(blocks);
+#pragma omp parallel for schedule(static) if (n >= kParallelPoints)
+  for (std::ptrdiff_t k = 0; k < m; ++k) {
+    const std::size_t first = std::size_t(k) * kDotBlock, last = std::min(n, first + kDotBlock);
+    double s = 0;
+    for (std::size_t i = first; i < last; ++i) s += a[i] * b[i];
+    partial[std::size_t(k)] = s;
+  }
   double s = 0;
-  const std::ptrdiff_t n = std::ptrdiff_t(a.size());
-#pragma omp parallel for reduction(+ : s) schedule(static) if (a.size() >= kParallelPoints)
-  for (std::ptrdiff_t i = 0; i < n; ++i) s += a[std::size_t(i)] * b[std::size_t(i)];
+  for (double v : partial) s += v;
   return s;
 }
 

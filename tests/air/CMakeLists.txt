@@ -14,7 +14,7 @@ add_executable(grainflow_air_tests
   test_parameters.cpp
   test_poiseuille.cpp
   test_pressure_solver.cpp)
-target_link_libraries(grainflow_air_tests PRIVATE grainflow_core grainflow_projection_solver doctest::doctest)
+target_link_libraries(grainflow_air_tests PRIVATE grainflow_core grainflow_projection_solver doctest::doctest OpenMP::OpenMP_CXX)
 target_compile_definitions(grainflow_air_tests PRIVATE
   GRAINFLOW_AIR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   GRAINFLOW_AIR_PLUGIN_FILE="$<TARGET_FILE:projection>")

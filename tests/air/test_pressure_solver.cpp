@@ -11,11 +11,15 @@
 // centres falls at second order: error(n) / error(2n) >= 3.5 (4 for exact second order;
 // measured 3.92 and 3.98), with at most 20 iterations on every grid (measured 6-8: the
 // multigrid preconditioner makes the count independent of the grid).
+// Reproducibility: on 32^3 cells (above the size where the solver's loops run in parallel)
+// the solution with two threads equals the one-thread solution bit for bit (reference: the
+// solver sums in an order that does not depend on the thread count; tolerance: none).
 
 #include "mac_grid.hpp"
 #include "pressure_solver.hpp"
 
 #include <doctest/doctest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <functional>
@@ -62,6 +66,7 @@ struct Solved {
   double max_error = 0;
   double relative_residual = 0;
   int iterations = 0;
+  std::vector<double> p;  ///< the solution at the cell centres
 };
 
 Solved solve(const Manufactured& m, int n) {
@@ -99,6 +104,7 @@ Solved solve(const Manufactured& m, int n) {
   Solved s;
   s.relative_residual = result.relative_residual;
   s.iterations = result.iterations;
+  s.p = p;
   for (std::size_t c = 0; c < cells.size(); ++c) {
     const auto x = cells.point(c);
     s.max_error = std::max(s.max_error, std::abs(p[c] - m.p((x[0] + 0.5) / n, (x[1] + 0.5) / n, (x[2] + 0.5) / n)));
@@ -136,4 +142,17 @@ TEST_CASE("pressure solver: with the storage term S p of the compressible gas, c
   // not one up to a constant.
   check_convergence(Manufactured{false, 10}, "closed box, S = 10 (1 + x)");
   check_convergence(Manufactured{false, 1e4}, "closed box, S = 1e4 (1 + x)");
+}
+
+TEST_CASE("pressure solver: the same solution bit for bit with one and two threads") {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const Solved one = solve(Manufactured{true}, 32);
+  omp_set_num_threads(2);
+  const Solved two = solve(Manufactured{true}, 32);
+  omp_set_num_threads(threads);
+  MESSAGE(one.iterations << " and " << two.iterations << " iterations, relative residuals " << one.relative_residual
+          << " and " << two.relative_residual);
+  CHECK(one.iterations == two.iterations);
+  CHECK(one.p == two.p);
 }
