@@ -162,6 +162,7 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
   storage_.assign(compressible_ ? cells_.size() : 0, 0.0);
   stored_mass_.assign(cells_.size(), 0.0);
   cell_solid_fraction_.assign(cells_.size(), 0.0);
+  no_displacement_rate_per_s_.assign(grain_displacement_ ? 0 : cells_.size(), 0.0);
   for (int c = 0; c < 3; ++c) {
     cell_velocity_[c].assign(cells_.size(), 0.0);
     cell_gradient_[c].assign(cells_.size(), 0.0);
@@ -393,17 +394,13 @@ void ProjectionSolver::set_coupling(double dt, const AirCoupling& g) {
                                               i, g.void_fraction[i], g.exchange_coefficient_kg_per_m3_s[i]));
   const double rho = density_kg_per_m3_;
   step_s_ = dt;
-  if (grain_displacement_)
-    void_fraction_rate_per_s_.assign(g.void_fraction_rate_per_s.begin(), g.void_fraction_rate_per_s.end());
-  else
-    void_fraction_rate_per_s_.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) cell_solid_fraction_[i] = 1.0 - g.void_fraction[i];
   // The compressible gas: per cell, Phi_new p / (P0 dt) - div((P_f / P0) K grad p) on the
   // left of the pressure equation, the mass at the step's start Phi_old p_old / (P0 dt) on
   // the right (both over the ambient density, as the incompressible equation is written).
   const double P0 = ambient_pressure_Pa_;
   for (std::size_t i = 0; i < n; ++i) {
-    const double old_phi = g.void_fraction[i] - dt * void_fraction_rate_per_s_[i];
+    const double old_phi = g.void_fraction[i] - dt * g.void_fraction_rate_per_s[i];
     stored_mass_[i] = compressible_ ? old_phi * pressure_Pa_[i] / (P0 * dt) : 0.0;
     if (compressible_) storage_[i] = g.void_fraction[i] / (P0 * dt);
   }
@@ -573,8 +570,8 @@ double ProjectionSolver::face_pressure_gradient(int c, const std::array<int, 3>&
   return (pressure_Pa_[above] - pressure_Pa_[std::size_t(std::ptrdiff_t(above) + cell_below_[c][std::size_t(x[c])])]) / cell_size_m_;
 }
 
-void ProjectionSolver::project(const FaceField& base, const FaceField& m_star, FaceField& m) {
-  const std::vector<double>& rate_per_s = void_fraction_rate_per_s_;
+void ProjectionSolver::project(const FaceField& base, const FaceField& m_star, std::span<const double> rate_per_s,
+                               FaceField& m) {
   // m = a m* + b u_p - K grad p with the gas's mass conserved: div m = -dPhi/dt, or for the
   // compressible gas (Phi_new P - Phi_old P_old) / dt + div((P_f / P0) m) = 0.
   for (int c = 0; c < 3; ++c) {
@@ -722,8 +719,10 @@ void ProjectionSolver::solve_viscous_lines(int c, int d, double s, std::vector<d
   }
 }
 
-void ProjectionSolver::advance(double dt, const AirCoupling& grains) {
+void ProjectionSolver::advance(double dt, const AirCoupling& deposited) {
   if (!(dt > 0)) throw std::invalid_argument(fmt::format("air (projection): expected a step > 0 s, found {} s", dt));
+  AirCoupling grains = deposited;
+  if (!grain_displacement_) grains.void_fraction_rate_per_s = no_displacement_rate_per_s_;
   set_coupling(dt, grains);
   report_ = AirStepReport{};
   // Heun: m1 = P(m + dt R(m)), m_next = P(m + dt/2 (R(m) + R(m1))), P the implicit drag
@@ -732,11 +731,11 @@ void ProjectionSolver::advance(double dt, const AirCoupling& grains) {
   tendency(m0_, rate0_);
   for (int c = 0; c < 3; ++c)
     for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m0_[c][f] + dt * rate0_[c][f];
-  project(m0_, star_, m1_);
+  project(m0_, star_, grains.void_fraction_rate_per_s, m1_);
   tendency(m1_, rate1_);
   for (int c = 0; c < 3; ++c)
     for (std::size_t f = 0; f < m_[c].size(); ++f) star_[c][f] = m0_[c][f] + 0.5 * dt * (rate0_[c][f] + rate1_[c][f]);
-  project(m0_, star_, m_);
+  project(m0_, star_, grains.void_fraction_rate_per_s, m_);
   update_outputs();
   assign_grain_drag();
   check_pressure_range();

@@ -127,7 +127,7 @@ class ProjectionSolver final : public AirSolver {
   double wall_velocity(int c, const std::array<int, 3>& x, int d, int side) const;
   /// One stage's implicit drag and projection of m* (and with implicit viscosity its viscous
   /// step, in delta form about `base`, the step's start) into m.
-  void project(const FaceField& base, const FaceField& m_star, FaceField& m);
+  void project(const FaceField& base, const FaceField& m_star, std::span<const double> rate_per_s, FaceField& m);
   void implicit_viscous_correction(const FaceField& base, FaceField& m);
   /// v <- (D - s h^2 L_d)^-1 D v on the lines along d of the faces normal to c.
   void solve_viscous_lines(int c, int d, double s, std::vector<double>& v) const;
@@ -179,7 +179,7 @@ class ProjectionSolver final : public AirSolver {
   // The grains of this step, on the faces (and their solid fraction at the cells).
   FaceField void_fraction_, relaxation_, drag_source_, conductance_, velocity_, face_beta_, face_grain_velocity_;
   std::vector<double> cell_solid_fraction_;
-  std::vector<double> void_fraction_rate_per_s_;  ///< dPhi/dt the mass balance sees (zero without grain_displacement)
+  std::vector<double> no_displacement_rate_per_s_;  ///< zeros, the dPhi/dt seen without grain_displacement
   double step_s_ = 0;
   // The compressible gas (all 1 and 0 for the incompressible one): the density at the step's
   // start over the ambient's on the faces, the conductance the pressure equation sees
