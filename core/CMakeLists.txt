@@ -30,9 +30,11 @@ add_custom_target(grainflow_git_revision
   COMMENT "Recording the git revision")
 
 add_library(grainflow_core STATIC
+  src/bed.cpp
   src/case.cpp
   src/case_schema.cpp
   src/checkpoint.cpp
+  src/geometry_builder.cpp
   src/grain_air_exchange.cpp
   src/hopper_analysis.cpp
   src/json_schema.cpp

@@ -23,15 +23,13 @@ constexpr double mu = 1.81e-5, rho_air = 1.205, rho_p = 2500, g = 9.8;
 /// A column with periodic sides for the grains and the air, a floor and an open top.
 json column_case(double height_m, double cell_m, const json& bed, const std::string& drag) {
   const json periodic_sides = {{"x_min", "periodic"}, {"x_max", "periodic"}, {"y_min", "periodic"},
-                               {"y_max", "periodic"}, {"z_min", "solid"},    {"z_max", "open"}};
-  json air_faces = periodic_sides;
-  air_faces["z_min"] = "wall";
-  return {{"domain", {{"min_m", {0.0, 0.0, 0.0}}, {"max_m", {0.005, 0.005, height_m}}}},
+                               {"y_max", "periodic"}, {"z_min", "wall"},     {"z_max", "open"}};
+  return {{"geometry", {{"domain", {{"min_m", {0.0, 0.0, 0.0}}, {"max_m", {0.005, 0.005, height_m}}}},
+                        {"faces", periodic_sides}}},
           {"bed", bed},
           {"constitutive", {{"model", "almansi"}}},
-          {"boundary", {{"model", "mirror_walls"}, {"parameters", {{"faces", periodic_sides}}}}},
           {"drag", {{"model", drag}}},
-          {"air", {{"model", "projection"}, {"parameters", {{"cell_size_m", cell_m}, {"faces", air_faces}}}}},
+          {"air", {{"model", "projection"}, {"parameters", {{"cell_size_m", cell_m}}}}},
           {"run", {{"end_time_s", 0.0}, {"settle", {{"enabled", false}}}, {"threads", 1}}}};
 }
 

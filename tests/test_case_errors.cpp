@@ -13,9 +13,9 @@ namespace {
 
 json valid_case(const std::filesystem::path& out) {
   json document = json::parse(R"({
-    "domain": {"min_m": [0, 0, 0], "max_m": [0.02, 0.005, 0.02]},
+    "geometry": {"domain": {"min_m": [0, 0, 0], "max_m": [0.02, 0.005, 0.02]},
+                 "faces": {"y_min": "periodic", "y_max": "periodic"}},
     "bed": {"min_m": [0, 0, 0], "counts": [8, 2, 4], "spacing_m": 2.5e-3},
-    "boundary": {"model": "mirror_walls", "parameters": {"faces": {"y_min": "periodic", "y_max": "periodic"}}},
     "run": {"end_time_s": 1e-5, "settle": {"enabled": false}}
   })");
   document["output"]["directory"] = out.string();
@@ -67,7 +67,7 @@ TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin
   json cross_check = valid_case("");
   cross_check["constitutive"] = {{"model", "almansi"}, {"parameters", {{"A2_0_Pa", 3e6}}}};
   json bad_plate = valid_case("");
-  bad_plate["boundary"]["parameters"]["plates"] = json::array({{{"name", "p"}, {"min_m", {0, 0, 0.01}}, {"max_m", {0.01, 0.005, 0.02}}}});
+  bad_plate["geometry"]["patches"] = json::array({{{"name", "p"}, {"min_m", {0, 0, 0.01}}, {"max_m", {0.01, 0.005, 0.02}}}});
   json plane_with_depth = valid_case("");
   plane_with_depth["dimensions"] = 2;  // bed.counts[1] is 2
   json plane_half_sphere = valid_case("");
@@ -85,7 +85,7 @@ TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin
       {"unknown plugin", unknown_plugin, "/constitutive/model", "one of almansi, infinitesimal), found \"almansy\""},
       {"plugin parameter out of range", bad_parameter, "/constitutive/parameters/A1_0_Pa", "expected a number > 0"},
       {"plugin cross-check", cross_check, "/constitutive/parameters/A2_0_Pa", "A2_0_Pa < A1_0_Pa"},
-      {"plugin geometry", bad_plate, "/boundary/parameters/plates/0", "exactly one axis"},
+      {"geometry", bad_plate, "/geometry/patches/0", "exactly one axis"},
       {"2-D bed with depth", plane_with_depth, "/bed/counts/1", "expected 1 with \"dimensions\": 2"},
       {"2-D half sphere", plane_half_sphere, "/sph/deformation_gradient", "expected \"rate_integration\""},
       {"2-D gravity along y", plane_gravity, "/gravity_m_per_s2/1", "expected 0 with \"dimensions\": 2"},
@@ -193,4 +193,26 @@ TEST_CASE("every case file under cases/ passes grainflow check") {
     ++checked;
   }
   CHECK(checked > 0);
+}
+
+TEST_CASE("a case of the layout before the one geometry is refused with exit code 2, naming where each key moved") {
+  // The issue's example: a slit-width ablation in air that once ran two different hoppers
+  // (the grains' 40 mm slit at 100 mm, the air's 20 mm at 50 mm) can no longer be written.
+  const auto ablation = test::run_cli("check '" + (test::source_dir() / "cases" / "hopper_air_coarse.json").string() +
+                                      "' --set air.parameters.hopper_bottom.slit_width_m=0.02"
+                                      " --set air.parameters.hopper_bottom.height_m=0.05");
+  CHECK(ablation.exit_code == 2);
+  CHECK(ablation.output.find("/air/parameters/hopper_bottom moved to /geometry/hopper_bottom") != std::string::npos);
+  // A whole case of the old layout: every moved key is named, and nothing is written.
+  const json old = json::parse(R"({
+    "domain": {"min_m": [0, 0, 0], "max_m": [0.02, 0.005, 0.02]},
+    "bed": {"min_m": [0, 0, 0], "counts": [8, 2, 4], "spacing_m": 2.5e-3},
+    "boundary": {"model": "mirror_walls", "parameters": {"faces": {"y_min": "periodic", "y_max": "periodic"}}}
+  })");
+  const Outcome o = run_case(old);
+  CHECK(o.exit_code == 2);
+  CHECK(o.message.find("/domain moved to /geometry/domain") != std::string::npos);
+  CHECK(o.message.find("/boundary/parameters/faces moved to /geometry/faces") != std::string::npos);
+  CHECK(o.message.find("\"solid\" is now \"wall\"") != std::string::npos);
+  CHECK_FALSE(o.wrote_output);
 }

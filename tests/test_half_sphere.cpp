@@ -13,15 +13,11 @@ using nlohmann::json;
 namespace {
 
 json lattice_case(const char* deformation_gradient) {
-  return json{{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.02, 0.02, 0.02}}}},
+  return json{{"geometry", {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.02, 0.02, 0.02}}}},
+                            {"faces", {{"x_min", "open"}, {"x_max", "open"}, {"y_min", "open"}, {"y_max", "open"},
+                                       {"z_min", "open"}, {"z_max", "open"}}}}},
               {"bed", {{"min_m", {0, 0, 0}}, {"counts", {8, 8, 8}}, {"spacing_m", 2.5e-3}}},
-              {"sph", {{"deformation_gradient", deformation_gradient}}},
-              {"boundary",
-               {{"model", "mirror_walls"},
-                {"parameters",
-                 {{"faces",
-                   {{"x_min", "open"}, {"x_max", "open"}, {"y_min", "open"}, {"y_max", "open"},
-                    {"z_min", "open"}, {"z_max", "open"}}}}}}}};
+              {"sph", {{"deformation_gradient", deformation_gradient}}}};
 }
 
 }  // namespace

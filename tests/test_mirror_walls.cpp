@@ -9,15 +9,8 @@ using nlohmann::json;
 
 namespace {
 
-ModelPtr<Boundary> make_boundary(const json& parameters, const Eigen::Vector3d& lower, const Eigen::Vector3d& upper) {
-  const LoadedPlugin* plugin = test::registry().find(PluginKind::boundary, "mirror_walls");
-  REQUIRE(plugin != nullptr);
-  const json resolved = validate_json(plugin->parameter_schema, parameters, "", ValidationContext{"test", nullptr});
-  ModelContext context;
-  context.domain_min_m = lower;
-  context.domain_max_m = upper;
-  return ModelPtr<Boundary>(static_cast<Boundary*>(plugin->manifest->create(context, resolved)),
-                            ModelDeleter<Boundary>{plugin->manifest->destroy});
+test::ModelOnGeometry<Boundary> make_boundary(const json& geometry, const json& parameters = json::object()) {
+  return test::make_on_geometry<Boundary>(PluginKind::boundary, "mirror_walls", geometry, parameters);
 }
 
 /// A few particles in plain arrays, viewed as the core views them.
@@ -53,30 +46,30 @@ struct Particles {
 };
 
 const json hopper_walls = json::parse(R"({
-  "faces": {"y_min": "free", "y_max": "free"},
-  "plates": [
+  "domain": {"min_m": [0, 0, 0], "max_m": [0.1, 0.005, 0.25]},
+  "patches": [
     {"name": "left", "min_m": [0, 0, 0.1], "max_m": [0.03, 0.005, 0.1]},
     {"name": "slit", "min_m": [0.03, 0, 0.1], "max_m": [0.07, 0.005, 0.1], "removable": true},
     {"name": "right", "min_m": [0.07, 0, 0.1], "max_m": [0.1, 0.005, 0.1]}]})");
+const json box = json::parse(R"({"domain": {"min_m": [0, 0, 0], "max_m": [0.1, 0.005, 0.25]}})");
 
 }  // namespace
 
 TEST_CASE("a plate hides the particles on one side from those on the other, not through its slit") {
-  auto b = make_boundary(hopper_walls, {0, 0, 0}, {0.1, 0.005, 0.25});
+  auto b = make_boundary(hopper_walls);
   CHECK(b->filters_pairs());
   CHECK_FALSE(b->pair_visible({0.02, 0.002, 0.101}, {0.02, 0.002, 0.099}));  // across the left plate
   CHECK_FALSE(b->pair_visible({0.05, 0.002, 0.101}, {0.05, 0.002, 0.099}));  // across the closed slit
-  b->remove_wall("slit");
+  b.remove("slit");
   CHECK(b->pair_visible({0.05, 0.002, 0.101}, {0.05, 0.002, 0.099}));        // through the open slit
   CHECK_FALSE(b->pair_visible({0.029, 0.002, 0.101}, {0.031, 0.002, 0.0985}));  // crossing at x = 29.4 mm
   CHECK(b->pair_visible({0.02, 0.002, 0.101}, {0.025, 0.002, 0.103}));       // same side
-  CHECK(b->removable_walls() == std::vector<std::string>{"slit"});
-  CHECK_THROWS(b->remove_wall("left"));
+  CHECK_THROWS(b.remove("left"));
 }
 
 TEST_CASE("plate ghosts exist only over the plate and act only on their source's side") {
-  auto b = make_boundary(hopper_walls, {0, 0, 0}, {0.1, 0.005, 0.25});
-  b->remove_wall("slit");
+  auto b = make_boundary(hopper_walls);
+  b.remove("slit");
   Particles p;
   const Eigen::Matrix3d zero = Eigen::Matrix3d::Zero();
   p.add({0.02, 0.0025, 0.101}, {0.02, 0.0025, 0.101}, {0, 0, 0}, zero, 1.6e-3);  // over the left plate
@@ -90,9 +83,9 @@ TEST_CASE("plate ghosts exist only over the plate and act only on their source's
     if (im.tag < 0) continue;
     (g.source == 0 ? plate_ghosts_of_0 : plate_ghosts_of_1)++;
     const Eigen::Vector3d source(p.x[0][g.source], p.x[1][g.source], p.x[2][g.source]);
-    const Eigen::Vector3d ghost = im.position_sign.cwiseProduct(source) + im.position_offset_m;
+    const Eigen::Vector3d ghost = im.position_map * source + im.position_offset_m;
     CHECK(ghost[2] == doctest::Approx(0.099));
-    CHECK(im.velocity_sign[2] == -1);
+    CHECK(im.velocity_map(2, 2) == -1);
     CHECK(b->ghost_visible(im, source, {0.021, 0.0025, 0.102}));        // same side as the source
     CHECK_FALSE(b->ghost_visible(im, source, {0.021, 0.0025, 0.0985}));  // under the plate
   }
@@ -101,8 +94,8 @@ TEST_CASE("plate ghosts exist only over the plate and act only on their source's
 }
 
 TEST_CASE("no particle passes through a wall or a plate, but through the open slit it may") {
-  auto b = make_boundary(hopper_walls, {0, 0, 0}, {0.1, 0.005, 0.25});
-  b->remove_wall("slit");
+  auto b = make_boundary(hopper_walls);
+  b.remove("slit");
   Particles p;
   const Eigen::Matrix3d zero = Eigen::Matrix3d::Zero();
   p.add({0.02, 0.0025, 0.0995}, {0.02, 0.0025, 0.1002}, {0, 0, -1}, zero, 1.6e-3);  // through the left plate
@@ -127,7 +120,7 @@ TEST_CASE("no particle passes through a wall or a plate, but through the open sl
 
 TEST_CASE("wall friction stops wall-parallel motion while |tau_tn/tau_nn| < mu_w, and not beyond") {
   // Reference: section 3, mu_w = 0.3, factor 0.95 per step within h of a solid wall.
-  auto b = make_boundary(json::object(), {0, 0, 0}, {0.1, 0.005, 0.25});
+  auto b = make_boundary(box);
   Particles p;
   Eigen::Matrix3d sticking = Eigen::Matrix3d::Zero(), sliding = Eigen::Matrix3d::Zero();
   sticking(2, 2) = -1000;
@@ -152,9 +145,9 @@ TEST_CASE("in the thin periodic slab a bulk particle has 20 to 60 neighbours, as
   // the support, so a particle meets neighbours and their periodic images both; ghost
   // copies count each once.
   json column = json::parse(R"({
-    "domain": {"min_m": [0, 0, 0], "max_m": [0.02, 0.005, 0.03]},
-    "bed": {"min_m": [0, 0, 0], "counts": [12, 3, 12], "spacing_m": 1.6666667e-3},
-    "boundary": {"model": "mirror_walls", "parameters": {"faces": {"y_min": "periodic", "y_max": "periodic"}}}
+    "geometry": {"domain": {"min_m": [0, 0, 0], "max_m": [0.02, 0.005, 0.03]},
+                 "faces": {"y_min": "periodic", "y_max": "periodic"}},
+    "bed": {"min_m": [0, 0, 0], "counts": [12, 3, 12], "spacing_m": 1.6666667e-3}
   })");
   Simulation simulation(test::resolve(column));
   SphSolver& solver = simulation.solver();

@@ -3,6 +3,7 @@
 // and running the command-line program.
 
 #include "case.hpp"
+#include "geometry_builder.hpp"
 #include "json_schema.hpp"
 #include "plugin_registry.hpp"
 
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <filesystem>
+#include <memory>
 #include <random>
 #include <string>
 
@@ -59,6 +61,36 @@ ModelPtr<Interface> make_model(PluginKind kind, const std::string& name, const n
       validate_json(plugin->parameter_schema, parameters, "", ValidationContext{"test", nullptr});
   return ModelPtr<Interface>(static_cast<Interface*>(plugin->manifest->create(context, resolved)),
                              ModelDeleter<Interface>{plugin->manifest->destroy});
+}
+
+/// A model built on a geometry of its own, which it keeps alive; remove() takes a patch away
+/// as an event does.
+template <class Interface>
+struct ModelOnGeometry {
+  std::unique_ptr<Geometry> geometry;
+  ModelPtr<Interface> model;
+  Interface* operator->() const { return model.get(); }
+  void remove(const std::string& patch) {
+    const int k = geometry->find(patch);
+    if (k < 0 || !geometry->patches[std::size_t(k)].removable)
+      throw std::invalid_argument("no removable patch " + patch);
+    geometry->removed[std::size_t(k)] = true;
+    model->geometry_changed();
+  }
+};
+
+/// The plugin `name` of `kind` on the geometry given as a case's "geometry" section.
+template <class Interface>
+ModelOnGeometry<Interface> make_on_geometry(PluginKind kind, const std::string& name, const nlohmann::json& geometry,
+                                            const nlohmann::json& parameters = nlohmann::json::object(),
+                                            int dimensions = 3) {
+  ModelOnGeometry<Interface> m;
+  m.geometry = std::make_unique<Geometry>(geometry_from_json(geometry, dimensions));
+  ModelContext context;
+  context.dimensions = dimensions;
+  context.geometry = m.geometry.get();
+  m.model = make_model<Interface>(kind, name, parameters, context);
+  return m;
 }
 
 /// A case resolved from a JSON document (as if read from `name`).

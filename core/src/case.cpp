@@ -92,6 +92,45 @@ CaseDocument read_case(const fs::path& file, const std::vector<std::string>& ove
   return result;
 }
 
+namespace {
+
+/// Keys of the case layout before the one geometry (issue 15), each with where it went.
+struct MovedKey {
+  const char* old_pointer;
+  const char* now;
+};
+constexpr MovedKey kMovedKeys[] = {
+    {"/domain", "/geometry/domain"},
+    {"/boundary/parameters/faces",
+     "/geometry/faces, one for every model (\"solid\" is now \"wall\", \"free\" is now \"symmetry\")"},
+    {"/boundary/parameters/hopper_bottom", "/geometry/hopper_bottom, one for every model"},
+    {"/boundary/parameters/plates",
+     "/geometry/patches (each {\"name\", \"min_m\", \"max_m\", \"removable\"}); a treatment other than the "
+     "type's goes in /boundary/parameters/patches/<name>"},
+    {"/air/parameters/faces",
+     "/geometry/faces, one for every model (\"wall\" stays, \"free\" is now \"symmetry\"); a treatment other "
+     "than the type's goes in /air/parameters/patches/<face>/treatment"},
+    {"/air/parameters/hopper_bottom", "/geometry/hopper_bottom, one for grains and air"},
+    {"/air/parameters/plates", "/geometry/patches, named, one for grains and air"},
+    {"/air/parameters/wall_velocity_m_per_s", "/air/parameters/patches/<face>/wall_velocity_m_per_s"},
+};
+
+/// Refuses a case written for the layout before the one geometry, naming every key that
+/// moved and where.
+void refuse_moved_keys(const json& document, const std::string& source) {
+  if (!document.is_object()) return;
+  std::string moved;
+  for (const MovedKey& key : kMovedKeys)
+    if (document.contains(json::json_pointer(key.old_pointer)))
+      moved += fmt::format("\n  {} moved to {}", key.old_pointer, key.now);
+  if (!moved.empty())
+    throw InputError(fmt::format("{}: expected the case layout of grainflow {} (docs/cases.md), found keys of an "
+                                 "older layout:{}",
+                                 source, GRAINFLOW_VERSION, moved));
+}
+
+}  // namespace
+
 void load_default_plugins(PluginRegistry& registry) {
   for (const auto& folder : PluginRegistry::default_folders()) registry.load_folder(folder);
 }
@@ -105,6 +144,8 @@ ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
     for (const auto& o : input.overrides) result.source += " --set " + o;
     result.source += ")";
   }
+
+  refuse_moved_keys(input.document, result.source);
 
   // The plugin folders a case names must be open before its models are resolved.
   if (input.document.is_object() && input.document.contains("plugin_path")) {

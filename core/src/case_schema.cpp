@@ -9,7 +9,7 @@ const nlohmann::ordered_json& case_schema() {
 {
   "type": "object",
   "description": "A grainflow case.",
-  "required": ["domain", "bed"],
+  "required": ["geometry", "bed"],
   "properties": {
     "description": {"type": "string", "default": "", "description": "Free text, copied to run.json and the log."},
     "plugin_path": {"type": "array", "items": {"type": "string"}, "default": [],
@@ -25,11 +25,43 @@ const nlohmann::ordered_json& case_schema() {
     "gravity_m_per_s2": {"type": "array", "unit": "m/s^2", "minItems": 3, "maxItems": 3,
       "items": {"type": "number"}, "default": [0, 0, -9.8],
       "description": "Gravitational acceleration g; its direction is the 'vertical' of the constitutive law."},
-    "domain": {"type": "object", "description": "The computational box.", "required": ["min_m", "max_m"], "properties": {
-      "min_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-        "description": "Lower corner (x, y, z)."},
-      "max_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-        "description": "Upper corner (x, y, z)."}
+    "geometry": {"type": "object", "description": "The apparatus, one description for every model: the domain box, its six faces and the named patches inside it (docs/cases.md, geometry). Each model chooses its treatment per patch name, by default the one the patch's type implies.", "required": ["domain"], "properties": {
+      "domain": {"type": "object", "description": "The computational box.", "required": ["min_m", "max_m"], "properties": {
+        "min_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+          "description": "Lower corner (x, y, z)."},
+        "max_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+          "description": "Upper corner (x, y, z)."}
+      }},
+      "faces": {"type": "object", "description": "Type of each face of the domain box, a patch named after the face: wall (solid), symmetry (a plane of symmetry: no friction, the air slips), open (nothing: grains leave, ambient air), periodic (joined to the opposite face, which must be periodic too).", "properties": {
+        "x_min": {"type": "string", "enum": ["wall", "symmetry", "open", "periodic"], "default": "wall", "description": "Face x = domain min (side wall)."},
+        "x_max": {"type": "string", "enum": ["wall", "symmetry", "open", "periodic"], "default": "wall", "description": "Face x = domain max (side wall)."},
+        "y_min": {"type": "string", "enum": ["wall", "symmetry", "open", "periodic"], "default": "symmetry", "description": "Face y = domain min (front; section 3: the slab's faces are planes of symmetry)."},
+        "y_max": {"type": "string", "enum": ["wall", "symmetry", "open", "periodic"], "default": "symmetry", "description": "Face y = domain max (rear)."},
+        "z_min": {"type": "string", "enum": ["wall", "symmetry", "open", "periodic"], "default": "wall", "description": "Face z = domain min (floor of the bin)."},
+        "z_max": {"type": "string", "enum": ["wall", "symmetry", "open", "periodic"], "default": "open", "description": "Face z = domain max (top of the hopper)."}
+      }},
+      "patches": {"type": "array", "default": [], "description": "Named flat patches inside the domain: an axis-aligned rectangle (min_m and max_m, equal along its normal) or a convex polygon at any orientation (vertices_m).",
+        "items": {"type": "object", "required": ["name"], "properties": {
+          "name": {"type": "string", "description": "The name models and events refer to (not one of the faces' names)."},
+          "type": {"type": "string", "enum": ["wall", "symmetry", "open"], "default": "wall",
+            "description": "wall: solid on both sides; symmetry: frictionless on both sides; open: a plane that only measures (mass_flow), solid for no model."},
+          "min_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+            "description": "Rectangle: lower corner; equal to max_m along the normal."},
+          "max_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+            "description": "Rectangle: upper corner."},
+          "vertices_m": {"type": "array", "unit": "m", "minItems": 3,
+            "items": {"type": "array", "minItems": 3, "maxItems": 3, "items": {"type": "number"}},
+            "description": "Polygon: its corners in order, in one plane, convex."},
+          "removable": {"type": "boolean", "default": false, "description": "A gate: an event (run.events remove_wall) may remove it, for every model at once."}
+        }}},
+      "hopper_bottom": {"type": "object", "description": "Generator of the hopper's bottom with a central slit along x, across the whole depth: patches hopper_bottom_left, slit (removable) and hopper_bottom_right.", "properties": {
+        "enabled": {"type": "boolean", "default": false, "description": "Add the hopper bottom."},
+        "height_m": {"type": "number", "unit": "m", "default": 0.1, "exclusiveMinimum": 0, "description": "z of the slit (paper: 100 mm)."},
+        "slit_width_m": {"type": "number", "unit": "m", "default": 0.04, "exclusiveMinimum": 0, "description": "Width of the slit along x (not given by the paper; model-notes: 40 mm)."},
+        "slit_centre_x_m": {"type": "number", "unit": "m", "default": 0.05, "description": "x of the slit's centre line (paper: 50 mm)."},
+        "wall_angle_from_vertical_deg": {"type": "number", "unit": "deg", "default": 90, "exclusiveMinimum": 0, "maximum": 90,
+          "description": "90: the paper's flat bottom, rectangles at height_m. Less: a wedge hopper, the walls hopper_bottom_left and _right rising from the slit's edges at this angle from the vertical to the side walls (or the top)."}
+      }}
     }},
     "bed": {"type": "object", "description": "The initial regular lattice of SPH particles, at rest.",
       "required": ["min_m", "counts"], "properties": {
@@ -40,7 +72,9 @@ const nlohmann::ordered_json& case_schema() {
       "spacing_m": {"type": "number", "unit": "m", "default": 1.6667e-3, "exclusiveMinimum": 0,
         "description": "Lattice spacing; the particle mass is m0 = rho_p packing spacing^3 (2-D: rho_p packing spacing^2 times the domain's depth in y)."},
       "packing_fraction": {"type": "number", "unit": "1", "default": 0.6, "exclusiveMinimum": 0, "maximum": 0.74,
-        "description": "Initial rho_b/rho_p."}
+        "description": "Initial rho_b/rho_p."},
+      "fill_from_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+        "description": "A seed point: only the lattice points connected to the one nearest it without crossing a wall patch are kept, and none closer than half a spacing to a wall patch (the region a hopper's inclined walls enclose). Absent: the whole lattice."}
     }},
     "sph": {"type": "object", "description": "The SPH discretisation of the granular continuum (section 2.1).", "properties": {
       "courant_number": {"type": "number", "unit": "1", "default": 0.3, "exclusiveMinimum": 0, "maximum": 1,
@@ -97,7 +131,7 @@ const nlohmann::ordered_json& case_schema() {
       "events": {"type": "array", "default": [], "description": "Changes at set times; t = 0 is the end of settling.",
         "items": {"type": "object", "required": ["time_s", "remove_wall"], "properties": {
           "time_s": {"type": "number", "unit": "s", "minimum": 0, "description": "When."},
-          "remove_wall": {"type": "string", "description": "A removable wall of the boundary model (the slit gate: \"slit\")."}
+          "remove_wall": {"type": "string", "description": "The name of a removable patch of the geometry (the slit gate: \"slit\"); every model sees it go."}
         }}}
     }},
     "output": {"type": "object", "description": "What the run writes.", "properties": {

@@ -164,7 +164,11 @@ json validate_json(const ordered_json& schema, const json& value, const std::str
   }
   if (type == "object") {
     expect(value.is_object());
-    const bool open = schema.value("additionalProperties", false);
+    // "additionalProperties": true admits any other key as it is; a schema validates every
+    // other key's value against it (a map keyed by names, such as patch names).
+    const ordered_json& extra = schema.contains("additionalProperties") ? schema["additionalProperties"] : ordered_json(false);
+    const bool map = extra.is_object();
+    const bool open = map || (extra.is_boolean() && extra.get<bool>());
     const ordered_json properties = schema.value("properties", ordered_json::object());
     if (!open) {
       for (const auto& [key, _] : value.items()) {
@@ -179,6 +183,9 @@ json validate_json(const ordered_json& schema, const json& value, const std::str
     std::set<std::string> required;
     for (const auto& r : schema.value("required", ordered_json::array())) required.insert(r.get<std::string>());
     json result = open ? value : json::object();
+    if (map)
+      for (const auto& [key, item] : value.items())
+        if (!properties.contains(key)) result[key] = validate_json(extra, item, child_path(path, key), context);
     for (const auto& [key, sub] : properties.items()) {
       const std::string sub_path = child_path(path, key);
       if (value.contains(key)) {
@@ -198,6 +205,11 @@ json validate_json(const ordered_json& schema, const json& value, const std::str
 
 void for_each_schema_leaf(const ordered_json& schema, const std::string& path,
                           const std::function<void(const std::string&, const ordered_json&)>& visit) {
+  if (schema.value("type", "") == "object" && schema.contains("additionalProperties") &&
+      schema["additionalProperties"].is_object()) {
+    for_each_schema_leaf(schema["additionalProperties"], path + "/<name>", visit);
+    return;
+  }
   if (schema.value("type", "") == "object" && schema.contains("properties")) {
     for (const auto& [key, sub] : schema["properties"].items()) for_each_schema_leaf(sub, path + "/" + key, visit);
     return;

@@ -2,7 +2,8 @@
 // Validation of JSON values against the small JSON-schema dialect that the core's case
 // schema and every plugin's parameter schema are written in:
 //   "type": "object" | "number" | "integer" | "string" | "boolean" | "array" | "model"
-//   objects: "properties", "required", "additionalProperties" (false unless true)
+//   objects: "properties", "required", "additionalProperties" (false unless true; a schema:
+//            every other key's value validated against it, a map keyed by names)
 //   numbers: "minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum", "unit"
 //   strings: "enum";  arrays: "items", "minItems", "maxItems"
 //   "model": a plugin selection {"model": NAME, "parameters": {...}} of plugin "kind"

@@ -1,5 +1,7 @@
 #include "simulation.hpp"
 
+#include "bed.hpp"
+#include "geometry_builder.hpp"
 #include "input_error.hpp"
 #include "checkpoint.hpp"
 #include "output.hpp"
@@ -91,34 +93,16 @@ const char* git_revision() { return grainflow_git_revision; }
 Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   const json& c = resolved_.config;
   const std::string& source = resolved_.source;
-  const Eigen::Vector3d lower = vector3(c["domain"]["min_m"]), upper = vector3(c["domain"]["max_m"]);
-  for (int a = 0; a < 3; ++a)
-    if (!(upper[a] > lower[a]))
-      throw InputError(fmt::format("{}: /domain/max_m/{}: expected a coordinate above min_m ({} m), found {} m", source,
-                                   a, lower[a], upper[a]));
+  geometry_ = build_geometry(c["geometry"], c["dimensions"].get<int>(), source);
+  const Eigen::Vector3d lower = geometry_.domain_min_m, upper = geometry_.domain_max_m;
   const json& bed = c["bed"];
   const double spacing = bed["spacing_m"];
   const double packing = bed["packing_fraction"];
-  const Eigen::Vector3d bed_lower = vector3(bed["min_m"]);
-  std::array<long, 3> counts{};
-  for (int a = 0; a < 3; ++a) counts[a] = bed["counts"][a].get<long>();
-  for (int a = 0; a < 3; ++a) {
-    const double top = bed_lower[a] + double(counts[a]) * spacing;
-    if (bed_lower[a] < lower[a] - 1e-3 * spacing || top > upper[a] + 1e-3 * spacing)
-      throw InputError(fmt::format("{}: /bed: expected the lattice inside the domain, found it spanning {} to {} m on "
-                                   "axis {} (domain {} to {} m)",
-                                   source, bed_lower[a], top, a, lower[a], upper[a]));
-  }
-
   // 2-D (docs/model.md section 9): one layer of particles on the mid-plane y, each standing
   // for the domain's whole depth.
   const int dimensions = c["dimensions"];
   const double slab_depth_m = upper[1] - lower[1];
   if (dimensions == 2) {
-    if (counts[1] != 1)
-      throw InputError(fmt::format("{}: /bed/counts/1: expected 1 with \"dimensions\": 2 (one layer in the plane "
-                                   "x-z, standing for the whole depth), found {}",
-                                   source, counts[1]));
     const Eigen::Vector3d g = vector3(c["gravity_m_per_s2"]);
     if (g[1] != 0)
       throw InputError(fmt::format("{}: /gravity_m_per_s2/1: expected 0 with \"dimensions\": 2 (the plane x-z), "
@@ -136,8 +120,7 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   context_.particle_diameter_m = c["material"]["particle_diameter_m"];
   context_.particle_density_kg_per_m3 = rho_p;
   context_.gravity_m_per_s2 = vector3(c["gravity_m_per_s2"]);
-  context_.domain_min_m = lower;
-  context_.domain_max_m = upper;
+  context_.geometry = &geometry_;
   context_.initial_spacing_m = spacing;
   context_.initial_bulk_density_kg_per_m3 = packing * rho_p;
   context_.log_info = [](std::string_view m) { spdlog::info("{}", m); };
@@ -182,15 +165,16 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   }
 
   if (air_) exchange_ = std::make_unique<GrainAirExchange>(*air_, *drag_, *boundary_, context_);
-  const auto removable = boundary_->removable_walls();
   const json& events = c["run"]["events"];
   for (std::size_t e = 0; e < events.size(); ++e) {
     const std::string wall = events[e]["remove_wall"];
-    if (std::find(removable.begin(), removable.end(), wall) == removable.end()) {
+    const int patch = geometry_.find(wall);
+    if (patch < 0 || !geometry_.patches[std::size_t(patch)].removable) {
       std::string names;
-      for (const auto& r : removable) names += (names.empty() ? "" : ", ") + r;
-      throw InputError(fmt::format("{}: /run/events/{}/remove_wall: expected a removable wall of the boundary model "
-                                   "({}), found \"{}\"",
+      for (const Patch& p : geometry_.patches)
+        if (p.removable) names += (names.empty() ? "" : ", ") + p.name;
+      throw InputError(fmt::format("{}: /run/events/{}/remove_wall: expected a removable patch of the geometry ({}), "
+                                   "found \"{}\"",
                                    source, e, names.empty() ? "it has none" : "one of " + names, wall));
     }
     events_.push_back(Event{events[e]["time_s"].get<double>(), wall});
@@ -200,11 +184,16 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   const json& analysis = c["analysis"];
   const std::string outlet = analysis["outlet_wall"];
   if (!outlet.empty()) {
-    Eigen::Vector3d lo, hi;
-    if (!boundary_->wall_rectangle(outlet, lo, hi))
-      throw InputError(fmt::format("{}: /analysis/outlet_wall: expected the name of a wall of the boundary model, "
-                                   "found \"{}\"",
+    const int patch = geometry_.find(outlet);
+    if (patch < 0)
+      throw InputError(fmt::format("{}: /analysis/outlet_wall: expected the name of a patch of the geometry, found "
+                                   "\"{}\"",
                                    source, outlet));
+    Eigen::Vector3d lo = geometry_.patches[std::size_t(patch)].vertices_m[0], hi = lo;
+    for (const auto& v : geometry_.patches[std::size_t(patch)].vertices_m) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
     if (lo[2] != hi[2])
       throw InputError(fmt::format("{}: /analysis/outlet_wall: expected a horizontal wall (the outlet plane), found "
                                    "\"{}\" spanning z = {} to {} m",
@@ -217,14 +206,7 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
     analysis_ = std::make_unique<HopperAnalysis>(config, s.particle_mass_kg, rho_p, spacing, lower, upper);
   }
 
-  std::vector<Eigen::Vector3d> positions;
-  positions.reserve(std::size_t(counts[0] * counts[1] * counts[2]));
-  for (long k = 0; k < counts[2]; ++k)
-    for (long j = 0; j < counts[1]; ++j)
-      for (long i = 0; i < counts[0]; ++i)
-        positions.push_back(bed_lower + spacing * Eigen::Vector3d(double(i) + 0.5, double(j) + 0.5, double(k) + 0.5));
-  if (dimensions == 2)
-    for (auto& x : positions) x[1] = 0.5 * (lower[1] + upper[1]);
+  const std::vector<Eigen::Vector3d> positions = bed_lattice(bed, geometry_, source);
   solver_->add_particles(positions, packing * rho_p);
 }
 
@@ -260,7 +242,12 @@ CheckpointInfo Simulation::restore(const fs::path& file) {
                  plugins().dump());
   solver_->restore_clock_state(info.clock);
   for (const auto& wall : info.removed_walls) {
-    solver_->boundary().remove_wall(wall);
+    const int patch = geometry_.find(wall);
+    if (patch < 0 || !geometry_.patches[std::size_t(patch)].removable)
+      throw InputError(fmt::format("{}: expected the removed patches to be removable patches of the case's geometry, "
+                                   "found \"{}\"",
+                                   file.string(), wall));
+    remove_patch(std::size_t(patch));
     for (auto& e : events_)
       if (e.remove_wall == wall) e.done = true;
   }
@@ -272,6 +259,13 @@ CheckpointInfo Simulation::restore(const fs::path& file) {
   if (exchange_ && !info.air_state.empty()) exchange_->restore_state(info.air_state);
   else if (exchange_) exchange_->start_at(solver_->time_s());
   return info;
+}
+
+void Simulation::remove_patch(std::size_t patch) {
+  geometry_.removed[patch] = true;
+  boundary_->geometry_changed();
+  if (air_) air_->geometry_changed();
+  solver_->invalidate_neighbours();
 }
 
 double Simulation::step() {
@@ -318,9 +312,9 @@ class Simulation::Run {
     down_ = g.norm() > 0 ? Eigen::Vector3d(g.normalized()) : Eigen::Vector3d(0, 0, -1);
     weight_N_ = solver_.total_mass_kg() * g.norm();
     grid_.cell_size_m = out["grid"]["cell_size_m"];
-    grid_.origin_m = sim_.context_.domain_min_m;
+    grid_.origin_m = sim_.geometry_.domain_min_m;
     for (int a = 0; a < 3; ++a)
-      grid_.cells[a] = std::max(1, int(std::lround((sim_.context_.domain_max_m[a] - grid_.origin_m[a]) / grid_.cell_size_m)));
+      grid_.cells[a] = std::max(1, int(std::lround((sim_.geometry_.domain_max_m[a] - grid_.origin_m[a]) / grid_.cell_size_m)));
   }
 
   int execute() {
@@ -548,8 +542,7 @@ class Simulation::Run {
   void apply_events() {
     for (auto& e : sim_.events_) {
       if (e.done || solver_.time_s() < e.time_s) continue;
-      solver_.boundary().remove_wall(e.remove_wall);
-      solver_.invalidate_neighbours();
+      sim_.remove_patch(std::size_t(sim_.geometry_.find(e.remove_wall)));
       removed_walls_.push_back(e.remove_wall);
       e.done = true;
       spdlog::info("t = {:.6f} s: removed the wall \"{}\"", solver_.time_s(), e.remove_wall);

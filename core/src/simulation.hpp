@@ -66,7 +66,10 @@ class Simulation {
     bool done = false;
   };
   class Run;
+  /// Takes a patch away for every model (an event, or a checkpoint written after one).
+  void remove_patch(std::size_t patch);
   ResolvedCase resolved_;
+  Geometry geometry_;  ///< before the models, which keep a pointer to it
   ModelContext context_;
   ModelPtr<ConstitutiveLaw> law_;
   ModelPtr<Boundary> boundary_;

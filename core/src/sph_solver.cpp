@@ -223,6 +223,8 @@ void SphSolver::rebuild() {
   images_.clear();
   ghosts_.clear();
   boundary_.make_ghosts(particle_view(), range, images_, ghosts_);
+  image_axis_aligned_.resize(images_.size());
+  for (std::size_t k = 0; k < images_.size(); ++k) image_axis_aligned_[k] = images_[k].axis_aligned();
   const std::size_t all = n + ghosts_.size();
   // One more record after the ghosts: a sentinel far away, with no volume, which pads the
   // neighbour lists to whole groups of eight for the vectorised pair loops.
@@ -323,7 +325,8 @@ void SphSolver::pack_kinematics() {
       }
   }
   // Ghosts: the image map applied to their source (positions and labels mirrored or
-  // translated, velocities with the normal component reversed at solid walls).
+  // translated, velocities with the normal component reversed at walls). An axis-aligned
+  // map is a sign per axis; an inclined mirror, a full matrix.
   const std::size_t ghost_count = ghosts_.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t g = 0; g < ghost_count; ++g) {
@@ -331,29 +334,52 @@ void SphSolver::pack_kinematics() {
     const GhostImage& im = images_[ghosts_[g].image];
     const PairPoint& src = points_[s];
     PairPoint& p = points_[k];
-    p.x = im.position_sign[0] * src.x + im.position_offset_m[0];
-    p.y = im.position_sign[1] * src.y + im.position_offset_m[1];
-    p.z = im.position_sign[2] * src.z + im.position_offset_m[2];
+    const Eigen::Matrix3d& P = im.position_map;
+    const Eigen::Matrix3d& V = im.velocity_map;
+    const Eigen::Vector3d& o = im.position_offset_m;
+    if (image_axis_aligned_[ghosts_[g].image]) {
+      p.x = P(0, 0) * src.x + o[0];
+      p.y = P(1, 1) * src.y + o[1];
+      p.z = P(2, 2) * src.z + o[2];
+      p.vx = V(0, 0) * src.vx;
+      p.vy = V(1, 1) * src.vy;
+      p.vz = V(2, 2) * src.vz;
+    } else {
+      const Eigen::Vector3d x = P * Eigen::Vector3d(src.x, src.y, src.z) + o;
+      const Eigen::Vector3d v = V * Eigen::Vector3d(src.vx, src.vy, src.vz);
+      p.x = x[0], p.y = x[1], p.z = x[2];
+      p.vx = v[0], p.vy = v[1], p.vz = v[2];
+    }
     p.h = src.h;
-    p.vx = im.velocity_sign[0] * src.vx;
-    p.vy = im.velocity_sign[1] * src.vy;
-    p.vz = im.velocity_sign[2] * src.vz;
     p.rho = src.rho;
     p.volume = src.volume;
-    if (half_sphere)
-      for (int a = 0; a < 3; ++a) {
-        // x - X of an image is the image map's linear part applied to the source's.
-        reference_points_[k].u[a] = im.position_sign[a] * reference_points_[s].u[a];
-        reference_points_[k].X[a] = im.position_sign[a] * reference_points_[s].X[a] + im.position_offset_m[a];
+    if (half_sphere) {
+      // x - X of an image is the image map's linear part applied to the source's.
+      const ReferencePoint& from = reference_points_[s];
+      ReferencePoint& to = reference_points_[k];
+      if (image_axis_aligned_[ghosts_[g].image]) {
+        for (int a = 0; a < 3; ++a) {
+          to.u[a] = P(a, a) * from.u[a];
+          to.X[a] = P(a, a) * from.X[a] + o[a];
+        }
+      } else {
+        const Eigen::Vector3d u = P * Eigen::Vector3d(from.u[0], from.u[1], from.u[2]);
+        const Eigen::Vector3d X = P * Eigen::Vector3d(from.X[0], from.X[1], from.X[2]) + o;
+        for (int a = 0; a < 3; ++a) {
+          to.u[a] = u[a];
+          to.X[a] = X[a];
+        }
       }
+    }
   }
 }
 
 void SphSolver::pack_ghost_stress() {
   ScopedTimer timer(times_.ghosts);
   const std::size_t n = store_.size();
-  // The real particles' records were written by the constitutive pass; ghosts copy (or
-  // mirror) their source's.
+  // The real particles' records were written by the constitutive pass; ghosts copy their
+  // source's, or carry its mirror image R s R^T (for an axis-aligned mirror, s_ab times the
+  // signs of axes a and b).
   // Component c of the symmetric tensor pairs axes (a, b): xx yy zz xy yz zx.
   static constexpr int first_axis[6] = {0, 1, 2, 0, 1, 2};
   static constexpr int second_axis[6] = {0, 1, 2, 1, 2, 0};
@@ -363,9 +389,19 @@ void SphSolver::pack_ghost_stress() {
     const GhostImage& im = images_[ghosts_[g].image];
     const PairPoint& src = points_[ghosts_[g].source];
     PairPoint& p = points_[n + g];
-    for (int c = 0; c < 6; ++c) {
-      const double sign = im.mirror_stress ? im.position_sign[first_axis[c]] * im.position_sign[second_axis[c]] : 1.0;
-      p.s[c] = sign * src.s[c];
+    if (!im.mirror_stress || image_axis_aligned_[ghosts_[g].image]) {
+      for (int c = 0; c < 6; ++c) {
+        const double sign =
+            im.mirror_stress ? im.position_map(first_axis[c], first_axis[c]) * im.position_map(second_axis[c], second_axis[c])
+                             : 1.0;
+        p.s[c] = sign * src.s[c];
+      }
+    } else {
+      Eigen::Matrix3d s;
+      s << src.s[0], src.s[3], src.s[5], src.s[3], src.s[1], src.s[4], src.s[5], src.s[4], src.s[2];
+      const Eigen::Matrix3d& R = im.position_map;
+      const Eigen::Matrix3d mirrored = R * s * R.transpose();
+      for (int c = 0; c < 6; ++c) p.s[c] = mirrored(first_axis[c], second_axis[c]);
     }
     p.c = src.c;
     p.rho = src.rho;  // as packed with the kinematics, or advanced since (leapfrog)

@@ -204,6 +204,7 @@ class SphSolver {
   CellGrid grid_;
   NeighbourList neighbours_;  ///< every neighbour (real or ghost) of every real particle
   std::vector<GhostImage> images_;
+  std::vector<char> image_axis_aligned_;       ///< per image: its maps are diagonal (signs per axis)
   std::vector<Ghost> ghosts_;
   std::vector<PairPoint> points_;              ///< real particles, then ghosts
   std::vector<ReferencePoint> reference_points_;

@@ -40,38 +40,13 @@ const char* const kParameterSchema = R"json({
       "description": "The pressure iterations stop when no cell keeps a divergence error |div(Phi u) + dPhi/dt| above this fraction of the largest divergence the projection removes (max-norm residual of the pressure equation over its right-hand side)."},
     "max_pressure_iterations": {"type": "integer", "unit": "1", "default": 200, "minimum": 1,
       "description": "Conjugate-gradient iterations allowed per pressure solve; more leave a warning in the log."},
-    "faces": {"type": "object", "description": "Treatment of each face of the domain box: wall (no-slip), free (no normal flow, no tangential stress), periodic (with the opposite face), open (ambient pressure, zero normal gradient of the velocity; air enters or leaves).",
-      "properties": {
-        "x_min": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "wall", "description": "Face x = domain min (side wall)."},
-        "x_max": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "wall", "description": "Face x = domain max (side wall)."},
-        "y_min": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "free", "description": "Face y = domain min (front)."},
-        "y_max": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "free", "description": "Face y = domain max (rear)."},
-        "z_min": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "wall", "description": "Face z = domain min (floor of the bin)."},
-        "z_max": {"type": "string", "enum": ["wall", "free", "periodic", "open"], "default": "open", "description": "Face z = domain max (top of the hopper)."}
-      }},
-    "wall_velocity_m_per_s": {"type": "object", "description": "Velocity of a face of kind wall, tangential to it (a moving lid); only walls may move.",
-      "properties": {
-        "x_min": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall x = domain min."},
-        "x_max": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall x = domain max."},
-        "y_min": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall y = domain min."},
-        "y_max": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall y = domain max."},
-        "z_min": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall z = domain min."},
-        "z_max": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [0, 0, 0], "description": "Velocity of the wall z = domain max."}
-      }},
-    "plates": {"type": "array", "default": [], "description": "Thin solid plates inside the domain, no-slip on both faces: axis-aligned rectangles on a plane of the grid. A cell face belongs to a plate when its centre lies on it.",
-      "items": {"type": "object", "required": ["min_m", "max_m"], "properties": {
-        "min_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-          "description": "Lower corner; equal to max_m along the plate's normal, which must be a multiple of cell_size_m from the domain's lower corner."},
-        "max_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-          "description": "Upper corner."}
-      }}},
-    "hopper_bottom": {"type": "object", "description": "Shorthand for the flat hopper bottom: plates from the side walls to the slit at z = height_m across the whole depth; the slit is always open to the air.",
-      "properties": {
-        "enabled": {"type": "boolean", "default": false, "description": "Add the hopper bottom."},
-        "height_m": {"type": "number", "unit": "m", "default": 0.1, "exclusiveMinimum": 0, "description": "z of the bottom plate, on a plane of the grid (paper: 100 mm)."},
-        "slit_width_m": {"type": "number", "unit": "m", "default": 0.04, "exclusiveMinimum": 0, "description": "Width of the slit along x (not given by the paper; model-notes: 40 mm)."},
-        "slit_centre_x_m": {"type": "number", "unit": "m", "default": 0.05, "description": "x of the slit's centre line (paper: 50 mm)."}
-      }}
+    "patches": {"type": "object", "default": {}, "description": "Treatment per patch name (a face such as \"z_max\" or a patch of the geometry); a patch not named here gets the treatment its type implies: wall no_slip, symmetry slip, open open, periodic periodic. A patch inside the domain blocks every cell face whose two cell centres lie on either side of it (a staircase that no air crosses).",
+      "additionalProperties": {"type": "object", "properties": {
+        "treatment": {"type": "string", "enum": ["no_slip", "slip", "open"],
+          "description": "no_slip: no flow through, the air sticks (moving with wall_velocity_m_per_s); slip: no flow through, no tangential stress; open (faces of the domain only): ambient pressure, zero normal gradient of the velocity, air enters or leaves. Default: the patch's type."},
+        "wall_velocity_m_per_s": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
+          "description": "A no_slip face of the domain moving along itself (a lid); default at rest."}
+      }}}
   }
 })json";
 
@@ -106,7 +81,7 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
 
   cell_size_m_ = p.at("cell_size_m");
   for (int a = 0; a < 3; ++a) {
-    const double lo = context.domain_min_m[a], hi = context.domain_max_m[a];
+    const double lo = context.geometry->domain_min_m[a], hi = context.geometry->domain_max_m[a];
     const double cells = (hi - lo) / cell_size_m_;
     const long n = std::lround(cells);
     if (!(hi > lo) || n < 1 || std::abs(cells - double(n)) > kGridTolerance * cells)
@@ -118,7 +93,7 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
     grid_.spacing_m[a] = cell_size_m_;
     origin_m_[a] = lo;
   }
-  read_boundaries(p);
+  read_treatments(p);
   const double viscous_bound_s = viscous_number_ * cell_size_m_ * cell_size_m_ / kinematic_viscosity_m2_per_s_;
   if (!implicit_viscosity_ && viscous_bound_s < kSmallViscousBound_s)
     context.log_warning(fmt::format("air (projection): mu / rho = {:.3g} m^2/s bounds the explicit viscous step to "
@@ -135,7 +110,6 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
           if (y >= 0) table[std::size_t((s + 3) * n + x)] = (y - x) * lattices_[L].stride(a);
         }
     }
-  build_stencil_codes();
   for (int a = 0; a < 3; ++a) {
     const int n = grid_.cells[a];
     cell_below_[a].assign(std::size_t(n), 0);
@@ -144,14 +118,7 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
       if (y >= 0) cell_below_[a][std::size_t(x)] = (y - x) * cells_.stride(a);
     }
   }
-
-  std::array<std::vector<std::uint8_t>, 3> conducting;
-  for (int c = 0; c < 3; ++c) {
-    conducting[c].resize(lattices_[c].size());
-    for (std::size_t f = 0; f < lattices_[c].size(); ++f)
-      conducting[c][f] = kind_[c][f] == FaceKind::fluid || kind_[c][f] == FaceKind::open;
-  }
-  pressure_solver_ = std::make_unique<PressureSolver>(grid_, conducting);
+  classify_faces();
 
   for (FaceField* field : {&m_, &void_fraction_, &relaxation_, &drag_source_, &conductance_, &velocity_,
                            &face_beta_, &face_grain_velocity_, &m1_, &rate0_, &rate1_, &star_, &density_ratio_,
@@ -169,46 +136,89 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
     grain_drag_[c].assign(cells_.size(), 0.0);
   }
 
-  std::size_t plate_faces = 0;
-  for (int c = 0; c < 3; ++c)
-    for (std::size_t f = 0; f < lattices_[c].size(); ++f) {
-      const auto x = lattices_[c].point(f);
-      const bool boundary = !grid_.periodic[c] && (x[c] == 0 || x[c] == grid_.cells[c]);
-      if (!boundary && kind_[c][f] == FaceKind::wall) ++plate_faces;
-    }
   std::string faces;
   for (int f = 0; f < 6; ++f)
-    faces += fmt::format("{}{} {}", f ? ", " : "", kFaceNames[f], p.at("faces").at(kFaceNames[f]).get<std::string>());
+    faces += fmt::format("{}{} {}", f ? ", " : "", kFaceNames[f], kind_name(box_faces_[std::size_t(f)]));
   context.log_info(fmt::format("air (projection): {} x {} x {} cells of {} m, {} gas, rho {:.4g} kg/m3, mu {:.4g} "
-                               "Pa s, {} viscous diffusion; {}; {} plate faces; pressure by {}",
+                               "Pa s, {} viscous diffusion; {}; {} faces blocked by patches inside the domain; "
+                               "pressure by {}",
                                grid_.cells[0], grid_.cells[1], grid_.cells[2], cell_size_m_,
                                compressible_ ? "compressible (isothermal)" : "incompressible", density_kg_per_m3_,
-                               viscosity_Pa_s_, implicit_viscosity_ ? "implicit" : "explicit", faces, plate_faces,
-                               pressure_solver_->describe()));
+                               viscosity_Pa_s_, implicit_viscosity_ ? "implicit" : "explicit", faces,
+                               interior_blocked_faces(), pressure_solver_->describe()));
 }
 
-void ProjectionSolver::read_boundaries(const json& p) {
-  std::array<bool, 6> periodic{};
-  for (int f = 0; f < 6; ++f) {
-    const std::string s = p.at("faces").at(kFaceNames[f]);
-    periodic[std::size_t(f)] = s == "periodic";
-    // A periodic face is air on both sides.
-    box_faces_[std::size_t(f)] = s == "wall" ? FaceKind::wall : s == "free" ? FaceKind::free
-                                 : s == "open" ? FaceKind::open : FaceKind::fluid;
+const char* ProjectionSolver::kind_name(FaceKind kind) {
+  switch (kind) {
+    case FaceKind::fluid: return "periodic";
+    case FaceKind::wall: return "no_slip";
+    case FaceKind::free: return "slip";
+    case FaceKind::open: return "open";
   }
-  for (int a = 0; a < 3; ++a) {
-    const bool lo = periodic[std::size_t(2 * a)], hi = periodic[std::size_t(2 * a + 1)];
-    if (lo != hi) {
-      const int offending = 2 * a + (lo ? 1 : 0), partner = 2 * a + (lo ? 0 : 1);
-      throw ParameterError(std::string("/faces/") + kFaceNames[offending],
-                           fmt::format("expected \"periodic\" like {}, found \"{}\"", kFaceNames[partner],
-                                       p.at("faces").at(kFaceNames[offending]).get<std::string>()));
+  return "unknown";
+}
+
+void ProjectionSolver::read_treatments(const json& p) {
+  const Geometry& geometry = *context_.geometry;
+  const json& chosen = p.at("patches");
+  for (const auto& [name, _] : chosen.items())
+    if (geometry.find(name) < 0) {
+      std::string names;
+      for (const Patch& q : geometry.patches) names += (names.empty() ? "" : ", ") + q.name;
+      throw ParameterError("/patches/" + name,
+                           fmt::format("expected the name of a patch of the geometry ({}), found \"{}\"", names, name));
     }
-    grid_.periodic[a] = lo;
+  for (int a = 0; a < 3; ++a) grid_.periodic[std::size_t(a)] = geometry.periodic[std::size_t(a)];
+  patch_kind_.assign(geometry.patches.size(), FaceKind::fluid);
+  for (std::size_t k = 0; k < geometry.patches.size(); ++k) {
+    const Patch& patch = geometry.patches[k];
+    FaceKind kind = patch.type == PatchType::wall       ? FaceKind::wall
+                    : patch.type == PatchType::symmetry ? FaceKind::free
+                    : patch.type == PatchType::open     ? FaceKind::open
+                                                        : FaceKind::fluid;  // a periodic face is air on both sides
+    const std::string path = "/patches/" + patch.name;
+    const json treatment = chosen.contains(patch.name) ? chosen[patch.name] : json::object();
+    if (treatment.contains("treatment")) {
+      const std::string t = treatment["treatment"];
+      if (patch.type == PatchType::periodic)
+        throw ParameterError(path + "/treatment", fmt::format("expected no treatment for a periodic face (the "
+                                                              "geometry joins it to its opposite face), found \"{}\"",
+                                                              t));
+      kind = t == "no_slip" ? FaceKind::wall : t == "slip" ? FaceKind::free : FaceKind::open;
+    }
+    if (patch.face < 0 && kind == FaceKind::open && patch.type != PatchType::open)
+      throw ParameterError(path + "/treatment", "expected no_slip or slip for a patch inside the domain (open is for "
+                                                "the domain's faces), found \"open\"");
+    if (patch.face < 0 && patch.type == PatchType::open) kind = FaceKind::fluid;  // a measuring plane
+    patch_kind_[k] = kind;
+    if (patch.face < 0) continue;
+    box_faces_[std::size_t(patch.face)] = kind;
+    const auto v = treatment.contains("wall_velocity_m_per_s") ? triple(treatment["wall_velocity_m_per_s"])
+                                                               : std::array<double, 3>{0, 0, 0};
+    const bool moving = v[0] != 0 || v[1] != 0 || v[2] != 0;
+    if (moving && kind != FaceKind::wall)
+      throw ParameterError(path + "/wall_velocity_m_per_s",
+                           fmt::format("expected [0, 0, 0] on a face that is not no_slip, found [{}, {}, {}] on a {} "
+                                       "face",
+                                       v[0], v[1], v[2], kind_name(kind)));
+    if (v[std::size_t(patch.axis)] != 0)
+      throw ParameterError(path + "/wall_velocity_m_per_s",
+                           fmt::format("expected a velocity along the wall ({} component 0), found {} m/s",
+                                       kAxisNames[patch.axis], v[std::size_t(patch.axis)]));
+    wall_velocity_m_per_s_[std::size_t(patch.face)] = v;
+    max_wall_speed_m_per_s_ = std::max(max_wall_speed_m_per_s_, std::hypot(v[0], v[1], v[2]));
   }
+  for (const auto& [name, t] : chosen.items())
+    if (t.contains("wall_velocity_m_per_s") && geometry.patches[std::size_t(geometry.find(name))].face < 0)
+      throw ParameterError("/patches/" + name + "/wall_velocity_m_per_s",
+                           "expected a moving wall only on a face of the domain, found it on a patch inside");
   cells_ = grid_.cell_lattice();
+  for (int c = 0; c < 3; ++c) lattices_[c] = grid_.face_lattice(c);
+}
+
+void ProjectionSolver::classify_faces() {
+  const Geometry& geometry = *context_.geometry;
   for (int c = 0; c < 3; ++c) {
-    lattices_[c] = grid_.face_lattice(c);
     kind_[c].assign(lattices_[c].size(), FaceKind::fluid);
     if (grid_.periodic[c]) continue;
     for (std::size_t f = 0; f < lattices_[c].size(); ++f) {
@@ -217,92 +227,62 @@ void ProjectionSolver::read_boundaries(const json& p) {
       if (plane == grid_.cells[c]) kind_[c][f] = box_faces_[std::size_t(2 * c + 1)];
     }
   }
-  for (int f = 0; f < 6; ++f) {
-    const auto v = triple(p.at("wall_velocity_m_per_s").at(kFaceNames[f]));
-    const std::string path = std::string("/wall_velocity_m_per_s/") + kFaceNames[f];
-    const bool moving = v[0] != 0 || v[1] != 0 || v[2] != 0;
-    if (moving && box_faces_[std::size_t(f)] != FaceKind::wall)
-      throw ParameterError(path, fmt::format("expected [0, 0, 0] on a face that is not a wall, found [{}, {}, {}] on "
-                                             "a \"{}\" face", v[0], v[1], v[2],
-                                             p.at("faces").at(kFaceNames[f]).get<std::string>()));
-    if (v[std::size_t(f / 2)] != 0)
-      throw ParameterError(path, fmt::format("expected a velocity along the wall ({} component 0), found {} m/s",
-                                             kAxisNames[f / 2], v[std::size_t(f / 2)]));
-    wall_velocity_m_per_s_[std::size_t(f)] = v;
-    max_wall_speed_m_per_s_ = std::max(max_wall_speed_m_per_s_, std::hypot(v[0], v[1], v[2]));
+  for (std::size_t k = 6; k < geometry.patches.size(); ++k)
+    if (geometry.active(k) && patch_kind_[k] != FaceKind::fluid && block_faces(geometry.patches[k], patch_kind_[k]) == 0)
+      throw ParameterError("/cell_size_m", fmt::format("expected cells fine enough that the patch \"{}\" separates the "
+                                                       "centres of at least two of them, found none on {} m cells",
+                                                       geometry.patches[k].name, cell_size_m_));
+  build_stencil_codes();
+  std::array<std::vector<std::uint8_t>, 3> conducting;
+  for (int c = 0; c < 3; ++c) {
+    conducting[c].resize(lattices_[c].size());
+    for (std::size_t f = 0; f < lattices_[c].size(); ++f)
+      conducting[c][f] = kind_[c][f] == FaceKind::fluid || kind_[c][f] == FaceKind::open;
   }
-  const json& plates = p.at("plates");
-  for (std::size_t k = 0; k < plates.size(); ++k) {
-    const std::string path = "/plates/" + std::to_string(k);
-    add_plate(triple(plates[k].at("min_m")), triple(plates[k].at("max_m")), path, path + "/min_m");
-  }
-  const json& bottom = p.at("hopper_bottom");
-  if (bottom.at("enabled").get<bool>()) {
-    const double z = bottom.at("height_m"), width = bottom.at("slit_width_m"), centre = bottom.at("slit_centre_x_m");
-    const double x0 = centre - 0.5 * width, x1 = centre + 0.5 * width;
-    const double lo = origin_m_[0], hi = origin_m_[0] + grid_.cells[0] * cell_size_m_;
-    if (!(x0 > lo && x1 < hi))
-      throw ParameterError("/hopper_bottom/slit_width_m",
-                           fmt::format("expected the slit inside the domain ({} to {} m in x), found it from {} to {} m",
-                                       lo, hi, x0, x1));
-    const double y0 = origin_m_[1], y1 = origin_m_[1] + grid_.cells[1] * cell_size_m_;
-    add_plate({lo, y0, z}, {x0, y1, z}, "/hopper_bottom", "/hopper_bottom/height_m");
-    add_plate({x1, y0, z}, {hi, y1, z}, "/hopper_bottom", "/hopper_bottom/height_m");
-  }
+  pressure_solver_ = std::make_unique<PressureSolver>(grid_, conducting);
 }
 
-void ProjectionSolver::add_plate(const std::array<double, 3>& min_m, const std::array<double, 3>& max_m,
-                                 const std::string& path, const std::string& plane_path) {
-  int flat = 0, normal = 0;
-  for (int a = 0; a < 3; ++a) {
-    if (max_m[a] < min_m[a])
-      throw ParameterError(path + "/max_m", fmt::format("expected max_m >= min_m on every axis, found {} from {} to {} m",
-                                                        kAxisNames[a], min_m[a], max_m[a]));
-    if (max_m[a] == min_m[a]) {
-      ++flat;
-      normal = a;
+std::size_t ProjectionSolver::block_faces(const Patch& patch, FaceKind kind) {
+  // A face inside the domain is blocked where the patch separates the centres of the two
+  // cells it joins (the centre on the patch's plane counted on its positive side): for a
+  // patch on a plane of the grid, the faces whose centres lie on it.
+  std::size_t blocked = 0;
+  for (int c = 0; c < 3; ++c) {
+    const Lattice& faces = lattices_[c];
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      const auto x = faces.point(f);
+      if (!grid_.periodic[c] && (x[c] == 0 || x[c] == grid_.cells[c])) continue;
+      Eigen::Vector3d below, above;
+      for (int a = 0; a < 3; ++a) {
+        below[a] = above[a] = origin_m_[a] + (x[a] + 0.5) * cell_size_m_;
+        if (a == c) {
+          below[a] = origin_m_[a] + (x[a] - 0.5) * cell_size_m_;
+          above[a] = origin_m_[a] + (x[a] + 0.5) * cell_size_m_;
+        }
+      }
+      const double db = patch.signed_distance_m(below), da = patch.signed_distance_m(above);
+      if ((db >= 0) == (da >= 0)) continue;
+      const double t = db / (db - da);
+      if (!patch.covers(below + t * (above - below))) continue;
+      kind_[c][f] = kind;
+      ++blocked;
     }
   }
-  if (flat != 1)
-    throw ParameterError(path, fmt::format("expected min_m and max_m equal on exactly one axis (the plate's normal), "
-                                           "found {} such axes", flat));
-  for (int a = 0; a < 3; ++a) {
-    const double lo = origin_m_[a], hi = origin_m_[a] + grid_.cells[a] * cell_size_m_, slack = kGridTolerance * cell_size_m_;
-    if (min_m[a] < lo - slack || max_m[a] > hi + slack)
-      throw ParameterError(path + (min_m[a] < lo - slack ? "/min_m" : "/max_m"),
-                           fmt::format("expected the plate inside the domain ({} to {} m along {}), found {} to {} m",
-                                       lo, hi, kAxisNames[a], min_m[a], max_m[a]));
-  }
-  const double cells = (min_m[normal] - origin_m_[normal]) / cell_size_m_;
-  const long plane = std::lround(cells);
-  if (std::abs(cells - double(plane)) > kGridTolerance)
-    throw ParameterError(plane_path, fmt::format("expected the plate on a plane of the grid (a whole number of cells of "
-                                                 "{} m from {} m along {}), found {} m, {} cells",
-                                                 cell_size_m_, origin_m_[normal], kAxisNames[normal], min_m[normal], cells));
-  if (plane <= 0 || plane >= grid_.cells[normal])
-    throw ParameterError(plane_path, fmt::format("expected the plate strictly inside the domain along its normal ({}), "
-                                                 "found it on the domain's face; use faces for the box",
-                                                 kAxisNames[normal]));
-  std::size_t covered = 0;
-  const Lattice& faces = lattices_[normal];
-  for (std::size_t f = 0; f < faces.size(); ++f) {
-    const auto x = faces.point(f);
-    if (x[normal] != int(plane)) continue;
-    bool on = true;
-    for (int a = 0; a < 3; ++a) {
-      if (a == normal) continue;
-      const double centre = origin_m_[a] + (x[a] + 0.5) * cell_size_m_, slack = kGridTolerance * cell_size_m_;
-      on = on && centre >= min_m[a] - slack && centre <= max_m[a] + slack;
-    }
-    if (on) {
-      kind_[normal][f] = FaceKind::wall;
-      ++covered;
-    }
-  }
-  if (covered == 0)
-    throw ParameterError(path, "expected a plate covering at least one cell face (one whose centre lies on it), "
-                               "found none");
+  return blocked;
 }
+
+std::size_t ProjectionSolver::interior_blocked_faces() const {
+  std::size_t blocked = 0;
+  for (int c = 0; c < 3; ++c)
+    for (std::size_t f = 0; f < lattices_[c].size(); ++f) {
+      const auto x = lattices_[c].point(f);
+      const bool boundary = !grid_.periodic[c] && (x[c] == 0 || x[c] == grid_.cells[c]);
+      if (!boundary && kind_[c][f] != FaceKind::fluid) ++blocked;
+    }
+  return blocked;
+}
+
+void ProjectionSolver::geometry_changed() { classify_faces(); }
 
 bool ProjectionSolver::fluid(int axis, const std::array<int, 3>& x) const {
   return kind_[axis][lattices_[axis].index(x)] == FaceKind::fluid;

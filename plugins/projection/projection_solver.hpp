@@ -48,10 +48,13 @@
 //    hydrostatic pressure gradient whose buoyancy on the grains, (1 - Phi) rho g, is 5e-4
 //    of their weight (rho_p = 2500 kg/m3).
 //
-// Boundaries: each face of the box a wall (no-slip, optionally moving along itself), free
-// (slip: no normal flow, no tangential stress), periodic, or open (p = 0 gauge on the face,
-// zero normal gradient of the velocity, air may enter or leave); thin no-slip plates on
-// planes of the grid inside the box, such as the hopper bottom.
+// Boundaries, from the case's geometry (ModelContext::geometry), per patch name: each face
+// of the box no-slip (optionally moving along itself), slip (no normal flow, no tangential
+// stress), periodic, or open (p = 0 gauge on the face, zero normal gradient of the
+// velocity, air may enter or leave). A patch inside the box, axis-aligned or inclined,
+// blocks the cell faces between every two cells whose centres it separates: a staircase,
+// watertight, that is exactly the patch for one on a plane of the grid (the hopper
+// bottom). A removed patch (an event) joins its faces to the air.
 
 #include "mac_grid.hpp"
 #include "pressure_solver.hpp"
@@ -96,6 +99,8 @@ class ProjectionSolver final : public AirSolver {
   double ambient_pressure_Pa() const override { return ambient_pressure_Pa_; }
   std::vector<double> save_state() const override;
   void restore_state(std::span<const double> state) override;
+  /// A patch was removed: the faces it blocked join the air, from the next step on.
+  void geometry_changed() override;
 
   /// Net volume flow of air out of the domain through its open faces, sum of m . n over
   /// them times the face area (m^3/s), after the last step.
@@ -112,9 +117,15 @@ class ProjectionSolver final : public AirSolver {
 
   using FaceField = std::array<std::vector<double>, 3>;
 
-  void read_boundaries(const nlohmann::json& parameters);
-  void add_plate(const std::array<double, 3>& min_m, const std::array<double, 3>& max_m, const std::string& path,
-                 const std::string& plane_path);
+  static const char* kind_name(FaceKind kind);
+  /// Each patch's treatment (from its type or the parameters) and the grid's periodicity.
+  void read_treatments(const nlohmann::json& parameters);
+  /// The kind of every cell face from the geometry as it is now (removed patches left
+  /// out), the stencils and the pressure solver that follow from them.
+  void classify_faces();
+  /// Marks the faces a patch inside the domain blocks; returns how many.
+  std::size_t block_faces(const Patch& patch, FaceKind kind);
+  std::size_t interior_blocked_faces() const;
   void build_stencil_codes();
   Neighbour crossing(int c, const std::array<int, 3>& x, int d, int side) const;
   bool fourth_order_fits(int c, const std::array<int, 3>& x, int d) const;
@@ -164,6 +175,7 @@ class ProjectionSolver final : public AirSolver {
   std::array<Lattice, 3> lattices_;  ///< faces normal to x, y, z
   std::array<std::vector<FaceKind>, 3> kind_;
   std::array<FaceKind, 6> box_faces_{};  ///< x_min, x_max, y_min, y_max, z_min, z_max
+  std::vector<FaceKind> patch_kind_;     ///< per patch of the geometry; fluid: the air ignores it
   std::array<std::array<double, 3>, 6> wall_velocity_m_per_s_{};
   double max_wall_speed_m_per_s_ = 0;
   /// Per face and direction: bits 0-1 the neighbour below, 2-3 above, 4 fourth-order convection.

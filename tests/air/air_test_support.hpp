@@ -3,6 +3,7 @@
 // it (validated against the plugin's schema, defaults filled in), and grain fields at the
 // cell centres in plain arrays.
 
+#include "geometry_builder.hpp"
 #include "json_schema.hpp"
 #include "projection_solver.hpp"
 
@@ -25,18 +26,46 @@ inline nlohmann::json resolve(const nlohmann::ordered_json& schema, const nlohma
   return validate_json(schema, parameters, "", ValidationContext{"air test", nullptr});
 }
 
-inline ModelContext domain(const Eigen::Vector3d& min_m, const Eigen::Vector3d& max_m) {
-  ModelContext context;
-  context.domain_min_m = min_m;
-  context.domain_max_m = max_m;
-  return context;
+/// A case's "geometry" section for a box with the given face types (the rest default).
+inline nlohmann::json box(const Eigen::Vector3d& min_m, const Eigen::Vector3d& max_m,
+                          const nlohmann::json& faces = nlohmann::json::object()) {
+  return {{"domain", {{"min_m", {min_m[0], min_m[1], min_m[2]}}, {"max_m", {max_m[0], max_m[1], max_m[2]}}}},
+          {"faces", faces}};
 }
 
-inline std::unique_ptr<projection::ProjectionSolver> make_solver(const nlohmann::json& parameters,
-                                                                 const Eigen::Vector3d& min_m,
-                                                                 const Eigen::Vector3d& max_m) {
+/// The paper's domain with its flat hopper bottom and the slit open: plates from the side
+/// walls to x = 30 and 70 mm at z = 100 mm.
+inline nlohmann::json hopper(const nlohmann::json& faces = nlohmann::json::object()) {
+  nlohmann::json g = box({0, 0, 0}, {0.1, 0.005, 0.25}, faces);
+  g["patches"] = {{{"name", "hopper_bottom_left"}, {"min_m", {0, 0, 0.1}}, {"max_m", {0.03, 0.005, 0.1}}},
+                  {{"name", "hopper_bottom_right"}, {"min_m", {0.07, 0, 0.1}}, {"max_m", {0.1, 0.005, 0.1}}}};
+  return g;
+}
+
+/// The solver and the geometry it refers to, which it keeps alive.
+struct AirOnGeometry {
+  std::unique_ptr<Geometry> geometry;
+  std::unique_ptr<projection::ProjectionSolver> solver;
+  projection::ProjectionSolver* operator->() const { return solver.get(); }
+  projection::ProjectionSolver& operator*() const { return *solver; }
+  ModelContext context() const {
+    ModelContext c;
+    c.geometry = geometry.get();
+    return c;
+  }
+  /// Takes a patch away, as an event does.
+  void remove(const std::string& patch) {
+    geometry->removed[std::size_t(geometry->find(patch))] = true;
+    solver->geometry_changed();
+  }
+};
+
+inline AirOnGeometry make_solver(const nlohmann::json& parameters, const nlohmann::json& geometry) {
   static const auto schema = nlohmann::ordered_json::parse(projection::kParameterSchema);
-  return std::make_unique<projection::ProjectionSolver>(domain(min_m, max_m), resolve(schema, parameters));
+  AirOnGeometry air;
+  air.geometry = std::make_unique<Geometry>(geometry_from_json(geometry));
+  air.solver = std::make_unique<projection::ProjectionSolver>(air.context(), resolve(schema, parameters));
+  return air;
 }
 
 /// Grain fields at the cell centres; by default no grains (Phi = 1, no drag, no change).

@@ -23,7 +23,7 @@ using nlohmann::json;
 namespace {
 
 void run(const char* name, const json& parameters, bool source, int steps) {
-  auto air = air_test::make_solver(parameters, {0, 0, 0}, {0.1, 0.005, 0.25});
+  auto air = air_test::make_solver(parameters.at("air"), parameters.at("geometry"));
   const AirGrid grid = air->grid();
   air_test::Grains grains(grid);
   if (source) air_test::hopper_like_load(grid, grains);
@@ -54,12 +54,15 @@ void run(const char* name, const json& parameters, bool source, int steps) {
 
 int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::atoi(argv[1]) : 200;
-  const json bottom = {{"enabled", true}};
-  run("source", {{"hopper_bottom", bottom}}, true, steps);
-  run("source-implicit", {{"hopper_bottom", bottom}, {"viscous_diffusion", "implicit"}}, true, steps);
-  run("source-10Pa", {{"hopper_bottom", bottom}, {"pressure_Pa", 10}, {"compressible", true},
-                      {"viscous_diffusion", "implicit"}}, true, steps);
-  run("cavity", {{"faces", {{"z_max", "wall"}}}, {"wall_velocity_m_per_s", {{"z_max", {1.0, 0.0, 0.0}}}}}, false,
-      steps);
+  run("source", {{"air", json::object()}, {"geometry", air_test::hopper()}}, true, steps);
+  run("source-implicit", {{"air", {{"viscous_diffusion", "implicit"}}}, {"geometry", air_test::hopper()}}, true, steps);
+  run("source-10Pa",
+      {{"air", {{"pressure_Pa", 10}, {"compressible", true}, {"viscous_diffusion", "implicit"}}},
+       {"geometry", air_test::hopper()}},
+      true, steps);
+  run("cavity",
+      {{"air", {{"patches", {{"z_max", {{"wall_velocity_m_per_s", {1.0, 0.0, 0.0}}}}}}}},
+       {"geometry", air_test::box({0, 0, 0}, {0.1, 0.005, 0.25}, {{"z_max", "wall"}})}},
+      false, steps);
   return 0;
 }

@@ -40,10 +40,10 @@ TEST_CASE("lid-driven cavity at Re = 100 matches Ghia, Ghia and Shin (1982), Tab
   const json parameters = {
       {"cell_size_m", h}, {"pressure_Pa", 1.0}, {"temperature_K", 1.0}, {"specific_gas_constant_J_per_kg_K", 1.0},
       {"viscosity_Pa_s", 0.01}, {"max_time_step_s", 1.0},
-      {"faces", {{"x_min", "wall"}, {"x_max", "wall"}, {"y_min", "periodic"}, {"y_max", "periodic"},
-                 {"z_min", "wall"}, {"z_max", "wall"}}},
-      {"wall_velocity_m_per_s", {{"z_max", {lid_m_per_s, 0.0, 0.0}}}}};
-  auto air = air_test::make_solver(parameters, {0, 0, 0}, {1, h, 1});
+      {"patches", {{"z_max", {{"wall_velocity_m_per_s", {lid_m_per_s, 0.0, 0.0}}}}}}};
+  auto air = air_test::make_solver(parameters, air_test::box({0, 0, 0}, {1, h, 1},
+                                                             {{"x_min", "wall"}, {"x_max", "wall"}, {"y_min", "periodic"},
+                                                              {"y_max", "periodic"}, {"z_min", "wall"}, {"z_max", "wall"}}));
   const AirGrid grid = air->grid();
   REQUIRE(grid.cells == std::array<int, 3>{n, 1, n});
   const air_test::Grains grains(grid);

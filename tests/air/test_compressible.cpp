@@ -35,10 +35,10 @@ using nlohmann::json;
 TEST_CASE("compressible gas: a sealed box filling with grains follows Boyle's law") {
   const double h = 1e-3, P0 = 10;
   const json parameters = {{"cell_size_m", h}, {"pressure_Pa", P0}, {"compressible", true},
-                           {"viscous_diffusion", "implicit"},
-                           {"faces", {{"x_min", "wall"}, {"x_max", "wall"}, {"y_min", "wall"},
-                                      {"y_max", "wall"}, {"z_min", "wall"}, {"z_max", "wall"}}}};
-  auto air = air_test::make_solver(parameters, {0, 0, 0}, {8 * h, 4 * h, 8 * h});
+                           {"viscous_diffusion", "implicit"}};
+  auto air = air_test::make_solver(parameters, air_test::box({0, 0, 0}, {8 * h, 4 * h, 8 * h},
+                                                             {{"x_min", "wall"}, {"x_max", "wall"}, {"y_min", "wall"},
+                                                              {"y_max", "wall"}, {"z_min", "wall"}, {"z_max", "wall"}}));
   air_test::Grains grains(air->grid());
   const double dt = 0.01, rate = -0.5;
   double worst = 0, phi = 1;
@@ -67,8 +67,8 @@ struct LoadedRun {
 LoadedRun hopper_load(double ambient_Pa, bool compressible, double stiffness = 1) {
   const json parameters = {{"pressure_Pa", ambient_Pa * stiffness}, {"compressible", compressible},
                            {"specific_gas_constant_J_per_kg_K", 287 * stiffness},
-                           {"viscous_diffusion", "implicit"}, {"hopper_bottom", {{"enabled", true}}}};
-  auto air = air_test::make_solver(parameters, {0, 0, 0}, {0.1, 0.005, 0.25});
+                           {"viscous_diffusion", "implicit"}};
+  auto air = air_test::make_solver(parameters, air_test::hopper());
   const AirGrid grid = air->grid();
   air_test::Grains grains(grid);
   air_test::hopper_like_load(grid, grains);

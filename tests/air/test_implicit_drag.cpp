@@ -29,10 +29,11 @@ struct RelaxationRun {
 
 RelaxationRun relax(double stiffness, double dt, int steps) {
   const double h = 1.25e-3;
-  const json parameters = {{"max_time_step_s", 1.0},
-                           {"faces", {{"x_min", "periodic"}, {"x_max", "periodic"}, {"y_min", "periodic"},
-                                      {"y_max", "periodic"}, {"z_min", "periodic"}, {"z_max", "periodic"}}}};
-  auto air = air_test::make_solver(parameters, {0, 0, 0}, {8 * h, 8 * h, 8 * h});
+  const json parameters = {{"max_time_step_s", 1.0}};
+  auto air = air_test::make_solver(parameters, air_test::box({0, 0, 0}, {8 * h, 8 * h, 8 * h},
+                                                             {{"x_min", "periodic"}, {"x_max", "periodic"},
+                                                              {"y_min", "periodic"}, {"y_max", "periodic"},
+                                                              {"z_min", "periodic"}, {"z_max", "periodic"}}));
   const double phi = 0.4, rho = air->gas_density_kg_per_m3();
   const std::array<double, 3> grain{0.1, -0.05, 0.02};
   air_test::Grains grains(air->grid());

@@ -38,10 +38,11 @@ struct Decay {
 
 Decay decay(int mode, double viscous_number, int steps) {
   const double h = 1e-3, height = 16 * h, speed = 1e-5;
-  const json parameters = {{"cell_size_m", h}, {"viscous_diffusion", "implicit"},
-                           {"faces", {{"x_min", "periodic"}, {"x_max", "periodic"}, {"y_min", "periodic"},
-                                      {"y_max", "periodic"}, {"z_min", "wall"}, {"z_max", "wall"}}}};
-  auto air = air_test::make_solver(parameters, {0, 0, 0}, {4 * h, h, height});
+  const json parameters = {{"cell_size_m", h}, {"viscous_diffusion", "implicit"}};
+  auto air = air_test::make_solver(parameters, air_test::box({0, 0, 0}, {4 * h, h, height},
+                                                             {{"x_min", "periodic"}, {"x_max", "periodic"},
+                                                              {"y_min", "periodic"}, {"y_max", "periodic"},
+                                                              {"z_min", "wall"}, {"z_max", "wall"}}));
   const AirGrid grid = air->grid();
   const double nu = air->gas_viscosity_Pa_s() / air->gas_density_kg_per_m3();
   const double dt = viscous_number * h * h / nu;

@@ -36,8 +36,7 @@ TEST_CASE("mass conservation: the outflow through the open faces is -integral of
     open_faces = "z_max, x_max";
     faces["x_max"] = "open";
   }
-  const json parameters = {{"faces", faces}, {"hopper_bottom", {{"enabled", true}}}};
-  auto air = air_test::make_solver(parameters, {0, 0, 0}, {0.1, 0.005, 0.25});
+  auto air = air_test::make_solver(json::object(), air_test::hopper(faces));
   const AirGrid grid = air->grid();
   REQUIRE(grid.cells == std::array<int, 3>{80, 4, 200});
   air_test::Grains grains(grid);
@@ -66,8 +65,7 @@ TEST_CASE("mass conservation: the outflow through the open faces is -integral of
 
 TEST_CASE("mass conservation without grain displacement: the same load moves no air") {
   const auto outflow_after_one_step = [](bool displacement, double& fastest_m_per_s) {
-    const json parameters = {{"grain_displacement", displacement}, {"hopper_bottom", {{"enabled", true}}}};
-    auto air = air_test::make_solver(parameters, {0, 0, 0}, {0.1, 0.005, 0.25});
+    auto air = air_test::make_solver({{"grain_displacement", displacement}}, air_test::hopper());
     air_test::Grains grains(air->grid());
     air_test::hopper_like_load(air->grid(), grains);
     air->advance(air->max_time_step_s(), grains.coupling());

@@ -28,9 +28,10 @@ using nlohmann::json;
 TEST_CASE("packed bed: the pressure gradient balances the drag, dP/dz = -beta m / Phi^2") {
   const double h = 1.25e-3, phi = 0.4, beta = 3e4, superficial = 0.01;
   const int source_cells = 8, bed_begin = 16, bed_end = 32;
-  const json parameters = {{"faces", {{"x_min", "free"}, {"x_max", "free"}, {"y_min", "free"}, {"y_max", "free"},
-                                      {"z_min", "wall"}, {"z_max", "open"}}}};
-  auto air = air_test::make_solver(parameters, {0, 0, 0}, {4 * h, 2 * h, 48 * h});
+  auto air = air_test::make_solver(json::object(),
+                                   air_test::box({0, 0, 0}, {4 * h, 2 * h, 48 * h},
+                                                 {{"x_min", "symmetry"}, {"x_max", "symmetry"}, {"y_min", "symmetry"},
+                                                  {"y_max", "symmetry"}, {"z_min", "wall"}, {"z_max", "open"}}));
   const AirGrid grid = air->grid();
   air_test::Grains grains(grid);
   for (int k = 0; k < grid.cells[2]; ++k)

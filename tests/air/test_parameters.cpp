@@ -13,12 +13,11 @@ using nlohmann::json;
 
 namespace {
 
-const Eigen::Vector3d kLower(0, 0, 0), kUpper(0.1, 0.005, 0.25);
-
-/// The path and message of the ParameterError that building the solver throws.
-std::pair<std::string, std::string> refusal(const json& parameters, const Eigen::Vector3d& upper = kUpper) {
+/// The path and message of the ParameterError (or InputError, for the geometry) that
+/// building the solver throws.
+std::pair<std::string, std::string> refusal(const json& parameters, const json& geometry = air_test::hopper()) {
   try {
-    air_test::make_solver(parameters, kLower, upper);
+    air_test::make_solver(parameters, geometry);
   } catch (const ParameterError& e) {
     return {e.path(), e.what()};
   }
@@ -36,18 +35,19 @@ TEST_CASE("the projection plugin loads through the core's registry and matches t
     INFO(path);
     CHECK(leaf.contains("type"));
     CHECK(leaf.contains("description"));
-    CHECK((leaf.contains("default") || path.find("/plates/") != std::string::npos));
+    // A per-patch treatment has no default of its own: the patch's type gives it.
+    CHECK((leaf.contains("default") || path.find("/patches/<name>/") != std::string::npos));
     if (leaf.value("type", "") == "number" || leaf.value("type", "") == "integer") CHECK(leaf.contains("unit"));
   });
 
-  const json parameters = {{"hopper_bottom", {{"enabled", true}}}};
+  const json parameters = json::object();
   const json resolved = air_test::resolve(plugin->parameter_schema, parameters);
-  ModelContext context = air_test::domain(kLower, kUpper);
+  auto linked = air_test::make_solver(parameters, air_test::hopper());
+  ModelContext context = linked.context();
   std::string log;
   context.log_info = [&](std::string_view line) { log += std::string(line) + "\n"; };
   ModelPtr<AirSolver> loaded(static_cast<AirSolver*>(plugin->manifest->create(context, resolved)),
                              ModelDeleter<AirSolver>{plugin->manifest->destroy});
-  auto linked = air_test::make_solver(parameters, kLower, kUpper);
   CHECK(loaded->grid().cells == std::array<int, 3>{80, 4, 200});
   CHECK(log.find("4 levels (80x4x200, 40x2x100, 20x1x50, 10x1x25), coarsest factorised") != std::string::npos);
   CHECK(loaded->gas_density_kg_per_m3() == doctest::Approx(101325.0 / (287 * 293)));
@@ -72,21 +72,25 @@ TEST_CASE("the projection plugin loads through the core's registry and matches t
   CHECK(difference <= 1e-12 * scale);
 }
 
-TEST_CASE("parameters that do not fit the domain are refused with their path") {
+TEST_CASE("parameters that do not fit the domain or the geometry are refused with their path") {
   CHECK(refusal({{"cell_size_m", 0.0013}}).first == "/cell_size_m");
-  CHECK(refusal({{"faces", {{"x_min", "periodic"}}}}).first == "/faces/x_max");
-  CHECK(refusal({{"wall_velocity_m_per_s", {{"z_max", {1.0, 0.0, 0.0}}}}}).first == "/wall_velocity_m_per_s/z_max");
-  CHECK(refusal({{"wall_velocity_m_per_s", {{"z_min", {0.0, 0.0, 1.0}}}}}).first == "/wall_velocity_m_per_s/z_min");
-  const auto plate = [](json min_m, json max_m) { return json{{"plates", {{{"min_m", min_m}, {"max_m", max_m}}}}}; };
-  CHECK(refusal(plate({0, 0, 0.1}, {0.05, 0.005, 0.1})).first == "");  // on the plane z = 80 cells
-  const auto off_grid = refusal(plate({0, 0, 0.1006}, {0.05, 0.005, 0.1006}));
-  CHECK(off_grid.first == "/plates/0/min_m");
-  CHECK(off_grid.second.find("found 0.1006 m") != std::string::npos);
-  CHECK(refusal(plate({0, 0, 0.1}, {0.05, 0.0, 0.1})).first == "/plates/0");            // flat on two axes
-  CHECK(refusal(plate({0.06, 0, 0.1}, {0.05, 0.005, 0.1})).first == "/plates/0/max_m");  // max < min
-  CHECK(refusal(plate({0, 0, 0.1}, {0.2, 0.005, 0.1})).first == "/plates/0/max_m");      // beyond the domain
-  CHECK(refusal(plate({0, 0, 0.25}, {0.05, 0.005, 0.25})).first == "/plates/0/min_m");   // on the box's face
-  CHECK(refusal(plate({0, 0, 0.1}, {0.0005, 0.005, 0.1})).first == "/plates/0");         // covers no face centre
-  CHECK(refusal({{"hopper_bottom", {{"enabled", true}, {"slit_width_m", 0.2}}}}).first == "/hopper_bottom/slit_width_m");
-  CHECK(refusal({{"hopper_bottom", {{"enabled", true}, {"height_m", 0.1001}}}}).first == "/hopper_bottom/height_m");
+  CHECK(refusal({{"patches", {{"z_max", {{"wall_velocity_m_per_s", {1.0, 0.0, 0.0}}}}}}}).first ==
+        "/patches/z_max/wall_velocity_m_per_s");  // an open face cannot move
+  CHECK(refusal({{"patches", {{"z_min", {{"wall_velocity_m_per_s", {0.0, 0.0, 1.0}}}}}}}).first ==
+        "/patches/z_min/wall_velocity_m_per_s");  // a wall moves along itself only
+  CHECK(refusal({{"patches", {{"floor", {{"treatment", "slip"}}}}}}).first == "/patches/floor");  // no such patch
+  CHECK(refusal({{"patches", {{"hopper_bottom_left", {{"treatment", "open"}}}}}}).first ==
+        "/patches/hopper_bottom_left/treatment");  // open is for faces
+  const json periodic_x = air_test::box({0, 0, 0}, {0.1, 0.005, 0.25}, {{"x_min", "periodic"}, {"x_max", "periodic"}});
+  CHECK(refusal({{"patches", {{"x_min", {{"treatment", "no_slip"}}}}}}, periodic_x).first == "/patches/x_min/treatment");
+  // A plate between two planes of cell centres blocks the faces it separates; one too small
+  // to separate any two cell centres is refused.
+  const auto plate = [](json min_m, json max_m) {
+    json g = air_test::box({0, 0, 0}, {0.1, 0.005, 0.25});
+    g["patches"] = {{{"name", "p"}, {"min_m", min_m}, {"max_m", max_m}}};
+    return g;
+  };
+  CHECK(refusal(json::object(), plate({0, 0, 0.1}, {0.05, 0.005, 0.1})).first == "");       // on the plane z = 80 cells
+  CHECK(refusal(json::object(), plate({0, 0, 0.1006}, {0.05, 0.005, 0.1006})).first == "");  // between planes
+  CHECK(refusal(json::object(), plate({0, 0, 0.1}, {0.0005, 0.005, 0.1})).first == "/cell_size_m");  // separates none
 }

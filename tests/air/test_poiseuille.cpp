@@ -29,9 +29,7 @@ using nlohmann::json;
 TEST_CASE("plane Poiseuille flow driven by a uniform body force matches the parabola") {
   const double h = 1e-3, height = 16e-3;
   double u_max = 0.01;
-  json parameters = {{"cell_size_m", h}, {"max_time_step_s", 1.0},
-                     {"faces", {{"x_min", "periodic"}, {"x_max", "periodic"}, {"y_min", "periodic"},
-                                {"y_max", "periodic"}, {"z_min", "wall"}, {"z_max", "wall"}}}};
+  json parameters = {{"cell_size_m", h}, {"max_time_step_s", 1.0}};
   std::string diffusion = "explicit";
   SUBCASE("explicit viscous diffusion") {}
   SUBCASE("implicit viscous diffusion, 60 times the explicit step") {
@@ -40,7 +38,10 @@ TEST_CASE("plane Poiseuille flow driven by a uniform body force matches the para
     parameters["max_time_step_s"] = 0.5;
   }
   parameters["viscous_diffusion"] = diffusion;
-  auto air = air_test::make_solver(parameters, {0, 0, 0}, {4 * h, h, height});
+  auto air = air_test::make_solver(parameters, air_test::box({0, 0, 0}, {4 * h, h, height},
+                                                             {{"x_min", "periodic"}, {"x_max", "periodic"},
+                                                              {"y_min", "periodic"}, {"y_max", "periodic"},
+                                                              {"z_min", "wall"}, {"z_max", "wall"}}));
   const AirGrid grid = air->grid();
   const double mu = air->gas_viscosity_Pa_s();
   const double force_N_per_m3 = 8 * mu * u_max / (height * height);

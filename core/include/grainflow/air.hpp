@@ -14,7 +14,8 @@
 // interpolates the air velocity and pressure gradient back to the grains; the force the
 // air exerts on the grains per unit volume is S_p - (1 - Phi) grad P (Eq 17). The solver
 // treats the drag implicitly, so that its step is bounded by its own Courant number and
-// not by the drag relaxation time of the packed bed (about 1.5e-5 s).
+// not by the drag relaxation time of the packed bed (about 1.5e-5 s). Its walls are the
+// patches of the case's geometry (ModelContext::geometry), each with a treatment it chooses.
 
 #include <array>
 #include <span>
@@ -71,6 +72,9 @@ class AirSolver {
   /// Everything advance() needs to go on exactly as it would have, for checkpoints.
   virtual std::vector<double> save_state() const = 0;
   virtual void restore_state(std::span<const double> state) = 0;
+  /// The geometry changed (an event removed a patch): the solver takes the new state of
+  /// ModelContext::geometry into account from its next advance() on.
+  virtual void geometry_changed() {}
 };
 
 }  // namespace grainflow

@@ -1,11 +1,14 @@
 #pragma once
 // grainflow plugin SDK: interface of a boundary treatment (plugin kind "boundary").
 //
-// A boundary model describes walls by ghost particles: images of real particles that the
-// core appends after the real ones and includes in every SPH sum. The model says which
-// images exist; the core refreshes their state from their sources at every stage. The
-// model also filters pairs that a thin wall separates, applies wall friction and makes
-// sure no particle passes through a wall.
+// A boundary model treats the patches of the case's geometry (ModelContext::geometry) for
+// the grains, by ghost particles: images of real particles that the core appends after the
+// real ones and includes in every SPH sum. The model says which images exist; the core
+// refreshes their state from their sources at every stage. The model also filters pairs
+// that a thin wall separates, applies wall friction and makes sure no particle passes
+// through a wall. It chooses its treatment per patch name and declares no coordinates.
+
+#include <grainflow/geometry.hpp>
 
 #include <Eigen/Core>
 
@@ -54,21 +57,31 @@ struct ParticleView {
   }
 };
 
-/// An axis-aligned image map shared by many ghosts: x_ghost = position_sign .* x_source +
-/// position_offset_m (a mirror, a translation or a composition of them).
+/// An image map shared by many ghosts: x_ghost = position_map x_source + position_offset_m,
+/// a mirror across a patch (position_map = I - 2 n n^T), a periodic translation
+/// (position_map = I) or a composition of them.
 struct GhostImage {
-  Eigen::Vector3d position_sign = Eigen::Vector3d::Ones();
+  Eigen::Matrix3d position_map = Eigen::Matrix3d::Identity();
   Eigen::Vector3d position_offset_m = Eigen::Vector3d::Zero();
-  /// Per-axis factor on the source's velocity: -1 reverses the normal component at a
-  /// solid wall, +1 copies (free boundaries, periodic images, tangential components).
-  Eigen::Vector3d velocity_sign = Eigen::Vector3d::Ones();
-  /// true: the ghost carries the mirror image of the source's stress (s_i s_j tau_ij);
-  /// false: the stress is copied unchanged, as in the paper's section 3.
+  /// u_ghost = velocity_map u_source: at a wall the mirror (the normal component reversed,
+  /// the tangential ones copied), at a periodic image the identity.
+  Eigen::Matrix3d velocity_map = Eigen::Matrix3d::Identity();
+  /// true: the ghost carries the mirror image of the source's stress (R sigma R^T with R
+  /// the position map's linear part); false: the stress is copied unchanged, as in the
+  /// paper's section 3.
   bool mirror_stress = false;
   /// The force from this ghost on real particles is a force on a wall (or a free
   /// boundary) and enters the force balance; false for periodic images.
   bool exerts_wall_force = true;
   int tag = 0;  ///< the boundary model's own label, handed back in ghost_visible()
+
+  /// Whether both maps are diagonal (axis-aligned mirrors and translations only).
+  bool axis_aligned() const {
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        if (r != c && (position_map(r, c) != 0 || velocity_map(r, c) != 0)) return false;
+    return true;
+  }
 };
 
 struct Ghost {
@@ -112,13 +125,9 @@ class Boundary {
   /// on each particle on its own.
   virtual BoundaryStepReport after_step(ParticleView& particles) const = 0;
 
-  /// Names of the walls a case may remove during a run (gates), and their removal.
-  virtual std::vector<std::string> removable_walls() const = 0;
-  virtual void remove_wall(const std::string& name) = 0;
-
-  /// The rectangle of the wall called `name` (min and max corners, equal along its normal),
-  /// for measurements such as the flow through an outlet. False if there is none.
-  virtual bool wall_rectangle(const std::string& name, Eigen::Vector3d& min_m, Eigen::Vector3d& max_m) const = 0;
+  /// The geometry changed (an event removed a patch): the model sees the new state of
+  /// ModelContext::geometry from now on.
+  virtual void geometry_changed() {}
 };
 
 }  // namespace grainflow

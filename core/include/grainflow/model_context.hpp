@@ -1,6 +1,8 @@
 #pragma once
 // grainflow plugin SDK: what the core tells every model when it builds it.
 
+#include <grainflow/geometry.hpp>
+
 #include <Eigen/Core>
 
 #include <functional>
@@ -15,8 +17,9 @@ struct ModelContext {
   double particle_diameter_m = 0;           ///< diameter of the real grains, Dp
   double particle_density_kg_per_m3 = 0;    ///< density of the grain material, rho_p
   Eigen::Vector3d gravity_m_per_s2 = Eigen::Vector3d::Zero();
-  Eigen::Vector3d domain_min_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d domain_max_m = Eigen::Vector3d::Zero();
+  /// The domain, its faces and patches, and which patches events have removed; owned by
+  /// the core, alive as long as the model. Never null for a model the core builds.
+  const Geometry* geometry = nullptr;
   double initial_spacing_m = 0;             ///< SPH lattice spacing, h0 = (m0/rho_b0)^(1/3)
   double initial_bulk_density_kg_per_m3 = 0;
   int dimensions = 3;                       ///< 3, or 2: the plane x-z, nothing varies along y
