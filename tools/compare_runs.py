@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Q(t) (and the outlet velocity) of several runs on one plot: resolutions, air and vacuum.
 
-    tools/compare_runs.py --out FIGURE.png LABEL=OUTPUT_DIR [LABEL=OUTPUT_DIR ...]
+    PYTHONPATH=python tools/compare_runs.py --out FIGURE.png LABEL=OUTPUT_DIR [LABEL=OUTPUT_DIR ...]
 
 Writes FIGURE.png with the flow rates through the outlet and, beside it, the vertical grain
 velocity at the outlet centre, one curve per run, and prints each run's peak Q, its time and
@@ -9,17 +9,14 @@ the mean Q over the window of summary.json.
 """
 
 import argparse
-import json
 import os
-import sys
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import grainflow_io as gio  # noqa: E402
+import grainflow  # noqa: E402
 
 
 def main():
@@ -30,12 +27,12 @@ def main():
     fig, (ax_q, ax_v) = plt.subplots(1, 2, figsize=(11, 3.8))
     for item in args.runs:
         label, folder = item.split("=", 1)
-        s = gio.read_csv(os.path.join(folder, "series.csv"))
+        s = grainflow.read_csv(os.path.join(folder, "series.csv"))
         ax_q.plot(s["t_s"], 1e3 * s["flow_rate_kg_per_s"], lw=1, label=label)
         ax_v.plot(s["t_s"], s["outlet_centre_velocity_z_m_per_s"], lw=1, label=label)
         summary_file = os.path.join(folder, "summary.json")
         if os.path.exists(summary_file):
-            h = json.load(open(summary_file)).get("hopper", {})
+            h = grainflow.read_json(summary_file).get("hopper", {})
             print(f"{label}: peak Q {1e3 * h.get('peak_flow_rate_kg_per_s', float('nan')):.1f} g/s at "
                   f"{h.get('peak_flow_rate_time_s', float('nan')):.3f} s, mean Q "
                   f"{1e3 * (h.get('mean_flow_rate_kg_per_s', {}).get('value') or float('nan')):.1f} g/s")

@@ -6,7 +6,7 @@ the highest particle per 2.5 mm column, a straight line through the columns in t
 the horizontal and vertical normal stresses (tau_xx / tau_zz) in the bin, in the hopper and over
 the whole field (the paper's "roughly two thirds", section 5.1, is said of the field of Fig. 9).
 
-    /usr/bin/python3 tools/pile_history.py output/hopper_vacuum [--plate-height-m 0.1]
+    PYTHONPATH=python /usr/bin/python3 tools/pile_history.py output/hopper_vacuum [--plate-height-m 0.1]
 
 Tells a free heap from a bin filled up to the hopper's bottom plate (top at the plate height),
 whose fitted "angle" is then the slope from the side walls up to the plate.
@@ -14,12 +14,10 @@ whose fitted "angle" is then the slope from the side walls up to the plate.
 
 import argparse
 import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import grainflow_io as gio  # noqa: E402
+import grainflow
 
 
 def profile(x_m, z_m, z_lo_m, z_hi_m, width_m, column_m=2.5e-3):
@@ -61,13 +59,13 @@ def main():
     parser.add_argument("--plate-height-m", type=float, default=0.1, help="height of the hopper's bottom plate [m]")
     parser.add_argument("--width-m", type=float, default=0.1, help="width of the bin along x [m]")
     args = parser.parse_args()
-    times, files = gio.read_pvd(os.path.join(args.run, "particles.pvd"))
+    times, files = grainflow.read_pvd(os.path.join(args.run, "particles.pvd"))
     centre = 0.5 * args.width_m
     print("t_s,discharged_fraction,bin_top_mm,bin_wall_left_mm,bin_wall_right_mm,"
           "bin_angle_deg,bin_angle_left_deg,bin_angle_right_deg,bin_packing_median,hopper_angle_deg,"
           "bin_stress_ratio,hopper_stress_ratio,whole_field_stress_ratio")
     for t, f in zip(times, files):
-        p = gio.read_vtu(f)
+        p = grainflow.read_vtu(f)
         x, z = p["position_m"][:, 0], p["position_m"][:, 2]
         in_bin = z < args.plate_height_m
         bx, bz = profile(x, z, -np.inf, args.plate_height_m, args.width_m)

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Pictures of a hopper run, as the paper's figures (one command makes all of them).
 
-    tools/plot_hopper.py OUTPUT_DIR [--out FIGURE_DIR] [--label NAME]
+    PYTHONPATH=python tools/plot_hopper.py OUTPUT_DIR [--out FIGURE_DIR] [--label NAME]
 
 From series.csv, particles.pvd and grids.pvd in OUTPUT_DIR, writes into FIGURE_DIR
 (default OUTPUT_DIR/figures):
@@ -18,12 +18,12 @@ and, for a run with air (grid files holding the air's fields):
   interaction.png       S_pz over gravity, 20 mm above the outlet, x = 20-80 mm, against time
 --vacuum VACUUM_OUTPUT_DIR adds the vacuum run's Q* to flow_rate.png, its outlet velocity to
 outlet_velocity.png and its grain velocity to velocity_profiles.png (Fig. 6, 7, 12).
-Uses Debian's python3-matplotlib and python3-numpy.
+Uses Debian's python3-matplotlib and python3-numpy, and the package python/grainflow
+(PYTHONPATH=python from the repository root, or installed: python/README.md).
 """
 
 import argparse
 import os
-import sys
 
 import matplotlib
 
@@ -31,8 +31,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import grainflow_io as gio  # noqa: E402
+import grainflow  # noqa: E402
 
 SIDE_VIEW_TIMES_S = [0.0, 0.17, 0.2, 0.3, 0.4, 0.5, 1.0]
 
@@ -57,7 +56,7 @@ def series_plot(series, column, ylabel, path, title, scale=1.0, reference=None):
 
 
 def side_views(pvd, path):
-    times, files = gio.read_pvd(pvd)
+    times, files = grainflow.read_pvd(pvd)
     chosen = []
     for t in SIDE_VIEW_TIMES_S:
         k = int(np.argmin([abs(s - t) for s in times]))
@@ -69,7 +68,7 @@ def side_views(pvd, path):
     axes = np.atleast_1d(axes)
     scatter = None
     for ax, (t, f) in zip(axes, chosen):
-        p = gio.read_vtu(f)
+        p = grainflow.read_vtu(f)
         x, z = p["position_m"][:, 0] * 1e3, p["position_m"][:, 2] * 1e3
         scatter = ax.scatter(x, z, c=p["packing_fraction"], s=2, cmap="viridis", vmin=0.3, vmax=0.7, lw=0)
         ax.axhline(100, color="k", lw=0.5)
@@ -85,14 +84,14 @@ def side_views(pvd, path):
 
 
 def contours(grid_pvd, name, label, path, levels):
-    times, files = gio.read_pvd(grid_pvd)
+    times, files = grainflow.read_pvd(grid_pvd)
     if not files:
         return
     fig, axes = plt.subplots(1, len(files), figsize=(2.6 * len(files), 5.2), sharey=True)
     axes = np.atleast_1d(axes)
     filled = None
     for ax, t, f in zip(axes, times, files):
-        arrays, origin, spacing, cells = gio.read_vti(f)
+        arrays, origin, spacing, cells = grainflow.read_vti(f)
         field = arrays[name][:, cells[1] // 2, :]  # the y mid-plane, (nz, nx)
         x = (origin[0] + spacing[0] * (np.arange(cells[0]) + 0.5)) * 1e3
         z = (origin[2] + spacing[2] * (np.arange(cells[2]) + 0.5)) * 1e3
@@ -110,11 +109,11 @@ def contours(grid_pvd, name, label, path, levels):
 
 def grid_at(grid_pvd, t):
     """The grid file nearest to time t (within 0.02 s), as read_vti gives it, or None."""
-    times, files = gio.read_pvd(grid_pvd)
+    times, files = grainflow.read_pvd(grid_pvd)
     if not files:
         return None
     k = int(np.argmin([abs(s - t) for s in times]))
-    return (times[k],) + gio.read_vti(files[k]) if abs(times[k] - t) < 0.02 else None
+    return (times[k],) + grainflow.read_vti(files[k]) if abs(times[k] - t) < 0.02 else None
 
 
 def cell_centres_mm(origin, spacing, cells, axis):
@@ -214,9 +213,9 @@ def main():
     args = parser.parse_args()
     out = args.out or os.path.join(args.output_dir, "figures")
     os.makedirs(out, exist_ok=True)
-    series = gio.read_csv(os.path.join(args.output_dir, "series.csv"))
+    series = grainflow.read_csv(os.path.join(args.output_dir, "series.csv"))
     label = f" ({args.label})" if args.label else ""
-    vacuum = ("vacuum", gio.read_csv(os.path.join(args.vacuum, "series.csv"))) if args.vacuum else None
+    vacuum = ("vacuum", grainflow.read_csv(os.path.join(args.vacuum, "series.csv"))) if args.vacuum else None
     series_plot(series, "flow_rate_kg_per_s", "Q [g/s]", os.path.join(out, "flow_rate.png"),
                 "Flow rate through the outlet, 10 ms windows" + label, 1e3, vacuum)
     series_plot(series, "outlet_centre_velocity_z_m_per_s", "u_pz [m/s]", os.path.join(out, "outlet_velocity.png"),

@@ -7,4 +7,4 @@ tools/install_dependencies.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build
 build/bin/grainflow run cases/hopper_vacuum_coarse.json --until 0.3
-/usr/bin/python3 tools/plot_hopper.py output/hopper_vacuum_coarse
+PYTHONPATH="$PWD/python" /usr/bin/python3 tools/plot_hopper.py output/hopper_vacuum_coarse  # the readers of python/grainflow

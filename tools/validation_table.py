@@ -1,15 +1,16 @@
 #!/usr/bin/python3
 """The hopper's targets (model-notes section 2, issues 3 and 4) against the runs' summary.json.
 
-    tools/validation_table.py LABEL=OUTPUT_DIR [LABEL=OUTPUT_DIR ...]
+    PYTHONPATH=python tools/validation_table.py LABEL=OUTPUT_DIR [LABEL=OUTPUT_DIR ...]
 
 Prints a Markdown table, one row per target and one column per run, for docs/validation.md.
 A value the run did not reach (a run stopped early, a measurement not taken) prints as "-".
 """
 
 import argparse
-import json
 import os
+
+import grainflow
 
 
 def get(summary, *path):
@@ -84,8 +85,7 @@ def main():
     labels, summaries = [], []
     for item in args.runs:
         label, folder = item.split("=", 1)
-        with open(os.path.join(folder, "summary.json")) as f:
-            summaries.append(json.load(f))
+        summaries.append(grainflow.read_json(os.path.join(folder, "summary.json")))
         labels.append(label)
     print("| target | paper | " + " | ".join(labels) + " |")
     print("|---|---|" + "---|" * len(labels))
