@@ -1,6 +1,6 @@
 #pragma once
 // Files a run writes: CSV series with units in the header, VTU particle snapshots and a
-// PVD collection of them for ParaView (tools/grainflow_io.py reads both from Python).
+// PVD collection of them for ParaView (python/grainflow reads both from Python).
 
 #include "particle_store.hpp"
 

@@ -60,7 +60,7 @@ struct GridArray {
 std::vector<GridArray> sample_grid(const ParticleSampler& sampler, const GridSpec& grid);
 
 /// Writes cell data as VTK ImageData (raw appended Float64), for ParaView and
-/// tools/grainflow_io.py.
+/// python/grainflow.
 void write_grid_vti(const std::filesystem::path& file, const GridSpec& grid, const std::vector<GridArray>& arrays);
 
 }  // namespace grainflow
