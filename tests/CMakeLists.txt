@@ -45,3 +45,14 @@ set_tests_properties(external_plugin PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_
 
 # The air solver's reference tests (plugins/projection).
 add_subdirectory(air)
+
+# The Python package python/grainflow: its unittest suite reads the outputs of a short run.
+add_test(NAME python_fixture_run
+  COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:grainflow> -DCASE=${PROJECT_SOURCE_DIR}/cases/column.json
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/python_fixture_run -P ${CMAKE_CURRENT_SOURCE_DIR}/python_fixture.cmake)
+set_tests_properties(python_fixture_run PROPERTIES FIXTURES_SETUP python_run TIMEOUT 300 ENVIRONMENT OMP_NUM_THREADS=1)
+add_test(NAME python_tests
+  COMMAND /usr/bin/python3 -m unittest discover --verbose --start-directory ${PROJECT_SOURCE_DIR}/python/tests)
+set_tests_properties(python_tests PROPERTIES FIXTURES_REQUIRED python_run TIMEOUT 300
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1;GRAINFLOW_TEST_RUN=${CMAKE_CURRENT_BINARY_DIR}/python_fixture_run"
+  FAIL_REGULAR_EXPRESSION "skipped=")
