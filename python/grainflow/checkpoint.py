@@ -65,7 +65,7 @@ def read_checkpoint(path, verify=True):
     """Reads a checkpoint file; raises :class:`CheckpointError` if it is damaged.
 
     With ``verify`` (the default) the FNV-1a checksum is checked first, as grainflow does
-    before it continues a run (about a second per 10 MB in pure Python); the lengths the
+    before it continues a run (pure Python: about 0.4 s per MB of file); the lengths the
     header gives are checked against the file either way.
     """
     with open(path, "rb") as f:
