@@ -19,6 +19,7 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(doctest REQUIRED)
+find_package(CLI11 2.1 REQUIRED)  # header-only; the command lines of grainflow and grainflow-bench
 
 include(GNUInstallDirs)
 set(GRAINFLOW_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/grainflow/plugins")

@@ -52,5 +52,5 @@ target_link_libraries(grainflow_core PUBLIC grainflow_sdk spdlog::spdlog fmt::fm
 target_compile_options(grainflow_core PRIVATE -Wall -Wextra)
 
 add_executable(grainflow app/main.cpp)
-target_link_libraries(grainflow PRIVATE grainflow_core)
+target_link_libraries(grainflow PRIVATE grainflow_core CLI11::CLI11)
 install(TARGETS grainflow RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
