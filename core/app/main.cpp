@@ -1,19 +1,25 @@
-// grainflow: the command-line interface.
+// grainflow: the command-line interface (CLI11).
 //   grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]
 //   grainflow check CASE [--set path=value]...
 //   grainflow plugins
 //   grainflow schema [--markdown]
 //   grainflow --version
+// Every command has --help; an option that a command does not take, a missing case file or a
+// bad value is refused with exit code 2 and a message that names it.
 
 #include "case.hpp"
 #include "input_error.hpp"
 #include "json_schema.hpp"
 #include "simulation.hpp"
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cmath>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,23 +27,39 @@ namespace {
 
 using namespace grainflow;
 
-const char* const kUsage = R"(usage:
-  grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]
-      run a case (or repeat a run from its run.json); outputs go to DIR
-      (default: the case's output.directory); --until sets run.end_time_s [s];
-      --from starts from a saved state (settled.chk, final.chk, ...) instead of settling
-  grainflow check CASE [--set path=value]...
-      validate a case and the plugins it chooses; write nothing
-  grainflow plugins
-      list every plugin found, with its parameters, units and defaults
-  grainflow schema [--markdown]
-      print the case-file reference (every key, type, unit, default, range)
-  grainflow --version
+/// The commands, with their synopsis (for the messages) and what they do (for --help).
+struct Command {
+  const char* name;
+  const char* synopsis;
+  const char* description;
+};
+const Command kCommands[] = {
+    {"run", "CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]",
+     "run a case (or repeat a run from its run.json)"},
+    {"check", "CASE [--set path=value]...", "validate a case and the plugins it chooses; write nothing"},
+    {"plugins", "", "list every plugin found, with its parameters, units and defaults"},
+    {"schema", "[--markdown]", "print the case-file reference (every key, type, unit, default, range)"},
+};
 
---set takes a dotted path or a JSON pointer and a JSON value (or a bare string):
-  --set sph.courant_number=0.2  --set domain.max_m.2=0.3  --set constitutive.model=infinitesimal
-exit codes: 0 done, 1 the run failed (unstable, not settled), 2 bad input, 130 interrupted
-)";
+const char* const kSetSyntax = R"(--set takes a dotted path or a JSON pointer and a JSON value (or a bare string):
+  --set sph.courant_number=0.2  --set domain.max_m.2=0.3  --set constitutive.model=infinitesimal)";
+const char* const kExitCodes =
+    "exit codes: 0 done, 1 the run failed (unstable, not settled), 2 bad input, 130 interrupted";
+
+/// The usage line of one command, or of all of them (`name` empty).
+std::string usage(const std::string& name = "") {
+  std::string text = "usage:";
+  for (const Command& c : kCommands)
+    if (name.empty() || name == c.name)
+      text += fmt::format("\n  grainflow {}{}{}", c.name, *c.synopsis ? " " : "", c.synopsis);
+  if (name.empty()) text += "\n  grainflow --version";
+  return text;
+}
+
+std::string version_text() {
+  return fmt::format("grainflow {} (git {}), plugin ABI {}\nbuild: {}", GRAINFLOW_VERSION, git_revision(),
+                     GRAINFLOW_PLUGIN_ABI_VERSION, GRAINFLOW_BUILD_FINGERPRINT);
+}
 
 struct Arguments {
   std::string command;
@@ -49,38 +71,110 @@ struct Arguments {
   bool markdown = false;
 };
 
-Arguments parse(int argc, char** argv) {
-  Arguments a;
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty()) throw InputError(std::string("no command given\n") + kUsage);
-  a.command = args[0];
-  for (std::size_t i = 1; i < args.size(); ++i) {
-    const std::string& s = args[i];
-    const auto value = [&](const char* option) -> std::string {
-      if (i + 1 >= args.size()) throw InputError(fmt::format("{} expects a value", option));
-      return args[++i];
-    };
-    if (s == "--set") a.overrides.push_back(value("--set"));
-    else if (s.rfind("--set=", 0) == 0) a.overrides.push_back(s.substr(6));
-    else if (s == "--out") a.out = value("--out");
-    else if (s == "--from") a.from = value("--from");
-    else if (s == "--until") {
-      const std::string v = value("--until");
-      try {
-        std::size_t used = 0;
-        a.until = std::stod(v, &used);
-        if (used != v.size() || !(*a.until >= 0)) throw std::invalid_argument(v);
-      } catch (const std::exception&) {
-        throw InputError(fmt::format("--until: expected a time >= 0 in seconds, found \"{}\"", v));
-      }
-    } else if (s == "--markdown") a.markdown = true;
-    else if (!s.empty() && s[0] == '-') throw InputError(fmt::format("unknown option {}\n{}", s, kUsage));
-    else if (a.case_file.empty()) a.case_file = s;
-    else throw InputError(fmt::format("unexpected argument \"{}\"\n{}", s, kUsage));
+/// --until's check, on the text as given: a finite time >= 0 in seconds.
+std::string check_time(const std::string& text) {
+  std::size_t used = 0;
+  double t = -1;
+  try {
+    t = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !std::isfinite(t) || t < 0)
+    return fmt::format("expected a finite time >= 0 in seconds, found \"{}\"", text);
+  return "";
+}
+
+CLI::App* add_command(CLI::App& app, const Command& command) {
+  CLI::App* sub = app.add_subcommand(command.name, command.description);
+  sub->allow_extras();  // what is left over is refused after parsing, with a message of our own
+  sub->footer(kExitCodes);
+  return sub;
+}
+
+/// CASE and --set, which run and check share.
+void add_case_options(CLI::App& command, Arguments& a) {
+  command.add_option("CASE", a.case_file, "the case file (JSON), or a run's run.json to repeat it")
+      ->type_name("")
+      ->required();  // refused in refuse_leftovers(), after any option that the command does not take
+  command.add_option("--set", a.overrides, "change one value of the case (repeatable; also --set=path=value)")
+      ->type_name("PATH=VALUE")
+      ->allow_extra_args(false);  // one value per --set, so that CASE may follow
+  command.footer(std::string(kSetSyntax) + "\n" + kExitCodes);
+}
+
+void add_commands(CLI::App& app, Arguments& a) {
+  CLI::App* run = add_command(app, kCommands[0]);
+  add_case_options(*run, a);
+  run->add_option("--out", a.out, "the output folder (default: the case's output.directory)")->type_name("DIR");
+  run->add_option_function<double>("--until", [&a](const double& t) { a.until = t; },
+                                   "end the run at this time [s] (sets run.end_time_s)")
+      ->type_name("T")
+      ->check(CLI::Validator(check_time, ""));
+  run->add_option("--from", a.from, "start from a saved state (settled.chk, final.chk, ...) instead of settling")
+      ->type_name("CHECKPOINT");
+  CLI::App* check = add_command(app, kCommands[1]);
+  add_case_options(*check, a);
+  add_command(app, kCommands[2]);
+  CLI::App* schema = add_command(app, kCommands[3]);
+  schema->add_flag("--markdown", a.markdown, "print the reference as Markdown tables");
+}
+
+/// The command-line parser: the commands, --help and --version.
+void describe(CLI::App& app, Arguments& a) {
+  app.name("grainflow");
+  app.description("grainflow: SPH granular flow coupled with air");
+  app.set_version_flag("--version", version_text, "print the version, the plugin ABI and the build, and exit");
+  app.require_subcommand(0, 1);
+  app.allow_extras();
+  app.footer(std::string(kSetSyntax) + "\n" + kExitCodes);
+  add_commands(app, a);
+}
+
+/// Refuses what the parser left over: an unknown command or option, a second case file, a
+/// missing one.
+void refuse_leftovers(const CLI::App& app, const Arguments& a) {
+  if (a.command.empty()) {
+    const std::vector<std::string> left = app.remaining();
+    throw InputError(fmt::format("expected a command (run, check, plugins or schema), found {}\n{}",
+                                 left.empty() ? "none" : "\"" + left.front() + "\"", usage()));
+  }
+  const std::vector<std::string> left = app.remaining(true);
+  if (!left.empty()) {
+    const std::string& first = left.front();
+    const bool option = first.size() > 1 && first[0] == '-';
+    const Command& c = *std::find_if(std::begin(kCommands), std::end(kCommands),
+                                     [&](const Command& k) { return a.command == k.name; });
+    throw InputError(fmt::format("{}: {} \"{}\": {} takes {}\n(grainflow {} --help tells more)", c.name,
+                                 option ? "unknown option" : "unexpected argument", first, c.name,
+                                 *c.synopsis ? std::string("only ") + c.synopsis : "no options or arguments", c.name));
   }
   if ((a.command == "run" || a.command == "check") && a.case_file.empty())
-    throw InputError(fmt::format("{} expects a case file\n{}", a.command, kUsage));
-  return a;
+    throw InputError(fmt::format("{}: expected a case file (CASE), found none\n{}", a.command, usage(a.command)));
+}
+
+/// Reads the command line into `a`; throws CLI::Success for --help and --version, InputError
+/// for a usage error.
+void parse(CLI::App& app, Arguments& a, int argc, char** argv) {
+  describe(app, a);
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (!args.empty() && (args[0] == "help" || args[0] == "version")) args[0] = "--" + args[0];  // the old spellings
+  std::reverse(args.begin(), args.end());  // CLI11 takes them last first
+  std::optional<CLI::RequiredError> required;
+  try {
+    app.parse(args);
+  } catch (const CLI::Success&) {
+    throw;
+  } catch (const CLI::RequiredError& e) {  // the case file: said in refuse_leftovers(), with what else is wrong
+    required = e;
+  } catch (const CLI::ParseError& e) {
+    const auto chosen = app.get_subcommands();
+    throw InputError(fmt::format("{}{}\n{}", chosen.empty() ? "" : chosen.front()->get_name() + ": ", e.what(),
+                                 usage(chosen.empty() ? "" : chosen.front()->get_name())));
+  }
+  if (!app.get_subcommands().empty()) a.command = app.get_subcommands().front()->get_name();
+  refuse_leftovers(app, a);
+  if (required) throw InputError(required->what());
 }
 
 std::string range_of(const nlohmann::ordered_json& p) {
@@ -163,22 +257,12 @@ int print_schema(bool markdown) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  CLI::App app;
+  Arguments args;
   try {
-    if (argc >= 2 && (std::string(argv[1]) == "--version" || std::string(argv[1]) == "version")) {
-      std::cout << fmt::format("grainflow {} (git {}), plugin ABI {}\nbuild: {}\n", GRAINFLOW_VERSION,
-                               git_revision(), GRAINFLOW_PLUGIN_ABI_VERSION, GRAINFLOW_BUILD_FINGERPRINT);
-      return exit_ok;
-    }
-    if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h" ||
-                      std::string(argv[1]) == "help")) {
-      std::cout << kUsage;
-      return exit_ok;
-    }
-    const Arguments args = parse(argc, argv);
+    parse(app, args, argc, argv);
     if (args.command == "plugins") return list_plugins();
     if (args.command == "schema") return print_schema(args.markdown);
-    if (args.command != "run" && args.command != "check")
-      throw InputError(fmt::format("unknown command \"{}\"\n{}", args.command, kUsage));
 
     const CaseDocument document = read_case(args.case_file, args.overrides);
     PluginRegistry registry;
@@ -201,6 +285,8 @@ int main(int argc, char** argv) {
     options.from_checkpoint = args.from;
     options.command_line.assign(argv, argv + argc);
     return simulation.run(options);
+  } catch (const CLI::Success& e) {  // --help, --version
+    return app.exit(e);
   } catch (const InputError& e) {
     std::cerr << "grainflow: error: " << e.what() << "\n";
     return exit_input;
