@@ -11,6 +11,7 @@ add_executable(grainflow_tests
   test_main.cpp
   test_air_coupling.cpp
   test_case_errors.cpp
+  test_cli.cpp
   test_docs.cpp
   test_drag.cpp
   test_column.cpp
@@ -30,9 +31,10 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_PLUGIN_DIR="${GRAINFLOW_PLUGIN_BUILD_DIR}"
   GRAINFLOW_TEST_STALE_DIR="${CMAKE_CURRENT_BINARY_DIR}/stale_plugins"
   GRAINFLOW_TEST_CLI="$<TARGET_FILE:grainflow>"
+  GRAINFLOW_TEST_BENCH="$<TARGET_FILE:grainflow-bench>"
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(grainflow_tests grainflow almansi infinitesimal mirror_walls projection schiller_naumann stokes gidaspow
-                 test_stale_abi test_wrong_fingerprint)
+add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mirror_walls projection schiller_naumann
+                 stokes gidaspow test_stale_abi test_wrong_fingerprint)
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # A third party builds the example plugin of docs/plugin-guide.md against the installed

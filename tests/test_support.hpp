@@ -74,9 +74,9 @@ struct CommandResult {
   std::string output;  ///< stdout and stderr together
 };
 
-/// Runs the grainflow program with `arguments` (shell-quoted by the caller).
-inline CommandResult run_cli(const std::string& arguments) {
-  const std::string command = std::string("'") + GRAINFLOW_TEST_CLI + "' " + arguments + " 2>&1";
+/// Runs `program` with `arguments` (shell-quoted by the caller).
+inline CommandResult run_program(const std::string& program, const std::string& arguments) {
+  const std::string command = "'" + program + "' " + arguments + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   std::string output;
   char buffer[4096];
@@ -84,5 +84,8 @@ inline CommandResult run_cli(const std::string& arguments) {
   const int status = pclose(pipe);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
+
+/// Runs the grainflow program with `arguments` (shell-quoted by the caller).
+inline CommandResult run_cli(const std::string& arguments) { return run_program(GRAINFLOW_TEST_CLI, arguments); }
 
 }  // namespace grainflow::test
