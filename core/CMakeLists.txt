@@ -29,27 +29,32 @@ add_custom_target(grainflow_git_revision
   BYPRODUCTS ${GIT_REVISION_FILE}
   COMMENT "Recording the git revision")
 
+# The core by job; a folder each (docs/plugin-guide.md, "The core").
 add_library(grainflow_core STATIC
-  src/bed.cpp
-  src/case.cpp
-  src/case_schema.cpp
-  src/checkpoint.cpp
-  src/geometry_builder.cpp
-  src/grain_air_exchange.cpp
-  src/hopper_analysis.cpp
-  src/json_schema.cpp
-  src/neighbour_list.cpp
-  src/output.cpp
-  src/particle_store.cpp
-  src/plugin_registry.cpp
-  src/progress.cpp
-  src/sampler.cpp
-  src/simulation.cpp
-  src/sph_solver.cpp
-  src/surface.cpp
+  src/case/case.cpp
+  src/case/case_schema.cpp
+  src/case/json_schema.cpp
+  src/geometry/bed.cpp
+  src/geometry/geometry_builder.cpp
+  src/io/checkpoint.cpp
+  src/io/output.cpp
+  src/particles/neighbour_list.cpp
+  src/particles/particle_store.cpp
+  src/plugins/plugin_registry.cpp
+  src/run/observer_set.cpp
+  src/run/output_schedule.cpp
+  src/run/progress.cpp
+  src/run/run.cpp
+  src/run/simulation.cpp
+  src/run/summary.cpp
+  src/sph/grain_air_exchange.cpp
+  src/sph/sampler.cpp
+  src/sph/sph_settings.cpp
+  src/sph/sph_solver.cpp
   ${GIT_REVISION_FILE})
 add_dependencies(grainflow_core grainflow_git_revision)
-target_include_directories(grainflow_core PUBLIC src)
+target_include_directories(grainflow_core PUBLIC
+  src/case src/geometry src/io src/particles src/plugins src/run src/sph)
 target_link_libraries(grainflow_core PUBLIC grainflow_sdk spdlog::spdlog fmt::fmt OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 target_compile_options(grainflow_core PRIVATE -Wall -Wextra)
 

@@ -26,7 +26,7 @@ add_executable(grainflow_tests
   test_plugins.cpp
   test_hopper.cpp
   test_surface.cpp)
-target_link_libraries(grainflow_tests PRIVATE grainflow_core doctest::doctest)
+target_link_libraries(grainflow_tests PRIVATE grainflow_core grainflow_observer_common doctest::doctest)
 target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_PLUGIN_DIR="${GRAINFLOW_PLUGIN_BUILD_DIR}"
   GRAINFLOW_TEST_STALE_DIR="${CMAKE_CURRENT_BINARY_DIR}/stale_plugins"
@@ -34,7 +34,7 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_BENCH="$<TARGET_FILE:grainflow-bench>"
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mirror_walls projection schiller_naumann
-                 stokes gidaspow test_stale_abi test_wrong_fingerprint)
+                 stokes gidaspow hopper mass_flow probe test_stale_abi test_wrong_fingerprint)
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # A third party builds the example plugin of docs/plugin-guide.md against the installed

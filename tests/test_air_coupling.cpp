@@ -4,7 +4,7 @@
 // exchanged momentum sums to zero.
 
 #include "hopper_checks.hpp"
-#include "simulation.hpp"
+#include "run.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
@@ -121,7 +121,7 @@ TEST_CASE("a dilute cloud settling in still air reaches the Schiller-Naumann ter
   Simulation simulation(test::resolve(document));
   RunOptions options;
   options.output_directory = out.path();
-  REQUIRE(simulation.run(options) == exit_ok);
+  REQUIRE(run(simulation, options) == exit_ok);
 
   const SphSolver& solver = simulation.solver();
   const ParticleStore& store = solver.store();
@@ -159,7 +159,7 @@ TEST_CASE("coarse hopper in air: outputs, the air fields, and momentum exchanged
                    test::registry()));
   RunOptions options;
   options.output_directory = out.path();
-  REQUIRE(simulation.run(options) == exit_ok);
+  REQUIRE(run(simulation, options) == exit_ok);
 
   std::ifstream series(out.path() / "series.csv");
   std::string header;

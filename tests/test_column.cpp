@@ -3,7 +3,7 @@
 // bottom (summed over the ghost-particle interactions, averaged over the last 5 ms as a load
 // cell would) equal the column's weight within 2 %; no particle is outside the box; the
 // largest speed is below 0.5 mm/s (the settling criterion of section 3, "hundreds of um/s").
-#include "simulation.hpp"
+#include "run.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
@@ -21,7 +21,7 @@ void check_column_settles(const std::vector<std::string>& overrides) {
   test::TempDir out("grainflow-column");
   RunOptions options;
   options.output_directory = out.path();
-  REQUIRE(simulation.run(options) == exit_ok);
+  REQUIRE(run(simulation, options) == exit_ok);
 
   nlohmann::json summary;
   std::ifstream(out.path() / "summary.json") >> summary;

@@ -3,7 +3,7 @@
 // objectivity of the Almansi strain (section 2.1, Eq 9-12), the ratio A2/A1 under confined
 // compression (section 5.1: horizontal about 2/3 of vertical), the statement of section 2.1
 // on the rate-dependent stress, and the reconstruction in docs/model.md.
-#include "simulation.hpp"
+#include "run.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>

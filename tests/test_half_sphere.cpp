@@ -2,7 +2,7 @@
 // Reference: for a homogeneous deformation x = X + G (X - X0) the estimator's finite
 // differences are exact, F = I + G, also at a free surface where one half sphere is empty
 // and the particle itself stands in (one-sided difference). Tolerance 1e-9.
-#include "simulation.hpp"
+#include "run.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>

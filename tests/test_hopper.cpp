@@ -4,7 +4,7 @@
 // was not interrupted, bit for bit, with one thread.
 #include "checkpoint.hpp"
 #include "hopper_checks.hpp"
-#include "simulation.hpp"
+#include "run.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
@@ -44,7 +44,7 @@ TEST_CASE("coarse hopper: outputs are complete and grains leave through the slit
                                        "output.grid.times_s=[0.0, 0.03]", "output.checkpoint_interval_s=0.02"}));
   RunOptions options;
   options.output_directory = out.path();
-  REQUIRE(simulation.run(options) == exit_ok);
+  REQUIRE(run(simulation, options) == exit_ok);
 
   for (const char* file : {"run.json", "summary.json", "series.csv", "settle.csv", "particles.pvd", "grids.pvd",
                            "settled.chk", "final.chk", "grids/grid_0000.vti", "grids/grid_0001.vti",
@@ -81,7 +81,7 @@ void check_restart_is_exact(const std::string& integrator) {
     Simulation whole(coarse_hopper(overrides));
     RunOptions options;
     options.output_directory = dir.path() / "whole";
-    REQUIRE(whole.run(options) == exit_ok);
+    REQUIRE(run(whole, options) == exit_ok);
   }
   std::filesystem::path checkpoint;
   for (const auto& e : std::filesystem::directory_iterator(dir.path() / "whole" / "checkpoints")) checkpoint = e.path();
@@ -91,7 +91,7 @@ void check_restart_is_exact(const std::string& integrator) {
     RunOptions options;
     options.output_directory = dir.path() / "continued";
     options.from_checkpoint = checkpoint;
-    REQUIRE(continued.run(options) == exit_ok);
+    REQUIRE(run(continued, options) == exit_ok);
   }
   omp_set_num_threads(threads);
 
@@ -150,7 +150,7 @@ TEST_CASE("a run continued into its own folder keeps the earlier series: series.
   options.output_directory = dir.path() / "run";
   {
     Simulation whole(coarse_hopper(overrides));
-    REQUIRE(whole.run(options) == exit_ok);
+    REQUIRE(run(whole, options) == exit_ok);
   }
   const std::string series = read(dir.path() / "run" / "series.csv"),
                     snapshots = read(dir.path() / "run" / "particles.pvd");
@@ -162,7 +162,7 @@ TEST_CASE("a run continued into its own folder keeps the earlier series: series.
   {
     Simulation continued(coarse_hopper(overrides));
     options.from_checkpoint = checkpoint;
-    REQUIRE(continued.run(options) == exit_ok);
+    REQUIRE(run(continued, options) == exit_ok);
   }
   omp_set_num_threads(threads);
   CHECK(std::count(series.begin(), series.end(), '\n') > 4);

@@ -1,5 +1,5 @@
 // The mirror_walls boundary: ghosts, plates, wall friction and no penetration.
-#include "simulation.hpp"
+#include "run.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>

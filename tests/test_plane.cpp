@@ -3,7 +3,7 @@
 #include "grain_air_exchange.hpp"
 #include "hopper_checks.hpp"
 #include "sampler.hpp"
-#include "simulation.hpp"
+#include "run.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
@@ -34,7 +34,7 @@ ResolvedCase coarse_plane_hopper(const char* file, const std::string& end_time_s
 void run_into(Simulation& simulation, const std::filesystem::path& folder) {
   RunOptions options;
   options.output_directory = folder;
-  REQUIRE(simulation.run(options) == exit_ok);
+  REQUIRE(run(simulation, options) == exit_ok);
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Rewrite a grainflow case file of the layout before grainflow 0.2 (the domain, faces,
-plates and hopper bottom declared by the boundary and air models) into the current one
-(one "geometry" section for every model), printing what moved.
+plates and hopper bottom declared by the boundary and air models; the hopper's measurements
+in "analysis") into the current one (one "geometry" section for every model; the
+measurements as observers), printing what moved.
 
     tools/migrate_case.py OLD.json > NEW.json      # or --in-place
 
@@ -29,8 +30,10 @@ def note(text):
 
 def migrate(case):
     out = {}
-    geometry = {}
+    geometry = dict(case.get("geometry", {}))
     for key, value in case.items():
+        if key == "geometry":
+            continue
         if key == "domain":
             geometry["domain"] = value
             note("/domain -> /geometry/domain")
@@ -77,6 +80,22 @@ def migrate(case):
     for model in ("boundary", "air"):
         if model in out and out[model].get("parameters") == {}:
             del out[model]["parameters"]
+    analysis = out.pop("analysis", None)
+    if analysis is not None:
+        parameters = dict(analysis)
+        outlet = parameters.pop("outlet_wall", "")
+        if outlet:
+            if outlet != "slit":
+                parameters["outlet_patch"] = outlet
+            if "interaction_region_x_m" in parameters:
+                parameters["interaction_region_m"] = parameters.pop("interaction_region_x_m")
+            observer = {"model": "hopper"}
+            if parameters:
+                observer["parameters"] = parameters
+            out["observers"] = out.get("observers", []) + [observer]
+            note("/analysis -> /observers [{\"model\": \"hopper\"}] (outlet_wall -> outlet_patch)")
+        else:
+            note("/analysis without an outlet_wall measured nothing: dropped")
     result = {}
     for key, value in out.items():
         if key == "bed":

@@ -10,7 +10,7 @@
 #include "case.hpp"
 #include "input_error.hpp"
 #include "json_schema.hpp"
-#include "simulation.hpp"
+#include "run.hpp"
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -223,7 +223,7 @@ int list_plugins() {
   PluginRegistry registry;
   load_default_plugins(registry);
   for (const auto& folder : registry.folders()) std::cout << "plugin folder: " << folder.string() << "\n";
-  for (PluginKind kind : {PluginKind::constitutive, PluginKind::boundary, PluginKind::drag, PluginKind::air}) {
+  for (PluginKind kind : kPluginKinds) {
     std::cout << "\n" << kind_name(kind) << ":\n";
     const auto names = registry.names(kind);
     if (names.empty()) std::cout << "  (none)\n";
@@ -242,10 +242,11 @@ int print_schema(bool markdown) {
   load_default_plugins(registry);
   if (markdown) std::cout << "### Case file\n\n";
   print_parameters(case_schema(), "", markdown);
-  for (PluginKind kind : {PluginKind::constitutive, PluginKind::boundary, PluginKind::drag, PluginKind::air}) {
+  for (PluginKind kind : kPluginKinds) {
     for (const auto& name : registry.names(kind)) {
       const LoadedPlugin* p = registry.find(kind, name);
-      const std::string prefix = std::string("/") + kind_name(kind) + "/parameters";
+      const std::string prefix = kind == PluginKind::observer ? std::string("/observers/<k>/parameters")
+                                                              : std::string("/") + kind_name(kind) + "/parameters";
       std::cout << fmt::format("\n{}{} plugin `{}`: {}\n\n", markdown ? "### " : "", kind_name(kind), name,
                                p->manifest->summary);
       print_parameters(p->parameter_schema, prefix, markdown);
@@ -284,7 +285,7 @@ int main(int argc, char** argv) {
     options.until_s = args.until;
     options.from_checkpoint = args.from;
     options.command_line.assign(argv, argv + argc);
-    return simulation.run(options);
+    return run(simulation, options);
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
   } catch (const InputError& e) {

@@ -30,6 +30,7 @@ struct ParticleView {
   std::array<const double*, 3> previous_position_m{};  ///< at the start of the time step
   std::array<const double*, 6> stress_Pa{};
   const double* smoothing_length_m = nullptr;
+  const double* bulk_density_kg_per_m3 = nullptr;  ///< rho_b
 
   Eigen::Vector3d position(std::size_t i) const {
     return {position_m[0][i], position_m[1][i], position_m[2][i]};
@@ -46,6 +47,7 @@ struct ParticleView {
     }
     for (auto& s : v.stress_Pa) s += first;
     v.smoothing_length_m += first;
+    v.bulk_density_kg_per_m3 += first;
     return v;
   }
   Eigen::Matrix3d stress(std::size_t i) const {

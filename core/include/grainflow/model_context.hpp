@@ -23,6 +23,12 @@ struct ModelContext {
   double initial_spacing_m = 0;             ///< SPH lattice spacing, h0 = (m0/rho_b0)^(1/3)
   double initial_bulk_density_kg_per_m3 = 0;
   int dimensions = 3;                       ///< 3, or 2: the plane x-z, nothing varies along y
+  bool with_air = false;                    ///< the case has an air model (else a vacuum)
+  /// The model's name in the case: an observer's "name" (default its model's name), else
+  /// the kind ("constitutive", "air", ...).
+  std::string name;
+  /// The folder of the case file, for parameters that name files relative to it.
+  std::string case_directory;
   /// Messages go through the core's log; a model never prints by itself.
   std::function<void(std::string_view)> log_info = [](std::string_view) {};
   std::function<void(std::string_view)> log_warning = [](std::string_view) {};

@@ -56,8 +56,13 @@
 
 namespace grainflow {
 
-/// The families of models. A case file selects one model of each kind by name.
-enum class PluginKind : std::uint32_t { constitutive = 1, drag = 2, air = 3, boundary = 4 };
+/// The families of models. A case file selects one model of each kind by name, and lists
+/// any number of observers.
+enum class PluginKind : std::uint32_t { constitutive = 1, drag = 2, air = 3, boundary = 4, observer = 5 };
+
+/// Every kind, in the order listings show them.
+inline constexpr PluginKind kPluginKinds[] = {PluginKind::constitutive, PluginKind::boundary, PluginKind::drag,
+                                              PluginKind::air, PluginKind::observer};
 
 /// Name of a kind as it appears in case files and messages.
 constexpr const char* kind_name(PluginKind kind) {
@@ -66,6 +71,7 @@ constexpr const char* kind_name(PluginKind kind) {
     case PluginKind::drag: return "drag";
     case PluginKind::air: return "air";
     case PluginKind::boundary: return "boundary";
+    case PluginKind::observer: return "observer";
   }
   return "unknown";
 }
@@ -74,6 +80,7 @@ class ConstitutiveLaw;
 class DragLaw;
 class AirSolver;
 class Boundary;
+class Observer;
 
 /// What a plugin tells the core about itself. The first three members keep their
 /// place in every ABI version, so that the core can read them from any plugin.
@@ -91,7 +98,7 @@ struct PluginManifest {
   /// "description". The core validates a case against it and fills in the defaults.
   const char* parameter_schema_json;
   /// Builds the model from validated parameters (defaults filled in). Returns a pointer
-  /// to the interface of `kind` (ConstitutiveLaw*, DragLaw*, AirSolver* or Boundary*),
+  /// to the interface of `kind` (ConstitutiveLaw*, DragLaw*, AirSolver*, Boundary* or Observer*),
   /// owned by the caller and released with destroy(). May throw ParameterError.
   void* (*create)(const ModelContext& context, const nlohmann::json& parameters);
   void (*destroy)(void* model);
@@ -103,15 +110,19 @@ constexpr PluginKind plugin_kind_of() {
   else if constexpr (std::is_base_of_v<DragLaw, Model>) return PluginKind::drag;
   else if constexpr (std::is_base_of_v<AirSolver, Model>) return PluginKind::air;
   else if constexpr (std::is_base_of_v<Boundary, Model>) return PluginKind::boundary;
+  else if constexpr (std::is_base_of_v<Observer, Model>) return PluginKind::observer;
   else static_assert(sizeof(Model) == 0, "a plugin model must derive from one model interface");
 }
 
-/// The interface class a model implements: ConstitutiveLaw, DragLaw, AirSolver or Boundary.
+/// The interface class a model implements: ConstitutiveLaw, DragLaw, AirSolver, Boundary or
+/// Observer.
 template <class Model>
 using plugin_interface_t = std::conditional_t<
     std::is_base_of_v<ConstitutiveLaw, Model>, ConstitutiveLaw,
-    std::conditional_t<std::is_base_of_v<DragLaw, Model>, DragLaw,
-                       std::conditional_t<std::is_base_of_v<AirSolver, Model>, AirSolver, Boundary>>>;
+    std::conditional_t<
+        std::is_base_of_v<DragLaw, Model>, DragLaw,
+        std::conditional_t<std::is_base_of_v<AirSolver, Model>, AirSolver,
+                           std::conditional_t<std::is_base_of_v<Boundary, Model>, Boundary, Observer>>>>;
 
 }  // namespace grainflow
 

@@ -23,7 +23,7 @@ struct CheckpointInfo {
   nlohmann::json plugins;  ///< [{kind, name, version}]
   double particle_mass_kg = 0;
   int dimensions = 3;
-  nlohmann::json analysis;  ///< the measurements' own state (HopperAnalysis::state()), or null
+  nlohmann::json observers = nlohmann::json::object();  ///< each observer's save_state() by its name
   std::vector<double> air_state;  ///< the air and its coupling (GrainAirExchange::save_state()), or empty
 };
 

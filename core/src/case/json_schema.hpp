@@ -7,6 +7,7 @@
 //   numbers: "minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum", "unit"
 //   strings: "enum";  arrays: "items", "minItems", "maxItems"
 //   "model": a plugin selection {"model": NAME, "parameters": {...}} of plugin "kind"
+//            ("named": true admits a "name" too, for observers)
 //   every node: "default", "description"
 // Validation fills in every default, so that the result is the resolved value.
 

@@ -39,28 +39,34 @@ enum class Integrator {
   leapfrog,
 };
 
+/// The solver's settings. The case's "sph" section fills the numerical ones
+/// (sph_settings.hpp: every key read from the validated case, whose schema holds the only
+/// defaults); the rest follows from the case's material, bed and geometry.
 struct SphSettings {
+  // From the case's "sph" section (case_schema.cpp documents each).
+  double courant_number{};
+  double force_time_step_factor{};
+  double artificial_viscosity_alpha{};
+  double artificial_viscosity_beta{};
+  DeformationGradientMethod deformation_gradient{};
+  Integrator integrator{};
+  double half_sphere_radius_factor{};
+  bool velocity_gradient_correction{};
+  double smoothing_length_min_factor{};
+  double smoothing_length_max_factor{};
+  double neighbour_skin_factor{};
+
+  // From the rest of the case.
   /// 3, or 2 for the plane x-z: the particles then stand for a slab of depth slab_depth_m
   /// with nothing varying along y (2-D kernel, h = (m0/rho_b)^(1/2); docs/model.md section 9).
   int dimensions = 3;
-  double slab_depth_m = 0;                   ///< 2-D only: the y extent one particle stands for
-  double particle_mass_kg = 0;               ///< m0, equal for all particles (in 2-D: over the slab's depth)
-  double lattice_spacing_m = 0;              ///< h0
-  double particle_density_kg_per_m3 = 2500;  ///< rho_p
-  Eigen::Vector3d gravity_m_per_s2{0, 0, -9.8};
+  double slab_depth_m = 0;                ///< 2-D only: the y extent one particle stands for
+  double particle_mass_kg = 0;            ///< m0, equal for all particles (in 2-D: over the slab's depth)
+  double lattice_spacing_m = 0;           ///< h0
+  double particle_density_kg_per_m3 = 0;  ///< rho_p
+  Eigen::Vector3d gravity_m_per_s2 = Eigen::Vector3d::Zero();
   Eigen::Vector3d domain_min_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d domain_max_m = Eigen::Vector3d::Zero();
-  double courant_number = 0.3;
-  double force_time_step_factor = 0.25;
-  double artificial_viscosity_alpha = 0.1;
-  double artificial_viscosity_beta = 0.2;
-  DeformationGradientMethod deformation_gradient = DeformationGradientMethod::half_sphere;
-  Integrator integrator = Integrator::midpoint_rk2;
-  double half_sphere_radius_factor = 1.2;
-  bool velocity_gradient_correction = true;
-  double smoothing_length_min_factor = 0.8;
-  double smoothing_length_max_factor = 1.5;
-  double neighbour_skin_factor = 0.2;
 
   /// The mass in the SPH sums (Eq 15-17): m0 in 3-D [kg]; m0 per unit depth in 2-D [kg/m],
   /// so that sum m W_2d is still a bulk density in kg/m^3.

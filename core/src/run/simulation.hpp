@@ -1,11 +1,12 @@
 #pragma once
-// A whole run: the models and the particle bed built from a validated case, settling,
-// the run to the end time, and every output file.
+// A simulation set up from a validated case: the geometry, the models, the observers and
+// the particle bed, and one step of the grains (with the air's when one is due). The run
+// that drives it to the end time, with its outputs, is run.hpp.
 
 #include "case.hpp"
 #include "checkpoint.hpp"
 #include "grain_air_exchange.hpp"
-#include "hopper_analysis.hpp"
+#include "observer_set.hpp"
 #include "particle_store.hpp"
 #include "sph_solver.hpp"
 
@@ -13,6 +14,8 @@
 #include <grainflow/boundary.hpp>
 #include <grainflow/constitutive.hpp>
 #include <grainflow/drag.hpp>
+#include <grainflow/geometry.hpp>
+#include <grainflow/observer.hpp>
 
 #include <filesystem>
 #include <memory>
@@ -22,30 +25,21 @@
 
 namespace grainflow {
 
-struct RunOptions {
-  std::filesystem::path output_directory;  ///< empty: the case's output.directory
-  std::optional<double> until_s;           ///< overrides run.end_time_s
-  std::filesystem::path from_checkpoint;   ///< start from this saved state instead of settling
-  std::vector<std::string> command_line;   ///< recorded in run.json
-};
-
-/// Exit codes of `grainflow run`.
-enum ExitCode : int { exit_ok = 0, exit_failed = 1, exit_input = 2, exit_interrupted = 130 };
-
 class Simulation {
  public:
-  /// Builds the models and the bed. Checks what the schemas cannot (geometry that spans
-  /// several keys, the models' own cross-checks) and throws InputError. Writes nothing.
+  /// Builds the geometry, the models, the observers and the bed. Checks what the schemas
+  /// cannot (geometry that spans several keys, the models' own cross-checks) and throws
+  /// InputError. Writes nothing.
   explicit Simulation(const ResolvedCase& resolved);
   ~Simulation();
 
-  /// Runs the case; returns an ExitCode.
-  int run(const RunOptions& options);
-
-  /// Reads a checkpoint into the particles, the solver's clock, the walls, the events, the
-  /// analysis and the air (an air case from a vacuum's checkpoint starts its air at rest);
-  /// throws InputError where it was written for another bed. Returns what it read.
+  /// Reads a checkpoint into the particles, the solver's clock, the geometry (removed
+  /// patches), the events, the observers and the air (an air case from a vacuum's
+  /// checkpoint starts its air at rest); throws InputError where it was written for another
+  /// bed. Returns what it read.
   CheckpointInfo restore(const std::filesystem::path& file);
+  /// What a checkpoint of the present state holds besides the particles.
+  CheckpointInfo checkpoint_info() const;
 
   /// The chosen plugins (kind, name, version, file), as run.json and checkpoints record them.
   nlohmann::json plugins() const;
@@ -53,11 +47,24 @@ class Simulation {
   /// One step of the grains, preceded by the air's step when one is due: the air advances
   /// on its own, longer step and the grains divide it evenly. Returns the grains' step [s].
   double step();
+  /// Removes the patches whose events are due at the present time; returns their names.
+  std::vector<std::string> apply_due_events();
+  /// t = 0 from now on (the end of settling): the solver's clock and the air's exchanges.
+  void restart_clock();
+  /// The observers measure from here (t = 0, after settling or without it).
+  void start_measurements();
+
+  /// The read-only view the observers see now.
+  ObserverView observer_view();
+  ObserverSet& observers() { return *observers_; }
 
   SphSolver& solver() { return *solver_; }
   /// The grain-air coupling; null in a vacuum.
   GrainAirExchange* exchange() { return exchange_.get(); }
+  const ResolvedCase& resolved() const { return resolved_; }
   const nlohmann::json& config() const { return resolved_.config; }
+  const Geometry& geometry() const { return geometry_; }
+  const ModelContext& context() const { return context_; }
 
  private:
   struct Event {
@@ -65,9 +72,12 @@ class Simulation {
     std::string remove_wall;
     bool done = false;
   };
-  class Run;
+  void check_plane_case() const;
+  void create_models();
+  void read_events();
   /// Takes a patch away for every model (an event, or a checkpoint written after one).
   void remove_patch(std::size_t patch);
+
   ResolvedCase resolved_;
   Geometry geometry_;  ///< before the models, which keep a pointer to it
   ModelContext context_;
@@ -78,13 +88,11 @@ class Simulation {
   ParticleStore store_;
   std::unique_ptr<SphSolver> solver_;
   std::unique_ptr<GrainAirExchange> exchange_;  ///< null in a vacuum
-  std::unique_ptr<HopperAnalysis> analysis_;
+  std::unique_ptr<ObserverSet> observers_;
   std::vector<Event> events_;
+  std::vector<std::string> removed_patches_;
+  std::optional<AirView> air_view_;  ///< what observer_view() points the observers to, in air
 };
-
-/// Ctrl-C asks the running simulation to stop after the current step.
-void install_interrupt_handler();
-bool interrupt_requested();
 
 /// The source revision the binary was built from ("unknown" outside a git checkout).
 const char* git_revision();

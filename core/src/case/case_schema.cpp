@@ -156,43 +156,9 @@ const nlohmann::ordered_json& case_schema() {
           "description": "Times of the grid files (Fig. 8, 9: 0, 0.2, 1.0 s)."}
       }}
     }},
-    "analysis": {"type": "object", "description": "Measurements of the hopper case (summary.json, series.csv).", "properties": {
-      "outlet_wall": {"type": "string", "default": "",
-        "description": "Name of the boundary's wall that closes the outlet (\"slit\"); empty: no hopper measurements."},
-      "flow_rate_window_s": {"type": "number", "unit": "s", "default": 0.01, "exclusiveMinimum": 0,
-        "description": "Q is the mass through the outlet over this window (the load cell's 10 ms sampling)."},
-      "probe_cell_m": {"type": "number", "unit": "m", "default": 1.25e-3, "exclusiveMinimum": 0,
-        "description": "The outlet-centre velocity is sampled at the centre of a cell of this size just above the outlet (Fig. 7)."},
-      "surface_column_width_m": {"type": "number", "unit": "m", "default": 2.5e-3, "exclusiveMinimum": 0,
-        "description": "Width of the columns whose tops trace a free surface."},
-      "quasi_static_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 1.0e-3, "exclusiveMinimum": 0,
-        "description": "Hopper particles slower than this (beside the outlet) form the quasi-static zones of the stress ratio."},
-      "settled_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 4.0e-4, "exclusiveMinimum": 0,
-        "description": "Section 5.1: speeds away from free surfaces at the end below 400 um/s."},
-      "stress_ratio_time_s": {"type": "number", "unit": "s", "default": 0.2, "minimum": 0,
-        "description": "When the quasi-static stress ratio is taken (also at the end)."},
-      "discharged_fraction_time_s": {"type": "number", "unit": "s", "default": 0.4, "minimum": 0,
-        "description": "When the discharged fraction is taken (section 5.1: more than half by 0.4 s)."},
-      "mean_flow_rate_window_s": {"type": "array", "unit": "s", "minItems": 2, "maxItems": 2,
-        "items": {"type": "number", "minimum": 0}, "default": [0.05, 0.33],
-        "description": "The mean Q and the stream widths are taken over this window (section 5.1: Q nearly constant over 0.05-0.33 s)."},
-      "stream_depths_below_outlet_m": {"type": "array", "unit": "m", "default": [0.02, 0.05, 0.08],
-        "items": {"type": "number", "exclusiveMinimum": 0},
-        "description": "Depths below the outlet where the width of the falling stream is measured (section 5.2)."},
-      "stream_packing_threshold": {"type": "number", "unit": "1", "default": 0.05, "exclusiveMinimum": 0,
-        "description": "The stream is where the sampled packing fraction exceeds this."},
-      "stream_min_fall_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 0.1, "minimum": 0,
-        "description": "... and the grains fall faster than this, so that the pile growing in the bin does not count as stream."},
-      "interaction_region_x_m": {"type": "array", "unit": "m", "minItems": 2, "maxItems": 2,
-        "items": {"type": "number"}, "default": [0.02, 0.08],
-        "description": "x range of the interaction term S_pz over the gravity term (section 5.2: 20-80 mm)."},
-      "interaction_height_above_outlet_m": {"type": "number", "unit": "m", "default": 0.02,
-        "description": "Height above the outlet of that layer (section 5.2: 20 mm)."},
-      "interaction_time_s": {"type": "number", "unit": "s", "default": 0.2, "minimum": 0,
-        "description": "When the interaction term is reported in summary.json (section 5.2: 0.2 s)."},
-      "vacuum_reference": {"type": "string", "default": "",
-        "description": "Output folder of the vacuum run from the same settled bed, relative to the case file: summary.json then gives peak Q vacuum over this run's."}
-    }}
+    "observers": {"type": "array", "default": [], "description": "Measurements, each an observer plugin with its own columns of series.csv, entry of summary.json and state in checkpoints (docs/plugin-guide.md).",
+      "items": {"type": "model", "kind": "observer", "named": true,
+        "description": "{\"model\": NAME, \"name\": its name in the outputs (default: the model's), \"parameters\": {...}}"}}
   }
 }
 )json");

@@ -94,7 +94,8 @@ CaseDocument read_case(const fs::path& file, const std::vector<std::string>& ove
 
 namespace {
 
-/// Keys of the case layout before the one geometry (issue 15), each with where it went.
+/// Keys of the case layout before the one geometry and the observers (grainflow 0.2), each
+/// with where it went.
 struct MovedKey {
   const char* old_pointer;
   const char* now;
@@ -113,6 +114,9 @@ constexpr MovedKey kMovedKeys[] = {
     {"/air/parameters/hopper_bottom", "/geometry/hopper_bottom, one for grains and air"},
     {"/air/parameters/plates", "/geometry/patches, named, one for grains and air"},
     {"/air/parameters/wall_velocity_m_per_s", "/air/parameters/patches/<face>/wall_velocity_m_per_s"},
+    {"/analysis",
+     "/observers as [{\"model\": \"hopper\", \"parameters\": {...}}] (outlet_wall is now outlet_patch, "
+     "interaction_region_x_m is now interaction_region_m)"},
 };
 
 /// Refuses a case written for the layout before the one geometry, naming every key that
@@ -164,7 +168,7 @@ ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
   context.source = result.source;
   context.resolve_model = [&](const std::string& kind, const json& selection, const std::string& path) -> json {
     PluginKind k = PluginKind::constitutive;
-    for (PluginKind candidate : {PluginKind::constitutive, PluginKind::drag, PluginKind::air, PluginKind::boundary})
+    for (PluginKind candidate : kPluginKinds)
       if (kind == kind_name(candidate)) k = candidate;
     const std::string name = selection["model"].get<std::string>();
     const LoadedPlugin* plugin = registry.find(k, name);
@@ -178,8 +182,11 @@ ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
     ValidationContext sub{result.source, nullptr};
     const json parameters = validate_json(plugin->parameter_schema, selection.value("parameters", json::object()),
                                           path + "/parameters", sub);
-    chosen[path] = ModelChoice{plugin, parameters, path};
-    return json{{"model", name}, {"parameters", parameters}};
+    const std::string instance = k == PluginKind::observer ? selection.value("name", name) : kind;
+    chosen[path] = ModelChoice{plugin, parameters, path, instance};
+    json resolved{{"model", name}, {"parameters", parameters}};
+    if (k == PluginKind::observer) resolved["name"] = instance;
+    return resolved;
   };
   result.config = validate_json(case_schema(), input.document, "", context);
 
@@ -196,6 +203,8 @@ ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
   result.boundary = chosen.at("/boundary");
   if (chosen.count("/drag")) result.drag = chosen.at("/drag");
   if (chosen.count("/air")) result.air = chosen.at("/air");
+  for (std::size_t k = 0; k < result.config["observers"].size(); ++k)
+    result.observers.push_back(chosen.at("/observers/" + std::to_string(k)));
   return result;
 }
 

@@ -144,6 +144,7 @@ ParticleView SphSolver::particle_view() {
   }
   for (int c = 0; c < 6; ++c) v.stress_Pa[c] = store_.component(fields_.stress, c);
   v.smoothing_length_m = store_.component(fields_.smoothing_length, 0);
+  v.bulk_density_kg_per_m3 = store_.component(fields_.bulk_density, 0);
   return v;
 }
 

@@ -30,6 +30,7 @@ struct ModelChoice {
   const LoadedPlugin* plugin = nullptr;
   nlohmann::json parameters;
   std::string json_path;  ///< where the selection sits in the case, e.g. "/constitutive"
+  std::string name;       ///< its name in the outputs: an observer's "name" (default its model), else the kind
 };
 
 struct ResolvedCase {
@@ -37,6 +38,7 @@ struct ResolvedCase {
   nlohmann::json config;  ///< the whole case, validated, every default filled in
   ModelChoice constitutive, boundary;
   std::optional<ModelChoice> drag, air;
+  std::vector<ModelChoice> observers;  ///< in the case's order
   std::string source;     ///< how messages name the case ("cases/x.json", with --set noted)
 };
 

@@ -45,7 +45,7 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
   header["particles"] = store.size();
   header["particle_mass_kg"] = info.particle_mass_kg;
   header["dimensions"] = info.dimensions;
-  header["analysis"] = info.analysis;
+  header["observers"] = info.observers;
   header["air_state_values"] = info.air_state.size();
   json fields = json::array();
   for (std::size_t f = 0; f < store.field_count(); ++f)
@@ -113,7 +113,8 @@ CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::
   info.plugins = header.at("plugins");
   info.particle_mass_kg = header.at("particle_mass_kg");
   info.dimensions = header.value("dimensions", 3);  // checkpoints from before the 2-D mode are 3-D
-  info.analysis = header.value("analysis", json());
+  // Each observer's state by its name; a checkpoint from before the observers has none.
+  info.observers = header.value("observers", json::object());
   const std::size_t n = header.at("particles");
   store.resize(n);
 

@@ -5,6 +5,8 @@
 #include "neighbour_list.hpp"
 #include "sph_solver.hpp"
 
+#include <grainflow/observer.hpp>
+
 #include <Eigen/Core>
 
 #include <array>
@@ -21,12 +23,7 @@ class ParticleSampler {
   /// solver's kernel and mass; in 2-D nothing varies along y and distances are in x-z.
   ParticleSampler(std::span<const SphSolver::PairPoint> points, const SphSettings& settings);
 
-  struct Sample {
-    double packing_fraction = 0;  ///< sum_j m0 W(x - x_j, h_j) / rho_p: falls to 0 across a free surface
-    double weight = 0;            ///< Shepard sum_j V_j W(x - x_j, h_j); 0 where no particle reaches
-    Eigen::Vector3d velocity_m_per_s = Eigen::Vector3d::Zero();  ///< sum_j V_j u_j W / weight
-    std::array<double, 6> stress_Pa{};  ///< likewise, xx yy zz xy yz zx
-  };
+  using Sample = FieldSample;  ///< packing fraction, Shepard weight, velocity, stress (observer.hpp)
   Sample at(const Eigen::Vector3d& x) const;
 
  private:

@@ -153,10 +153,15 @@ json validate_json(const ordered_json& schema, const json& value, const std::str
   if (type == "model") {
     if (!value.is_object() || !value.contains("model") || !value["model"].is_string())
       fail(context, path, describe_schema_expectation(schema), describe_json_value(value));
+    const bool named = schema.value("named", false);
     for (const auto& [key, _] : value.items()) {
-      if (key != "model" && key != "parameters")
-        fail(context, child_path(path, key), "one of the keys \"model\", \"parameters\"", "unknown key \"" + key + "\"");
+      if (key != "model" && key != "parameters" && !(named && key == "name"))
+        fail(context, child_path(path, key),
+             named ? "one of the keys \"model\", \"name\", \"parameters\"" : "one of the keys \"model\", \"parameters\"",
+             "unknown key \"" + key + "\"");
     }
+    if (named && value.contains("name") && (!value["name"].is_string() || value["name"].get<std::string>().empty()))
+      fail(context, child_path(path, "name"), "a non-empty string", describe_json_value(value["name"]));
     if (value.contains("parameters") && !value["parameters"].is_object())
       fail(context, child_path(path, "parameters"), "an object", describe_json_value(value["parameters"]));
     if (!context.resolve_model) return value;

@@ -1,0 +1,80 @@
+#pragma once
+// grainflow plugin SDK: interface of an observer (plugin kind "observer"), a measurement.
+//
+// A case lists its observers, each a plugin chosen by name with its parameters:
+//   "observers": [{"model": "hopper"}, {"model": "mass_flow", "name": "outlet", "parameters": {"patch": "slit"}}]
+// An observer reads the run through ObserverView (the particles, the geometry, the air's
+// fields in air and the particle fields interpolated at any point), all read-only, and
+// gives back its own columns of series.csv, its own entry of summary.json (under its name)
+// and its own state in checkpoints, so that a continued run measures as a straight one.
+// It changes nothing in the run: a case measures the same with or without it.
+//
+// The core calls, in this order: columns() once; start() at t = 0 (the end of settling,
+// or the start of a run without settling) or restore_state() when a run continues from a
+// checkpoint that holds its state; after_step() after every step from then on; row() for
+// every row of series.csv; summary() when the run ends (also when it fails or is stopped).
+
+#include <grainflow/air.hpp>
+#include <grainflow/boundary.hpp>
+#include <grainflow/geometry.hpp>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace grainflow {
+
+/// The particle fields at a point, by SPH interpolation (Eq 15) over real particles and
+/// wall ghosts.
+struct FieldSample {
+  double packing_fraction = 0;  ///< sum_j m0 W(x - x_j, h_j) / rho_p: falls to 0 across a free surface
+  double weight = 0;            ///< Shepard sum_j V_j W(x - x_j, h_j); 0 where no particle reaches
+  Eigen::Vector3d velocity_m_per_s = Eigen::Vector3d::Zero();  ///< sum_j V_j u_j W / weight
+  std::array<double, 6> stress_Pa{};                           ///< likewise, xx yy zz xy yz zx
+};
+
+/// The air's state for observers, in air only.
+struct AirView {
+  const AirSolver* solver = nullptr;            ///< velocity, pressure, drag on the grains, grid
+  std::span<const double> solid_fraction;       ///< the grains' 1 - Phi at the air's cell centres
+};
+
+/// What an observer sees, between two steps.
+struct ObserverView {
+  double time_s = 0;
+  std::uint64_t steps = 0;
+  ParticleView particles;                       ///< the real particles; read, never write
+  double particle_mass_kg = 0;                  ///< m0 of every particle (2-D: of the slab's depth)
+  double total_mass_kg = 0;
+  const Geometry* geometry = nullptr;
+  const AirView* air = nullptr;                 ///< null in a vacuum
+  /// The particle fields at a point (the core builds its interpolation on first use).
+  std::function<FieldSample(const Eigen::Vector3d&)> sample;
+};
+
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  /// Its columns of series.csv, names with units ("flow_rate_kg_per_s"), in the order
+  /// row() gives them. Unique across the case's observers (the core checks).
+  virtual std::vector<std::string> columns() const = 0;
+  /// Where its measurements start (t = 0, or a continued run without its state).
+  virtual void start(const ObserverView& view) = 0;
+  /// After every step (keep it cheap: a pass over the particles at most).
+  virtual void after_step(const ObserverView& view) { (void)view; }
+  /// Appends one value per column, for a row of series.csv at view.time_s.
+  virtual void row(const ObserverView& view, std::vector<double>& values) = 0;
+  /// Its entry of summary.json.
+  virtual nlohmann::json summary(const ObserverView& view) const = 0;
+  /// Everything it needs to go on measuring as it would have, for checkpoints.
+  virtual nlohmann::json save_state() const = 0;
+  virtual void restore_state(const nlohmann::json& state) = 0;
+};
+
+}  // namespace grainflow

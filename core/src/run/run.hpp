@@ -1,0 +1,39 @@
+#pragma once
+// A run: a simulation driven from its start (the lattice, or a checkpoint) through settling
+// and the time loop to the end time, with every output file in its folder.
+//
+//   set-up      Simulation (simulation.hpp): geometry, models, observers, bed
+//   output      the folder, run.json, the log (Run::prepare_output)
+//   settling    from the lattice at rest until the bed is still; t = 0 there (Run::settle)
+//   time loop   steps, events, rows, snapshots, grids, checkpoints (Run::run_to_end, on the
+//               OutputSchedule)
+//   summary     summary.json: the core's entries and each observer's (Run::finish)
+
+#include "simulation.hpp"
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace grainflow {
+
+struct RunOptions {
+  std::filesystem::path output_directory;  ///< empty: the case's output.directory
+  std::optional<double> until_s;           ///< overrides run.end_time_s
+  std::filesystem::path from_checkpoint;   ///< start from this saved state instead of settling
+  std::vector<std::string> command_line;   ///< recorded in run.json
+};
+
+/// Exit codes of `grainflow run`.
+enum ExitCode : int { exit_ok = 0, exit_failed = 1, exit_input = 2, exit_interrupted = 130 };
+
+/// Runs the case the simulation was built from (with the case's run.threads); returns an
+/// ExitCode. Throws InputError for a checkpoint that does not fit, before writing anything.
+int run(Simulation& simulation, const RunOptions& options);
+
+/// Ctrl-C (or SIGTERM) asks the running simulation to stop after the current step.
+void install_interrupt_handler();
+bool interrupt_requested();
+
+}  // namespace grainflow

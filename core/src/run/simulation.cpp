@@ -1,0 +1,241 @@
+#include "simulation.hpp"
+
+#include "bed.hpp"
+#include "geometry_builder.hpp"
+#include "input_error.hpp"
+#include "model_factory.hpp"
+#include "sampler.hpp"
+#include "sph_settings.hpp"
+#include "summary.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <limits>
+#include <memory>
+
+extern "C" const char* grainflow_git_revision;
+
+namespace grainflow {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const char* git_revision() { return grainflow_git_revision; }
+
+Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
+  const json& c = resolved_.config;
+  geometry_ = build_geometry(c["geometry"], c["dimensions"].get<int>(), resolved_.source);
+  check_plane_case();
+  create_models();
+  const SphSettings settings = sph_settings(c, geometry_);
+  try {
+    solver_ = std::make_unique<SphSolver>(settings, *law_, *boundary_, store_);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(fmt::format("{}: /constitutive: {}", resolved_.source, e.what()));
+  }
+  if (air_) exchange_ = std::make_unique<GrainAirExchange>(*air_, *drag_, *boundary_, context_);
+  observers_ = std::make_unique<ObserverSet>(resolved_, context_, series_columns(bool(air_)), summary_keys());
+  read_events();
+  solver_->add_particles(bed_lattice(c["bed"], geometry_, resolved_.source),
+                         c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3);
+}
+
+Simulation::~Simulation() {
+  observers_.reset();
+  exchange_.reset();  // before the models they refer to
+  solver_.reset();
+}
+
+/// 2-D (docs/model.md section 9): the plane x-z, one layer of particles on the mid-plane
+/// in y, each standing for the domain's whole depth.
+void Simulation::check_plane_case() const {
+  const json& c = resolved_.config;
+  if (c["dimensions"] != 2) return;
+  if (c["gravity_m_per_s2"][1].get<double>() != 0)
+    throw InputError(fmt::format("{}: /gravity_m_per_s2/1: expected 0 with \"dimensions\": 2 (the plane x-z), "
+                                 "found {} m/s^2",
+                                 resolved_.source, c["gravity_m_per_s2"][1].get<double>()));
+  if (c["sph"]["deformation_gradient"] == "half_sphere")
+    throw InputError(fmt::format("{}: /sph/deformation_gradient: expected \"rate_integration\" with "
+                                 "\"dimensions\": 2 (the half-sphere estimator of Appendix A is three-dimensional), "
+                                 "found \"half_sphere\"",
+                                 resolved_.source));
+}
+
+void Simulation::create_models() {
+  const json& c = resolved_.config;
+  const std::string& source = resolved_.source;
+  const double rho_p = c["material"]["particle_density_kg_per_m3"];
+  context_.dimensions = c["dimensions"];
+  context_.particle_diameter_m = c["material"]["particle_diameter_m"];
+  context_.particle_density_kg_per_m3 = rho_p;
+  const json& g = c["gravity_m_per_s2"];
+  context_.gravity_m_per_s2 = {g[0].get<double>(), g[1].get<double>(), g[2].get<double>()};
+  context_.geometry = &geometry_;
+  context_.initial_spacing_m = c["bed"]["spacing_m"];
+  context_.initial_bulk_density_kg_per_m3 = c["bed"]["packing_fraction"].get<double>() * rho_p;
+  context_.with_air = bool(resolved_.air);
+  context_.case_directory = fs::absolute(resolved_.file).parent_path().string();
+  context_.log_info = [](std::string_view m) { spdlog::info("{}", m); };
+  context_.log_warning = [](std::string_view m) { spdlog::warn("{}", m); };
+  const auto build = [&](const ModelChoice& choice, auto* kind) {
+    ModelContext context = context_;
+    context.name = choice.name;
+    return create_model<std::remove_pointer_t<decltype(kind)>>(choice, context, source);
+  };
+  law_ = build(resolved_.constitutive, static_cast<ConstitutiveLaw*>(nullptr));
+  boundary_ = build(resolved_.boundary, static_cast<Boundary*>(nullptr));
+  if (bool(resolved_.drag) != bool(resolved_.air))
+    throw InputError(fmt::format("{}: {}: expected a {} model too (the air and the drag come together; both absent is a "
+                                 "vacuum), found none",
+                                 source, resolved_.air ? "/drag" : "/air", resolved_.air ? "drag" : "air"));
+  if (resolved_.air) {
+    drag_ = build(*resolved_.drag, static_cast<DragLaw*>(nullptr));
+    air_ = build(*resolved_.air, static_cast<AirSolver*>(nullptr));
+  }
+  context_.name.clear();
+}
+
+void Simulation::read_events() {
+  const json& events = resolved_.config["run"]["events"];
+  for (std::size_t e = 0; e < events.size(); ++e) {
+    const std::string wall = events[e]["remove_wall"];
+    const int patch = geometry_.find(wall);
+    if (patch < 0 || !geometry_.patches[std::size_t(patch)].removable) {
+      std::string names;
+      for (const Patch& p : geometry_.patches)
+        if (p.removable) names += (names.empty() ? "" : ", ") + p.name;
+      throw InputError(fmt::format("{}: /run/events/{}/remove_wall: expected a removable patch of the geometry ({}), "
+                                   "found \"{}\"",
+                                   resolved_.source, e, names.empty() ? "it has none" : "one of " + names, wall));
+    }
+    events_.push_back(Event{events[e]["time_s"].get<double>(), wall});
+  }
+  std::sort(events_.begin(), events_.end(), [](const Event& a, const Event& b) { return a.time_s < b.time_s; });
+}
+
+json Simulation::plugins() const {
+  json list = json::array();
+  std::vector<const ModelChoice*> chosen = {&resolved_.constitutive, &resolved_.boundary};
+  if (resolved_.drag) chosen.push_back(&*resolved_.drag);
+  if (resolved_.air) chosen.push_back(&*resolved_.air);
+  for (const ModelChoice& o : resolved_.observers) chosen.push_back(&o);
+  for (const ModelChoice* choice : chosen) {
+    const PluginManifest* m = choice->plugin->manifest;
+    list.push_back({{"kind", kind_name(m->kind)}, {"name", m->name}, {"version", m->version},
+                    {"file", choice->plugin->file.string()}});
+  }
+  return list;
+}
+
+CheckpointInfo Simulation::restore(const fs::path& file) {
+  std::vector<std::string> missing, ignored;
+  const CheckpointInfo info = read_checkpoint(file, solver_->store(), missing, ignored);
+  if (info.dimensions != solver_->settings().dimensions)
+    throw InputError(fmt::format("{}: expected a checkpoint of a {}-D case, found one written by a {}-D case",
+                                 file.string(), solver_->settings().dimensions, info.dimensions));
+  if (std::abs(info.particle_mass_kg - solver_->settings().particle_mass_kg) > 1e-12 * info.particle_mass_kg)
+    throw InputError(fmt::format("{}: expected particles of the case's mass {} kg (from its bed), found {} kg; the "
+                                 "checkpoint was written for another bed",
+                                 file.string(), solver_->settings().particle_mass_kg, info.particle_mass_kg));
+  for (const auto& name : missing)
+    spdlog::warn("{}: no field \"{}\" in the checkpoint; it starts from its initial value", file.string(), name);
+  for (const auto& name : ignored)
+    spdlog::warn("{}: the checkpoint's field \"{}\" is not used by this case", file.string(), name);
+  if (info.plugins != plugins())
+    spdlog::info("{}: written by the plugins {}; this run uses {}", file.string(), info.plugins.dump(),
+                 plugins().dump());
+  solver_->restore_clock_state(info.clock);
+  for (const auto& wall : info.removed_walls) {
+    const int patch = geometry_.find(wall);
+    if (patch < 0 || !geometry_.patches[std::size_t(patch)].removable)
+      throw InputError(fmt::format("{}: expected the removed patches to be removable patches of the case's geometry, "
+                                   "found \"{}\"",
+                                   file.string(), wall));
+    remove_patch(std::size_t(patch));
+    for (auto& e : events_)
+      if (e.remove_wall == wall) e.done = true;
+  }
+  observers_->restore_state(info.observers, observer_view(), file);
+  // A vacuum's checkpoint starts the air at rest; an air run's goes on with its air.
+  if (exchange_ && !info.air_state.empty()) exchange_->restore_state(info.air_state);
+  else if (exchange_) exchange_->start_at(solver_->time_s());
+  return info;
+}
+
+CheckpointInfo Simulation::checkpoint_info() const {
+  CheckpointInfo info;
+  info.clock = solver_->clock_state();
+  info.removed_walls = removed_patches_;
+  info.plugins = plugins();
+  info.particle_mass_kg = solver_->settings().particle_mass_kg;
+  info.dimensions = solver_->settings().dimensions;
+  info.observers = observers_->save_state();
+  if (exchange_) info.air_state = exchange_->save_state();
+  return info;
+}
+
+void Simulation::remove_patch(std::size_t patch) {
+  geometry_.removed[patch] = true;
+  removed_patches_.push_back(geometry_.patches[patch].name);
+  boundary_->geometry_changed();
+  if (air_) air_->geometry_changed();
+  solver_->invalidate_neighbours();
+}
+
+std::vector<std::string> Simulation::apply_due_events() {
+  std::vector<std::string> removed;
+  for (auto& e : events_) {
+    if (e.done || solver_->time_s() < e.time_s) continue;
+    remove_patch(std::size_t(geometry_.find(e.remove_wall)));
+    removed.push_back(e.remove_wall);
+    e.done = true;
+  }
+  return removed;
+}
+
+void Simulation::restart_clock() {
+  solver_->set_time_s(0.0);
+  if (exchange_) exchange_->start_at(0.0);
+}
+
+void Simulation::start_measurements() { observers_->start(observer_view()); }
+
+ObserverView Simulation::observer_view() {
+  ObserverView view;
+  view.time_s = solver_->time_s();
+  view.steps = solver_->step_count();
+  view.particles = solver_->particle_view();
+  view.particle_mass_kg = solver_->settings().particle_mass_kg;
+  view.total_mass_kg = solver_->total_mass_kg();
+  view.geometry = &geometry_;
+  if (exchange_) {
+    air_view_ = AirView{&exchange_->air(), exchange_->solid_fraction()};
+    view.air = &*air_view_;
+  }
+  // The particle fields at a point: the interpolation over real particles and ghosts is
+  // built on the first sample asked for in this view.
+  auto sampler = std::make_shared<std::unique_ptr<ParticleSampler>>();
+  view.sample = [this, sampler](const Eigen::Vector3d& x) {
+    if (!*sampler) {
+      solver_->refresh_pair_points();
+      *sampler = std::make_unique<ParticleSampler>(solver_->pair_points(), solver_->settings());
+    }
+    return (*sampler)->at(x);
+  };
+  return view;
+}
+
+double Simulation::step() {
+  double max_dt = std::numeric_limits<double>::infinity();
+  if (exchange_) {
+    if (solver_->time_s() >= exchange_->next_exchange_time_s() - 1e-12)
+      exchange_->exchange(*solver_, solver_->fields().air_acceleration);
+    max_dt = exchange_->next_exchange_time_s() - solver_->time_s();
+  }
+  return solver_->step(max_dt);
+}
+
+}  // namespace grainflow

@@ -1,0 +1,472 @@
+// Observer "hopper": the measurements of the paper's hopper and bin (sections 5.1-5.2):
+// the mass discharged through the outlet, the flow rate Q as the load cell sees it, the
+// masses in the hopper and the bin, the grain velocity at the outlet's centre (Fig. 7), the
+// free surface's angle in the hopper (Fig. 5), the width of the falling stream, in air the
+// interaction term S_pz over the gravity term, and at the end the angles of repose, the
+// stress ratio in the quasi-static zones and the speeds left in the interior.
+//
+// "Vertical" is against gravity (the case's gravity_m_per_s2, any direction); "horizontal"
+// is profile_axis, along which the free surface's profile and the stream's width are
+// taken. The outlet is a flat patch of the geometry (the slit) perpendicular to gravity.
+
+#include "flow_rate.hpp"
+#include "surface.hpp"
+
+#include <grainflow/observer.hpp>
+#include <grainflow/plugin.hpp>
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+
+namespace {
+
+using grainflow::ObserverView;
+using grainflow::ParameterError;
+using grainflow::SurfaceProfile;
+using Eigen::Vector3d;
+using nlohmann::json;
+
+const char* const kSchema = R"json({
+  "type": "object",
+  "properties": {
+    "outlet_patch": {"type": "string", "default": "slit",
+      "description": "The patch of the geometry that is the outlet (flat, perpendicular to gravity): the mass that crosses it is discharged."},
+    "profile_axis": {"type": "array", "unit": "1", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [1, 0, 0],
+      "description": "Horizontal direction (perpendicular to gravity) along which the free surfaces' profiles and the stream's width are taken."},
+    "flow_rate_window_s": {"type": "number", "unit": "s", "default": 0.01, "exclusiveMinimum": 0,
+      "description": "Q is the mass through the outlet over this window (the load cell's 10 ms sampling)."},
+    "probe_cell_m": {"type": "number", "unit": "m", "default": 1.25e-3, "exclusiveMinimum": 0,
+      "description": "The outlet-centre velocity is sampled at the centre of a cell of this size just above the outlet (Fig. 7)."},
+    "surface_column_width_m": {"type": "number", "unit": "m", "default": 2.5e-3, "exclusiveMinimum": 0,
+      "description": "Width of the columns whose tops trace a free surface."},
+    "quasi_static_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 1.0e-3, "exclusiveMinimum": 0,
+      "description": "Hopper particles slower than this (beside the outlet) form the quasi-static zones of the stress ratio."},
+    "settled_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 4.0e-4, "exclusiveMinimum": 0,
+      "description": "Section 5.1: speeds away from free surfaces at the end below 400 um/s."},
+    "stress_ratio_time_s": {"type": "number", "unit": "s", "default": 0.2, "minimum": 0,
+      "description": "When the quasi-static stress ratio is taken (also at the end)."},
+    "discharged_fraction_time_s": {"type": "number", "unit": "s", "default": 0.4, "minimum": 0,
+      "description": "When the discharged fraction is taken (section 5.1: more than half by 0.4 s)."},
+    "mean_flow_rate_window_s": {"type": "array", "unit": "s", "minItems": 2, "maxItems": 2,
+      "items": {"type": "number", "minimum": 0}, "default": [0.05, 0.33],
+      "description": "The mean Q and the stream widths are taken over this window (section 5.1: Q nearly constant over 0.05-0.33 s)."},
+    "stream_depths_below_outlet_m": {"type": "array", "unit": "m", "default": [0.02, 0.05, 0.08],
+      "items": {"type": "number", "exclusiveMinimum": 0},
+      "description": "Depths below the outlet where the width of the falling stream is measured (section 5.2)."},
+    "stream_packing_threshold": {"type": "number", "unit": "1", "default": 0.05, "exclusiveMinimum": 0,
+      "description": "The stream is where the sampled packing fraction exceeds this."},
+    "stream_min_fall_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 0.1, "minimum": 0,
+      "description": "... and the grains fall faster than this, so that the pile growing in the bin does not count as stream."},
+    "interaction_region_m": {"type": "array", "unit": "m", "minItems": 2, "maxItems": 2,
+      "items": {"type": "number"}, "default": [0.02, 0.08],
+      "description": "Range along profile_axis of the interaction term S_pz over the gravity term (section 5.2: x from 20 to 80 mm)."},
+    "interaction_height_above_outlet_m": {"type": "number", "unit": "m", "default": 0.02,
+      "description": "Height above the outlet of that layer of air cells (section 5.2: 20 mm)."},
+    "interaction_time_s": {"type": "number", "unit": "s", "default": 0.2, "minimum": 0,
+      "description": "When the interaction term is reported in summary.json (section 5.2: 0.2 s)."},
+    "vacuum_reference": {"type": "string", "default": "",
+      "description": "Output folder of the vacuum run from the same settled bed, relative to the case file: summary.json then gives peak Q vacuum over this run's."}
+  }
+})json";
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(); }
+
+/// Height of the free surface over x (the top of x's column); -inf where the column is empty.
+double surface_height(const SurfaceProfile& profile, double x, double column_width_m) {
+  for (std::size_t k = 0; k < profile.x_m.size(); ++k)
+    if (std::abs(profile.x_m[k] - x) <= 0.5 * column_width_m) return profile.top_m[k];
+  return -std::numeric_limits<double>::infinity();
+}
+
+double component(const grainflow::ParticleView& v, std::size_t i, const Vector3d& e) {
+  return e[0] * v.position_m[0][i] + e[1] * v.position_m[1][i] + e[2] * v.position_m[2][i];
+}
+double previous_component(const grainflow::ParticleView& v, std::size_t i, const Vector3d& e) {
+  return e[0] * v.previous_position_m[0][i] + e[1] * v.previous_position_m[1][i] + e[2] * v.previous_position_m[2][i];
+}
+double speed_squared(const grainflow::ParticleView& v, std::size_t i) {
+  double s2 = 0;
+  for (int a = 0; a < 3; ++a) s2 += std::pow(v.velocity_m_per_s[a][i], 2);
+  return s2;
+}
+/// e . sigma e, the normal stress along e.
+double normal_stress(const grainflow::ParticleView& v, std::size_t i, const Vector3d& e) {
+  const Eigen::Matrix3d s = v.stress(i);
+  double sum = 0;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) sum += e[a] * s(a, b) * e[b];
+  return sum;
+}
+
+class Hopper final : public grainflow::Observer {
+ public:
+  Hopper(const grainflow::ModelContext& context, const json& p)
+      : rho_p_(context.particle_density_kg_per_m3),
+        h0_(context.initial_spacing_m),
+        air_(context.with_air),
+        flow_(p.at("flow_rate_window_s").get<double>()) {
+    const grainflow::Geometry& geometry = *context.geometry;
+    const Vector3d g = context.gravity_m_per_s2;
+    if (!(g.norm() > 0)) throw ParameterError("", "expected gravity (the case's gravity_m_per_s2) to tell up from down, found none");
+    gravity_m_per_s2_ = g.norm();
+    up_ = -g / g.norm();
+    across_ = Vector3d(p.at("profile_axis")[0], p.at("profile_axis")[1], p.at("profile_axis")[2]);
+    if (!(across_.norm() > 0) || std::abs(across_.normalized().dot(up_)) > 1e-9)
+      throw ParameterError("/profile_axis", fmt::format("expected a direction perpendicular to gravity, found [{}, {}, {}]",
+                                                        across_[0], across_[1], across_[2]));
+    across_.normalize();
+    depth_ = up_.cross(across_);
+    const std::string outlet = p.at("outlet_patch");
+    const int k = geometry.find(outlet);
+    if (k < 0) throw ParameterError("/outlet_patch", fmt::format("expected the name of a patch of the geometry, found \"{}\"", outlet));
+    const grainflow::Patch& patch = geometry.patches[std::size_t(k)];
+    if (std::abs(std::abs(patch.normal.dot(up_)) - 1) > 1e-9)
+      throw ParameterError("/outlet_patch", fmt::format("expected a patch perpendicular to gravity (the outlet plane), "
+                                                        "found \"{}\" with normal [{:.3g}, {:.3g}, {:.3g}]",
+                                                        outlet, patch.normal[0], patch.normal[1], patch.normal[2]));
+    plane_ = patch.vertices_m[0].dot(up_);
+    outlet_across_ = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+    outlet_depth_ = outlet_across_;
+    for (const Vector3d& v : patch.vertices_m) {
+      extend(outlet_across_, v.dot(across_));
+      extend(outlet_depth_, v.dot(depth_));
+    }
+    domain_across_ = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+    domain_up_ = domain_across_;
+    for (int c = 0; c < 8; ++c) {
+      const Vector3d corner((c & 1 ? geometry.domain_max_m : geometry.domain_min_m)[0],
+                            (c & 2 ? geometry.domain_max_m : geometry.domain_min_m)[1],
+                            (c & 4 ? geometry.domain_max_m : geometry.domain_min_m)[2]);
+      extend(domain_across_, corner.dot(across_));
+      extend(domain_up_, corner.dot(up_));
+    }
+    probe_cell_m_ = p.at("probe_cell_m");
+    quasi_static_speed_ = p.at("quasi_static_speed_m_per_s");
+    column_width_m_ = p.at("surface_column_width_m");
+    settled_speed_ = p.at("settled_speed_m_per_s");
+    stress_ratio_time_s_ = p.at("stress_ratio_time_s");
+    fraction_time_s_ = p.at("discharged_fraction_time_s");
+    mean_from_s_ = p.at("mean_flow_rate_window_s")[0];
+    mean_to_s_ = p.at("mean_flow_rate_window_s")[1];
+    stream_depths_m_ = p.at("stream_depths_below_outlet_m").get<std::vector<double>>();
+    stream_width_sums_m_.assign(stream_depths_m_.size(), 0.0);
+    stream_threshold_ = p.at("stream_packing_threshold");
+    stream_min_fall_speed_m_per_s_ = p.at("stream_min_fall_speed_m_per_s");
+    interaction_from_m_ = p.at("interaction_region_m")[0];
+    interaction_to_m_ = p.at("interaction_region_m")[1];
+    interaction_height_m_ = p.at("interaction_height_above_outlet_m");
+    interaction_time_s_ = p.at("interaction_time_s");
+    if (const std::string reference = p.at("vacuum_reference"); !reference.empty())
+      vacuum_reference_ = (std::filesystem::path(context.case_directory) / reference).lexically_normal().string();
+    // The air's cells are axis-aligned: the layer of S_pz needs gravity along an axis.
+    for (int a = 0; a < 3; ++a) {
+      if (up_[a] == 1) air_up_axis_ = a;
+      if (across_[a] == 1) air_across_axis_ = a;
+    }
+    if (air_ && (air_up_axis_ < 0 || air_across_axis_ < 0))
+      context.log_warning("hopper: S_pz over the gravity term is taken on the air's cells, which needs gravity along "
+                          "-x, -y or -z and profile_axis along +x, +y or +z; its column holds NaN");
+  }
+
+  std::vector<std::string> columns() const override {
+    std::vector<std::string> names = {"discharged_mass_kg", "flow_rate_kg_per_s", "mass_hopper_kg", "mass_bin_kg",
+                                      "outlet_centre_velocity_z_m_per_s", "hopper_surface_angle_deg"};
+    if (air_) names.emplace_back("interaction_over_gravity");
+    return names;
+  }
+
+  void start(const ObserverView& view) override {
+    initial_hopper_mass_kg_ = mass_above(view);
+    flow_.start(view.time_s);
+  }
+
+  void after_step(const ObserverView& view) override {
+    // Mass crossing the outlet plane inside the outlet, downward positive.
+    const grainflow::ParticleView& v = view.particles;
+    long long net = 0;
+#pragma omp parallel for schedule(static) reduction(+ : net)
+    for (std::size_t i = 0; i < v.count; ++i) {
+      const double before = previous_component(v, i, up_) - plane_, after = component(v, i, up_) - plane_;
+      if ((before > 0) == (after > 0)) continue;
+      // Where the step crossed the plane: inside the outlet, it counts.
+      const double t = before / (before - after);
+      const double a0 = previous_component(v, i, across_), d0 = previous_component(v, i, depth_);
+      const double a = a0 + t * (component(v, i, across_) - a0);
+      const double d = d0 + t * (component(v, i, depth_) - d0);
+      if (a < outlet_across_[0] || a > outlet_across_[1] || d < outlet_depth_[0] || d > outlet_depth_[1]) continue;
+      net += before > 0 ? 1 : -1;
+    }
+    crossings_ += net;
+    m0_ = view.particle_mass_kg;
+    const double t = view.time_s;
+    if (!discharged_at_fraction_time_ && t >= fraction_time_s_) discharged_at_fraction_time_ = discharged_mass_kg();
+    if (!discharged_at_mean_from_ && t >= mean_from_s_) discharged_at_mean_from_ = discharged_mass_kg();
+    if (!discharged_at_mean_to_ && t >= mean_to_s_) discharged_at_mean_to_ = discharged_mass_kg();
+    if (stress_ratio_at_time_.is_null() && t >= stress_ratio_time_s_) {
+      stress_ratio_at_time_ = stress_ratio(view);
+      stress_ratio_at_time_["time_s"] = t;
+    }
+  }
+
+  void row(const ObserverView& view, std::vector<double>& values) override {
+    const double t = view.time_s, discharged = discharged_mass_kg();
+    if (t >= mean_from_s_ && t <= mean_to_s_) measure_stream(view);
+    // Q over the last window, as the paper's load cell (10 ms sampling).
+    const double flow = flow_.add(t, discharged);
+    const double above = mass_above(view);
+    // Fig. 7: the vertical grain velocity in the air cell just above the outlet's centre.
+    const Vector3d probe = point(0.5 * (outlet_across_[0] + outlet_across_[1]),
+                                 0.5 * (outlet_depth_[0] + outlet_depth_[1]), plane_ + 0.5 * probe_cell_m_);
+    const auto s = view.sample(probe);
+    const double probe_velocity = s.weight > 0 ? s.velocity_m_per_s.dot(up_) : 0.0;
+    for (double value : {discharged, flow, above, view.total_mass_kg - above, probe_velocity,
+                         flank_angles(surface(view, true), outlet_centre()).mean_deg()})
+      values.push_back(value);
+    if (air_) {
+      const double interaction = interaction_over_gravity(*view.air);
+      if (!interaction_at_time_ && t >= interaction_time_s_) interaction_at_time_ = interaction;
+      values.push_back(interaction);
+    }
+  }
+
+  json summary(const ObserverView& view) const override {
+    const auto bin = flank_angles(surface(view, false), outlet_centre());
+    const auto hopper = flank_angles(surface(view, true), outlet_centre());
+    const double above = mass_above(view);
+    json s;
+    s["angle_of_repose_bin_deg"] = {{"mean", number_or_null(bin.mean_deg())},
+                                    {"left", number_or_null(bin.left_deg)},
+                                    {"right", number_or_null(bin.right_deg)}};
+    s["angle_of_repose_hopper_deg"] = {{"mean", number_or_null(hopper.mean_deg())},
+                                       {"left", number_or_null(hopper.left_deg)},
+                                       {"right", number_or_null(hopper.right_deg)}};
+    s["initial_hopper_mass_kg"] = initial_hopper_mass_kg_;
+    s["discharged_mass_kg"] = discharged_mass_kg();
+    s["discharged_fraction"] = initial_hopper_mass_kg_ > 0 ? discharged_mass_kg() / initial_hopper_mass_kg_ : 0.0;
+    s["discharged_fraction_at"] = {
+        {"time_s", fraction_time_s_},
+        {"fraction", discharged_at_fraction_time_ && initial_hopper_mass_kg_ > 0
+                         ? json(*discharged_at_fraction_time_ / initial_hopper_mass_kg_)
+                         : json()}};
+    s["peak_flow_rate_kg_per_s"] = flow_.peak_kg_per_s();
+    s["peak_flow_rate_time_s"] = flow_.peak_time_s();
+    s["mean_flow_rate_kg_per_s"] = {
+        {"from_s", mean_from_s_},
+        {"to_s", mean_to_s_},
+        {"value", discharged_at_mean_from_ && discharged_at_mean_to_
+                      ? json((*discharged_at_mean_to_ - *discharged_at_mean_from_) / (mean_to_s_ - mean_from_s_))
+                      : json()}};
+    s["stress_ratio_quasi_static"] = {{"at_time", stress_ratio_at_time_}, {"at_end", stress_ratio(view)}};
+    json widths = json::array();
+    for (std::size_t d = 0; d < stream_depths_m_.size(); ++d)
+      widths.push_back({{"depth_below_outlet_m", stream_depths_m_[d]},
+                        {"width_m", stream_samples_ > 0 ? json(stream_width_sums_m_[d] / stream_samples_) : json()}});
+    s["stream_width"] = {{"from_s", mean_from_s_}, {"to_s", mean_to_s_}, {"samples", stream_samples_}, {"at", widths}};
+    if (interaction_at_time_)
+      s["interaction_over_gravity"] = {{"time_s", interaction_time_s_}, {"value", number_or_null(*interaction_at_time_)}};
+    if (!vacuum_reference_.empty()) s["vacuum_reference"] = vacuum_comparison();
+    s["interior_speed_at_end"] = interior_speed(view);
+    // Grains leave the hopper through the outlet and nowhere else: the bin gains exactly what
+    // crossed the outlet plane inside the outlet.
+    s["mass_conservation"] = {{"hopper_loss_kg", initial_hopper_mass_kg_ - above},
+                              {"discharged_kg", discharged_mass_kg()},
+                              {"total_kg", view.total_mass_kg}};
+    return s;
+  }
+
+  json save_state() const override {
+    json s = {{"crossings", crossings_},
+              {"stream_width_sums_m", stream_width_sums_m_},
+              {"stream_samples", stream_samples_},
+              {"initial_hopper_mass_kg", initial_hopper_mass_kg_},
+              {"stress_ratio_at_time", stress_ratio_at_time_}};
+    s.update(flow_.state());
+    if (discharged_at_fraction_time_) s["discharged_at_fraction_time"] = *discharged_at_fraction_time_;
+    if (discharged_at_mean_from_) s["discharged_at_mean_from"] = *discharged_at_mean_from_;
+    if (discharged_at_mean_to_) s["discharged_at_mean_to"] = *discharged_at_mean_to_;
+    if (interaction_at_time_) s["interaction_at_time"] = *interaction_at_time_;
+    return s;
+  }
+
+  void restore_state(const json& s) override {
+    crossings_ = s.at("crossings");
+    stream_width_sums_m_ = s.value("stream_width_sums_m", std::vector<double>(stream_depths_m_.size(), 0.0));
+    stream_samples_ = s.value("stream_samples", 0);
+    initial_hopper_mass_kg_ = s.at("initial_hopper_mass_kg");
+    flow_.restore(s);
+    stress_ratio_at_time_ = s.at("stress_ratio_at_time");
+    if (s.contains("discharged_at_fraction_time")) discharged_at_fraction_time_ = s["discharged_at_fraction_time"].get<double>();
+    if (s.contains("discharged_at_mean_from")) discharged_at_mean_from_ = s["discharged_at_mean_from"].get<double>();
+    if (s.contains("discharged_at_mean_to")) discharged_at_mean_to_ = s["discharged_at_mean_to"].get<double>();
+    if (s.contains("interaction_at_time")) interaction_at_time_ = s["interaction_at_time"].get<double>();
+  }
+
+ private:
+  static void extend(std::array<double, 2>& range, double v) {
+    range[0] = std::min(range[0], v);
+    range[1] = std::max(range[1], v);
+  }
+  Vector3d point(double across, double depth, double up) const { return across_ * across + depth_ * depth + up_ * up; }
+  double outlet_centre() const { return 0.5 * (outlet_across_[0] + outlet_across_[1]); }
+  double discharged_mass_kg() const { return m0_ * double(crossings_); }
+
+  double mass_above(const ObserverView& view) const {
+    std::size_t above = 0;
+    for (std::size_t i = 0; i < view.particles.count; ++i) above += component(view.particles, i, up_) > plane_ ? 1 : 0;
+    return view.particle_mass_kg * double(above);
+  }
+
+  /// The free surface of the material in the hopper (above the outlet plane) or the bin.
+  SurfaceProfile surface(const ObserverView& view, bool hopper) const {
+    const grainflow::ParticleView& v = view.particles;
+    std::vector<double> across(v.count), up(v.count);
+    for (std::size_t i = 0; i < v.count; ++i) {
+      across[i] = component(v, i, across_);
+      up[i] = component(v, i, up_);
+    }
+    return grainflow::surface_profile(across, up, domain_across_[0], domain_across_[1],
+                                      hopper ? plane_ : domain_up_[0], hopper ? domain_up_[1] : plane_,
+                                      column_width_m_);
+  }
+
+  void measure_stream(const ObserverView& view) {
+    // The width of the falling stream at each depth below the outlet: the length along the
+    // profile axis, in the outlet's mid-plane, where the sampled packing fraction exceeds
+    // the threshold and the grains fall (the pile in the bin, at rest, is not stream).
+    const double step = 0.25e-3, depth = 0.5 * (outlet_depth_[0] + outlet_depth_[1]);
+    for (std::size_t d = 0; d < stream_depths_m_.size(); ++d) {
+      double width = 0;
+      for (double a = domain_across_[0] + 0.5 * step; a < domain_across_[1]; a += step) {
+        const grainflow::FieldSample s = view.sample(point(a, depth, plane_ - stream_depths_m_[d]));
+        if (s.packing_fraction > stream_threshold_ && s.velocity_m_per_s.dot(up_) < -stream_min_fall_speed_m_per_s_)
+          width += step;
+      }
+      stream_width_sums_m_[d] += width;
+    }
+    ++stream_samples_;
+  }
+
+  double interaction_over_gravity(const grainflow::AirView& air) const {
+    // Section 5.2: S_pz, the air's force on the grains per unit volume, over the gravity term
+    // rho_b g, in the cells of the layer interaction_height above the outlet within
+    // interaction_region: the sum of one over the sum of the other.
+    if (air_up_axis_ < 0 || air_across_axis_ < 0) return kNaN;
+    const grainflow::AirGrid g = air.solver->grid();
+    const double dx = g.cell_size_m;
+    const int up = air_up_axis_, across = air_across_axis_, other = 3 - up - across;
+    const int k = int(std::floor((plane_ + interaction_height_m_ - g.origin_m[std::size_t(up)]) / dx));
+    if (k < 0 || k >= g.cells[std::size_t(up)]) return kNaN;
+    const auto drag = air.solver->drag_on_grains_N_per_m3();
+    double force = 0, weight = 0;
+    for (int j = 0; j < g.cells[std::size_t(other)]; ++j)
+      for (int i = 0; i < g.cells[std::size_t(across)]; ++i) {
+        const double x = g.origin_m[std::size_t(across)] + (i + 0.5) * dx;
+        if (x < interaction_from_m_ || x > interaction_to_m_) continue;
+        std::array<int, 3> cell{};
+        cell[std::size_t(up)] = k;
+        cell[std::size_t(across)] = i;
+        cell[std::size_t(other)] = j;
+        const std::size_t c = (std::size_t(cell[2]) * g.cells[1] + cell[1]) * g.cells[0] + cell[0];
+        force += drag[std::size_t(up)][c];
+        weight += air.solid_fraction[c] * rho_p_ * gravity_m_per_s2_;
+      }
+    return weight > 0 ? force / weight : kNaN;
+  }
+
+  json stress_ratio(const ObserverView& view) const {
+    // Quasi-static zones: hopper particles beside the outlet (more than 5 mm from its edges),
+    // slower than quasi_static_speed, at least two lattice spacings above the bottom and
+    // below the free surface of their column. Ratio of the sums of the horizontal and the
+    // vertical normal stress; the same over every particle, hopper and bin (the paper's
+    // "roughly two thirds" is said of the whole field of Fig. 9, section 5.1).
+    const grainflow::ParticleView& v = view.particles;
+    const auto profile = surface(view, true);
+    double sxx = 0, szz = 0, field_xx = 0, field_zz = 0;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < v.count; ++i) {
+      const double horizontal = normal_stress(v, i, across_), vertical = normal_stress(v, i, up_);
+      const double x = component(v, i, across_), z = component(v, i, up_);
+      field_xx += horizontal;
+      field_zz += vertical;
+      if (z < plane_ + 2 * h0_ || (x > outlet_across_[0] - 0.005 && x < outlet_across_[1] + 0.005)) continue;
+      if (speed_squared(v, i) >= quasi_static_speed_ * quasi_static_speed_) continue;
+      if (z > surface_height(profile, x, column_width_m_) - 2 * h0_) continue;
+      sxx += horizontal;
+      szz += vertical;
+      ++count;
+    }
+    return {{"horizontal_over_vertical", count > 0 && szz != 0 ? json(sxx / szz) : json()},
+            {"particles", count},
+            {"whole_field_horizontal_over_vertical", field_zz != 0 ? json(field_xx / field_zz) : json()}};
+  }
+
+  json interior_speed(const ObserverView& view) const {
+    // Speeds away from free surfaces (section 5.1: below 400 um/s at t = 1 s "except on the
+    // free surfaces and in the small flows from the hopper outlet"): particles at packing
+    // above 0.5 and at least three lattice spacings below the surface of their column.
+    const grainflow::ParticleView& v = view.particles;
+    const auto hopper = surface(view, true), bin = surface(view, false);
+    double max_speed = 0;
+    std::size_t count = 0, above = 0;
+    for (std::size_t i = 0; i < v.count; ++i) {
+      if (v.bulk_density_kg_per_m3[i] < 0.5 * rho_p_) continue;
+      const double x = component(v, i, across_), z = component(v, i, up_);
+      if (z > surface_height(z > plane_ ? hopper : bin, x, column_width_m_) - 3 * h0_) continue;
+      const double speed2 = speed_squared(v, i);
+      max_speed = std::max(max_speed, std::sqrt(speed2));
+      above += speed2 > settled_speed_ * settled_speed_ ? 1 : 0;
+      ++count;
+    }
+    return {{"max_m_per_s", max_speed}, {"particles", count}, {"faster_than_settled_speed", above},
+            {"settled_speed_m_per_s", settled_speed_}};
+  }
+
+  /// The vacuum run from the same settled bed: its peak flow rate over this one's. A missing
+  /// or unreadable file is reported in the summary, not thrown: the run's own results stand
+  /// without the comparison.
+  json vacuum_comparison() const {
+    std::ifstream file(std::filesystem::path(vacuum_reference_) / "summary.json");
+    const json vacuum = file ? json::parse(file, nullptr, /*allow_exceptions=*/false) : json();
+    if (!vacuum.is_object() || !vacuum.contains("hopper"))
+      return {{"folder", vacuum_reference_}, {"error", "no hopper summary.json there"}};
+    const double peak = vacuum["hopper"]["peak_flow_rate_kg_per_s"];
+    return {{"folder", vacuum_reference_},
+            {"peak_flow_rate_kg_per_s", peak},
+            {"peak_flow_rate_time_s", vacuum["hopper"]["peak_flow_rate_time_s"]},
+            {"peak_flow_rate_vacuum_over_this", flow_.peak_kg_per_s() > 0 ? json(peak / flow_.peak_kg_per_s()) : json()}};
+  }
+
+  double rho_p_, h0_, gravity_m_per_s2_ = 0, m0_ = 0;
+  bool air_ = false;
+  Vector3d up_, across_, depth_;
+  double plane_ = 0;
+  std::array<double, 2> outlet_across_{}, outlet_depth_{}, domain_across_{}, domain_up_{};
+  int air_up_axis_ = -1, air_across_axis_ = -1;
+  double probe_cell_m_, quasi_static_speed_, column_width_m_, settled_speed_;
+  double stress_ratio_time_s_, fraction_time_s_, mean_from_s_, mean_to_s_;
+  long long crossings_ = 0;  ///< net particles through the outlet, downward positive
+  double initial_hopper_mass_kg_ = 0;
+  grainflow::FlowRateWindow flow_;
+  std::optional<double> discharged_at_fraction_time_, discharged_at_mean_from_, discharged_at_mean_to_;
+  json stress_ratio_at_time_;
+  std::vector<double> stream_depths_m_, stream_width_sums_m_;
+  double stream_threshold_ = 0.05, stream_min_fall_speed_m_per_s_ = 0;
+  int stream_samples_ = 0;
+  double interaction_from_m_, interaction_to_m_, interaction_height_m_, interaction_time_s_;
+  std::optional<double> interaction_at_time_;
+  std::string vacuum_reference_;
+};
+
+}  // namespace
+
+GRAINFLOW_PLUGIN(Hopper, "hopper", "1.0.0",
+                 "The hopper's measurements (sections 5.1-5.2): discharge, Q, piles' angles, stress ratio, stream, S_pz",
+                 kSchema)

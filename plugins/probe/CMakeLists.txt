@@ -1,0 +1,1 @@
+grainflow_add_plugin(probe SOURCES probe.cpp LIBRARIES fmt::fmt INSTALL)
