@@ -24,6 +24,7 @@ add_executable(grainflow_tests
   test_particle_store.cpp
   test_plane.cpp
   test_plugins.cpp
+  test_settings.cpp
   test_hopper.cpp
   test_surface.cpp)
 target_link_libraries(grainflow_tests PRIVATE grainflow_core grainflow_observer_common doctest::doctest)

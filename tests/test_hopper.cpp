@@ -41,7 +41,9 @@ TEST_CASE("coarse hopper: outputs are complete and grains leave through the slit
   // Settling cut short by the case (5 ms, then on), so that the test takes seconds.
   Simulation simulation(coarse_hopper({"run.settle.max_time_s=0.005", "run.settle.on_timeout=continue",
                                        "run.end_time_s=0.03", "output.snapshot_times_s=[0.0, 0.02]",
-                                       "output.grid.times_s=[0.0, 0.03]", "output.checkpoint_interval_s=0.02"}));
+                                       "output.grid.times_s=[0.0, 0.03]", "output.checkpoint_interval_s=0.02",
+                                       R"(observers=[{"model": "hopper"}, {"model": "mass_flow", "name": "outlet",
+                                          "parameters": {"patch": "slit"}}])"}));
   RunOptions options;
   options.output_directory = out.path();
   REQUIRE(run(simulation, options) == exit_ok);
@@ -59,6 +61,11 @@ TEST_CASE("coarse hopper: outputs are complete and grains leave through the slit
   json summary;
   std::ifstream(out.path() / "summary.json") >> summary;
   test::check_discharge_through_outlet_only(summary, simulation.solver());
+  // Two observers count the grains through the slit, each by its own rule (the hopper's
+  // crossing of the outlet plane inside the outlet, mass_flow's crossing of the patch):
+  // the same particles. Reference: mass conservation; tolerance: none.
+  CHECK(summary["outlet"]["mass_kg"].get<double>() > 0);
+  CHECK(summary["outlet"]["mass_kg"] == summary["hopper"]["discharged_mass_kg"]);
   test::check_particles_in_box(simulation.solver());
   // Compression everywhere in a bed under gravity: both stress ratios are positive numbers.
   const json& ratio = summary["hopper"]["stress_ratio_quasi_static"]["at_end"];

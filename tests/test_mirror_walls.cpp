@@ -4,6 +4,9 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+#include <fstream>
+
 using namespace grainflow;
 using nlohmann::json;
 
@@ -164,4 +167,120 @@ TEST_CASE("in the thin periodic slab a bulk particle has 20 to 60 neighbours, as
     ++checked;
   }
   CHECK(checked > 0);
+}
+
+namespace {
+
+/// A wall inclined at 30 degrees from the horizontal across the whole depth: the plane
+/// z = 0.05 + tan(30 deg) x, from x = 0 to x = 0.1; its upward unit normal is
+/// (-sin 30, 0, cos 30).
+json incline() {
+  const double rise = 0.1 * std::tan(M_PI / 6);
+  return {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.1, 0.005, 0.25}}}},
+          {"patches",
+           {{{"name", "incline"},
+             {"vertices_m", {{0, 0, 0.05}, {0.1, 0, 0.05 + rise}, {0.1, 0.005, 0.05 + rise}, {0, 0.005, 0.05}}}}}}};
+}
+const Eigen::Vector3d kUp(-0.5, 0, std::sqrt(3.0) / 2);  // the incline's upward normal
+/// Height of x over the incline's plane, along its normal.
+double above_incline(const Eigen::Vector3d& x) { return (x - Eigen::Vector3d(0, 0, 0.05)).dot(kUp); }
+
+}  // namespace
+
+TEST_CASE("an inclined wall: its ghosts are the mirror images, the normal velocity reversed, on the source's side only") {
+  // Reference: the mirror across the plane n.x = c is x - 2 (n.x - c) n; the image's velocity
+  // is the source's with the normal component reversed (section 3, a solid wall). Tolerance:
+  // round-off, 1e-12 m.
+  auto b = make_boundary(incline());
+  Particles p;
+  const Eigen::Vector3d x(0.05, 0.0025, 0.05 + 0.05 * std::tan(M_PI / 6) + 0.001 / kUp[2]);  // 1 mm above it, vertically
+  const Eigen::Vector3d u(0.3, 0.1, -0.2);
+  p.add(x, x, u, Eigen::Matrix3d::Zero(), 1.6e-3);
+  std::vector<GhostImage> images;
+  std::vector<Ghost> ghosts;
+  b->make_ghosts(p.view(), 3.5e-3, images, ghosts);
+  int across = 0;
+  for (const Ghost& g : ghosts) {
+    const GhostImage& im = images[g.image];
+    if (im.tag < 0) continue;  // the y faces' own images
+    const Eigen::Vector3d ghost = im.position_map * x + im.position_offset_m;
+    if (std::abs(ghost[1] - x[1]) > 1e-12) continue;  // composed with a front or rear image
+    ++across;
+    CHECK(above_incline(ghost) == doctest::Approx(-above_incline(x)).epsilon(1e-9));
+    CHECK((ghost - x).cross(kUp).norm() < 1e-12);  // along the normal
+    const Eigen::Vector3d v = im.velocity_map * u;
+    CHECK(v.dot(kUp) == doctest::Approx(-u.dot(kUp)).epsilon(1e-12));
+    CHECK((v - v.dot(kUp) * kUp - (u - u.dot(kUp) * kUp)).norm() < 1e-12);  // tangential part copied
+    CHECK(im.exerts_wall_force);
+    CHECK(b->ghost_visible(im, x, x + 0.002 * kUp));        // a particle above, on the source's side
+    CHECK_FALSE(b->ghost_visible(im, x, x - 0.003 * kUp));  // one below the wall
+  }
+  CHECK(across == 1);
+  CHECK_FALSE(b->pair_visible(x, x - 0.003 * kUp));  // the wall hides the two sides from each other
+}
+
+TEST_CASE("an inclined wall keeps every particle on its side and damps only the wall-parallel velocity") {
+  // Reference: section 3's rules on a plane of any orientation: a particle that crossed is
+  // put back at its mirror point with no normal velocity; within h, while |tau_tn/tau_nn| <
+  // mu_w, the wall-parallel velocity is multiplied by 0.95 (tolerance: round-off).
+  auto b = make_boundary(incline());
+  Particles p;
+  const Eigen::Vector3d on(0.05, 0.0025, 0.05 + 0.05 * std::tan(M_PI / 6));
+  const Eigen::Vector3d through_before = on + 0.0005 * kUp, through_after = on - 0.0004 * kUp;
+  p.add(through_after, through_before, -kUp, Eigen::Matrix3d::Zero(), 1.6e-3);
+  // Resting on the wall, pressed against it (tau_nn = -1000 Pa along its normal), no shear.
+  const Eigen::Matrix3d pressed = -1000 * kUp * kUp.transpose();
+  const Eigen::Vector3d along(std::sqrt(3.0) / 2, 0, 0.5);  // down-slope is -along
+  p.add(on + 0.001 * kUp, on + 0.001 * kUp, -0.01 * along + 0.002 * kUp, pressed, 1.6e-3);
+  ParticleView view = p.view();
+  const BoundaryStepReport report = b->after_step(view);
+  CHECK(report.reflected == 1);
+  const Eigen::Vector3d back(p.x[0][0], p.x[1][0], p.x[2][0]);
+  CHECK(above_incline(back) == doctest::Approx(0.0004).epsilon(1e-9));
+  CHECK(std::abs(Eigen::Vector3d(p.v[0][0], p.v[1][0], p.v[2][0]).dot(kUp)) < 1e-12);
+  CHECK(report.damped == 1);
+  const Eigen::Vector3d v(p.v[0][1], p.v[1][1], p.v[2][1]);
+  CHECK(v.dot(along) == doctest::Approx(-0.0095).epsilon(1e-9));
+  CHECK(v.dot(kUp) == doctest::Approx(0.002).epsilon(1e-9));  // the normal component is left alone
+}
+
+TEST_CASE("a bed in the wedge hopper stays inside its inclined walls, and the walls and the gate carry its weight") {
+  // Reference: no penetration (every particle on the inside of both walls, above the slit's
+  // plane) and the balance of forces: the vertical force of the grains on the walls, the
+  // inclined ones included, tends to their weight. Tolerance: 12 % after 80 ms of settling
+  // (2-D, 2.5 mm). Measured: 8.4 % at 80 ms and 2.7 % at 0.2 s, where the flat bottom's bed
+  // has settled within 12 ms to 0.2 %: the wedge's bed keeps compacting and creeping down its
+  // walls (median speed 0.66 mm/s at 0.2 s, with the paper's wall friction or mu_w = 1 alike),
+  // and the damping of settling takes the rest of its weight.
+  const std::vector<std::string> overrides = {
+      "dimensions=2",           "bed.counts=[40,1,33]",           "bed.spacing_m=2.5e-3",
+      "run.end_time_s=0",       "run.settle.max_time_s=0.08",     "run.settle.on_timeout=continue",
+      "sph.integrator=leapfrog", "sph.courant_number=0.7",        "output.snapshot_interval_s=0",
+      "run.events=[]"};
+  test::TempDir out("grainflow-wedge");
+  Simulation simulation(resolve_case(read_case(test::source_dir() / "cases" / "hopper_wedge.json", overrides),
+                                     test::registry()));
+  RunOptions options;
+  options.output_directory = out.path();
+  REQUIRE(run(simulation, options) == exit_ok);
+  const Geometry& g = simulation.geometry();
+  const ParticleStore& store = simulation.solver().store();
+  const auto& f = simulation.solver().fields();
+  int outside = 0;
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    const Eigen::Vector3d x(store.component(f.position, 0)[i], store.component(f.position, 1)[i],
+                            store.component(f.position, 2)[i]);
+    // Inside the wedge: on the slit's side of each wall, and above the slit's plane.
+    for (const char* wall : {"hopper_bottom_left", "hopper_bottom_right"}) {
+      const Patch& p = g.patches[std::size_t(g.find(wall))];
+      const Eigen::Vector3d inside(0.05, x[1], 0.15);
+      if (p.signed_distance_m(x) * p.signed_distance_m(inside) < 0) ++outside;
+    }
+    if (x[2] < 0.1) ++outside;
+  }
+  CHECK(outside == 0);
+  json summary;
+  std::ifstream(out.path() / "summary.json") >> summary;
+  INFO("vertical wall force over weight: " << summary["force_balance"]["vertical_force_over_weight"]);
+  CHECK(summary["force_balance"]["error"].get<double>() < 0.12);
 }

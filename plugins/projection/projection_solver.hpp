@@ -101,6 +101,12 @@ class ProjectionSolver final : public AirSolver {
   void restore_state(std::span<const double> state) override;
   /// A patch was removed: the faces it blocked join the air, from the next step on.
   void geometry_changed() override;
+  /// Whether air flows through the face normal to `axis` at lattice point `x` (an open
+  /// face of the box counts; a wall, a plane of symmetry or a blocked face does not).
+  bool face_conducts(int axis, const std::array<int, 3>& x) const {
+    const FaceKind k = kind_[axis][lattices_[axis].index(x)];
+    return k == FaceKind::fluid || k == FaceKind::open;
+  }
 
   /// Net volume flow of air out of the domain through its open faces, sum of m . n over
   /// them times the face area (m^3/s), after the last step.

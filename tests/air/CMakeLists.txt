@@ -10,6 +10,7 @@ add_executable(grainflow_air_tests
   test_implicit_viscosity.cpp
   test_compressible.cpp
   test_mass_conservation.cpp
+  test_geometry.cpp
   test_packed_bed.cpp
   test_parameters.cpp
   test_poiseuille.cpp
@@ -17,8 +18,9 @@ add_executable(grainflow_air_tests
 target_link_libraries(grainflow_air_tests PRIVATE grainflow_core grainflow_projection_solver doctest::doctest OpenMP::OpenMP_CXX)
 target_compile_definitions(grainflow_air_tests PRIVATE
   GRAINFLOW_AIR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-  GRAINFLOW_AIR_PLUGIN_FILE="$<TARGET_FILE:projection>")
-add_dependencies(grainflow_air_tests projection)
+  GRAINFLOW_AIR_PLUGIN_FILE="$<TARGET_FILE:projection>"
+  GRAINFLOW_BOUNDARY_PLUGIN_FILE="$<TARGET_FILE:mirror_walls>")
+add_dependencies(grainflow_air_tests projection mirror_walls)
 doctest_discover_tests(grainflow_air_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # Cost per air step on the paper's grid (80 x 4 x 200 cells): grainflow_air_benchmark [steps].

@@ -1,7 +1,10 @@
 // A plugin of the right ABI version built with another toolchain: the core must refuse it
-// on the build fingerprint, before reading its schema or creating anything.
+// on the build fingerprint (a data symbol) before calling any of its functions: its entry
+// point aborts the process if called.
 #include <grainflow/constitutive.hpp>
 #include <grainflow/plugin.hpp>
+
+#include <cstdlib>
 
 namespace {
 
@@ -20,4 +23,9 @@ const grainflow::PluginManifest manifest{
 }  // namespace
 
 extern "C" GRAINFLOW_EXPORT const std::uint32_t grainflow_plugin_abi_version = GRAINFLOW_PLUGIN_ABI_VERSION;
-extern "C" GRAINFLOW_EXPORT const grainflow::PluginManifest* GRAINFLOW_ENTRY_POINT() { return &manifest; }
+extern "C" GRAINFLOW_EXPORT const char grainflow_plugin_build_fingerprint[] =
+    "grainflow 0.0.1; gcc 4.8.0; libstdc++ 4 (20130322) cxx11-abi 0; eigen 3.2.0 align 16; nlohmann_json 2.0; scalar double";
+extern "C" GRAINFLOW_EXPORT const grainflow::PluginManifest* GRAINFLOW_ENTRY_POINT() {
+  std::abort();  // never reached: the fingerprint is refused first
+  return &manifest;
+}

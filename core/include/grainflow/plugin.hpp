@@ -1,12 +1,16 @@
 #pragma once
 // grainflow plugin SDK: the manifest a plugin exports and the macro that exports it.
 //
-// A plugin is a shared library holding one model. It exports two extern "C" symbols:
-//   grainflow_plugin_abi_version      a std::uint32_t, stable across all ABI versions, read first;
-//   grainflow_plugin_manifest_v<ABI>  a function returning the PluginManifest below.
-// The core reads the ABI version, then the manifest's build fingerprint, and closes the
-// library without running any of its code unless both match its own. Only then does it
-// read the parameter schema and call create().
+// A plugin is a shared library holding one model. It exports three extern "C" symbols:
+//   grainflow_plugin_abi_version        data, a std::uint32_t, stable across all ABI versions;
+//   grainflow_plugin_build_fingerprint  data, the GRAINFLOW_BUILD_FINGERPRINT it was built with;
+//   grainflow_plugin_manifest_v<ABI>    a function returning the PluginManifest below.
+// The core reads the two data symbols first and closes the library unless both match its
+// own; the entry point is the first function of the plugin it calls, then the parameter
+// schema is read and, for a case, create(). What does run before the checks: dlopen runs
+// the library's static initialisers (the constructors of its global objects), as the
+// dynamic loader does for any library; a plugin should keep them free of side effects
+// (GRAINFLOW_PLUGIN defines only constant data).
 
 #include <grainflow/model_context.hpp>
 #include <grainflow/version.hpp>
@@ -133,6 +137,8 @@ using plugin_interface_t = std::conditional_t<
 #define GRAINFLOW_PLUGIN(ModelClass, NAME, VERSION, SUMMARY, SCHEMA_JSON)                      \
   extern "C" GRAINFLOW_EXPORT const std::uint32_t grainflow_plugin_abi_version =             \
       GRAINFLOW_PLUGIN_ABI_VERSION;                                                          \
+  extern "C" GRAINFLOW_EXPORT const char grainflow_plugin_build_fingerprint[] =              \
+      GRAINFLOW_BUILD_FINGERPRINT;                                                           \
   extern "C" GRAINFLOW_EXPORT const grainflow::PluginManifest* GRAINFLOW_ENTRY_POINT() {     \
     using Interface_ = grainflow::plugin_interface_t<ModelClass>;              \
     static const grainflow::PluginManifest manifest{                                         \

@@ -76,6 +76,22 @@ bool PluginRegistry::load_file(const fs::path& file) {
         "rebuild the plugin against this grainflow's SDK",
         file.string(), theirs, GRAINFLOW_PLUGIN_ABI_VERSION));
   }
+  // The build fingerprint, a data symbol too: no function of the plugin runs before it matches.
+  const auto* fingerprint = static_cast<const char*>(dlsym(handle, "grainflow_plugin_build_fingerprint"));
+  if (!fingerprint) {
+    dlclose(handle);
+    throw InputError(fmt::format("plugin library {}: declares ABI version {} but no build fingerprint "
+                                 "(grainflow_plugin_build_fingerprint); rebuild the plugin against this grainflow's SDK",
+                                 file.string(), GRAINFLOW_PLUGIN_ABI_VERSION));
+  }
+  if (std::string(fingerprint) != GRAINFLOW_BUILD_FINGERPRINT) {
+    const std::string theirs = fingerprint;
+    dlclose(handle);
+    throw InputError(fmt::format(
+        "plugin library {}: build fingerprint \"{}\" differs from this grainflow's \"{}\"; "
+        "rebuild the plugin with the same grainflow version, compiler and libraries",
+        file.string(), theirs, GRAINFLOW_BUILD_FINGERPRINT));
+  }
   using EntryPoint = const PluginManifest* (*)();
   auto entry = reinterpret_cast<EntryPoint>(dlsym(handle, GRAINFLOW_STRINGIFY(GRAINFLOW_ENTRY_POINT)));
   if (!entry) {
@@ -93,14 +109,6 @@ bool PluginRegistry::load_file(const fs::path& file) {
         "plugin library {}: manifest of ABI version {} and size {}, this grainflow expects ABI version {} "
         "and size {}; rebuild the plugin against this grainflow's SDK",
         file.string(), v, s, GRAINFLOW_PLUGIN_ABI_VERSION, sizeof(PluginManifest)));
-  }
-  const std::string theirs = manifest->build_fingerprint ? manifest->build_fingerprint : "";
-  if (theirs != GRAINFLOW_BUILD_FINGERPRINT) {
-    dlclose(handle);
-    throw InputError(fmt::format(
-        "plugin library {}: build fingerprint \"{}\" differs from this grainflow's \"{}\"; "
-        "rebuild the plugin with the same grainflow version, compiler and libraries",
-        file.string(), theirs, GRAINFLOW_BUILD_FINGERPRINT));
   }
 
   LoadedPlugin plugin;
