@@ -14,7 +14,7 @@
 
 #include "case.hpp"
 #include "input_error.hpp"
-#include "simulation.hpp"
+#include "run.hpp"
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
