@@ -43,12 +43,9 @@ class MassFlow final : public grainflow::Observer {
       : name_(context.name), geometry_(*context.geometry), window_(p.at("rate_window_s").get<double>()) {
     const std::string patch = p.at("patch");
     patch_ = geometry_.find(patch);
-    if (patch_ < 0) {
-      std::string names;
-      for (const auto& q : geometry_.patches) names += (names.empty() ? "" : ", ") + q.name;
+    if (patch_ < 0)
       throw ParameterError("/patch", fmt::format("expected the name of a patch of the geometry ({}), found \"{}\"",
-                                                 names, patch));
-    }
+                                                 geometry_.names(), patch));
     Vector3d direction = context.gravity_m_per_s2;
     if (p.contains("positive_direction"))
       direction = Vector3d(p["positive_direction"][0], p["positive_direction"][1], p["positive_direction"][2]);

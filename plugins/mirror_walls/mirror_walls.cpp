@@ -82,7 +82,7 @@ class MirrorWalls final : public grainflow::Boundary {
       if (geometry_.find(name) < 0)
         throw ParameterError("/patches/" + name, fmt::format("expected the name of a patch of the geometry ({}), "
                                                              "found \"{}\"",
-                                                             patch_names(), name));
+                                                             geometry_.names(), name));
     for (std::size_t k = 0; k < geometry_.patches.size(); ++k) {
       const Patch& patch = geometry_.patches[k];
       Treated t{k, &patch, implied_treatment(patch.type), default_friction};
@@ -247,11 +247,6 @@ class MirrorWalls final : public grainflow::Boundary {
     if (s == "wall") return Treatment::wall;
     if (s == "symmetry") return Treatment::symmetry;
     return Treatment::open;
-  }
-  std::string patch_names() const {
-    std::string names;
-    for (const Patch& p : geometry_.patches) names += (names.empty() ? "" : ", ") + p.name;
-    return names;
   }
 
   /// Calls visit(image, identity) for every combination of one option per axis, the axes

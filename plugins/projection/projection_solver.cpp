@@ -162,12 +162,10 @@ void ProjectionSolver::read_treatments(const json& p) {
   const Geometry& geometry = *context_.geometry;
   const json& chosen = p.at("patches");
   for (const auto& [name, _] : chosen.items())
-    if (geometry.find(name) < 0) {
-      std::string names;
-      for (const Patch& q : geometry.patches) names += (names.empty() ? "" : ", ") + q.name;
-      throw ParameterError("/patches/" + name,
-                           fmt::format("expected the name of a patch of the geometry ({}), found \"{}\"", names, name));
-    }
+    if (geometry.find(name) < 0)
+      throw ParameterError("/patches/" + name, fmt::format("expected the name of a patch of the geometry ({}), "
+                                                           "found \"{}\"",
+                                                           geometry.names(), name));
   for (int a = 0; a < 3; ++a) grid_.periodic[std::size_t(a)] = geometry.periodic[std::size_t(a)];
   patch_kind_.assign(geometry.patches.size(), FaceKind::fluid);
   for (std::size_t k = 0; k < geometry.patches.size(); ++k) {

@@ -124,6 +124,12 @@ struct Geometry {
     return -1;
   }
   bool active(std::size_t k) const { return !removed[k]; }
+  /// The patches' names, comma-separated, for messages ("x_min, x_max, ..., slit").
+  std::string names() const {
+    std::string list;
+    for (const Patch& p : patches) list += (list.empty() ? "" : ", ") + p.name;
+    return list;
+  }
   /// The face patch of axis a, side 0 (min) or 1 (max).
   const Patch& face(int axis, int side) const { return patches[std::size_t(2 * axis + side)]; }
   /// Whether the straight path from a to b passes through an active patch inside the domain.

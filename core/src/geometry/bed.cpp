@@ -1,6 +1,7 @@
 #include "bed.hpp"
 
 #include "input_error.hpp"
+#include "json_vector.hpp"
 
 #include <fmt/format.h>
 
@@ -13,7 +14,6 @@ using nlohmann::json;
 
 namespace {
 
-Eigen::Vector3d vector3(const json& j) { return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()}; }
 
 /// Whether x is closer than `distance_m` to an active wall (or plane of symmetry) inside
 /// the domain.
@@ -63,7 +63,7 @@ std::vector<Eigen::Vector3d> filled_from(const std::vector<Eigen::Vector3d>& lat
 
 std::vector<Eigen::Vector3d> bed_lattice(const json& bed, const Geometry& g, const std::string& source) {
   const double spacing = bed["spacing_m"];
-  const Eigen::Vector3d lower = vector3(bed["min_m"]);
+  const Eigen::Vector3d lower = json_vector3(bed["min_m"]);
   std::array<long, 3> counts{};
   for (int a = 0; a < 3; ++a) counts[std::size_t(a)] = bed["counts"][a].get<long>();
   for (int a = 0; a < 3; ++a) {
@@ -88,7 +88,7 @@ std::vector<Eigen::Vector3d> bed_lattice(const json& bed, const Geometry& g, con
   if (g.dimensions == 2)
     for (auto& x : positions) x[1] = 0.5 * (g.domain_min_m[1] + g.domain_max_m[1]);
   if (bed.contains("fill_from_m")) {
-    positions = filled_from(positions, counts, g, vector3(bed["fill_from_m"]), spacing);
+    positions = filled_from(positions, counts, g, json_vector3(bed["fill_from_m"]), spacing);
     if (positions.empty())
       throw InputError(fmt::format("{}: /bed/fill_from_m: expected a seed point from which the lattice can be "
                                    "reached, found every point cut off",

@@ -3,6 +3,7 @@
 #include "case.hpp"
 #include "input_error.hpp"
 #include "json_schema.hpp"
+#include "json_vector.hpp"
 
 #include <fmt/format.h>
 
@@ -17,7 +18,6 @@ namespace {
 
 constexpr const char* kAxisNames = "xyz";
 
-Vector3d vector3(const json& j) { return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()}; }
 
 /// A unit vector, with components that are zero to round-off made exactly zero, so that an
 /// axis-aligned direction is exactly +-1 along its axis (mirrors then give the same bits as
@@ -62,8 +62,8 @@ class Builder {
   }
 
   void read_domain(const json& domain) {
-    g_.domain_min_m = vector3(domain.at("min_m"));
-    g_.domain_max_m = vector3(domain.at("max_m"));
+    g_.domain_min_m = json_vector3(domain.at("min_m"));
+    g_.domain_max_m = json_vector3(domain.at("max_m"));
     for (int a = 0; a < 3; ++a)
       if (!(g_.domain_max_m[a] > g_.domain_min_m[a]))
         fail(fmt::format("/geometry/domain/max_m/{}", a),
@@ -119,13 +119,13 @@ class Builder {
     const bool removable = q.at("removable");
     if (polygon) {
       std::vector<Vector3d> corners;
-      for (const auto& v : q.at("vertices_m")) corners.push_back(vector3(v));
+      for (const auto& v : q.at("vertices_m")) corners.push_back(json_vector3(v));
       add_polygon(name, type, corners, removable, path);
     } else {
       if (!q.contains("min_m") || !q.contains("max_m"))
         fail(path, fmt::format("expected both \"min_m\" and \"max_m\" for a rectangle, found only \"{}\"",
                                q.contains("min_m") ? "min_m" : "max_m"));
-      add_rectangle(name, type, vector3(q.at("min_m")), vector3(q.at("max_m")), removable, path);
+      add_rectangle(name, type, json_vector3(q.at("min_m")), json_vector3(q.at("max_m")), removable, path);
     }
   }
 

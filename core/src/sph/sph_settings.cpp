@@ -1,5 +1,7 @@
 #include "sph_settings.hpp"
 
+#include "json_vector.hpp"
+
 namespace grainflow {
 
 using nlohmann::json;
@@ -21,7 +23,6 @@ constexpr NumberKey kNumbers[] = {
     {"neighbour_skin_factor", &SphSettings::neighbour_skin_factor},
 };
 
-Eigen::Vector3d vector3(const json& j) { return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()}; }
 
 }  // namespace
 
@@ -41,7 +42,7 @@ SphSettings sph_settings(const json& c, const Geometry& geometry) {
   s.slab_depth_m = geometry.domain_max_m[1] - geometry.domain_min_m[1];
   s.particle_mass_kg = packing * rho_p * spacing * spacing * (s.dimensions == 2 ? s.slab_depth_m : spacing);
   s.lattice_spacing_m = spacing;
-  s.gravity_m_per_s2 = vector3(c.at("gravity_m_per_s2"));
+  s.gravity_m_per_s2 = json_vector3(c.at("gravity_m_per_s2"));
   s.domain_min_m = geometry.domain_min_m;
   s.domain_max_m = geometry.domain_max_m;
   return s;
