@@ -21,6 +21,7 @@ add_executable(grainflow_tests
   test_kernel.cpp
   test_mirror_walls.cpp
   test_neighbours.cpp
+  test_observers.cpp
   test_particle_store.cpp
   test_plane.cpp
   test_plugins.cpp
@@ -35,7 +36,7 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_BENCH="$<TARGET_FILE:grainflow-bench>"
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mirror_walls projection schiller_naumann
-                 stokes gidaspow hopper mass_flow probe test_stale_abi test_wrong_fingerprint)
+                 stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose test_stale_abi test_wrong_fingerprint)
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # A third party builds the example plugin of docs/plugin-guide.md against the installed

@@ -10,6 +10,7 @@
 // taken. The outlet is a flat patch of the geometry (the slit) perpendicular to gravity.
 
 #include "flow_rate.hpp"
+#include "frame.hpp"
 #include "surface.hpp"
 
 #include <grainflow/observer.hpp>
@@ -29,6 +30,7 @@ namespace {
 using grainflow::ObserverView;
 using grainflow::ParameterError;
 using grainflow::SurfaceProfile;
+using grainflow::component;
 using Eigen::Vector3d;
 using nlohmann::json;
 
@@ -86,9 +88,6 @@ double surface_height(const SurfaceProfile& profile, double x, double column_wid
   return -std::numeric_limits<double>::infinity();
 }
 
-double component(const grainflow::ParticleView& v, std::size_t i, const Vector3d& e) {
-  return e[0] * v.position_m[0][i] + e[1] * v.position_m[1][i] + e[2] * v.position_m[2][i];
-}
 double previous_component(const grainflow::ParticleView& v, std::size_t i, const Vector3d& e) {
   return e[0] * v.previous_position_m[0][i] + e[1] * v.previous_position_m[1][i] + e[2] * v.previous_position_m[2][i];
 }
@@ -114,16 +113,11 @@ class Hopper final : public grainflow::Observer {
         air_(context.with_air),
         flow_(p.at("flow_rate_window_s").get<double>()) {
     const grainflow::Geometry& geometry = *context.geometry;
-    const Vector3d g = context.gravity_m_per_s2;
-    if (!(g.norm() > 0)) throw ParameterError("", "expected gravity (the case's gravity_m_per_s2) to tell up from down, found none");
-    gravity_m_per_s2_ = g.norm();
-    up_ = -g / g.norm();
-    across_ = Vector3d(p.at("profile_axis")[0], p.at("profile_axis")[1], p.at("profile_axis")[2]);
-    if (!(across_.norm() > 0) || std::abs(across_.normalized().dot(up_)) > 1e-9)
-      throw ParameterError("/profile_axis", fmt::format("expected a direction perpendicular to gravity, found [{}, {}, {}]",
-                                                        across_[0], across_[1], across_[2]));
-    across_.normalize();
-    depth_ = up_.cross(across_);
+    const grainflow::VerticalFrame frame(context.gravity_m_per_s2, p.at("profile_axis"), "/profile_axis");
+    gravity_m_per_s2_ = context.gravity_m_per_s2.norm();
+    up_ = frame.up;
+    across_ = frame.across;
+    depth_ = frame.depth;
     const std::string outlet = p.at("outlet_patch");
     const int k = geometry.find(outlet);
     if (k < 0) throw ParameterError("/outlet_patch", fmt::format("expected the name of a patch of the geometry, found \"{}\"", outlet));
@@ -139,15 +133,8 @@ class Hopper final : public grainflow::Observer {
       extend(outlet_across_, v.dot(across_));
       extend(outlet_depth_, v.dot(depth_));
     }
-    domain_across_ = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-    domain_up_ = domain_across_;
-    for (int c = 0; c < 8; ++c) {
-      const Vector3d corner((c & 1 ? geometry.domain_max_m : geometry.domain_min_m)[0],
-                            (c & 2 ? geometry.domain_max_m : geometry.domain_min_m)[1],
-                            (c & 4 ? geometry.domain_max_m : geometry.domain_min_m)[2]);
-      extend(domain_across_, corner.dot(across_));
-      extend(domain_up_, corner.dot(up_));
-    }
+    domain_across_ = grainflow::domain_range(geometry, across_);
+    domain_up_ = grainflow::domain_range(geometry, up_);
     probe_cell_m_ = p.at("probe_cell_m");
     quasi_static_speed_ = p.at("quasi_static_speed_m_per_s");
     column_width_m_ = p.at("surface_column_width_m");

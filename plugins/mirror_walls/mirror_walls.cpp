@@ -71,6 +71,7 @@ struct AxisImage {
   bool wall = false;      ///< a wall or plane of symmetry (force counted), not a periodic copy
   int patch = -1;         ///< index in the geometry of the interior patch it mirrors across
   bool symmetry = false;  ///< the image carries the mirrored stress
+  int wall_patch = -1;    ///< index in the geometry of the patch (face or interior) that takes its force
 };
 
 class MirrorWalls final : public grainflow::Boundary {
@@ -118,9 +119,9 @@ class MirrorWalls final : public grainflow::Boundary {
 
   void make_ghosts(const grainflow::ParticleView& particles, double layer, std::vector<grainflow::GhostImage>& images,
                    std::vector<grainflow::Ghost>& ghosts) const override {
-    std::map<std::array<double, 23>, std::uint32_t> image_index;  // image parameters -> index in `images`
+    std::map<std::array<double, 26>, std::uint32_t> image_index;  // image parameters -> index in `images`
     const auto add = [&](std::size_t source, const grainflow::GhostImage& im) {
-      std::array<double, 23> key{};
+      std::array<double, 26> key{};
       for (int e = 0; e < 9; ++e) {
         key[std::size_t(e)] = im.position_map(e / 3, e % 3);
         key[std::size_t(9 + e)] = im.velocity_map(e / 3, e % 3);
@@ -128,6 +129,7 @@ class MirrorWalls final : public grainflow::Boundary {
       for (int a = 0; a < 3; ++a) key[std::size_t(18 + a)] = im.position_offset_m[a];
       key[21] = double(im.tag);
       key[22] = im.mirror_stress ? 1.0 : 0.0;
+      for (int k = 0; k < 3; ++k) key[std::size_t(23 + k)] = im.wall_patches[std::size_t(k)];
       auto it = image_index.find(key);
       if (it == image_index.end()) {
         it = image_index.emplace(key, std::uint32_t(images.size())).first;
@@ -146,7 +148,7 @@ class MirrorWalls final : public grainflow::Boundary {
           if (!geometry_.active(t.index) || pl.axis != a || std::abs(pl.signed_distance_m(x)) >= layer || !pl.covers(x))
             continue;
           options[a].push_back(AxisImage{-1, 2 * pl.plane_coordinate_m(), true, int(t.index),
-                                         t.treatment == Treatment::symmetry});
+                                         t.treatment == Treatment::symmetry, int(t.index)});
         }
       }
       // Axis-aligned images: one option per axis, every combination.
@@ -169,6 +171,7 @@ class MirrorWalls final : public grainflow::Boundary {
           im.exerts_wall_force = true;
           im.mirror_stress = im.mirror_stress || t.treatment == Treatment::symmetry;
           im.tag = int(t.index);
+          add_wall_patch(im, int(t.index));
           add(i, im);
         });
       }
@@ -228,7 +231,7 @@ class MirrorWalls final : public grainflow::Boundary {
     grainflow::BoundaryStepReport report;
     for (std::size_t i = 0; i < v.count; ++i) {
       if (keep_out_of_walls(v, i)) ++report.reflected;
-      if (apply_wall_friction(v, i)) ++report.damped;
+      if (apply_wall_friction(v, i, report.friction_velocity_loss_m_per_s)) ++report.damped;
     }
     return report;
   }
@@ -270,6 +273,7 @@ class MirrorWalls final : public grainflow::Boundary {
             wall = wall || parts[a]->wall;
             symmetry = symmetry || parts[a]->symmetry;
             if (parts[a]->patch >= 0) patch = parts[a]->patch;
+            if (parts[a]->wall_patch >= 0) add_wall_patch(im, parts[a]->wall_patch);
           }
           im.mirror_stress = mirror_stress_ || symmetry;
           im.exerts_wall_force = wall;
@@ -278,14 +282,24 @@ class MirrorWalls final : public grainflow::Boundary {
         }
   }
 
+  /// Names `patch` among the patches that take the image's force.
+  static void add_wall_patch(grainflow::GhostImage& im, int patch) {
+    for (int& slot : im.wall_patches)
+      if (slot < 0) {
+        slot = patch;
+        return;
+      }
+  }
+
   void add_face_images(int a, const Vector3d& x, double layer, std::vector<AxisImage>& out) const {
     const double lower = geometry_.domain_min_m[a], upper = geometry_.domain_max_m[a], length = upper - lower;
     for (int side = 0; side < 2; ++side) {
       const double face = side == 0 ? lower : upper;
       const Treatment type = faces_[std::size_t(2 * a + side)].treatment;
       if (std::abs(x[a] - face) >= layer) continue;
-      if (type == Treatment::wall) out.push_back(AxisImage{-1, 2 * face, true, -1});
-      else if (type == Treatment::symmetry) out.push_back(AxisImage{-1, 2 * face, true, -1, true});
+      const int patch = int(faces_[std::size_t(2 * a + side)].index);
+      if (type == Treatment::wall) out.push_back(AxisImage{-1, 2 * face, true, -1, false, patch});
+      else if (type == Treatment::symmetry) out.push_back(AxisImage{-1, 2 * face, true, -1, true, patch});
       else if (type == Treatment::periodic) out.push_back(AxisImage{1, side == 0 ? length : -length, false, -1});
     }
   }
@@ -327,18 +341,20 @@ class MirrorWalls final : public grainflow::Boundary {
     return moved;
   }
 
-  /// Section 3's wall friction on one particle, for each wall within h of it.
-  bool apply_wall_friction(grainflow::ParticleView& v, std::size_t i) const {
+  /// Section 3's wall friction on one particle, for each wall within h of it; adds the
+  /// velocity each patch took to `loss` (per patch of the geometry, sized on first use).
+  bool apply_wall_friction(grainflow::ParticleView& v, std::size_t i, std::vector<Vector3d>& loss) const {
     const Vector3d x = v.position(i);
     const double h = v.smoothing_length_m[i];
     bool damped = false;
     // n: the wall's normal into the grains.
-    const auto stick = [&](const Vector3d& n, int axis, double wall_friction) {
+    const auto stick = [&](const Vector3d& n, int axis, const Treated& wall) {
       const Vector3d traction = v.stress(i) * n;
       const double normal = n.dot(traction);
       if (!(normal < 0)) return;  // no compression against the wall: no friction
       const double tangential = (traction - normal * n).norm();
-      if (tangential >= wall_friction * std::abs(normal)) return;  // sliding
+      if (tangential >= wall.wall_friction * std::abs(normal)) return;  // sliding
+      const Vector3d before(v.velocity_m_per_s[0][i], v.velocity_m_per_s[1][i], v.velocity_m_per_s[2][i]);
       if (axis >= 0) {
         for (int a = 0; a < 3; ++a)
           if (a != axis) v.velocity_m_per_s[a][i] *= friction_factor_;
@@ -348,19 +364,21 @@ class MirrorWalls final : public grainflow::Boundary {
         u = along_normal + friction_factor_ * (u - along_normal);
         for (int a = 0; a < 3; ++a) v.velocity_m_per_s[a][i] = u[a];
       }
+      if (loss.empty()) loss.assign(geometry_.patches.size(), Vector3d::Zero());
+      loss[wall.index] += before - Vector3d(v.velocity_m_per_s[0][i], v.velocity_m_per_s[1][i], v.velocity_m_per_s[2][i]);
       damped = true;
     };
     for (int a = 0; a < 3; ++a)
       for (int side = 0; side < 2; ++side) {
         const Treated& face = faces_[std::size_t(2 * a + side)];
         const double gap = side == 0 ? x[a] - geometry_.domain_min_m[a] : geometry_.domain_max_m[a] - x[a];
-        if (face.treatment == Treatment::wall && gap < h) stick(face.patch->normal, a, face.wall_friction);
+        if (face.treatment == Treatment::wall && gap < h) stick(face.patch->normal, a, face);
       }
     for (const Treated& t : interior_) {
       const Patch& p = *t.patch;
       const double d = p.signed_distance_m(x);
       if (!geometry_.active(t.index) || t.treatment != Treatment::wall || std::abs(d) >= h || !p.covers(x)) continue;
-      stick(d > 0 ? p.normal : Vector3d(-p.normal), p.axis, t.wall_friction);
+      stick(d > 0 ? p.normal : Vector3d(-p.normal), p.axis, t);
     }
     return damped;
   }

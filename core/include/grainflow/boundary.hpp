@@ -76,6 +76,11 @@ struct GhostImage {
   /// boundary) and enters the force balance; false for periodic images.
   bool exerts_wall_force = true;
   int tag = 0;  ///< the boundary model's own label, handed back in ghost_visible()
+  /// The geometry's patches (indices into Geometry::patches) that take this image's force,
+  /// -1 for none: the patch it mirrors across, or two or three for an image composed at
+  /// an edge or a corner (the core then gives each the force's component along its normal
+  /// and an equal share of the rest). Used only where exerts_wall_force.
+  std::array<int, 3> wall_patches{-1, -1, -1};
 
   /// Whether both maps are diagonal (axis-aligned mirrors and translations only).
   bool axis_aligned() const {
@@ -95,6 +100,11 @@ struct Ghost {
 struct BoundaryStepReport {
   std::size_t reflected = 0;  ///< particles put back after crossing a wall in this step
   std::size_t damped = 0;     ///< particles whose wall-parallel velocity friction reduced
+  /// Per patch of the geometry (indexed like Geometry::patches, or empty where no friction
+  /// acted): the sum over particles of the velocity that the patch's friction took from
+  /// them in this step, u_before - u_after [m/s]. Times the particle mass over the time
+  /// step, the friction force of the grains on the patch.
+  std::vector<Eigen::Vector3d> friction_velocity_loss_m_per_s;
 };
 
 class Boundary {

@@ -9,6 +9,11 @@
 // and its own state in checkpoints, so that a continued run measures as a straight one.
 // It changes nothing in the run: a case measures the same with or without it.
 //
+// An observer may also ask for the force on each patch of the geometry (uses_patch_forces():
+// the core then attributes the wall ghosts' forces to their patches at every force
+// evaluation, a second pass over the ghost pairs) and draw on the particle fields sampled
+// on the case's output grid (ObserverView::grid, sampled on first use in a view).
+//
 // The core calls, in this order: columns() once; start() at t = 0 (the end of settling,
 // or the start of a run without settling) or restore_state() when a run continues from a
 // checkpoint that holds its state; after_step() after every step from then on; row() for
@@ -39,6 +44,21 @@ struct FieldSample {
   std::array<double, 6> stress_Pa{};                           ///< likewise, xx yy zz xy yz zx
 };
 
+/// The particle fields sampled at the centres of the case's output grid (output.grid).
+struct FieldGrid {
+  Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();  ///< the lower corner of cell (0, 0, 0)
+  double cell_size_m = 0;
+  std::array<int, 3> cells{};
+  std::vector<FieldSample> samples;  ///< one per cell, x fastest, then y, then z
+
+  Eigen::Vector3d centre(int i, int j, int k) const {
+    return origin_m + cell_size_m * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+  }
+  const FieldSample& at(int i, int j, int k) const {
+    return samples[(std::size_t(k) * std::size_t(cells[1]) + std::size_t(j)) * std::size_t(cells[0]) + std::size_t(i)];
+  }
+};
+
 /// The air's state for observers, in air only.
 struct AirView {
   const AirSolver* solver = nullptr;            ///< velocity, pressure, drag on the grains, grid
@@ -56,6 +76,14 @@ struct ObserverView {
   const AirView* air = nullptr;                 ///< null in a vacuum
   /// The particle fields at a point (the core builds its interpolation on first use).
   std::function<FieldSample(const Eigen::Vector3d&)> sample;
+  /// The particle fields on the output grid (sampled on first use in this view).
+  std::function<const FieldGrid&()> grid;
+  /// The grains' force on each patch of the geometry, indexed like Geometry::patches [N]
+  /// (2-D: on the slab's depth): the wall ghosts' pair forces of the last force evaluation
+  /// (an image at an edge or corner shared among its patches, docs/model.md) plus the wall
+  /// friction of the last step. Only for observers whose uses_patch_forces() is true; for
+  /// the others, and before the first step, zero.
+  std::function<const std::vector<Eigen::Vector3d>&()> patch_force_N;
 };
 
 class Observer {
@@ -64,6 +92,8 @@ class Observer {
   /// Its columns of series.csv, names with units ("flow_rate_kg_per_s"), in the order
   /// row() gives them. Unique across the case's observers (the core checks).
   virtual std::vector<std::string> columns() const = 0;
+  /// Whether it reads ObserverView::patch_force_N (the core then attributes the wall forces).
+  virtual bool uses_patch_forces() const { return false; }
   /// Where its measurements start (t = 0, or a continued run without its state).
   virtual void start(const ObserverView& view) = 0;
   /// After every step (keep it cheap: a pass over the particles at most).

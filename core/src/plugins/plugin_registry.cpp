@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <memory>
 #include <sstream>
 
 namespace grainflow {
@@ -59,84 +60,82 @@ void PluginRegistry::load_folder(const fs::path& folder) {
   for (const auto& f : files) load_file(f);
 }
 
-bool PluginRegistry::load_file(const fs::path& file) {
-  void* handle = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
-  if (!handle) throw InputError(fmt::format("plugin library {}: cannot be opened: {}", file.string(), dl_error()));
+namespace {
 
-  const auto* abi = static_cast<const std::uint32_t*>(dlsym(handle, "grainflow_plugin_abi_version"));
-  if (!abi) {
-    dlclose(handle);
-    return false;
-  }
-  if (*abi != GRAINFLOW_PLUGIN_ABI_VERSION) {
-    const std::uint32_t theirs = *abi;
-    dlclose(handle);
+/// A library opened with dlopen, closed when it goes out of scope unless released.
+struct LibraryCloser {
+  void operator()(void* handle) const { dlclose(handle); }
+};
+using Library = std::unique_ptr<void, LibraryCloser>;
+
+/// Whether the library is a grainflow plugin at all (it exports the ABI version); throws
+/// where its ABI version or build fingerprint differs from the core's. Reads data symbols
+/// only: no function of the plugin runs before both match.
+bool check_data_symbols(void* library, const fs::path& file) {
+  const auto* abi = static_cast<const std::uint32_t*>(dlsym(library, "grainflow_plugin_abi_version"));
+  if (!abi) return false;
+  if (*abi != GRAINFLOW_PLUGIN_ABI_VERSION)
     throw InputError(fmt::format(
         "plugin library {}: built for plugin ABI version {}, this grainflow uses ABI version {}; "
         "rebuild the plugin against this grainflow's SDK",
-        file.string(), theirs, GRAINFLOW_PLUGIN_ABI_VERSION));
-  }
-  // The build fingerprint, a data symbol too: no function of the plugin runs before it matches.
-  const auto* fingerprint = static_cast<const char*>(dlsym(handle, "grainflow_plugin_build_fingerprint"));
-  if (!fingerprint) {
-    dlclose(handle);
+        file.string(), *abi, GRAINFLOW_PLUGIN_ABI_VERSION));
+  const auto* fingerprint = static_cast<const char*>(dlsym(library, "grainflow_plugin_build_fingerprint"));
+  if (!fingerprint)
     throw InputError(fmt::format("plugin library {}: declares ABI version {} but no build fingerprint "
                                  "(grainflow_plugin_build_fingerprint); rebuild the plugin against this grainflow's SDK",
                                  file.string(), GRAINFLOW_PLUGIN_ABI_VERSION));
-  }
-  if (std::string(fingerprint) != GRAINFLOW_BUILD_FINGERPRINT) {
-    const std::string theirs = fingerprint;
-    dlclose(handle);
+  if (std::string(fingerprint) != GRAINFLOW_BUILD_FINGERPRINT)
     throw InputError(fmt::format(
         "plugin library {}: build fingerprint \"{}\" differs from this grainflow's \"{}\"; "
         "rebuild the plugin with the same grainflow version, compiler and libraries",
-        file.string(), theirs, GRAINFLOW_BUILD_FINGERPRINT));
-  }
+        file.string(), fingerprint, GRAINFLOW_BUILD_FINGERPRINT));
+  return true;
+}
+
+/// The plugin's manifest from its entry point, checked, and its parameter schema parsed.
+LoadedPlugin read_manifest(void* library, const fs::path& file) {
   using EntryPoint = const PluginManifest* (*)();
-  auto entry = reinterpret_cast<EntryPoint>(dlsym(handle, GRAINFLOW_STRINGIFY(GRAINFLOW_ENTRY_POINT)));
-  if (!entry) {
-    dlclose(handle);
+  auto entry = reinterpret_cast<EntryPoint>(dlsym(library, GRAINFLOW_STRINGIFY(GRAINFLOW_ENTRY_POINT)));
+  if (!entry)
     throw InputError(fmt::format("plugin library {}: declares ABI version {} but has no entry point {}",
                                  file.string(), GRAINFLOW_PLUGIN_ABI_VERSION,
                                  GRAINFLOW_STRINGIFY(GRAINFLOW_ENTRY_POINT)));
-  }
   const PluginManifest* manifest = entry();
-  if (manifest->abi_version != GRAINFLOW_PLUGIN_ABI_VERSION || manifest->manifest_size != sizeof(PluginManifest)) {
-    const auto v = manifest->abi_version;
-    const auto s = manifest->manifest_size;
-    dlclose(handle);
+  if (manifest->abi_version != GRAINFLOW_PLUGIN_ABI_VERSION || manifest->manifest_size != sizeof(PluginManifest))
     throw InputError(fmt::format(
         "plugin library {}: manifest of ABI version {} and size {}, this grainflow expects ABI version {} "
         "and size {}; rebuild the plugin against this grainflow's SDK",
-        file.string(), v, s, GRAINFLOW_PLUGIN_ABI_VERSION, sizeof(PluginManifest)));
-  }
-
+        file.string(), manifest->abi_version, manifest->manifest_size, GRAINFLOW_PLUGIN_ABI_VERSION,
+        sizeof(PluginManifest)));
   LoadedPlugin plugin;
   plugin.file = file;
   plugin.manifest = manifest;
   try {
     plugin.parameter_schema = nlohmann::ordered_json::parse(manifest->parameter_schema_json);
   } catch (const std::exception& e) {
-    dlclose(handle);
     throw InputError(fmt::format("plugin library {}: parameter schema is not valid JSON: {}", file.string(), e.what()));
   }
-  if (plugin.parameter_schema.value("type", "") != "object") {
-    dlclose(handle);
+  if (plugin.parameter_schema.value("type", "") != "object")
     throw InputError(fmt::format("plugin library {}: parameter schema must be an object schema", file.string()));
-  }
+  return plugin;
+}
+
+}  // namespace
+
+bool PluginRegistry::load_file(const fs::path& file) {
+  Library library(dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL));
+  if (!library) throw InputError(fmt::format("plugin library {}: cannot be opened: {}", file.string(), dl_error()));
+  if (!check_data_symbols(library.get(), file)) return false;
+  LoadedPlugin plugin = read_manifest(library.get(), file);
   for (const auto& other : plugins_) {
-    if (other.manifest->kind == manifest->kind && std::string(other.manifest->name) == manifest->name) {
-      if (fs::equivalent(other.file, file)) {
-        dlclose(handle);
-        return true;
-      }
-      const std::string name = manifest->name;
-      dlclose(handle);
-      throw InputError(fmt::format("two {} plugins are named \"{}\": {} and {}; remove one of them",
-                                   kind_name(other.manifest->kind), name, other.file.string(), file.string()));
-    }
+    if (other.manifest->kind != plugin.manifest->kind || std::string(other.manifest->name) != plugin.manifest->name)
+      continue;
+    if (fs::equivalent(other.file, file)) return true;  // the same library again
+    throw InputError(fmt::format("two {} plugins are named \"{}\": {} and {}; remove one of them",
+                                 kind_name(other.manifest->kind), other.manifest->name, other.file.string(),
+                                 file.string()));
   }
-  handles_.push_back(handle);
+  handles_.push_back(library.release());
   plugins_.push_back(std::move(plugin));
   return true;
 }

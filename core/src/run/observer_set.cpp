@@ -40,6 +40,12 @@ ObserverSet::ObserverSet(const ResolvedCase& resolved, ModelContext context,
   }
 }
 
+bool ObserverSet::uses_patch_forces() const {
+  for (const auto& o : observers_)
+    if (o.model->uses_patch_forces()) return true;
+  return false;
+}
+
 void ObserverSet::start(const ObserverView& view) {
   for (auto& o : observers_) o.model->start(view);
 }

@@ -25,6 +25,8 @@ class ObserverSet {
               const std::vector<std::string>& core_summary_keys);
 
   bool empty() const { return observers_.empty(); }
+  /// Whether one of them reads the force on each patch.
+  bool uses_patch_forces() const;
   /// Every observer's columns, in the case's order.
   const std::vector<std::string>& columns() const { return columns_; }
 

@@ -71,7 +71,6 @@ class Run {
   PvdCollection pvd_, settle_pvd_, grid_pvd_;
   bool continuing_ = false;  ///< from a checkpoint after t = 0: the folder's earlier output is kept
   TrailingAverage wall_force_;
-  GridSpec grid_;
   double series_interval_ = 0, snapshot_interval_ = 0, progress_interval_ = 0;
   double end_time_ = 0, weight_N_ = 0;
   Eigen::Vector3d down_;
@@ -98,11 +97,6 @@ Run::Run(Simulation& simulation, const RunOptions& options)
   const Eigen::Vector3d g = sim_.context().gravity_m_per_s2;
   down_ = g.norm() > 0 ? Eigen::Vector3d(g.normalized()) : Eigen::Vector3d(0, 0, -1);
   weight_N_ = solver_.total_mass_kg() * g.norm();
-  grid_.cell_size_m = out["grid"]["cell_size_m"];
-  grid_.origin_m = sim_.geometry().domain_min_m;
-  for (int a = 0; a < 3; ++a)
-    grid_.cells[a] =
-        std::max(1, int(std::lround((sim_.geometry().domain_max_m[a] - grid_.origin_m[a]) / grid_.cell_size_m)));
 }
 
 Run::~Run() {
@@ -332,12 +326,10 @@ void Run::write_snapshot(const std::string& name) {
 
 void Run::write_grid(std::size_t index) {
   fs::create_directories(out_dir_ / "grids");
-  solver_.refresh_pair_points();
-  const ParticleSampler sampler(solver_.pair_points(), solver_.settings());
   const std::string file = fmt::format("grids/grid_{:04d}.vti", index);
-  std::vector<GridArray> arrays = sample_grid(sampler, grid_);
+  std::vector<GridArray> arrays = grid_arrays(sim_.observer_view().grid());
   if (sim_.exchange()) append_air_fields(arrays);
-  write_grid_vti(out_dir_ / file, grid_, arrays);
+  write_grid_vti(out_dir_ / file, sim_.output_grid(), arrays);
   grid_pvd_.add(solver_.time_s(), file);
 }
 
@@ -345,12 +337,13 @@ void Run::write_grid(std::size_t index) {
 void Run::append_air_fields(std::vector<GridArray>& arrays) const {
   const GrainAirExchange& exchange = *sim_.exchange();
   const AirGrid air = exchange.grid();
-  if (air.cells != grid_.cells || std::abs(air.cell_size_m - grid_.cell_size_m) > 1e-12 * grid_.cell_size_m) {
+  const GridSpec& grid = sim_.output_grid();
+  if (air.cells != grid.cells || std::abs(air.cell_size_m - grid.cell_size_m) > 1e-12 * grid.cell_size_m) {
     spdlog::warn("output.grid differs from the air's grid: the grid files hold no air fields");
     return;
   }
   const AirSolver& solver = exchange.air();
-  const std::size_t n = grid_.count();
+  const std::size_t n = grid.count();
   const auto vector_field = [&](const char* name, std::array<std::span<const double>, 3> v) {
     GridArray a{name, 3, std::vector<double>(3 * n)};
     for (std::size_t c = 0; c < n; ++c)

@@ -37,6 +37,7 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   }
   if (air_) exchange_ = std::make_unique<GrainAirExchange>(*air_, *drag_, *boundary_, context_);
   observers_ = std::make_unique<ObserverSet>(resolved_, context_, series_columns(bool(air_)), summary_keys());
+  build_observer_view();
   read_events();
   solver_->add_particles(bed_lattice(c["bed"], geometry_, resolved_.source),
                          c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3);
@@ -203,29 +204,76 @@ void Simulation::restart_clock() {
 
 void Simulation::start_measurements() { observers_->start(observer_view()); }
 
-ObserverView Simulation::observer_view() {
-  ObserverView view;
-  view.time_s = solver_->time_s();
-  view.steps = solver_->step_count();
-  view.particles = solver_->particle_view();
-  view.particle_mass_kg = solver_->settings().particle_mass_kg;
-  view.total_mass_kg = solver_->total_mass_kg();
-  view.geometry = &geometry_;
+void Simulation::build_observer_view() {
+  const json& grid = resolved_.config["output"]["grid"];
+  output_grid_.cell_size_m = grid["cell_size_m"];
+  output_grid_.origin_m = geometry_.domain_min_m;
+  for (int a = 0; a < 3; ++a)
+    output_grid_.cells[a] = std::max(
+        1, int(std::lround((geometry_.domain_max_m[a] - output_grid_.origin_m[a]) / output_grid_.cell_size_m)));
+  solver_->set_attribute_wall_forces(observers_->uses_patch_forces());
+  view_.geometry = &geometry_;
+  view_.particle_mass_kg = solver_->settings().particle_mass_kg;
   if (exchange_) {
     air_view_ = AirView{&exchange_->air(), exchange_->solid_fraction()};
-    view.air = &*air_view_;
+    view_.air = &*air_view_;
   }
   // The particle fields at a point: the interpolation over real particles and ghosts is
   // built on the first sample asked for in this view.
-  auto sampler = std::make_shared<std::unique_ptr<ParticleSampler>>();
-  view.sample = [this, sampler](const Eigen::Vector3d& x) {
-    if (!*sampler) {
+  const auto sampler = [this]() -> const ParticleSampler& {
+    if (!view_cache_.sampler) {
       solver_->refresh_pair_points();
-      *sampler = std::make_unique<ParticleSampler>(solver_->pair_points(), solver_->settings());
+      view_cache_.sampler = std::make_unique<ParticleSampler>(solver_->pair_points(), solver_->settings());
     }
-    return (*sampler)->at(x);
+    return *view_cache_.sampler;
   };
-  return view;
+  view_.sample = [sampler](const Eigen::Vector3d& x) { return sampler().at(x); };
+  view_.grid = [this, sampler]() -> const FieldGrid& {
+    if (!view_cache_.grid) view_cache_.grid = sample_grid(sampler(), output_grid_);
+    return *view_cache_.grid;
+  };
+  view_.patch_force_N = [this]() -> const std::vector<Eigen::Vector3d>& {
+    if (!view_cache_.patch_force_N) compute_patch_forces(view_cache_.patch_force_N.emplace());
+    return *view_cache_.patch_force_N;
+  };
+}
+
+const ObserverView& Simulation::observer_view() {
+  view_.time_s = solver_->time_s();
+  view_.steps = solver_->step_count();
+  view_.particles = solver_->particle_view();
+  view_.total_mass_kg = solver_->total_mass_kg();
+  if (exchange_) air_view_->solid_fraction = exchange_->solid_fraction();
+  view_cache_ = ViewCache{};
+  return view_;
+}
+
+/// The wall ghosts' forces per image, shared among the image's patches (an image composed
+/// at an edge or corner: each patch its component along the patch's normal, and an equal
+/// share of the rest), plus each patch's friction in the last step, m0 loss / dt.
+void Simulation::compute_patch_forces(std::vector<Eigen::Vector3d>& force_N) const {
+  force_N.assign(geometry_.patches.size(), Eigen::Vector3d::Zero());
+  if (solver_->step_count() == 0) return;
+  const std::vector<GhostImage>& images = solver_->ghost_images();
+  const std::vector<Eigen::Vector3d>& image_force = solver_->image_wall_force_N();
+  for (std::size_t g = 0; g < image_force.size() && g < images.size(); ++g) {
+    if (!images[g].exerts_wall_force) continue;
+    std::vector<std::size_t> patches;
+    for (const int p : images[g].wall_patches)
+      if (p >= 0 && std::size_t(p) < force_N.size()) patches.push_back(std::size_t(p));
+    Eigen::Vector3d rest = image_force[g];
+    for (const std::size_t p : patches) {
+      const Eigen::Vector3d& normal = geometry_.patches[p].normal;
+      const Eigen::Vector3d along = patches.size() == 1 ? image_force[g] : Eigen::Vector3d(image_force[g].dot(normal) * normal);
+      force_N[p] += along;
+      rest -= along;
+    }
+    for (const std::size_t p : patches) force_N[p] += rest / double(patches.size());
+  }
+  const auto& loss = solver_->last_boundary_report().friction_velocity_loss_m_per_s;
+  const double dt = solver_->last_time_step_s();
+  for (std::size_t p = 0; p < loss.size() && p < force_N.size() && dt > 0; ++p)
+    force_N[p] += solver_->settings().particle_mass_kg / dt * loss[p];
 }
 
 double Simulation::step() {

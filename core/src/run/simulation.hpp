@@ -8,6 +8,7 @@
 #include "grain_air_exchange.hpp"
 #include "observer_set.hpp"
 #include "particle_store.hpp"
+#include "sampler.hpp"
 #include "sph_solver.hpp"
 
 #include <grainflow/air.hpp>
@@ -54,8 +55,11 @@ class Simulation {
   /// The observers measure from here (t = 0, after settling or without it).
   void start_measurements();
 
-  /// The read-only view the observers see now.
-  ObserverView observer_view();
+  /// The read-only view the observers see now (valid until the next call: its samples,
+  /// grid and patch forces are computed on first use after each call).
+  const ObserverView& observer_view();
+  /// The output grid (output.grid over the domain), for grid files and ObserverView::grid.
+  const GridSpec& output_grid() const { return output_grid_; }
   ObserverSet& observers() { return *observers_; }
 
   SphSolver& solver() { return *solver_; }
@@ -77,6 +81,9 @@ class Simulation {
   void read_events();
   /// Takes a patch away for every model (an event, or a checkpoint written after one).
   void remove_patch(std::size_t patch);
+  /// The grains' force on each patch (ObserverView::patch_force_N).
+  void compute_patch_forces(std::vector<Eigen::Vector3d>& force_N) const;
+  void build_observer_view();
 
   ResolvedCase resolved_;
   Geometry geometry_;  ///< before the models, which keep a pointer to it
@@ -92,6 +99,14 @@ class Simulation {
   std::vector<Event> events_;
   std::vector<std::string> removed_patches_;
   std::optional<AirView> air_view_;  ///< what observer_view() points the observers to, in air
+  GridSpec output_grid_;
+  ObserverView view_;
+  /// What view_ computes on first use, cleared by every observer_view().
+  struct ViewCache {
+    std::unique_ptr<ParticleSampler> sampler;
+    std::optional<FieldGrid> grid;
+    std::optional<std::vector<Eigen::Vector3d>> patch_force_N;
+  } view_cache_;
 };
 
 /// The source revision the binary was built from ("unknown" outside a git checkout).

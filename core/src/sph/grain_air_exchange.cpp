@@ -31,73 +31,83 @@ GrainAirExchange::GrainAirExchange(AirSolver& air, const DragLaw& drag, const Bo
 void GrainAirExchange::deposit(const SphSolver& solver) {
   const ParticleStore& store = solver.store();
   const auto& f = solver.fields();
-  const std::size_t n = store.size();
+  // Each particle's cells within its support 2h, their kernel weights normalised to one.
+  build_ordered_lists(store.size(), thread_weights_, weight_offsets_, weights_,
+                      [&](std::size_t i, std::vector<Weight>& list) {
+                        const Eigen::Vector3d x(store.component(f.position, 0)[i], store.component(f.position, 1)[i],
+                                                store.component(f.position, 2)[i]);
+                        append_cell_weights(x, store.component(f.smoothing_length, 0)[i], list);
+                      });
+  sum_solid_fraction_and_grain_velocity(solver);
+}
+
+/// Appends the cells within 2h of a particle at x with their kernel weights, normalised to
+/// one; cells beyond a plate from the particle are left out.
+void GrainAirExchange::append_cell_weights(const Eigen::Vector3d& x, double h, std::vector<Weight>& list) const {
   const double dx = grid_.cell_size_m;
   const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
-  const bool plates = boundary_.filters_pairs();
   const bool plane = context_.dimensions == 2;
-
-  // Each particle's cells within its support 2h, their kernel weights normalised to one;
-  // cells beyond a plate from the particle are left out.
-  build_ordered_lists(n, thread_weights_, weight_offsets_, weights_, [&](std::size_t i, std::vector<Weight>& list) {
-    // Squared distances to the cell centres along each axis, kept per thread between calls.
-    static thread_local std::array<std::vector<double>, 3> offset2;
-    const Eigen::Vector3d x(store.component(f.position, 0)[i], store.component(f.position, 1)[i],
-                            store.component(f.position, 2)[i]);
-    const double h = store.component(f.smoothing_length, 0)[i], reach = 2.0 * h;
-    const bool near_plate = plates && boundary_.near_interior_wall(x, reach);
-    std::array<int, 3> lo{}, hi{};
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = int(std::floor((x[a] - reach - grid_.origin_m[a]) / dx));
-      hi[a] = int(std::floor((x[a] + reach - grid_.origin_m[a]) / dx));
-      if (!grid_.periodic[a]) {
-        lo[a] = std::max(lo[a], 0);
-        hi[a] = std::min(hi[a], grid_.cells[a] - 1);
-      }
-      if (plane && a == 1) {  // 2-D: the particle stands for the whole depth, every cell along y alike
-        lo[a] = 0;
-        hi[a] = grid_.cells[a] - 1;
-      }
-      offset2[a].resize(std::size_t(std::max(0, hi[a] - lo[a] + 1)));
-      for (int c = lo[a]; c <= hi[a]; ++c)
-        offset2[a][std::size_t(c - lo[a])] =
-            plane && a == 1 ? 0.0 : std::pow(grid_.origin_m[a] + (c + 0.5) * dx - x[a], 2);
+  // Squared distances to the cell centres along each axis, kept per thread between calls.
+  static thread_local std::array<std::vector<double>, 3> offset2;
+  const double reach = 2.0 * h;
+  const bool near_plate = boundary_.filters_pairs() && boundary_.near_interior_wall(x, reach);
+  std::array<int, 3> lo{}, hi{};
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = int(std::floor((x[a] - reach - grid_.origin_m[a]) / dx));
+    hi[a] = int(std::floor((x[a] + reach - grid_.origin_m[a]) / dx));
+    if (!grid_.periodic[a]) {
+      lo[a] = std::max(lo[a], 0);
+      hi[a] = std::min(hi[a], grid_.cells[a] - 1);
     }
-    const std::size_t first = list.size();
-    double total = 0;
-    for (int k = lo[2]; k <= hi[2]; ++k)
-      for (int j = lo[1]; j <= hi[1]; ++j) {
-        const double r2_kj = offset2[2][std::size_t(k - lo[2])] + offset2[1][std::size_t(j - lo[1])];
-        if (r2_kj >= reach * reach) continue;
-        for (int c = lo[0]; c <= hi[0]; ++c) {
-          const double r2 = r2_kj + offset2[0][std::size_t(c - lo[0])];
-          if (r2 >= reach * reach) continue;
-          const double w = kernel_.value(std::sqrt(r2), h);
-          if (w <= 0) continue;
-          if (near_plate) {
-            const Eigen::Vector3d centre(grid_.origin_m[0] + (c + 0.5) * dx, grid_.origin_m[1] + (j + 0.5) * dx,
-                                         grid_.origin_m[2] + (k + 0.5) * dx);
-            if (!boundary_.pair_visible(x, centre)) continue;
-          }
-          const int ci = ((c % nx) + nx) % nx, cj = ((j % ny) + ny) % ny, ck = ((k % nz) + nz) % nz;
-          list.push_back({std::uint32_t((std::size_t(ck) * ny + cj) * nx + ci), w});
-          total += w;
+    if (plane && a == 1) {  // 2-D: the particle stands for the whole depth, every cell along y alike
+      lo[a] = 0;
+      hi[a] = grid_.cells[a] - 1;
+    }
+    offset2[a].resize(std::size_t(std::max(0, hi[a] - lo[a] + 1)));
+    for (int c = lo[a]; c <= hi[a]; ++c)
+      offset2[a][std::size_t(c - lo[a])] =
+          plane && a == 1 ? 0.0 : std::pow(grid_.origin_m[a] + (c + 0.5) * dx - x[a], 2);
+  }
+  const std::size_t first = list.size();
+  double total = 0;
+  for (int k = lo[2]; k <= hi[2]; ++k)
+    for (int j = lo[1]; j <= hi[1]; ++j) {
+      const double r2_kj = offset2[2][std::size_t(k - lo[2])] + offset2[1][std::size_t(j - lo[1])];
+      if (r2_kj >= reach * reach) continue;
+      for (int c = lo[0]; c <= hi[0]; ++c) {
+        const double r2 = r2_kj + offset2[0][std::size_t(c - lo[0])];
+        if (r2 >= reach * reach) continue;
+        const double w = kernel_.value(std::sqrt(r2), h);
+        if (w <= 0) continue;
+        if (near_plate) {
+          const Eigen::Vector3d centre(grid_.origin_m[0] + (c + 0.5) * dx, grid_.origin_m[1] + (j + 0.5) * dx,
+                                       grid_.origin_m[2] + (k + 0.5) * dx);
+          if (!boundary_.pair_visible(x, centre)) continue;
         }
+        const int ci = ((c % nx) + nx) % nx, cj = ((j % ny) + ny) % ny, ck = ((k % nz) + nz) % nz;
+        list.push_back({std::uint32_t((std::size_t(ck) * ny + cj) * nx + ci), w});
+        total += w;
       }
-    if (total > 0) {
-      for (std::size_t k = first; k < list.size(); ++k) list[k].weight /= total;
-    } else {  // no cell centre within reach: all of it in the cell that holds the particle
-      std::array<int, 3> c{};
-      for (int a = 0; a < 3; ++a)
-        c[a] = std::clamp(int(std::floor((x[a] - grid_.origin_m[a]) / dx)), 0, grid_.cells[a] - 1);
-      list.push_back({std::uint32_t((std::size_t(c[2]) * ny + c[1]) * nx + c[0]), 1.0});
     }
-  });
+  if (total > 0) {
+    for (std::size_t k = first; k < list.size(); ++k) list[k].weight /= total;
+  } else {  // no cell centre within reach: all of it in the cell that holds the particle
+    std::array<int, 3> c{};
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp(int(std::floor((x[a] - grid_.origin_m[a]) / dx)), 0, grid_.cells[a] - 1);
+    list.push_back({std::uint32_t((std::size_t(c[2]) * ny + c[1]) * nx + c[0]), 1.0});
+  }
+}
 
+void GrainAirExchange::sum_solid_fraction_and_grain_velocity(const SphSolver& solver) {
   // Solid volume and grain momentum per cell, each cell's sum in particle order whatever the
   // number of threads: each thread reads all the weights and sums those of its own range of
   // cells, split where the weights are halved (the particles are sorted by position, so that
   // is near the cells' middle).
+  const ParticleStore& store = solver.store();
+  const auto& f = solver.fields();
+  const std::size_t n = store.size();
+  const double dx = grid_.cell_size_m;
   const double grain_volume = solver.settings().particle_mass_kg / context_.particle_density_kg_per_m3;
   const double cell_volume = dx * dx * dx;
   std::fill(solid_fraction_.begin(), solid_fraction_.end(), 0.0);
@@ -140,7 +150,37 @@ void GrainAirExchange::exchange(SphSolver& solver, ParticleStore::FieldId air_ac
   for (std::size_t c = 0; c < cells_; ++c)
     void_fraction_rate_[c] = previous_time_s_ >= 0 && since > 0 ? (void_fraction_[c] - previous_void_fraction_[c]) / since : 0.0;
 
-  // The drag law per cell, with the air's velocity of the last step.
+  evaluate_exchange_coefficients();
+
+  const double dt = air_.max_time_step_s();
+  AirCoupling coupling;
+  coupling.void_fraction = void_fraction_;
+  coupling.void_fraction_rate_per_s = void_fraction_rate_;
+  for (int a = 0; a < 3; ++a) coupling.grain_velocity_m_per_s[a] = grain_velocity_[a];
+  coupling.exchange_coefficient_kg_per_m3_s = beta_;
+  const double wall_deposited = omp_get_wtime();
+  air_.advance(dt, coupling);
+  const double wall_solved = omp_get_wtime();
+  apply_to_grains(solver, air_acceleration);
+
+  previous_time_s_ = t;
+  next_time_s_ = t + dt;
+  last_dt_s_ = dt;
+  ++air_steps_;
+
+  const AirStepReport report = air_.last_step();
+  ++totals_.exchanges;
+  totals_.simulated_s += dt;
+  totals_.pressure_iterations += std::uint64_t(report.pressure_iterations);
+  totals_.max_pressure_iterations = std::max(totals_.max_pressure_iterations, report.pressure_iterations);
+  totals_.max_pressure_residual = std::max(totals_.max_pressure_residual, report.pressure_residual);
+  totals_.deposit_wall_s += wall_deposited - wall_start;
+  totals_.air_solve_wall_s += wall_solved - wall_deposited;
+  totals_.grid_to_grains_wall_s += omp_get_wtime() - wall_solved;
+}
+
+/// The drag law per cell (Eq 20-21 or the law chosen), with the air's velocity of the last step.
+void GrainAirExchange::evaluate_exchange_coefficients() {
   const auto air_velocity = air_.velocity_m_per_s();
   const auto pressure = air_.pressure_Pa();
 #pragma omp parallel for schedule(static)
@@ -160,19 +200,11 @@ void GrainAirExchange::exchange(SphSolver& solver, ParticleStore::FieldId air_ac
     state.particle_diameter_m = context_.particle_diameter_m;
     beta_[c] = drag_.exchange_coefficient_kg_per_m3_s(state);
   }
+}
 
-  const double dt = air_.max_time_step_s();
-  AirCoupling coupling;
-  coupling.void_fraction = void_fraction_;
-  coupling.void_fraction_rate_per_s = void_fraction_rate_;
-  for (int a = 0; a < 3; ++a) coupling.grain_velocity_m_per_s[a] = grain_velocity_[a];
-  coupling.exchange_coefficient_kg_per_m3_s = beta_;
-  const double wall_deposited = omp_get_wtime();
-  air_.advance(dt, coupling);
-  const double wall_solved = omp_get_wtime();
-
-  // The drag on the grains in each cell, shared among them by their volume there; and the
-  // pressure gradient at each grain.
+/// The drag on the grains in each cell, shared among them by their volume there, and the
+/// pressure gradient at each grain: the air's acceleration of every particle (Eq 17).
+void GrainAirExchange::apply_to_grains(SphSolver& solver, ParticleStore::FieldId air_acceleration) {
   const auto drag = air_.drag_on_grains_N_per_m3();
   const auto gradient = air_.pressure_gradient_Pa_per_m();
   const double cell_volume = std::pow(grid_.cell_size_m, 3);
@@ -203,21 +235,6 @@ void GrainAirExchange::exchange(SphSolver& solver, ParticleStore::FieldId air_ac
   force_on_air_N_.setZero();
   for (std::size_t c = 0; c < cells_; ++c)
     for (int a = 0; a < 3; ++a) force_on_air_N_[a] -= drag[a][c] * cell_volume;
-
-  previous_time_s_ = t;
-  next_time_s_ = t + dt;
-  last_dt_s_ = dt;
-  ++air_steps_;
-
-  const AirStepReport report = air_.last_step();
-  ++totals_.exchanges;
-  totals_.simulated_s += dt;
-  totals_.pressure_iterations += std::uint64_t(report.pressure_iterations);
-  totals_.max_pressure_iterations = std::max(totals_.max_pressure_iterations, report.pressure_iterations);
-  totals_.max_pressure_residual = std::max(totals_.max_pressure_residual, report.pressure_residual);
-  totals_.deposit_wall_s += wall_deposited - wall_start;
-  totals_.air_solve_wall_s += wall_solved - wall_deposited;
-  totals_.grid_to_grains_wall_s += omp_get_wtime() - wall_solved;
 }
 
 std::vector<double> GrainAirExchange::save_state() const {

@@ -65,18 +65,26 @@ ParticleSampler::Sample ParticleSampler::at(const Eigen::Vector3d& x) const {
   return s;
 }
 
-std::vector<GridArray> sample_grid(const ParticleSampler& sampler, const GridSpec& grid) {
-  const std::size_t n = grid.count();
+FieldGrid sample_grid(const ParticleSampler& sampler, const GridSpec& spec) {
+  FieldGrid grid{spec.origin_m, spec.cell_size_m, spec.cells, std::vector<FieldSample>(spec.count())};
+#pragma omp parallel for schedule(dynamic, 64)
+  for (std::size_t idx = 0; idx < grid.samples.size(); ++idx) {
+    const int i = int(idx % std::size_t(grid.cells[0]));
+    const int j = int((idx / std::size_t(grid.cells[0])) % std::size_t(grid.cells[1]));
+    const int k = int(idx / (std::size_t(grid.cells[0]) * std::size_t(grid.cells[1])));
+    grid.samples[idx] = sampler.at(grid.centre(i, j, k));
+  }
+  return grid;
+}
+
+std::vector<GridArray> grid_arrays(const FieldGrid& grid) {
+  const std::size_t n = grid.samples.size();
   GridArray packing{"packing_fraction", 1, std::vector<double>(n)};
   GridArray velocity{"velocity_m_per_s", 3, std::vector<double>(3 * n)};
   GridArray stress{"stress_Pa", 6, std::vector<double>(6 * n)};
   GridArray tau_zz{"tau_zz_Pa", 1, std::vector<double>(n)};
-#pragma omp parallel for schedule(dynamic, 64)
   for (std::size_t idx = 0; idx < n; ++idx) {
-    const int i = int(idx % std::size_t(grid.cells[0]));
-    const int j = int((idx / std::size_t(grid.cells[0])) % std::size_t(grid.cells[1]));
-    const int k = int(idx / (std::size_t(grid.cells[0]) * std::size_t(grid.cells[1])));
-    const auto s = sampler.at(grid.centre(i, j, k));
+    const FieldSample& s = grid.samples[idx];
     packing.values[idx] = s.packing_fraction;
     for (int a = 0; a < 3; ++a) velocity.values[3 * idx + a] = s.velocity_m_per_s[a];
     for (int c = 0; c < 6; ++c) stress.values[6 * idx + c] = s.stress_Pa[c];

@@ -53,8 +53,10 @@ struct GridArray {
   std::vector<double> values;  ///< cell-major (x fastest), components interleaved
 };
 
-/// Packing fraction, velocity and stress at every cell centre.
-std::vector<GridArray> sample_grid(const ParticleSampler& sampler, const GridSpec& grid);
+/// The particle fields at every cell centre.
+FieldGrid sample_grid(const ParticleSampler& sampler, const GridSpec& grid);
+/// Packing fraction, velocity, stress and tau_zz of every cell, as arrays for output.
+std::vector<GridArray> grid_arrays(const FieldGrid& grid);
 
 /// Writes cell data as VTK ImageData (raw appended Float64), for ParaView and
 /// python/grainflow.

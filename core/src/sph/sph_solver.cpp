@@ -49,12 +49,6 @@ std::array<double, 9> deformation_rate_of(const double* L, const double* F) {
   return rate;
 }
 
-/// The calling thread's equal share of the particles 0..n-1 (inside a parallel region).
-std::pair<std::size_t, std::size_t> thread_block(std::size_t n) {
-  const std::size_t threads = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
-  return {n * t / threads, n * (t + 1) / threads};
-}
-
 /// The calling thread's share of the particles 0..n-1 for a pass over their neighbour lists:
 /// consecutive particles holding an equal share of the list entries (offsets[n] in all), so
 /// that a thread with the dense bed does not wait for one with the dilute stream.
@@ -65,6 +59,68 @@ std::pair<std::size_t, std::size_t> thread_block_by_entries(const std::uint32_t*
     return k == threads ? n : std::size_t(std::lower_bound(offsets, offsets + n, target) - offsets);
   };
   return {boundary(t), boundary(t + 1)};
+}
+
+/// Particles per block of the sums that must not depend on the number of threads.
+constexpr std::size_t kSumBlock = 1024;
+
+/// Particle i's side of the pair force of Eq 17, broadcast over eight pairs or scalar.
+template <class T>
+struct ForceSide {
+  T x, y, z, h, vx, vy, vz, rho, c, s[6];
+};
+
+ForceSide<simd::v8d> broadcast_side(const SphSolver::PairPoint& p) {
+  ForceSide<simd::v8d> side{simd::broadcast(p.x),  simd::broadcast(p.y),  simd::broadcast(p.z),
+                            simd::broadcast(p.h),  simd::broadcast(p.vx), simd::broadcast(p.vy),
+                            simd::broadcast(p.vz), simd::broadcast(p.rho), simd::broadcast(p.c), {}};
+  for (int c = 0; c < 6; ++c) side.s[c] = simd::broadcast(p.s[c]);
+  return side;
+}
+
+ForceSide<double> scalar_side(const SphSolver::PairPoint& p) {
+  ForceSide<double> side{p.x, p.y, p.z, p.h, p.vx, p.vy, p.vz, p.rho, p.c, {}};
+  for (int c = 0; c < 6; ++c) side.s[c] = p.s[c];
+  return side;
+}
+
+struct PairForceConstants {
+  double minus_half_alpha, beta;  ///< of Monaghan's artificial viscosity
+};
+
+/// Eq 17's pair term over m0: m0 times it is the acceleration of particle i due to
+/// neighbour j, where a holds j's x y z h vx vy vz volume, b its rho c s0..s5 (the two
+/// lines of PairPoint) and f the kernel gradient factor of the pair.
+template <class T>
+inline std::array<T, 3> pair_acceleration(const ForceSide<T>& i, const T* a, const T* b, T f,
+                                          PairForceConstants constants) {
+  const T dx = i.x - a[0], dy = i.y - a[1], dz = i.z - a[2];
+  // Monaghan's artificial viscosity between approaching particles (vdotx < 0):
+  //   Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij, mu_ij = h_ij vdotx / (r^2 + 0.01 h_ij^2),
+  // written with one division.
+  const T vdotx = (i.vx - a[4]) * dx + (i.vy - a[5]) * dy + (i.vz - a[6]) * dz;
+  const T hij = 0.5 * (i.h + a[3]);
+  const T approach = vdotx < 0 ? hij * vdotx : T{};  // h_ij vdotx, or 0
+  const T denominator = dx * dx + dy * dy + dz * dz + 0.01 * hij * hij;
+  const T viscous = approach * (constants.minus_half_alpha * (i.c + b[1]) * denominator + constants.beta * approach) /
+                    (denominator * denominator * 0.5 * (i.rho + b[0]));
+  // Eq 17: m0 (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I) . grad_i W_ij, grad_i W_ij = f dx
+  // (m0 applied to the sums).
+  const T sxx = i.s[0] + b[2] - viscous, syy = i.s[1] + b[3] - viscous, szz = i.s[2] + b[4] - viscous;
+  const T sxy = i.s[3] + b[5], syz = i.s[4] + b[6], szx = i.s[5] + b[7];
+  return {f * (sxx * dx + sxy * dy + szx * dz), f * (sxy * dx + syy * dy + syz * dz),
+          f * (szx * dx + syz * dy + szz * dz)};
+}
+
+/// Adds a block's boundary report to the step's.
+void add_report(const BoundaryStepReport& block, BoundaryStepReport& step) {
+  step.reflected += block.reflected;
+  step.damped += block.damped;
+  auto& loss = step.friction_velocity_loss_m_per_s;
+  if (loss.size() < block.friction_velocity_loss_m_per_s.size())
+    loss.resize(block.friction_velocity_loss_m_per_s.size(), Eigen::Vector3d::Zero());
+  for (std::size_t p = 0; p < block.friction_velocity_loss_m_per_s.size(); ++p)
+    loss[p] += block.friction_velocity_loss_m_per_s[p];
 }
 
 }  // namespace
@@ -325,10 +381,15 @@ void SphSolver::pack_kinematics() {
         reference_points_[i].X[a] = X[a][i];
       }
   }
+  pack_ghost_kinematics();
+}
+
+void SphSolver::pack_ghost_kinematics() {
   // Ghosts: the image map applied to their source (positions and labels mirrored or
   // translated, velocities with the normal component reversed at walls). An axis-aligned
   // map is a sign per axis; an inclined mirror, a full matrix.
-  const std::size_t ghost_count = ghosts_.size();
+  const std::size_t n = store_.size(), ghost_count = ghosts_.size();
+  const bool half_sphere = !reference_points_.empty();
 #pragma omp parallel for schedule(static)
   for (std::size_t g = 0; g < ghost_count; ++g) {
     const std::size_t s = ghosts_[g].source, k = n + g;
@@ -600,12 +661,6 @@ void SphSolver::constitutive_pass(bool commit) {
   for (int c = 0; c < 6; ++c) stress[c] = store_.component(fields_.stress, c);
   double* wave = store_.component(fields_.wave_speed, 0);
   const double* rho = store_.component(fields_.bulk_density, 0);
-  double* x[3];
-  double* X[3];
-  for (int a = 0; a < 3; ++a) {
-    x[a] = store_.component(fields_.position, a);
-    X[a] = store_.component(fields_.reference_position, a);
-  }
   const std::size_t hs = history_size_;
 
   // Each particle's result does not depend on which thread made it.
@@ -647,19 +702,7 @@ void SphSolver::constitutive_pass(bool commit) {
     packed.c = wave[i];
     if (commit) {
       std::copy_n(next, hs, history);
-      if (response.reset_reference) {
-        // The current configuration becomes the particle's reference. With the half-sphere
-        // estimator the lattice labels X stay (moving X_i would jolt the neighbours'
-        // estimates, see docs/model.md) and the particle remembers F_est^-1 instead.
-        if (half_sphere) {
-          const bool invertible = std::abs(estimated.determinant()) > 1e-6;
-          const Eigen::Matrix3d inverse = invertible ? Eigen::Matrix3d(estimated.inverse()) : Eigen::Matrix3d::Identity();
-          for (int c = 0; c < 9; ++c) Gc[c][i] = inverse(c / 3, c % 3);
-        } else {
-          for (int a = 0; a < 3; ++a) X[a][i] = x[a][i];
-          std::copy(kIdentity.begin(), kIdentity.end(), F);
-        }
-      }
+      if (response.reset_reference) reset_reference(i, estimated, F);
     }
     if (!deformation_rate_.empty()) {  // the midpoint rule's dF/dt (the leapfrog's is in its update)
       const std::array<double, 9> rate = deformation_rate_of(&velocity_gradient_[9 * i], F);
@@ -668,12 +711,32 @@ void SphSolver::constitutive_pass(bool commit) {
   }
 }
 
+void SphSolver::reset_reference(std::size_t i, const Eigen::Matrix3d& estimated, double* F) {
+  // The current configuration becomes the particle's reference. With the half-sphere
+  // estimator the lattice labels X stay (moving X_i would jolt the neighbours' estimates,
+  // see docs/model.md) and the particle remembers F_est^-1 instead.
+  if (settings_.deformation_gradient == DeformationGradientMethod::half_sphere) {
+    const bool invertible = std::abs(estimated.determinant()) > 1e-6;
+    const Eigen::Matrix3d inverse = invertible ? Eigen::Matrix3d(estimated.inverse()) : Eigen::Matrix3d::Identity();
+    for (int c = 0; c < 9; ++c) store_.component(fields_.reset_inverse, c)[i] = inverse(c / 3, c % 3);
+  } else {
+    for (int a = 0; a < 3; ++a)
+      store_.component(fields_.reference_position, a)[i] = store_.component(fields_.position, a)[i];
+    std::copy(kIdentity.begin(), kIdentity.end(), F);
+  }
+}
+
 void SphSolver::force_pass() {
   ScopedTimer timer(times_.forces);
+  acceleration_pass();
+  sum_wall_force();
+  if (attribute_wall_forces_) attribute_wall_forces_to_images();
+}
+
+void SphSolver::acceleration_pass() {
   const std::size_t n = store_.size();
   const double m0 = settings_.pair_mass();
-  const double minus_half_alpha = -0.5 * settings_.artificial_viscosity_alpha;
-  const double beta = settings_.artificial_viscosity_beta;
+  const PairForceConstants constants{-0.5 * settings_.artificial_viscosity_alpha, settings_.artificial_viscosity_beta};
   const bool plane = settings_.dimensions == 2;
   const Eigen::Vector3d gravity = settings_.gravity_m_per_s2;
   const PairPoint* pts = points_.data();
@@ -693,12 +756,7 @@ void SphSolver::force_pass() {
         prefetch_neighbours(pts, offsets, index, i + kPrefetchDistance, offsetof(PairPoint, rho));
       }
       using simd::v8d;
-      const PairPoint& pi = pts[i];
-      const v8d xi = simd::broadcast(pi.x), yi = simd::broadcast(pi.y), zi = simd::broadcast(pi.z),
-                hi = simd::broadcast(pi.h), vxi = simd::broadcast(pi.vx), vyi = simd::broadcast(pi.vy),
-                vzi = simd::broadcast(pi.vz), rhoi = simd::broadcast(pi.rho), ci = simd::broadcast(pi.c);
-      v8d si[6];
-      for (int c = 0; c < 6; ++c) si[c] = simd::broadcast(pi.s[c]);
+      const ForceSide<v8d> pi = broadcast_side(pts[i]);
       v8d axv{}, ayv{}, azv{}, wxv{}, wyv{}, wzv{};
       for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; k += 8) {
         v8d rows[8], a[8], b[8];  // a: x y z h vx vy vz volume; b: rho c s0..s5 of eight neighbours
@@ -708,30 +766,13 @@ void SphSolver::force_pass() {
         simd::transpose8(rows, b);
         v8d w;
         for (int l = 0; l < 8; ++l) w[l] = wall[index[k + l]];
-        const v8d f = pair_f[k / 8];
-        const v8d dx = xi - a[0], dy = yi - a[1], dz = zi - a[2];
-        // Monaghan's artificial viscosity between approaching particles (vdotx < 0):
-        //   Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij, mu_ij = h_ij vdotx / (r^2 + 0.01 h_ij^2),
-        // written with one division.
-        const v8d vdotx = (vxi - a[4]) * dx + (vyi - a[5]) * dy + (vzi - a[6]) * dz;
-        const v8d hij = 0.5 * (hi + a[3]);
-        const v8d approach = vdotx < 0 ? hij * vdotx : v8d{};  // h_ij vdotx, or 0
-        const v8d denominator = dx * dx + dy * dy + dz * dz + 0.01 * hij * hij;
-        const v8d viscous = approach * (minus_half_alpha * (ci + b[1]) * denominator + beta * approach) /
-                            (denominator * denominator * 0.5 * (rhoi + b[0]));
-        // Eq 17: m0 (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I) . grad_i W_ij, grad_i W_ij = f dx
-        // (m0 applied to the sums).
-        const v8d sxx = si[0] + b[2] - viscous, syy = si[1] + b[3] - viscous, szz = si[2] + b[4] - viscous;
-        const v8d sxy = si[3] + b[5], syz = si[4] + b[6], szx = si[5] + b[7];
-        const v8d fx = f * (sxx * dx + sxy * dy + szx * dz);
-        const v8d fy = f * (sxy * dx + syy * dy + syz * dz);
-        const v8d fz = f * (szx * dx + syz * dy + szz * dz);
-        axv += fx;
-        ayv += fy;
-        azv += fz;
-        wxv += w * fx;
-        wyv += w * fy;
-        wzv += w * fz;
+        const std::array<v8d, 3> f = pair_acceleration(pi, a, b, pair_f[k / 8], constants);
+        axv += f[0];
+        ayv += f[1];
+        azv += f[2];
+        wxv += w * f[0];
+        wyv += w * f[1];
+        wzv += w * f[2];
       }
       const double ax = simd::sum(axv), ay = simd::sum(ayv), az = simd::sum(azv);
       const double wx = simd::sum(wxv), wy = simd::sum(wyv), wz = simd::sum(wzv);
@@ -745,18 +786,48 @@ void SphSolver::force_pass() {
       wall_a[2] = m0 * wz;
     }
   }
+}
+
+void SphSolver::sum_wall_force() {
   // Force of the grains on the walls: minus the walls' force on the grains. Summed in
   // fixed blocks, so that the result does not depend on the number of threads.
-  constexpr std::size_t block = 1024;
-  const std::size_t blocks = (n + block - 1) / block;
+  const std::size_t n = store_.size();
+  const std::size_t blocks = (n + kSumBlock - 1) / kSumBlock;
   std::vector<Eigen::Vector3d> partial(blocks, Eigen::Vector3d::Zero());
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < blocks; ++b)
-    for (std::size_t i = b * block; i < std::min(n, (b + 1) * block); ++i)
+    for (std::size_t i = b * kSumBlock; i < std::min(n, (b + 1) * kSumBlock); ++i)
       for (int a = 0; a < 3; ++a) partial[b][a] -= settings_.particle_mass_kg * wall_acceleration_[3 * i + a];
   Eigen::Vector3d total = Eigen::Vector3d::Zero();
   for (const auto& p : partial) total += p;
   wall_force_N_ = total;
+}
+
+void SphSolver::attribute_wall_forces_to_images() {
+  // The pair forces of the wall ghosts again, one pair at a time, summed per image (in
+  // fixed blocks of particles, as sum_wall_force()).
+  const std::size_t n = store_.size(), images = images_.size();
+  const double force_per_pair = -settings_.particle_mass_kg * settings_.pair_mass();
+  const PairForceConstants constants{-0.5 * settings_.artificial_viscosity_alpha, settings_.artificial_viscosity_beta};
+  const std::uint32_t* offsets = neighbours_.offsets.data();
+  const std::uint32_t* index = neighbours_.indices.data();
+  const std::size_t blocks = (n + kSumBlock - 1) / kSumBlock;
+  std::vector<Eigen::Vector3d> partial(blocks * images, Eigen::Vector3d::Zero());
+#pragma omp parallel for schedule(dynamic)
+  for (std::size_t b = 0; b < blocks; ++b)
+    for (std::size_t i = b * kSumBlock; i < std::min(n, (b + 1) * kSumBlock); ++i) {
+      const ForceSide<double> pi = scalar_side(points_[i]);
+      for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+        const std::uint32_t j = index[k];
+        if (j < n || wall_weight_[j] == 0) continue;  // a real particle, a periodic copy or the sentinel
+        const std::array<double, 3> f = pair_acceleration(pi, &points_[j].x, &points_[j].rho,
+                                                          pair_gradient_factor_[k / 8][k % 8], constants);
+        partial[b * images + ghosts_[j - n].image] += force_per_pair * Eigen::Vector3d(f[0], f[1], f[2]);
+      }
+    }
+  image_wall_force_N_.assign(images, Eigen::Vector3d::Zero());
+  for (std::size_t b = 0; b < blocks; ++b)
+    for (std::size_t g = 0; g < images; ++g) image_wall_force_N_[g] += partial[b * images + g];
 }
 
 void SphSolver::evaluate_rates(bool commit, double lagged_update_dt_s) {
@@ -922,17 +993,18 @@ double SphSolver::step(double time_to_sync_s) {
   }
   {
     ScopedTimer timer(times_.boundary);
+    // The boundary acts on fixed blocks of particles, concurrently; their reports are
+    // summed in block order, so that they do not depend on the number of threads.
     const ParticleView all = particle_view();
-    std::size_t reflected = 0, damped = 0;
-#pragma omp parallel reduction(+ : reflected, damped)
-    {  // each thread hands the boundary its own block of particles
-      const auto [first, last] = thread_block(n);
-      ParticleView view = all.block(first, last - first);
-      const BoundaryStepReport report = boundary_.after_step(view);
-      reflected += report.reflected;
-      damped += report.damped;
+    const std::size_t blocks = (n + kSumBlock - 1) / kSumBlock;
+    std::vector<BoundaryStepReport> reports(blocks);
+#pragma omp parallel for schedule(static)
+    for (std::size_t b = 0; b < blocks; ++b) {
+      ParticleView view = all.block(b * kSumBlock, std::min(n, (b + 1) * kSumBlock) - b * kSumBlock);
+      reports[b] = boundary_.after_step(view);
     }
-    last_report_ = BoundaryStepReport{reflected, damped};
+    last_report_ = BoundaryStepReport{};
+    for (const BoundaryStepReport& report : reports) add_report(report, last_report_);
   }
   time_s_ += dt;
   last_dt_ = dt;

@@ -126,6 +126,15 @@ class SphSolver {
   /// Force of the grains on all walls and free boundaries [N] at the start of the last
   /// step, summed over the ghost-particle interactions.
   Eigen::Vector3d wall_force_N() const { return wall_force_N_; }
+  /// Whether every force evaluation also sums the wall ghosts' forces per image (a second
+  /// pass over the ghost pairs, for observers of the force on each patch).
+  void set_attribute_wall_forces(bool on) { attribute_wall_forces_ = on; }
+  /// With set_attribute_wall_forces(true): the grains' force on the walls of each ghost
+  /// image [N], indexed like ghost_images(); their sum is wall_force_N() up to round-off.
+  const std::vector<Eigen::Vector3d>& image_wall_force_N() const { return image_wall_force_N_; }
+  const std::vector<GhostImage>& ghost_images() const { return images_; }
+  /// What the boundary's after_step() reported for the last step (friction per patch).
+  const BoundaryStepReport& last_boundary_report() const { return last_report_; }
   double total_mass_kg() const { return settings_.particle_mass_kg * double(store_.size()); }
   std::size_t reflected_last_step() const { return last_report_.reflected; }
 
@@ -183,11 +192,17 @@ class SphSolver {
   /// Pads every neighbour list to a multiple of eight entries with `sentinel`.
   void pad_neighbour_lists(std::uint32_t sentinel);
   void pack_kinematics();
+  void pack_ghost_kinematics();
   void pack_ghost_stress();
   void kinematics_pass();
   void half_sphere_pass();
   void constitutive_pass(bool commit);
+  /// Particle i's present configuration becomes its reference (the law asked for it).
+  void reset_reference(std::size_t i, const Eigen::Matrix3d& estimated, double* F);
   void force_pass();
+  void acceleration_pass();  ///< Eq 17 for every real particle, and its part due to wall ghosts
+  void sum_wall_force();
+  void attribute_wall_forces_to_images();
   /// The rates at the current state; with lagged_update_dt_s > 0 (leapfrog) rho_b and F
   /// first advance by that step with the velocity gradient just computed.
   void evaluate_rates(bool commit, double lagged_update_dt_s = 0);
@@ -244,6 +259,8 @@ class SphSolver {
   double first_dt_ = 0;
   std::uint64_t steps_ = 0;
   Eigen::Vector3d wall_force_N_ = Eigen::Vector3d::Zero();
+  bool attribute_wall_forces_ = false;
+  std::vector<Eigen::Vector3d> image_wall_force_N_;
   BoundaryStepReport last_report_;
   StageTimes times_;
 };

@@ -1,0 +1,1 @@
+grainflow_add_plugin(angle_of_repose SOURCES angle_of_repose.cpp LIBRARIES grainflow_observer_common fmt::fmt INSTALL)

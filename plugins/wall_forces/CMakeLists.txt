@@ -1,0 +1,1 @@
+grainflow_add_plugin(wall_forces SOURCES wall_forces.cpp LIBRARIES fmt::fmt INSTALL)

@@ -1,0 +1,186 @@
+// Observers of general measurements: the force on each patch (wall_forces) on a block at
+// rest on an incline, and the angle of repose of a synthetic heap from particles and from
+// the grid.
+#include "run.hpp"
+#include "simulation.hpp"
+#include "test_support.hpp"
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+
+using namespace grainflow;
+using nlohmann::json;
+
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180;
+
+/// A 2-D block of grains (24 x 5 lattice sites of 2.5 mm, 60 mm along the slope) on a plane
+/// inclined at `degrees` across the whole domain, with the paper's wall friction mu_w.
+json incline_case(double degrees, double wall_friction, const std::string& out) {
+  const double slope = std::tan(degrees * kDegree);
+  const auto height = [&](double x) { return 0.05 - slope * (x - 0.075); };  // of the plane
+  return {
+      {"dimensions", 2},
+      {"geometry",
+       {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.15, 0.0025, 0.1}}}},
+        {"patches",
+         {{{"name", "incline"},
+           {"vertices_m",
+            {{0, 0, height(0)}, {0.15, 0, height(0.15)}, {0.15, 0.0025, height(0.15)}, {0, 0.0025, height(0)}}}}}}}},
+      {"bed",
+       {{"min_m", {0.045, 0, 0}},
+        {"counts", {24, 1, int((height(0.075) + 5 * 2.5e-3) / 2.5e-3)}},
+        {"spacing_m", 2.5e-3},
+        {"packing_fraction", 0.6},
+        {"fill_from_m", {0.075, 0.00125, height(0.075) + 1e-3}}}},
+      {"constitutive", {{"model", "almansi"}}},
+      {"boundary", {{"model", "mirror_walls"}, {"parameters", {{"wall_friction", wall_friction}}}}},
+      {"run",
+       {{"end_time_s", 0.06},
+        {"settle", {{"max_speed_m_per_s", 5e-4}, {"hold_time_s", 0.005}, {"max_time_s", 0.1}, {"on_timeout", "continue"}}}}},
+      {"sph", {{"integrator", "leapfrog"}, {"courant_number", 0.7}}},
+      {"output", {{"directory", out}, {"snapshot_interval_s", 0}, {"series_interval_s", 0.01}}},
+      {"observers", {{{"model", "wall_forces"}, {"parameters", {{"patches", {"incline", "z_min"}}}}}}}};
+}
+
+}  // namespace
+
+TEST_CASE("a block at rest on an incline: the incline carries its weight, its friction the part along the slope") {
+  // Reference: the balance of forces on a block at rest on a plane inclined at theta: the
+  // plane carries the weight W, W cos(theta) along its normal (the mirror ghosts' pair
+  // forces) and W sin(theta) along the slope (section 3's wall friction; the ghosts' copied
+  // stress adds shear of its own). 10 degrees, mu_w = 0.6 (> tan 10 degrees): measured over
+  // 60 ms after settling, the load along gravity is 0.9995 W and the load along the slope
+  // 0.99 W sin(theta) (0.1 s). Tolerances: 2 % of W along gravity, 10 % of W sin(theta) along
+  // the slope, no particle through the plane, and the grains within h of the plane held: their
+  // median speed below 5 mm/s, where a block sliding without friction would be at
+  // g sin(theta) t = 0.1 m/s (measured: 1.5 mm/s, the bed not fully settled; one toe particle
+  // at 0.1 m/s).
+  test::TempDir out("grainflow-incline");
+  Simulation simulation(test::resolve(incline_case(10, 0.6, out.path().string())));
+  RunOptions options;
+  options.output_directory = out.path();
+  REQUIRE(run(simulation, options) == exit_ok);
+
+  const Geometry& g = simulation.geometry();
+  const Patch& incline = g.patches[std::size_t(g.find("incline"))];
+  const ParticleStore& store = simulation.solver().store();
+  const auto& f = simulation.solver().fields();
+  int below = 0;
+  std::vector<double> speeds_at_wall;
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    Eigen::Vector3d x, u;
+    for (int a = 0; a < 3; ++a) {
+      x[a] = store.component(f.position, a)[i];
+      u[a] = store.component(f.velocity, a)[i];
+    }
+    const double d = incline.signed_distance_m(x) * (incline.normal[2] > 0 ? 1 : -1);  // above the plane: > 0
+    if (d < 0) ++below;
+    if (d < store.component(f.smoothing_length, 0)[i]) speeds_at_wall.push_back(u.norm());
+  }
+  CHECK(below == 0);
+  REQUIRE(!speeds_at_wall.empty());
+  std::sort(speeds_at_wall.begin(), speeds_at_wall.end());
+  const double median_speed = speeds_at_wall[speeds_at_wall.size() / 2];
+  INFO("speeds within h of the plane: median " << median_speed << ", largest " << speeds_at_wall.back() << " m/s of "
+                                               << speeds_at_wall.size());
+  CHECK(median_speed < 5e-3);
+
+  json summary;
+  std::ifstream(out.path() / "summary.json") >> summary;
+  const json& load = summary["wall_forces"]["incline"];
+  const Eigen::Vector3d force(load["mean_force_N"][0], load["mean_force_N"][1], load["mean_force_N"][2]);
+  const double weight = simulation.solver().total_mass_kg() * 9.81;
+  const double theta = 10 * kDegree;
+  const Eigen::Vector3d downhill(std::cos(theta), 0, -std::sin(theta));
+  INFO("mean force on the incline " << force.transpose() << " N, weight " << weight << " N");
+  CHECK(load["mean_load_over_weight"].get<double>() == doctest::Approx(1.0).epsilon(0.02));
+  CHECK(force.dot(downhill) == doctest::Approx(weight * std::sin(theta)).epsilon(0.1));
+  // The floor below the plane holds nothing.
+  CHECK(summary["wall_forces"]["z_min"]["mean_load_over_weight"].get<double>() == 0.0);
+}
+
+TEST_CASE("the forces attributed to the ghost images sum to the wall force") {
+  // Reference: the attribution re-evaluates Eq 17's ghost pairs one at a time and sums them
+  // per image: the same terms as the vectorised pass, in another order. Tolerance: 1e-12 of
+  // the wall force's size (round-off).
+  test::TempDir out("grainflow-incline-sum");
+  json c = incline_case(10, 0.6, out.path().string());
+  c["run"]["settle"]["max_time_s"] = 0.005;
+  c["run"]["end_time_s"] = 0.002;
+  Simulation simulation(test::resolve(c));
+  RunOptions options;
+  options.output_directory = out.path();
+  REQUIRE(run(simulation, options) == exit_ok);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& image : simulation.solver().image_wall_force_N()) sum += image;
+  const Eigen::Vector3d total = simulation.solver().wall_force_N();
+  REQUIRE(total.norm() > 0);
+  CHECK((sum - total).norm() < 1e-12 * total.norm());
+  // Every image with a wall force names the patch that takes it.
+  for (const GhostImage& image : simulation.solver().ghost_images())
+    if (image.exerts_wall_force) CHECK(image.wall_patches[0] >= 0);
+}
+
+namespace {
+
+/// The angle_of_repose observer on a 0.1 m x 0.1 m plane domain (x-z), gravity along -z.
+ModelPtr<Observer> angle_observer(const Geometry& geometry, const json& parameters) {
+  ModelContext context;
+  context.dimensions = 2;
+  context.geometry = &geometry;
+  context.gravity_m_per_s2 = {0, 0, -9.81};
+  context.name = "heap";
+  return test::make_model<Observer>(PluginKind::observer, "angle_of_repose", parameters, context);
+}
+
+}  // namespace
+
+TEST_CASE("angle_of_repose recovers a heap's slope from its particles and from the grid") {
+  // Reference: a synthetic heap z < 0.06 - tan(30 deg) |x - 0.05| (m) filled with particles on
+  // a 0.5 mm lattice, and the same heap as the packing fraction on a 1 mm grid. Tolerance:
+  // 1 degree (the staircase of the columns, test_surface.cpp).
+  const Geometry geometry = geometry_from_json(
+      {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.1, 0.001, 0.1}}}}}, 2);
+  const double slope = std::tan(30 * kDegree);
+  const auto inside = [&](double x, double z) { return z < 0.06 - slope * std::abs(x - 0.05); };
+  std::array<std::vector<double>, 3> x;
+  for (double px = 0.25e-3; px < 0.1; px += 0.5e-3)
+    for (double pz = 0.25e-3; inside(px, pz); pz += 0.5e-3) {
+      x[0].push_back(px);
+      x[1].push_back(0.0005);
+      x[2].push_back(pz);
+    }
+  FieldGrid grid{geometry.domain_min_m, 1e-3, {100, 1, 100}, std::vector<FieldSample>(100 * 100)};
+  for (int k = 0; k < 100; ++k)
+    for (int i = 0; i < 100; ++i) {
+      const Eigen::Vector3d c = grid.centre(i, 0, k);
+      grid.samples[std::size_t(k * 100 + i)].packing_fraction = inside(c[0], c[2]) ? 0.6 : 0.0;
+    }
+  ObserverView view;
+  view.particles.count = x[0].size();
+  for (int a = 0; a < 3; ++a) view.particles.position_m[a] = x[a].data();
+  view.geometry = &geometry;
+  view.grid = [&]() -> const FieldGrid& { return grid; };
+  for (const char* from : {"particles", "grid"}) {
+    CAPTURE(from);
+    ModelPtr<Observer> observer = angle_observer(geometry, {{"surface_from", from}});
+    const json s = observer->summary(view);
+    CHECK(s["left_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30));
+    CHECK(s["right_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30));
+    CHECK(s["split_m"].get<double>() == doctest::Approx(0.05).epsilon(0.05));
+    std::vector<double> row;
+    observer->row(view, row);
+    CHECK(row.size() == observer->columns().size());
+  }
+  // A region that leaves out the right flank measures the left one only.
+  ModelPtr<Observer> left = angle_observer(geometry, {{"region_max_m", {0.05, 0.001, 0.1}}, {"split_m", 0.05}});
+  const json s = left->summary(view);
+  CHECK(s["left_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30));
+  CHECK(s["right_deg"].is_null());
+}
