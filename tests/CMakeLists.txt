@@ -16,6 +16,7 @@ add_executable(grainflow_tests
   test_drag.cpp
   test_column.cpp
   test_constitutive.cpp
+  test_granular_laws.cpp
   test_half_sphere.cpp
   test_json_schema.cpp
   test_kernel.cpp
@@ -28,14 +29,14 @@ add_executable(grainflow_tests
   test_settings.cpp
   test_hopper.cpp
   test_surface.cpp)
-target_link_libraries(grainflow_tests PRIVATE grainflow_core grainflow_observer_common doctest::doctest)
+target_link_libraries(grainflow_tests PRIVATE grainflow_core grainflow_observer_common grainflow_elastoplastic doctest::doctest)
 target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_PLUGIN_DIR="${GRAINFLOW_PLUGIN_BUILD_DIR}"
   GRAINFLOW_TEST_STALE_DIR="${CMAKE_CURRENT_BINARY_DIR}/stale_plugins"
   GRAINFLOW_TEST_CLI="$<TARGET_FILE:grainflow>"
   GRAINFLOW_TEST_BENCH="$<TARGET_FILE:grainflow-bench>"
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mirror_walls projection schiller_naumann
+add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mu_i drucker_prager mirror_walls projection schiller_naumann
                  stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose test_stale_abi test_wrong_fingerprint)
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
 

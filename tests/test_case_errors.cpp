@@ -82,7 +82,7 @@ TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin
       {"unknown key", unknown_key, "/sph/courant", "one of the keys"},
       {"wrong type", wrong_type, "/bed/spacing_m", "expected a number > 0 (m), found string \"fine\""},
       {"out of range", out_of_range, "/sph/courant_number", "expected a number > 0 and <= 1, found number 3"},
-      {"unknown plugin", unknown_plugin, "/constitutive/model", "one of almansi, infinitesimal), found \"almansy\""},
+      {"unknown plugin", unknown_plugin, "/constitutive/model", "one of almansi, drucker_prager, infinitesimal, mu_i), found \"almansy\""},
       {"plugin parameter out of range", bad_parameter, "/constitutive/parameters/A1_0_Pa", "expected a number > 0"},
       {"plugin cross-check", cross_check, "/constitutive/parameters/A2_0_Pa", "A2_0_Pa < A1_0_Pa"},
       {"geometry", bad_plate, "/geometry/patches/0", "exactly one axis"},

@@ -3,6 +3,7 @@
 // objectivity of the Almansi strain (section 2.1, Eq 9-12), the ratio A2/A1 under confined
 // compression (section 5.1: horizontal about 2/3 of vertical), the statement of section 2.1
 // on the rate-dependent stress, and the reconstruction in docs/model.md.
+#include "material_point_driver.hpp"
 #include "run.hpp"
 #include "test_support.hpp"
 
@@ -17,57 +18,8 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double rho_p = 2500, packing = 0.6, rho_b = packing * rho_p, Dp = 2e-4, g = 9.8;
-
-/// One material point of a plugin law, with its history committed after each step and its
-/// reference configuration reset when the law asks for it (as the core does).
-class MaterialPointDriver {
- public:
-  explicit MaterialPointDriver(const std::string& name, const json& parameters = json::object()) {
-    const LoadedPlugin* plugin = test::registry().find(PluginKind::constitutive, name);
-    REQUIRE(plugin != nullptr);
-    parameters_ = validate_json(plugin->parameter_schema, parameters, "", ValidationContext{"test", nullptr});
-    ModelContext context;
-    context.particle_density_kg_per_m3 = rho_p;
-    context.particle_diameter_m = Dp;
-    context.gravity_m_per_s2 = Eigen::Vector3d(0, 0, -g);
-    law_ = test::make_model<ConstitutiveLaw>(PluginKind::constitutive, name, parameters, context);
-    for (const auto& f : law_->history_fields())
-      for (int c = 0; c < f.components; ++c) history_.push_back(f.initial_value);
-    next_.resize(history_.size());
-  }
-
-  /// Stress at total deformation F (relative to the initial configuration) and bulk density.
-  Eigen::Matrix3d at(const Eigen::Matrix3d& F, const Eigen::Matrix3d& L = Eigen::Matrix3d::Zero(),
-                     double bulk_density_kg_per_m3 = rho_b) {
-    MaterialPoint p;
-    p.deformation_gradient = F * reference_inverse_;
-    p.velocity_gradient_per_s = L;
-    p.bulk_density_kg_per_m3 = bulk_density_kg_per_m3;
-    p.main_direction = Eigen::Vector3d(0, 0, -1);
-    MaterialResponse r;
-    law_->evaluate(p, history_, next_, r);
-    history_ = next_;
-    if (r.reset_reference) {
-      reference_inverse_ = F.inverse();
-      ++resets_;
-    }
-    wave_speed_ = r.wave_speed_m_per_s;
-    return r.stress_Pa;
-  }
-  double loading_state() const { return history_[0]; }
-  int resets() const { return resets_; }
-  double wave_speed() const { return wave_speed_; }
-  const json& parameters() const { return parameters_; }
-
- private:
-  ModelPtr<ConstitutiveLaw> law_;
-  std::vector<double> history_, next_;
-  Eigen::Matrix3d reference_inverse_ = Eigen::Matrix3d::Identity();
-  int resets_ = 0;
-  double wave_speed_ = 0;
-  json parameters_;
-};
+using test::MaterialPointDriver;
+using test::rho_p, test::packing, test::rho_b, test::Dp, test::g;
 
 /// Simple shear x = X + gamma Z on top of a vertical compression z = (1 - eps) Z.
 Eigen::Matrix3d sheared(double gamma, double eps) {

@@ -8,7 +8,8 @@ using namespace grainflow;
 
 TEST_CASE("the build's plugins load with their kinds, names and parameter schemas") {
   PluginRegistry& r = test::registry();
-  CHECK(r.names(PluginKind::constitutive) == std::vector<std::string>{"almansi", "infinitesimal"});
+  CHECK(r.names(PluginKind::constitutive) ==
+        std::vector<std::string>{"almansi", "drucker_prager", "infinitesimal", "mu_i"});
   CHECK(r.names(PluginKind::boundary) == std::vector<std::string>{"mirror_walls"});
   const LoadedPlugin* almansi = r.find(PluginKind::constitutive, "almansi");
   REQUIRE(almansi != nullptr);
@@ -51,5 +52,5 @@ TEST_CASE("the same plugin reached through two folders loads once, and a missing
   r.load_folder(test::plugin_dir());
   r.load_folder(test::plugin_dir() / "." );
   r.load_folder(test::plugin_dir() / "no-such-folder");
-  CHECK(r.names(PluginKind::constitutive).size() == 2);
+  CHECK(r.names(PluginKind::constitutive).size() == 4);
 }

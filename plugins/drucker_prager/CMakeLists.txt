@@ -1,0 +1,1 @@
+grainflow_add_plugin(drucker_prager SOURCES drucker_prager.cpp LIBRARIES grainflow_elastoplastic fmt::fmt INSTALL)

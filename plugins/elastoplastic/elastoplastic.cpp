@@ -1,0 +1,100 @@
+#include "elastoplastic.hpp"
+
+#include <grainflow/plugin.hpp>
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace grainflow::elastoplastic {
+
+ElasticParameters read_elastic_parameters(const ModelContext& context, const nlohmann::json& p) {
+  ElasticParameters e{};
+  e.bulk_modulus_Pa = p.at("bulk_modulus_Pa");
+  e.shear_modulus_Pa = p.at("shear_modulus_Pa");
+  e.critical_packing_fraction = p.at("critical_packing_fraction");
+  e.separation_width = p.at("separation_width");
+  if (e.separation_width >= e.critical_packing_fraction)
+    throw ParameterError("/separation_width",
+                         fmt::format("expected less than critical_packing_fraction ({}), found {}",
+                                     e.critical_packing_fraction, e.separation_width));
+  e.particle_density_kg_per_m3 = context.particle_density_kg_per_m3;
+  e.particle_diameter_m = context.particle_diameter_m;
+  return e;
+}
+
+std::vector<FieldSpec> history_fields() {
+  return {FieldSpec{"elastic_left_cauchy_green_minus_identity", 6, "1", 0.0,
+                    "b_e - I, b_e = F_e F_e^T the elastic left Cauchy-Green tensor (xx yy zz xy yz zx)"}};
+}
+
+double separation_factor(const ElasticParameters& p, double phi) {
+  if (phi >= p.critical_packing_fraction) return 1.0;
+  if (p.separation_width <= 0) return 0.0;
+  const double x = (phi - (p.critical_packing_fraction - p.separation_width)) / p.separation_width;
+  if (x <= 0) return 0.0;
+  return x * x * (3 - 2 * x);
+}
+
+namespace {
+
+Eigen::Matrix3d symmetric_from(std::span<const double> v) {
+  Eigen::Matrix3d m;
+  m << v[0], v[3], v[5], v[3], v[1], v[4], v[5], v[4], v[2];
+  return m;
+}
+
+}  // namespace
+
+Trial predict(const ElasticParameters& p, const MaterialPoint& point, std::span<const double> history) {
+  Trial t;
+  t.packing_fraction = point.bulk_density_kg_per_m3 / p.particle_density_kg_per_m3;
+  const Eigen::Matrix3d& L = point.velocity_gradient_per_s;
+  const Eigen::Matrix3d D = 0.5 * (L + L.transpose());
+  const Eigen::Matrix3d D_dev = D - D.trace() / 3 * Eigen::Matrix3d::Identity();
+  t.shear_rate_per_s = std::sqrt(2 * D_dev.squaredNorm());
+  const Eigen::Matrix3d& f = point.deformation_gradient;
+  const Eigen::Matrix3d b = f * (symmetric_from(history) + Eigen::Matrix3d::Identity()) * f.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  eigen.computeDirect(0.5 * (b + b.transpose()));
+  t.directions = eigen.eigenvectors();
+  Eigen::Vector3d e;
+  for (int k = 0; k < 3; ++k) e[k] = 0.5 * std::log(std::max(eigen.eigenvalues()[k], 1e-12));
+  t.volumetric_log_strain = e.sum();
+  t.deviatoric_log_strain = e - Eigen::Vector3d::Constant(t.volumetric_log_strain / 3);
+  t.pressure_Pa = -p.bulk_modulus_Pa * t.volumetric_log_strain;
+  t.shear_stress_Pa = std::sqrt(2.0) * p.shear_modulus_Pa * t.deviatoric_log_strain.norm();
+  return t;
+}
+
+void finish(const ElasticParameters& p, const MaterialPoint& point, const Trial& trial, const Returned& returned,
+            std::span<double> next, MaterialResponse& response) {
+  response.wave_speed_m_per_s =
+      std::sqrt((p.bulk_modulus_Pa + 4.0 / 3.0 * p.shear_modulus_Pa) / point.bulk_density_kg_per_m3);
+  response.reset_reference = true;  // the next f is the deformation over the next step
+  const double ramp = separation_factor(p, trial.packing_fraction);
+  if (ramp <= 0) {  // disconnected: no stress, no elastic strain
+    response.stress_Pa.setZero();
+    std::fill(next.begin(), next.begin() + 6, 0.0);
+    return;
+  }
+  const double volumetric = -returned.pressure_Pa / p.bulk_modulus_Pa;
+  const double scale = trial.shear_stress_Pa > 0 ? returned.shear_stress_Pa / trial.shear_stress_Pa : 0.0;
+  const Eigen::Vector3d e = trial.deviatoric_log_strain * scale + Eigen::Vector3d::Constant(volumetric / 3);
+  const Eigen::Vector3d kirchhoff = Eigen::Vector3d::Constant(p.bulk_modulus_Pa * volumetric) +
+                                    2 * p.shear_modulus_Pa * (e - Eigen::Vector3d::Constant(volumetric / 3));
+  const Eigen::Matrix3d& n = trial.directions;
+  const double elastic_jacobian = std::exp(volumetric);
+  response.stress_Pa = ramp / elastic_jacobian * (n * kirchhoff.asDiagonal() * n.transpose());
+  const Eigen::Matrix3d b = n * (2 * e).array().exp().matrix().asDiagonal() * n.transpose();
+  next[0] = b(0, 0) - 1;
+  next[1] = b(1, 1) - 1;
+  next[2] = b(2, 2) - 1;
+  next[3] = b(0, 1);
+  next[4] = b(1, 2);
+  next[5] = b(2, 0);
+}
+
+}  // namespace grainflow::elastoplastic
