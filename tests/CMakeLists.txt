@@ -14,6 +14,7 @@ add_executable(grainflow_tests
   test_cli.cpp
   test_docs.cpp
   test_drag.cpp
+  test_collapse.cpp
   test_column.cpp
   test_constitutive.cpp
   test_granular_laws.cpp
@@ -37,7 +38,7 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_BENCH="$<TARGET_FILE:grainflow-bench>"
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mu_i drucker_prager mirror_walls projection schiller_naumann
-                 stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose test_stale_abi test_wrong_fingerprint)
+                 stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose deposit test_stale_abi test_wrong_fingerprint)
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # A third party builds the example plugin of docs/plugin-guide.md against the installed

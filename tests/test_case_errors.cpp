@@ -183,13 +183,16 @@ TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there 
   CHECK(output.find("build fingerprint") != std::string::npos);
 }
 
-TEST_CASE("every case file under cases/ passes grainflow check") {
+TEST_CASE("every case file under cases/ passes grainflow check, with each constitutive law") {
   int checked = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(test::source_dir() / "cases")) {
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(test::source_dir() / "cases")) {
     if (entry.path().extension() != ".json") continue;
-    const auto result = test::run_cli("check '" + entry.path().string() + "'");
-    INFO(entry.path().filename().string() << ": " << result.output);
-    CHECK(result.exit_code == 0);
+    for (const char* law : {"", "almansi", "infinitesimal", "mu_i", "drucker_prager"}) {
+      const std::string set = *law ? std::string(" --set constitutive.model=") + law : "";
+      const auto result = test::run_cli("check '" + entry.path().string() + "'" + set);
+      INFO(entry.path().filename().string() << set << ": " << result.output);
+      CHECK(result.exit_code == 0);
+    }
     ++checked;
   }
   CHECK(checked > 0);

@@ -143,6 +143,45 @@ TEST_CASE("wall friction stops wall-parallel motion while |tau_tn/tau_nn| < mu_w
   CHECK(p.v[0][2] == doctest::Approx(0.01));
 }
 
+TEST_CASE("Coulomb wall friction: the wall-parallel velocity loses mu_w times the normal impulse, and sticks below it") {
+  // Reference: Coulomb's law at a wall, impulse form (as DEM walls and MPM frictional contact
+  // apply it): over a step dt the wall's normal impulse per unit mass is a_wall.n dt, and the
+  // tangential velocity falls by mu_w times that, or to zero where it is smaller. mu_w = 0.5,
+  // a_wall.n = 9.81 m/s^2, dt = 1e-4 s: 4.905e-4 m/s a step. Tolerance 1e-12. The ghosts of a
+  // Coulomb wall carry the mirrored stress (the wall has no shear but the friction).
+  auto b = make_boundary(box, {{"friction_law", "coulomb"}, {"wall_friction", 0.5}});
+  Particles p;
+  const Eigen::Matrix3d stress = -1000 * Eigen::Matrix3d::Identity();
+  p.add({0.05, 0.0025, 0.001}, {0.05, 0.0025, 0.001}, {0.01, 0.0, 0.0}, stress, 1.6e-3);    // sliding
+  p.add({0.05, 0.0025, 0.001}, {0.05, 0.0025, 0.001}, {0.0002, 0.0, 0.0}, stress, 1.6e-3);  // sticks
+  p.add({0.05, 0.0025, 0.01}, {0.05, 0.0025, 0.01}, {0.01, 0.0, 0.0}, stress, 1.6e-3);      // beyond h
+  std::array<std::vector<double>, 3> wall_acceleration = {std::vector<double>(3, 0.0), std::vector<double>(3, 0.0),
+                                                          std::vector<double>(3, 9.81)};
+  ParticleView view = p.view();
+  for (int a = 0; a < 3; ++a) view.wall_acceleration_m_per_s2[a] = wall_acceleration[a].data();
+  view.time_step_s = 1e-4;
+  const BoundaryStepReport report = b->after_step(view);
+  CHECK(report.damped == 2);
+  CHECK(p.v[0][0] == doctest::Approx(0.01 - 0.5 * 9.81 * 1e-4).epsilon(1e-12));
+  CHECK(p.v[0][1] == 0.0);
+  CHECK(p.v[0][2] == 0.01);
+  REQUIRE(report.friction_velocity_loss_m_per_s.size() == 6);  // the box's six faces
+  CHECK(report.friction_velocity_loss_m_per_s[4][0] == doctest::Approx(0.5 * 9.81 * 1e-4 + 0.0002).epsilon(1e-12));
+  // A particle that fell through the floor in the step: the reflection is a normal impulse too.
+  Particles fell;
+  fell.add({0.05, 0.0025, -0.0001}, {0.05, 0.0025, 0.0001}, {0.01, 0.0, -0.002}, stress, 1.6e-3);
+  ParticleView fell_view = fell.view();
+  fell_view.time_step_s = 1e-4;
+  b->after_step(fell_view);
+  CHECK(fell.v[2][0] == 0.0);
+  CHECK(fell.v[0][0] == doctest::Approx(0.01 - 0.5 * 0.002).epsilon(1e-12));
+  std::vector<GhostImage> images;
+  std::vector<Ghost> ghosts;
+  b->make_ghosts(p.view(), 3e-3, images, ghosts);
+  REQUIRE(!images.empty());
+  for (const GhostImage& image : images) CHECK(image.mirror_stress);
+}
+
 TEST_CASE("in the thin periodic slab a bulk particle has 20 to 60 neighbours, as in the paper") {
   // Reference: section 2.1, 20-60 particles within 2h. The 5 mm depth is less than twice
   // the support, so a particle meets neighbours and their periodic images both; ghost

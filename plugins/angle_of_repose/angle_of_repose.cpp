@@ -37,10 +37,7 @@ const char* const kSchema = R"json({
   "properties": {
     "profile_axis": {"type": "array", "unit": "1", "minItems": 3, "maxItems": 3, "items": {"type": "number"}, "default": [1, 0, 0],
       "description": "Horizontal direction (perpendicular to gravity) along which the free surface is traced."},
-    "region_min_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-      "description": "Lower corner of the box [x, y, z] in which the pile lies; default: the domain's."},
-    "region_max_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-      "description": "Upper corner of that box; default: the domain's."},
+    )json" GRAINFLOW_REGION_SCHEMA_PROPERTIES R"json(
     "column_width_m": {"type": "number", "unit": "m", "default": 2.5e-3, "exclusiveMinimum": 0,
       "description": "Width of the particle columns whose tops trace the surface (surface_from particles)."},
     "surface_from": {"type": "string", "enum": ["particles", "grid"], "default": "particles",
@@ -55,19 +52,9 @@ const char* const kSchema = R"json({
 class AngleOfRepose final : public grainflow::Observer {
  public:
   AngleOfRepose(const grainflow::ModelContext& context, const json& p)
-      : name_(context.name), frame_(context.gravity_m_per_s2, p.at("profile_axis"), "/profile_axis") {
-    const grainflow::Geometry& geometry = *context.geometry;
-    const auto corner = [&](const char* key, const Vector3d& fallback) {
-      return p.contains(key) ? Vector3d(p[key][0].get<double>(), p[key][1].get<double>(), p[key][2].get<double>())
-                             : fallback;
-    };
-    region_min_ = corner("region_min_m", geometry.domain_min_m);
-    region_max_ = corner("region_max_m", geometry.domain_max_m);
-    for (int a = 0; a < 3; ++a)
-      if (!(region_min_[a] < region_max_[a]))
-        throw ParameterError("/region_max_m", fmt::format("expected a box with max above min along every axis, found "
-                                                          "[{}, {}] along {}",
-                                                          region_min_[a], region_max_[a], "xyz"[a]));
+      : name_(context.name),
+        frame_(context.gravity_m_per_s2, p.at("profile_axis"), "/profile_axis"),
+        region_(*context.geometry, p) {
     column_width_m_ = p.at("column_width_m");
     from_grid_ = p.at("surface_from") == "grid";
     surface_packing_ = p.at("surface_packing_fraction");
@@ -125,14 +112,10 @@ class AngleOfRepose final : public grainflow::Observer {
     return m;
   }
 
-  bool inside(const Vector3d& x) const {
-    return (x.array() >= region_min_.array()).all() && (x.array() < region_max_.array()).all();
-  }
-
   SurfaceProfile particle_profile(const grainflow::ParticleView& v) const {
     std::vector<double> across, up;
     for (std::size_t i = 0; i < v.count; ++i) {
-      if (!inside(v.position(i))) continue;
+      if (!region_.contains(v.position(i))) continue;
       across.push_back(grainflow::component(v, i, frame_.across));
       up.push_back(grainflow::component(v, i, frame_.up));
     }
@@ -155,7 +138,7 @@ class AngleOfRepose final : public grainflow::Observer {
         for (int u = 0; u < grid.cells[up_axis_]; ++u) {
           cell[up_axis_] = u;
           const Vector3d centre = grid.centre(cell[0], cell[1], cell[2]);
-          if (!inside(centre) || grid.at(cell[0], cell[1], cell[2]).packing_fraction < surface_packing_) continue;
+          if (!region_.contains(centre) || grid.at(cell[0], cell[1], cell[2]).packing_fraction < surface_packing_) continue;
           top = std::max(top, centre.dot(frame_.up) + 0.5 * grid.cell_size_m);
         }
       }
@@ -172,11 +155,11 @@ class AngleOfRepose final : public grainflow::Observer {
     return profile;
   }
 
-  std::array<double, 2> box_range(const Vector3d& e) const { return grainflow::box_range(region_min_, region_max_, e); }
+  std::array<double, 2> box_range(const Vector3d& e) const { return grainflow::box_range(region_.min_m, region_.max_m, e); }
 
   std::string name_;
   grainflow::VerticalFrame frame_;
-  Vector3d region_min_, region_max_;
+  grainflow::Region region_;
   double column_width_m_ = 2.5e-3, surface_packing_ = 0.3;
   bool from_grid_ = false;
   std::optional<double> split_m_;

@@ -15,11 +15,6 @@ ElasticParameters read_elastic_parameters(const ModelContext& context, const nlo
   e.bulk_modulus_Pa = p.at("bulk_modulus_Pa");
   e.shear_modulus_Pa = p.at("shear_modulus_Pa");
   e.critical_packing_fraction = p.at("critical_packing_fraction");
-  e.separation_width = p.at("separation_width");
-  if (e.separation_width >= e.critical_packing_fraction)
-    throw ParameterError("/separation_width",
-                         fmt::format("expected less than critical_packing_fraction ({}), found {}",
-                                     e.critical_packing_fraction, e.separation_width));
   e.particle_density_kg_per_m3 = context.particle_density_kg_per_m3;
   e.particle_diameter_m = context.particle_diameter_m;
   return e;
@@ -28,14 +23,6 @@ ElasticParameters read_elastic_parameters(const ModelContext& context, const nlo
 std::vector<FieldSpec> history_fields() {
   return {FieldSpec{"elastic_left_cauchy_green_minus_identity", 6, "1", 0.0,
                     "b_e - I, b_e = F_e F_e^T the elastic left Cauchy-Green tensor (xx yy zz xy yz zx)"}};
-}
-
-double separation_factor(const ElasticParameters& p, double phi) {
-  if (phi >= p.critical_packing_fraction) return 1.0;
-  if (p.separation_width <= 0) return 0.0;
-  const double x = (phi - (p.critical_packing_fraction - p.separation_width)) / p.separation_width;
-  if (x <= 0) return 0.0;
-  return x * x * (3 - 2 * x);
 }
 
 namespace {
@@ -62,8 +49,8 @@ Trial predict(const ElasticParameters& p, const MaterialPoint& point, std::span<
   t.directions = eigen.eigenvectors();
   Eigen::Vector3d e;
   for (int k = 0; k < 3; ++k) e[k] = 0.5 * std::log(std::max(eigen.eigenvalues()[k], 1e-12));
-  t.volumetric_log_strain = e.sum();
-  t.deviatoric_log_strain = e - Eigen::Vector3d::Constant(t.volumetric_log_strain / 3);
+  t.deviatoric_log_strain = e - Eigen::Vector3d::Constant(e.sum() / 3);
+  t.volumetric_log_strain = std::log(p.critical_packing_fraction / t.packing_fraction);
   t.pressure_Pa = -p.bulk_modulus_Pa * t.volumetric_log_strain;
   t.shear_stress_Pa = std::sqrt(2.0) * p.shear_modulus_Pa * t.deviatoric_log_strain.norm();
   return t;
@@ -74,21 +61,14 @@ void finish(const ElasticParameters& p, const MaterialPoint& point, const Trial&
   response.wave_speed_m_per_s =
       std::sqrt((p.bulk_modulus_Pa + 4.0 / 3.0 * p.shear_modulus_Pa) / point.bulk_density_kg_per_m3);
   response.reset_reference = true;  // the next f is the deformation over the next step
-  const double ramp = separation_factor(p, trial.packing_fraction);
-  if (ramp <= 0) {  // disconnected: no stress, no elastic strain
-    response.stress_Pa.setZero();
-    std::fill(next.begin(), next.begin() + 6, 0.0);
-    return;
-  }
-  const double volumetric = -returned.pressure_Pa / p.bulk_modulus_Pa;
+  const double volumetric = trial.volumetric_log_strain;
   const double scale = trial.shear_stress_Pa > 0 ? returned.shear_stress_Pa / trial.shear_stress_Pa : 0.0;
-  const Eigen::Vector3d e = trial.deviatoric_log_strain * scale + Eigen::Vector3d::Constant(volumetric / 3);
-  const Eigen::Vector3d kirchhoff = Eigen::Vector3d::Constant(p.bulk_modulus_Pa * volumetric) +
-                                    2 * p.shear_modulus_Pa * (e - Eigen::Vector3d::Constant(volumetric / 3));
+  const Eigen::Vector3d deviatoric = trial.deviatoric_log_strain * scale;
+  const Eigen::Vector3d kirchhoff =
+      Eigen::Vector3d::Constant(-returned.pressure_Pa) + 2 * p.shear_modulus_Pa * deviatoric;
   const Eigen::Matrix3d& n = trial.directions;
-  const double elastic_jacobian = std::exp(volumetric);
-  response.stress_Pa = ramp / elastic_jacobian * (n * kirchhoff.asDiagonal() * n.transpose());
-  const Eigen::Matrix3d b = n * (2 * e).array().exp().matrix().asDiagonal() * n.transpose();
+  response.stress_Pa = std::exp(-volumetric) * (n * kirchhoff.asDiagonal() * n.transpose());  // sigma = tau / J_e
+  const Eigen::Matrix3d b = n * (2 * deviatoric).array().exp().matrix().asDiagonal() * n.transpose();
   next[0] = b(0, 0) - 1;
   next[1] = b(1, 1) - 1;
   next[2] = b(2, 2) - 1;

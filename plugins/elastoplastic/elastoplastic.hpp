@@ -10,21 +10,24 @@
 // plastic flow frozen over the step). A rigid rotation R gives R b_e R^T: the stress turns
 // with the material and its invariants do not change (objective).
 //
-// Elasticity. Hencky's law on the principal logarithmic elastic strains
-// e_i = ln(lambda_i)/2 of b_e: Kirchhoff stress tau = K tr(e) I + 2 G dev(e), co-axial with
-// b_e; Cauchy stress sigma = tau / J_e, J_e = exp(tr e). In (p, q) with p = -tr(tau)/3
-// (compression positive) and q = sqrt(J2) = sqrt(dev(tau):dev(tau)/2):
+// Elasticity. Hencky's law on the principal logarithmic elastic strains e_i: Kirchhoff
+// stress tau = K tr(e) I + 2 G dev(e), co-axial with b_e; Cauchy stress sigma = tau / J_e,
+// J_e = exp(tr e). The deviatoric strain is b_e's, dev(e)_i = dev(ln(lambda_i)/2); the
+// volumetric one is the packing's, tr(e) = ln(phi_c / phi) with phi = rho_b / rho_p (the
+// density the core integrates, Eq 16): p = K ln(phi / phi_c). The pressure so follows the
+// packing and cannot drift from it (with tr(e) from b_e, the continuity density and the
+// velocity gradient's trace part ways in SPH and a deposit's packing rose to 0.8 at 0.1 kPa).
+// In (p, q) with p = -tr(tau)/3 (compression positive) and q = sqrt(J2):
 //   p = -K tr(e),   q = sqrt(2) G |dev(e)|.
 //
 // Plasticity. A law maps the trial (p, q) to the returned (p, q) (the radial return: the
-// deviator keeps its direction); the elastic strain follows: tr(e) = -p/K,
+// deviator keeps its direction); the elastic deviatoric strain follows,
 // dev(e) = dev(e_trial) q / q_trial.
 //
 // Separation (Dunatunga & Kamrin 2015). Below the critical packing phi_c the material is
-// disconnected: no stress, and its elastic strain is forgotten (b_e = I). So that a particle
-// hovering at phi_c does not switch its stress on and off, the stress ramps in over the
-// packing interval [phi_c - w, phi_c] with the smooth step s(x) = x^2 (3 - 2x); below
-// phi_c - w, b_e is reset.
+// disconnected: p_trial < 0, the law returns to the stress-free apex and b_e = I. The
+// pressure goes to zero continuously as phi falls to phi_c, and so does q <= mu p: a grain
+// hovering at phi_c sees its stress fade, not switch (no ramp is needed).
 
 #include <grainflow/constitutive.hpp>
 #include <grainflow/model_context.hpp>
@@ -46,8 +49,7 @@ namespace grainflow::elastoplastic {
 struct ElasticParameters {
   double bulk_modulus_Pa;
   double shear_modulus_Pa;
-  double critical_packing_fraction;  ///< phi_c: disconnected below it
-  double separation_width;           ///< w: the stress ramps in over [phi_c - w, phi_c]
+  double critical_packing_fraction;  ///< phi_c: the packing at zero pressure, disconnected below it
   double particle_density_kg_per_m3;
   double particle_diameter_m;
 };
@@ -59,9 +61,7 @@ inline constexpr char kElasticSchemaProperties[] = R"json(
     "shear_modulus_Pa": {"type": "number", "unit": "Pa", "default": 6.0e6, "exclusiveMinimum": 0,
       "description": "G of Hencky's law (default: Poisson's ratio 0.25 with the default K)."},
     "critical_packing_fraction": {"type": "number", "unit": "1", "default": 0.6, "exclusiveMinimum": 0, "exclusiveMaximum": 1,
-      "description": "phi_c: below it the grains are disconnected, stress-free (Dunatunga & Kamrin 2015); default the bed's packing."},
-    "separation_width": {"type": "number", "unit": "1", "default": 0.02, "minimum": 0,
-      "description": "w: the stress ramps in smoothly over the packing interval [phi_c - w, phi_c]; 0 is a hard switch."}
+      "description": "phi_c: the packing at zero pressure, p = K ln(phi/phi_c) above it; below it the grains are disconnected, stress-free (Dunatunga & Kamrin 2015). Default: the bed's packing."}
 )json";
 
 /// The concatenation of string literals, at compile time (a plugin's schema is constant
@@ -78,8 +78,8 @@ ElasticParameters read_elastic_parameters(const ModelContext& context, const nlo
 /// The trial state of a material point: the predictor and its invariants.
 struct Trial {
   Eigen::Matrix3d directions;       ///< eigenvectors of b_e,trial (columns)
-  Eigen::Vector3d deviatoric_log_strain;  ///< dev(e_trial), principal
-  double volumetric_log_strain = 0;       ///< tr(e_trial)
+  Eigen::Vector3d deviatoric_log_strain;  ///< dev(e_trial), principal, from b_e,trial
+  double volumetric_log_strain = 0;       ///< tr(e) = ln(phi_c / phi), from the packing
   double pressure_Pa = 0;                 ///< p_trial = -K tr(e)
   double shear_stress_Pa = 0;             ///< q_trial = sqrt(J2) of the trial Kirchhoff stress
   double packing_fraction = 0;            ///< rho_b / rho_p
@@ -95,17 +95,13 @@ struct Returned {
 /// The elastic predictor from the kinematics and the history (b_e - I, six components).
 Trial predict(const ElasticParameters& parameters, const MaterialPoint& point, std::span<const double> history);
 
-/// Finishes an evaluation: the stress of the returned state (ramped by the separation rule),
-/// the new history, the wave speed and the reference reset. A disconnected point (packing
-/// at or below phi_c - w) gets zero stress and b_e = I, whatever `returned` says; a law
-/// returns (0, 0) for a point in tension that it cannot carry (the apex).
+/// Finishes an evaluation: the stress of the returned state, the new history (b_e with unit
+/// determinant), the wave speed and the reference reset. A law returns (0, 0) for a point
+/// in tension that it cannot carry (the apex): zero stress and b_e = I.
 void finish(const ElasticParameters& parameters, const MaterialPoint& point, const Trial& trial,
             const Returned& returned, std::span<double> next_history, MaterialResponse& response);
 
 /// The history field every conventional law keeps.
 std::vector<FieldSpec> history_fields();
-
-/// The separation ramp s(phi) in [0, 1].
-double separation_factor(const ElasticParameters& parameters, double packing_fraction);
 
 }  // namespace grainflow::elastoplastic

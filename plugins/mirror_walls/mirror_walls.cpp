@@ -10,9 +10,15 @@
 //   open      nothing: grains pass or leave.
 // Periodic faces (the geometry's) carry translated copies. A patch inside the domain is
 // solid on both faces and hides particles on one side from those on the other; it may be
-// inclined (a mirror across its plane) as well as axis-aligned. Wall friction (section 3):
-// within h of a wall, while |tau_tn / tau_nn| < wall_friction, the wall-parallel velocity is
-// multiplied by friction_velocity_factor every step. No particle passes through a wall or a
+// inclined (a mirror across its plane) as well as axis-aligned. Wall friction, per patch:
+//   paper    (section 3) within h of a wall, while |tau_tn / tau_nn| < wall_friction, the
+//            wall-parallel velocity is multiplied by friction_velocity_factor every step;
+//   coulomb  the wall's shear traction is Coulomb friction and nothing else: its ghosts carry
+//            the mirrored stress (no shear of their own) and, within h of the wall, every step
+//            the wall-parallel velocity loses up to wall_friction times the normal impulse the
+//            wall gave the particle in that step (its ghosts' push, a_wall . n dt, and the
+//            reflection of a particle that crossed it): sticking below that, sliding at it.
+// No particle passes through a wall or a
 // plane of symmetry: one that crossed in a step is put back at its mirror point with no
 // normal velocity. In 2-D (the plane x-z) the front and rear faces are left out.
 
@@ -44,8 +50,12 @@ const char* const kSchema = R"json({
         "treatment": {"type": "string", "enum": ["wall", "symmetry", "open"],
           "description": "wall: mirror ghosts and wall friction (section 3); symmetry: mirror ghosts carrying the mirrored stress, no friction; open: nothing. Default: the patch's type."},
         "wall_friction": {"type": "number", "unit": "1", "minimum": 0,
-          "description": "mu_w of this patch; default: wall_friction."}
+          "description": "mu_w of this patch; default: wall_friction."},
+        "friction_law": {"type": "string", "enum": ["paper", "coulomb"],
+          "description": "This patch's friction; default: friction_law."}
       }}},
+    "friction_law": {"type": "string", "enum": ["paper", "coulomb"], "default": "paper",
+      "description": "paper: section 3's damping of the wall-parallel velocity while |tau_tn/tau_nn| < mu_w, with the ghosts' stress as ghost_stress says; coulomb: the wall's shear traction is Coulomb friction, up to mu_w times the wall's normal impulse, sticking below it (the ghosts carry the mirrored stress)."},
     "wall_friction": {"type": "number", "unit": "1", "default": 0.3, "minimum": 0,
       "description": "mu_w: grains stick while |tau_tn/tau_nn| < mu_w within h of a wall (section 3)."},
     "friction_velocity_factor": {"type": "number", "unit": "1", "default": 0.95, "minimum": 0, "maximum": 1,
@@ -63,6 +73,7 @@ struct Treated {
   const Patch* patch = nullptr;
   Treatment treatment = Treatment::wall;
   double wall_friction = 0.3;
+  bool coulomb = false;  ///< Coulomb friction, else the paper's
 };
 
 /// One way of imaging a particle along one axis.
@@ -86,7 +97,7 @@ class MirrorWalls final : public grainflow::Boundary {
                                                              geometry_.names(), name));
     for (std::size_t k = 0; k < geometry_.patches.size(); ++k) {
       const Patch& patch = geometry_.patches[k];
-      Treated t{k, &patch, implied_treatment(patch.type), default_friction};
+      Treated t{k, &patch, implied_treatment(patch.type), default_friction, p.at("friction_law") == "coulomb"};
       if (chosen.contains(patch.name)) {
         const nlohmann::json& c = chosen[patch.name];
         if (c.contains("treatment")) {
@@ -98,6 +109,7 @@ class MirrorWalls final : public grainflow::Boundary {
           t.treatment = treatment(c["treatment"].get<std::string>());
         }
         t.wall_friction = c.value("wall_friction", default_friction);
+        if (c.contains("friction_law")) t.coulomb = c["friction_law"] == "coulomb";
       }
       if (patch.face >= 0) {
         faces_[std::size_t(patch.face)] = t;
@@ -148,7 +160,7 @@ class MirrorWalls final : public grainflow::Boundary {
           if (!geometry_.active(t.index) || pl.axis != a || std::abs(pl.signed_distance_m(x)) >= layer || !pl.covers(x))
             continue;
           options[a].push_back(AxisImage{-1, 2 * pl.plane_coordinate_m(), true, int(t.index),
-                                         t.treatment == Treatment::symmetry, int(t.index)});
+                                         t.treatment == Treatment::symmetry || t.coulomb, int(t.index)});
         }
       }
       // Axis-aligned images: one option per axis, every combination.
@@ -169,7 +181,7 @@ class MirrorWalls final : public grainflow::Boundary {
           im.position_map = mirror * im.position_map;
           im.velocity_map = mirror * im.velocity_map;
           im.exerts_wall_force = true;
-          im.mirror_stress = im.mirror_stress || t.treatment == Treatment::symmetry;
+          im.mirror_stress = im.mirror_stress || t.treatment == Treatment::symmetry || t.coulomb;
           im.tag = int(t.index);
           add_wall_patch(im, int(t.index));
           add(i, im);
@@ -230,8 +242,9 @@ class MirrorWalls final : public grainflow::Boundary {
   grainflow::BoundaryStepReport after_step(grainflow::ParticleView& v) const override {
     grainflow::BoundaryStepReport report;
     for (std::size_t i = 0; i < v.count; ++i) {
+      const Vector3d start = velocity(v, i);
       if (keep_out_of_walls(v, i)) ++report.reflected;
-      if (apply_wall_friction(v, i, report.friction_velocity_loss_m_per_s)) ++report.damped;
+      if (apply_wall_friction(v, i, start, report.friction_velocity_loss_m_per_s)) ++report.damped;
     }
     return report;
   }
@@ -295,10 +308,11 @@ class MirrorWalls final : public grainflow::Boundary {
     const double lower = geometry_.domain_min_m[a], upper = geometry_.domain_max_m[a], length = upper - lower;
     for (int side = 0; side < 2; ++side) {
       const double face = side == 0 ? lower : upper;
-      const Treatment type = faces_[std::size_t(2 * a + side)].treatment;
+      const Treated& treated = faces_[std::size_t(2 * a + side)];
+      const Treatment type = treated.treatment;
       if (std::abs(x[a] - face) >= layer) continue;
-      const int patch = int(faces_[std::size_t(2 * a + side)].index);
-      if (type == Treatment::wall) out.push_back(AxisImage{-1, 2 * face, true, -1, false, patch});
+      const int patch = int(treated.index);
+      if (type == Treatment::wall) out.push_back(AxisImage{-1, 2 * face, true, -1, treated.coulomb, patch});
       else if (type == Treatment::symmetry) out.push_back(AxisImage{-1, 2 * face, true, -1, true, patch});
       else if (type == Treatment::periodic) out.push_back(AxisImage{1, side == 0 ? length : -length, false, -1});
     }
@@ -341,20 +355,56 @@ class MirrorWalls final : public grainflow::Boundary {
     return moved;
   }
 
-  /// Section 3's wall friction on one particle, for each wall within h of it; adds the
-  /// velocity each patch took to `loss` (per patch of the geometry, sized on first use).
-  bool apply_wall_friction(grainflow::ParticleView& v, std::size_t i, std::vector<Vector3d>& loss) const {
+  static Vector3d velocity(const grainflow::ParticleView& v, std::size_t i) {
+    return {v.velocity_m_per_s[0][i], v.velocity_m_per_s[1][i], v.velocity_m_per_s[2][i]};
+  }
+  static void set_velocity(grainflow::ParticleView& v, std::size_t i, const Vector3d& u) {
+    for (int a = 0; a < 3; ++a) v.velocity_m_per_s[a][i] = u[a];
+  }
+
+  /// Coulomb friction of one wall (normal n into the grains) on particle i in this step:
+  /// the wall-parallel velocity loses up to mu_w times the normal impulse per unit mass the
+  /// wall gave (its ghosts' push, and the reflection since `start`). Returns the loss.
+  Vector3d coulomb_friction(grainflow::ParticleView& v, std::size_t i, const Vector3d& n, const Vector3d& start,
+                            double wall_friction) const {
+    Vector3d u = velocity(v, i);
+    double push = std::max(0.0, n.dot(u - start));  // the reflection
+    if (v.wall_acceleration_m_per_s2[0]) {
+      const Vector3d a(v.wall_acceleration_m_per_s2[0][i], v.wall_acceleration_m_per_s2[1][i],
+                       v.wall_acceleration_m_per_s2[2][i]);
+      push += std::max(0.0, n.dot(a)) * v.time_step_s;
+    }
+    const Vector3d tangential = u - u.dot(n) * n;
+    const double speed = tangential.norm();
+    if (!(speed > 0) || !(push > 0)) return Vector3d::Zero();
+    const Vector3d taken = tangential * (std::min(speed, wall_friction * push) / speed);
+    set_velocity(v, i, u - taken);
+    return taken;
+  }
+
+  /// The wall friction on one particle, for each wall within h of it; adds the velocity each
+  /// patch took to `loss` (per patch of the geometry, sized on first use).
+  bool apply_wall_friction(grainflow::ParticleView& v, std::size_t i, const Vector3d& start,
+                           std::vector<Vector3d>& loss) const {
     const Vector3d x = v.position(i);
     const double h = v.smoothing_length_m[i];
     bool damped = false;
     // n: the wall's normal into the grains.
     const auto stick = [&](const Vector3d& n, int axis, const Treated& wall) {
+      if (wall.coulomb) {
+        const Vector3d taken = coulomb_friction(v, i, n, start, wall.wall_friction);
+        if (taken.isZero()) return;
+        if (loss.empty()) loss.assign(geometry_.patches.size(), Vector3d::Zero());
+        loss[wall.index] += taken;
+        damped = true;
+        return;
+      }
       const Vector3d traction = v.stress(i) * n;
       const double normal = n.dot(traction);
       if (!(normal < 0)) return;  // no compression against the wall: no friction
       const double tangential = (traction - normal * n).norm();
       if (tangential >= wall.wall_friction * std::abs(normal)) return;  // sliding
-      const Vector3d before(v.velocity_m_per_s[0][i], v.velocity_m_per_s[1][i], v.velocity_m_per_s[2][i]);
+      const Vector3d before = velocity(v, i);
       if (axis >= 0) {
         for (int a = 0; a < 3; ++a)
           if (a != axis) v.velocity_m_per_s[a][i] *= friction_factor_;
@@ -365,7 +415,7 @@ class MirrorWalls final : public grainflow::Boundary {
         for (int a = 0; a < 3; ++a) v.velocity_m_per_s[a][i] = u[a];
       }
       if (loss.empty()) loss.assign(geometry_.patches.size(), Vector3d::Zero());
-      loss[wall.index] += before - Vector3d(v.velocity_m_per_s[0][i], v.velocity_m_per_s[1][i], v.velocity_m_per_s[2][i]);
+      loss[wall.index] += before - velocity(v, i);
       damped = true;
     };
     for (int a = 0; a < 3; ++a)

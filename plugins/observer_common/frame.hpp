@@ -53,6 +53,38 @@ inline std::array<double, 2> box_range(const Eigen::Vector3d& lower, const Eigen
   return range;
 }
 
+/// A box region of the domain an observer measures in: the parameters region_min_m and
+/// region_max_m ([x, y, z], default the domain's corners).
+struct Region {
+  Eigen::Vector3d min_m, max_m;
+
+  Region(const Geometry& geometry, const nlohmann::json& parameters) {
+    const auto corner = [&](const char* key, const Eigen::Vector3d& fallback) {
+      if (!parameters.contains(key)) return fallback;
+      const nlohmann::json& c = parameters[key];
+      return Eigen::Vector3d(c[0].get<double>(), c[1].get<double>(), c[2].get<double>());
+    };
+    min_m = corner("region_min_m", geometry.domain_min_m);
+    max_m = corner("region_max_m", geometry.domain_max_m);
+    for (int a = 0; a < 3; ++a)
+      if (!(min_m[a] < max_m[a]))
+        throw ParameterError("/region_max_m", fmt::format("expected a box with max above min along every axis, found "
+                                                          "[{}, {}] along {}",
+                                                          min_m[a], max_m[a], "xyz"[a]));
+  }
+  bool contains(const Eigen::Vector3d& x) const {
+    return (x.array() >= min_m.array()).all() && (x.array() < max_m.array()).all();
+  }
+};
+
+/// The schema's properties of a Region, to splice into an observer's schema literal.
+#define GRAINFLOW_REGION_SCHEMA_PROPERTIES                                                                       \
+  "\"region_min_m\": {\"type\": \"array\", \"unit\": \"m\", \"minItems\": 3, \"maxItems\": 3, "           \
+  "\"items\": {\"type\": \"number\"}, \"description\": \"Lower corner of the box [x, y, z] measured in; default: " \
+  "the domain's.\"}, \"region_max_m\": {\"type\": \"array\", \"unit\": \"m\", \"minItems\": 3, "             \
+  "\"maxItems\": 3, \"items\": {\"type\": \"number\"}, \"description\": \"Upper corner of that box; default: " \
+  "the domain's.\"},"
+
 /// The range of e . x over the domain.
 inline std::array<double, 2> domain_range(const Geometry& geometry, const Eigen::Vector3d& e) {
   return box_range(geometry.domain_min_m, geometry.domain_max_m, e);

@@ -31,6 +31,10 @@ struct ParticleView {
   std::array<const double*, 6> stress_Pa{};
   const double* smoothing_length_m = nullptr;
   const double* bulk_density_kg_per_m3 = nullptr;  ///< rho_b
+  /// The part of each particle's acceleration due to wall ghosts (Eq 17 summed over the
+  /// ghosts whose force is a wall force) in the last force evaluation; null before it.
+  std::array<const double*, 3> wall_acceleration_m_per_s2{};
+  double time_step_s = 0;  ///< the step just taken (in Boundary::after_step) [s]
 
   Eigen::Vector3d position(std::size_t i) const {
     return {position_m[0][i], position_m[1][i], position_m[2][i]};
@@ -48,6 +52,8 @@ struct ParticleView {
     for (auto& s : v.stress_Pa) s += first;
     v.smoothing_length_m += first;
     v.bulk_density_kg_per_m3 += first;
+    for (auto& w : v.wall_acceleration_m_per_s2)
+      if (w) w += first;
     return v;
   }
   Eigen::Matrix3d stress(std::size_t i) const {

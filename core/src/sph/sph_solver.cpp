@@ -201,6 +201,9 @@ ParticleView SphSolver::particle_view() {
   for (int c = 0; c < 6; ++c) v.stress_Pa[c] = store_.component(fields_.stress, c);
   v.smoothing_length_m = store_.component(fields_.smoothing_length, 0);
   v.bulk_density_kg_per_m3 = store_.component(fields_.bulk_density, 0);
+  for (int a = 0; a < 3; ++a)
+    v.wall_acceleration_m_per_s2[a] = wall_acceleration_[a].size() == v.count ? wall_acceleration_[a].data() : nullptr;
+  v.time_step_s = last_dt_;
   return v;
 }
 
@@ -212,7 +215,7 @@ void SphSolver::resize_work_arrays() {
   const std::size_t rk2_n = rk2 ? n : 0, integrated_F_n = rk2 && !half_sphere ? n : 0;
   density_rate_.resize(n);
   acceleration_.resize(3 * n);
-  wall_acceleration_.resize(3 * n);
+  for (auto& w : wall_acceleration_) w.resize(n);
   for (auto& v : position_n_) v.resize(n);
   for (auto& v : velocity_n_) v.resize(rk2_n);
   density_n_.resize(rk2_n);
@@ -780,10 +783,9 @@ void SphSolver::acceleration_pass() {
       a[0] = m0 * ax + gravity[0] + air.row(i)[0];
       a[1] = plane ? 0.0 : m0 * ay + gravity[1] + air.row(i)[1];  // 2-D: no motion along y
       a[2] = m0 * az + gravity[2] + air.row(i)[2];
-      double* const wall_a = &wall_acceleration_[3 * i];
-      wall_a[0] = m0 * wx;
-      wall_a[1] = m0 * wy;
-      wall_a[2] = m0 * wz;
+      wall_acceleration_[0][i] = m0 * wx;
+      wall_acceleration_[1][i] = m0 * wy;
+      wall_acceleration_[2][i] = m0 * wz;
     }
   }
 }
@@ -797,7 +799,7 @@ void SphSolver::sum_wall_force() {
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < blocks; ++b)
     for (std::size_t i = b * kSumBlock; i < std::min(n, (b + 1) * kSumBlock); ++i)
-      for (int a = 0; a < 3; ++a) partial[b][a] -= settings_.particle_mass_kg * wall_acceleration_[3 * i + a];
+      for (int a = 0; a < 3; ++a) partial[b][a] -= settings_.particle_mass_kg * wall_acceleration_[a][i];
   Eigen::Vector3d total = Eigen::Vector3d::Zero();
   for (const auto& p : partial) total += p;
   wall_force_N_ = total;
@@ -995,7 +997,8 @@ double SphSolver::step(double time_to_sync_s) {
     ScopedTimer timer(times_.boundary);
     // The boundary acts on fixed blocks of particles, concurrently; their reports are
     // summed in block order, so that they do not depend on the number of threads.
-    const ParticleView all = particle_view();
+    ParticleView all = particle_view();
+    all.time_step_s = dt;
     const std::size_t blocks = (n + kSumBlock - 1) / kSumBlock;
     std::vector<BoundaryStepReport> reports(blocks);
 #pragma omp parallel for schedule(static)

@@ -241,7 +241,7 @@ class SphSolver {
   // Rates and work arrays, one entry per real particle.
   std::vector<double> density_rate_;
   std::vector<double> acceleration_;       ///< du/dt of Eq 17, three per particle [m/s^2]
-  std::vector<double> wall_acceleration_;  ///< its part due to wall ghosts, three per particle [m/s^2]
+  std::array<std::vector<double>, 3> wall_acceleration_;  ///< its part due to wall ghosts [m/s^2]
   // 3x3 matrices per particle, row major, 9 consecutive values each (one memory stream).
   std::vector<double> velocity_gradient_;                 ///< L_ab
   std::vector<double> estimated_deformation_gradient_;    ///< half sphere

@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""The planar column collapse (cases/validation/column_collapse_2d.json) for several laws,
+aspect ratios and resolutions, and its table against Lube et al. (2005).
+
+    PYTHONPATH=python python3 tools/column_collapse.py --laws almansi mu_i \
+        --aspect-ratios 0.5 1 2 4 --spacings 2.5e-3 --jobs 2 --out output/column_collapse
+
+Each run goes to OUT/<law>_a<aspect>_s<spacing mm>; a run whose summary.json exists is not
+run again (--report alone rebuilds the table). --regression instead reruns the short runs of
+tests/reference/column_collapse.json (its "overrides", every law it lists) and rewrites
+their reference values: do it only when a change of the physics is meant. The table (OUT/table.md) gives per run the
+run-out (L - L0)/L0 and the final height H/L0 against Lube et al.'s planar fits:
+(L - L0)/L0 = 1.2 a for a < 1.8 and 1.9 a^(2/3) for a > 2.8; H/L0 = a for a < 1.15 and
+a^(2/5) above (Phys. Rev. E 72, 041301, 2005), the deposit's interior packing and the
+largest speed behind its front at the end.
+"""
+import argparse
+import concurrent.futures
+import json
+import math
+import pathlib
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+CASE = ROOT / "cases" / "validation" / "column_collapse_2d.json"
+GATE_M = 0.03  # L0: the gate's position in the case
+
+
+def lube(a):
+    runout = 1.2 * a if a < 1.8 else 1.9 * a ** (2 / 3) if a > 2.8 else math.nan
+    height = a if a < 1.15 else a ** 0.4
+    return runout, height
+
+
+def folder(out, law, a, spacing):
+    return out / f"{law}_a{a:g}_s{spacing * 1e3:g}mm"
+
+
+def run(binary, out, law, a, spacing, extra):
+    target = folder(out, law, a, spacing)
+    if (target / "summary.json").exists():
+        return target, 0
+    nx, nz = round(GATE_M / spacing), round(a * GATE_M / spacing)
+    command = [str(binary), "run", str(CASE), "--out", str(target), "--set", f"constitutive.model={law}",
+               "--set", f"bed.spacing_m={spacing}", "--set", f"bed.counts=[{nx},1,{nz}]",
+               "--set", "run.threads=1", "--set", "output.snapshot_interval_s=0.1"] + extra
+    target.mkdir(parents=True, exist_ok=True)
+    with open(target.with_suffix(".log"), "w") as log:
+        code = subprocess.call(command, stdout=log, stderr=subprocess.STDOUT)
+    return target, code
+
+
+def row(target):
+    summary = json.loads((target / "summary.json").read_text())
+    case = json.loads((target / "run.json").read_text())["case"]
+    spacing = case["bed"]["spacing_m"]
+    a = case["bed"]["counts"][2] * spacing / GATE_M
+    d = summary["deposit"]
+    runout, height = (d["front_m"] - GATE_M) / GATE_M, d["height_m"] / GATE_M
+    lube_runout, lube_height = lube(a)
+    return (f"| {case['constitutive']['model']} | {a:g} | {spacing * 1e3:g} | {runout:.2f} | {lube_runout:.2f} | "
+            f"{height:.2f} | {lube_height:.2f} | {d['packing']:.3f} | {d['max_speed_m_per_s']:.2g} | "
+            f"{summary['status']} |")
+
+
+def regenerate_reference(binary, out):
+    path = ROOT / "tests" / "reference" / "column_collapse.json"
+    reference = json.loads(path.read_text())
+    for law in reference["laws"]:
+        target = out / f"regression_{law}"
+        command = [str(binary), "run", str(CASE), "--out", str(target), "--set", f"constitutive.model={law}"]
+        for assignment in reference["overrides"]:
+            command += ["--set", assignment]
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+        d = json.loads((target / "summary.json").read_text())["deposit"]
+        reference["laws"][law] = {"front_m": d["front_m"], "height_m": d["height_m"], "packing": d["packing"]}
+        print(f"{law}: {reference['laws'][law]}")
+    path.write_text(json.dumps(reference, indent=2) + "\n")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--laws", nargs="+", default=["almansi", "infinitesimal", "mu_i", "drucker_prager"])
+    parser.add_argument("--aspect-ratios", nargs="+", type=float, default=[0.5, 1, 2, 4, 8])
+    parser.add_argument("--spacings", nargs="+", type=float, default=[2.5e-3], help="lattice spacings [m]")
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--set", action="append", default=[], help="extra PATH=VALUE for every run")
+    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "output" / "column_collapse")
+    parser.add_argument("--binary", type=pathlib.Path, default=ROOT / "build" / "bin" / "grainflow")
+    parser.add_argument("--report", action="store_true", help="only rebuild the table from the folders")
+    parser.add_argument("--regression", action="store_true",
+                        help="rewrite tests/reference/column_collapse.json from fresh runs")
+    args = parser.parse_args()
+    if args.regression:
+        regenerate_reference(args.binary, args.out)
+        return
+    extra = [item for s in args.set for item in ("--set", s)]
+    runs = [(law, a, s) for law in args.laws for a in args.aspect_ratios for s in args.spacings]
+    if not args.report:
+        with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+            for target, code in pool.map(lambda r: run(args.binary, args.out, *r, extra), runs):
+                print(f"{target.name}: exit {code}", flush=True)
+    lines = ["| law | a | spacing mm | (L-L0)/L0 | Lube | H/L0 | Lube | packing | max speed m/s | status |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for law, a, s in runs:
+        target = folder(args.out, law, a, s)
+        lines.append(row(target) if (target / "summary.json").exists() else f"| {law} | {a:g} | {s * 1e3:g} | no result |")
+    table = "\n".join(lines) + "\n"
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "table.md").write_text(table)
+    sys.stdout.write(table)
+
+
+if __name__ == "__main__":
+    main()
