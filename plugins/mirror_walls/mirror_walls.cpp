@@ -343,13 +343,11 @@ class MirrorWalls final : public grainflow::Boundary {
       const Vector3d end = v.position(i);
       if (!p.covers(start + before / (before - after) * (end - start))) continue;
       const Vector3d back = p.mirror(end);
-      Vector3d u(v.velocity_m_per_s[0][i], v.velocity_m_per_s[1][i], v.velocity_m_per_s[2][i]);
+      Vector3d u = velocity(v, i);
       if (p.axis >= 0) u[p.axis] = 0;
       else u -= u.dot(p.normal) * p.normal;
-      for (int a = 0; a < 3; ++a) {
-        v.position_m[a][i] = back[a];
-        v.velocity_m_per_s[a][i] = u[a];
-      }
+      for (int a = 0; a < 3; ++a) v.position_m[a][i] = back[a];
+      set_velocity(v, i, u);
       moved = true;
     }
     return moved;
@@ -409,10 +407,8 @@ class MirrorWalls final : public grainflow::Boundary {
         for (int a = 0; a < 3; ++a)
           if (a != axis) v.velocity_m_per_s[a][i] *= friction_factor_;
       } else {
-        Vector3d u(v.velocity_m_per_s[0][i], v.velocity_m_per_s[1][i], v.velocity_m_per_s[2][i]);
-        const Vector3d along_normal = u.dot(n) * n;
-        u = along_normal + friction_factor_ * (u - along_normal);
-        for (int a = 0; a < 3; ++a) v.velocity_m_per_s[a][i] = u[a];
+        const Vector3d along_normal = before.dot(n) * n;
+        set_velocity(v, i, along_normal + friction_factor_ * (before - along_normal));
       }
       if (loss.empty()) loss.assign(geometry_.patches.size(), Vector3d::Zero());
       loss[wall.index] += before - velocity(v, i);

@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <memory>
 
@@ -258,17 +259,18 @@ void Simulation::compute_patch_forces(std::vector<Eigen::Vector3d>& force_N) con
   const std::vector<Eigen::Vector3d>& image_force = solver_->image_wall_force_N();
   for (std::size_t g = 0; g < image_force.size() && g < images.size(); ++g) {
     if (!images[g].exerts_wall_force) continue;
-    std::vector<std::size_t> patches;
+    std::array<std::size_t, 3> patches{};
+    std::size_t count = 0;
     for (const int p : images[g].wall_patches)
-      if (p >= 0 && std::size_t(p) < force_N.size()) patches.push_back(std::size_t(p));
+      if (p >= 0 && std::size_t(p) < force_N.size()) patches[count++] = std::size_t(p);
     Eigen::Vector3d rest = image_force[g];
-    for (const std::size_t p : patches) {
-      const Eigen::Vector3d& normal = geometry_.patches[p].normal;
-      const Eigen::Vector3d along = patches.size() == 1 ? image_force[g] : Eigen::Vector3d(image_force[g].dot(normal) * normal);
-      force_N[p] += along;
+    for (std::size_t k = 0; k < count; ++k) {
+      const Eigen::Vector3d& normal = geometry_.patches[patches[k]].normal;
+      const Eigen::Vector3d along = count == 1 ? image_force[g] : Eigen::Vector3d(image_force[g].dot(normal) * normal);
+      force_N[patches[k]] += along;
       rest -= along;
     }
-    for (const std::size_t p : patches) force_N[p] += rest / double(patches.size());
+    for (std::size_t k = 0; k < count; ++k) force_N[patches[k]] += rest / double(count);
   }
   const auto& loss = solver_->last_boundary_report().friction_velocity_loss_m_per_s;
   const double dt = solver_->last_time_step_s();

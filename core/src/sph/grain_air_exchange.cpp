@@ -32,25 +32,28 @@ void GrainAirExchange::deposit(const SphSolver& solver) {
   const ParticleStore& store = solver.store();
   const auto& f = solver.fields();
   // Each particle's cells within its support 2h, their kernel weights normalised to one.
+  const bool plates = boundary_.filters_pairs();
   build_ordered_lists(store.size(), thread_weights_, weight_offsets_, weights_,
                       [&](std::size_t i, std::vector<Weight>& list) {
                         const Eigen::Vector3d x(store.component(f.position, 0)[i], store.component(f.position, 1)[i],
                                                 store.component(f.position, 2)[i]);
-                        append_cell_weights(x, store.component(f.smoothing_length, 0)[i], list);
+                        append_cell_weights(x, store.component(f.smoothing_length, 0)[i], plates, list);
                       });
   sum_solid_fraction_and_grain_velocity(solver);
 }
 
 /// Appends the cells within 2h of a particle at x with their kernel weights, normalised to
-/// one; cells beyond a plate from the particle are left out.
-void GrainAirExchange::append_cell_weights(const Eigen::Vector3d& x, double h, std::vector<Weight>& list) const {
+/// one; with `plates` (walls inside the domain), cells beyond a plate from the particle are
+/// left out.
+void GrainAirExchange::append_cell_weights(const Eigen::Vector3d& x, double h, bool plates,
+                                           std::vector<Weight>& list) const {
   const double dx = grid_.cell_size_m;
   const int nx = grid_.cells[0], ny = grid_.cells[1], nz = grid_.cells[2];
   const bool plane = context_.dimensions == 2;
   // Squared distances to the cell centres along each axis, kept per thread between calls.
   static thread_local std::array<std::vector<double>, 3> offset2;
   const double reach = 2.0 * h;
-  const bool near_plate = boundary_.filters_pairs() && boundary_.near_interior_wall(x, reach);
+  const bool near_plate = plates && boundary_.near_interior_wall(x, reach);
   std::array<int, 3> lo{}, hi{};
   for (int a = 0; a < 3; ++a) {
     lo[a] = int(std::floor((x[a] - reach - grid_.origin_m[a]) / dx));

@@ -77,7 +77,7 @@ class GrainAirExchange {
     double weight;
   };
   void deposit(const SphSolver& solver);
-  void append_cell_weights(const Eigen::Vector3d& x, double h, std::vector<Weight>& list) const;
+  void append_cell_weights(const Eigen::Vector3d& x, double h, bool plates, std::vector<Weight>& list) const;
   void sum_solid_fraction_and_grain_velocity(const SphSolver& solver);
   void evaluate_exchange_coefficients();
   void apply_to_grains(SphSolver& solver, ParticleStore::FieldId air_acceleration);
