@@ -119,7 +119,7 @@ class AngleOfRepose final : public grainflow::Observer {
       across.push_back(grainflow::component(v, i, frame_.across));
       up.push_back(grainflow::component(v, i, frame_.up));
     }
-    const std::array<double, 2> range = box_range(frame_.across), height = box_range(frame_.up);
+    const std::array<double, 2> range = region_.range(frame_.across), height = region_.range(frame_.up);
     return grainflow::surface_profile(across, up, range[0], range[1], height[0], height[1], column_width_m_);
   }
 
@@ -154,8 +154,6 @@ class AngleOfRepose final : public grainflow::Observer {
     }
     return profile;
   }
-
-  std::array<double, 2> box_range(const Vector3d& e) const { return grainflow::box_range(region_.min_m, region_.max_m, e); }
 
   std::string name_;
   grainflow::VerticalFrame frame_;

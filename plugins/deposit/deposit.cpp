@@ -11,6 +11,7 @@
 // kernel reaches into the void and under-reads it).
 
 #include "frame.hpp"
+#include "surface.hpp"
 
 #include <grainflow/observer.hpp>
 #include <grainflow/plugin.hpp>
@@ -123,16 +124,13 @@ class Deposit final : public grainflow::Observer {
       m.max_speed_m_per_s = std::max(m.max_speed_m_per_s, std::sqrt(speed2));
     }
     // The packing below the surface of each column.
-    const auto range = grainflow::box_range(region_.min_m, region_.max_m, frame_.across);
-    const int columns = std::max(1, int(std::ceil((range[1] - range[0]) / column_width_m_)));
-    std::vector<double> top(std::size_t(columns), -std::numeric_limits<double>::infinity());
-    const auto column = [&](double a) { return std::clamp(int((a - range[0]) / column_width_m_), 0, columns - 1); };
-    for (std::size_t k = 0; k < index.size(); ++k)
-      top[std::size_t(column(across[k]))] = std::max(top[std::size_t(column(across[k]))], up[k]);
+    const auto along = region_.range(frame_.across), height = region_.range(frame_.up);
+    const grainflow::SurfaceProfile surface =
+        grainflow::surface_profile(across, up, along[0], along[1], height[0], height[1], column_width_m_);
     double sum = 0;
     std::size_t counted = 0;
     for (std::size_t k = 0; k < index.size(); ++k) {
-      if (up[k] > top[std::size_t(column(across[k]))] - interior_depth_m_) continue;
+      if (up[k] > grainflow::surface_height(surface, across[k], column_width_m_) - interior_depth_m_) continue;
       sum += v.bulk_density_kg_per_m3[index[k]] / rho_p_;
       ++counted;
     }

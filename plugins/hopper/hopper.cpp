@@ -31,6 +31,7 @@ using grainflow::ObserverView;
 using grainflow::ParameterError;
 using grainflow::SurfaceProfile;
 using grainflow::component;
+using grainflow::surface_height;
 using Eigen::Vector3d;
 using nlohmann::json;
 
@@ -80,13 +81,6 @@ const char* const kSchema = R"json({
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(); }
-
-/// Height of the free surface over x (the top of x's column); -inf where the column is empty.
-double surface_height(const SurfaceProfile& profile, double x, double column_width_m) {
-  for (std::size_t k = 0; k < profile.x_m.size(); ++k)
-    if (std::abs(profile.x_m[k] - x) <= 0.5 * column_width_m) return profile.top_m[k];
-  return -std::numeric_limits<double>::infinity();
-}
 
 double previous_component(const grainflow::ParticleView& v, std::size_t i, const Vector3d& e) {
   return e[0] * v.previous_position_m[0][i] + e[1] * v.previous_position_m[1][i] + e[2] * v.previous_position_m[2][i];

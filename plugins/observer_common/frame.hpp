@@ -75,6 +75,8 @@ struct Region {
   bool contains(const Eigen::Vector3d& x) const {
     return (x.array() >= min_m.array()).all() && (x.array() < max_m.array()).all();
   }
+  /// The range of e . x over the box.
+  std::array<double, 2> range(const Eigen::Vector3d& e) const { return box_range(min_m, max_m, e); }
 };
 
 /// The schema's properties of a Region, to splice into an observer's schema literal.

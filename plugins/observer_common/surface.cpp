@@ -25,6 +25,12 @@ SurfaceProfile surface_profile(std::span<const double> x, std::span<const double
   return p;
 }
 
+double surface_height(const SurfaceProfile& profile, double x, double column_width_m) {
+  for (std::size_t k = 0; k < profile.x_m.size(); ++k)
+    if (std::abs(profile.x_m[k] - x) <= 0.5 * column_width_m) return profile.top_m[k];
+  return -std::numeric_limits<double>::infinity();
+}
+
 namespace {
 
 double flank_angle(const std::vector<double>& xs, const std::vector<double>& zs) {

@@ -15,6 +15,9 @@ struct SurfaceProfile {
 SurfaceProfile surface_profile(std::span<const double> x, std::span<const double> z, double x_min, double x_max,
                                double z_min, double z_max, double column_width_m);
 
+/// Height of the free surface over x (the top of x's column); -inf where the column is empty.
+double surface_height(const SurfaceProfile& profile, double x, double column_width_m);
+
 /// Angles [degrees] of the two flanks of a profile split at x = split_x_m: a straight-line fit
 /// of the columns whose heights lie in the middle 20-80 % of that flank's range of heights
 /// (leaving out the crest and the toe, where a pile is rounded). NaN for a flank with fewer

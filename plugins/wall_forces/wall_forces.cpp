@@ -83,7 +83,6 @@ class WallForces final : public grainflow::Observer {
     }
     interval_s_ += dt;
     run_s_ += dt;
-    weight_N_ = view.total_mass_kg * gravity_m_per_s2_.norm();
   }
 
   void row(const ObserverView& view, std::vector<double>& values) override {
@@ -98,8 +97,9 @@ class WallForces final : public grainflow::Observer {
     interval_s_ = 0;
   }
 
-  json summary(const ObserverView&) const override {
+  json summary(const ObserverView& view) const override {
     json s = json::object();
+    const double weight_N = view.total_mass_kg * gravity_m_per_s2_.norm();
     const Vector3d down = gravity_m_per_s2_.norm() > 0 ? Vector3d(gravity_m_per_s2_.normalized()) : Vector3d::Zero();
     for (std::size_t k = 0; k < patches_.size(); ++k) {
       const Vector3d mean = run_s_ > 0 ? Vector3d(run_impulse_N_s_[k] / run_s_) : Vector3d::Zero();
@@ -111,7 +111,7 @@ class WallForces final : public grainflow::Observer {
       s[geometry_.patches[patches_[k]].name] = {
           {"mean_force_N", vector(mean)},
           {"last_row_force_N", vector(last_row_N_[k])},
-          {"mean_load_over_weight", weight_N_ > 0 ? json(mean.dot(down) / weight_N_) : json()}};
+          {"mean_load_over_weight", weight_N > 0 ? json(mean.dot(down) / weight_N) : json()}};
     }
     s["averaged_over_s"] = run_s_;
     return s;
@@ -119,7 +119,7 @@ class WallForces final : public grainflow::Observer {
 
   json save_state() const override {
     json state = {{"interval_s", interval_s_}, {"run_s", run_s_}, {"last_time_s", last_time_s_},
-                  {"weight_N", weight_N_}, {"patches", json::array()}};
+                  {"patches", json::array()}};
     for (std::size_t k = 0; k < patches_.size(); ++k) {
       json p = json::object();
       for (int a = 0; a < 3; ++a) {
@@ -138,7 +138,6 @@ class WallForces final : public grainflow::Observer {
     interval_s_ = state.at("interval_s");
     run_s_ = state.at("run_s");
     last_time_s_ = state.at("last_time_s");
-    weight_N_ = state.at("weight_N");
     for (std::size_t k = 0; k < patches_.size(); ++k)
       for (int a = 0; a < 3; ++a) {
         const json& p = state["patches"][k];
@@ -155,7 +154,7 @@ class WallForces final : public grainflow::Observer {
   std::vector<std::size_t> patches_;  ///< indices in the geometry
   std::vector<int> axes_;             ///< the components written
   std::vector<Vector3d> interval_impulse_N_s_, run_impulse_N_s_, last_row_N_;
-  double interval_s_ = 0, run_s_ = 0, last_time_s_ = 0, weight_N_ = 0;
+  double interval_s_ = 0, run_s_ = 0, last_time_s_ = 0;
 };
 
 }  // namespace
