@@ -47,7 +47,7 @@ TEST_CASE("a valid small case runs and writes its outputs (the control for the e
   CHECK(ok.wrote_output);
 }
 
-TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin or a 2-D case that is not plane give exit code 2") {
+TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin, a 2-D case that is not plane or a choice the law refuses give exit code 2") {
   struct Bad {
     const char* what;
     json document;
@@ -78,6 +78,13 @@ TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin
   plane_gravity["dimensions"] = 2;
   plane_gravity["bed"]["counts"][1] = 1;
   plane_gravity["gravity_m_per_s2"] = {0, -9.8, 0};
+  // A law's refusal of the SPH method (ConstitutiveLaw::refuse; the reasons: docs/model.md).
+  json conventional_half_sphere = valid_case("");
+  conventional_half_sphere["constitutive"] = {{"model", "mu_i"}};
+  conventional_half_sphere["sph"]["deformation_gradient"] = "half_sphere";
+  json infinitesimal_long_step = valid_case("");
+  infinitesimal_long_step["constitutive"] = {{"model", "infinitesimal"}};
+  infinitesimal_long_step["sph"] = {{"integrator", "leapfrog"}, {"courant_number", 0.7}};
   const Bad cases[] = {
       {"unknown key", unknown_key, "/sph/courant", "one of the keys"},
       {"wrong type", wrong_type, "/bed/spacing_m", "expected a number > 0 (m), found string \"fine\""},
@@ -89,6 +96,10 @@ TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin
       {"2-D bed with depth", plane_with_depth, "/bed/counts/1", "expected 1 with \"dimensions\": 2"},
       {"2-D half sphere", plane_half_sphere, "/sph/deformation_gradient", "expected \"rate_integration\""},
       {"2-D gravity along y", plane_gravity, "/gravity_m_per_s2/1", "expected 0 with \"dimensions\": 2"},
+      {"a conventional law with the half sphere", conventional_half_sphere, "/sph/deformation_gradient",
+       "expected \"rate_integration\" with the constitutive law \"mu_i\", found \"half_sphere\": the law makes"},
+      {"the infinitesimal strain at a long step", infinitesimal_long_step, "/sph/courant_number",
+       "expected at most 0.35 with the constitutive law \"infinitesimal\", found 0.7: the infinitesimal strain"},
   };
   for (const Bad& bad : cases) {
     CAPTURE(bad.what);
@@ -183,7 +194,7 @@ TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there 
   CHECK(output.find("build fingerprint") != std::string::npos);
 }
 
-TEST_CASE("every case file under cases/ passes grainflow check, with each constitutive law") {
+TEST_CASE("every case file under cases/ passes grainflow check with each constitutive law, or the law refuses its SPH method") {
   int checked = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(test::source_dir() / "cases")) {
     if (entry.path().extension() != ".json") continue;
@@ -191,7 +202,17 @@ TEST_CASE("every case file under cases/ passes grainflow check, with each consti
       const std::string set = *law ? std::string(" --set constitutive.model=") + law : "";
       const auto result = test::run_cli("check '" + entry.path().string() + "'" + set);
       INFO(entry.path().filename().string() << set << ": " << result.output);
-      CHECK(result.exit_code == 0);
+      // A law may refuse the case's SPH method (ConstitutiveLaw::refuse): exit code 2,
+      // naming the key; the case then passes with what the refusals ask for.
+      const bool refused = result.exit_code == 2 && result.output.find(": /sph/") != std::string::npos &&
+                           result.output.find("with the constitutive law") != std::string::npos;
+      CHECK((result.exit_code == 0 || refused));
+      if (refused) {
+        const auto complying = test::run_cli("check '" + entry.path().string() + "'" + set +
+                                             " --set sph.courant_number=0.35 --set sph.deformation_gradient=rate_integration");
+        INFO(complying.output);
+        CHECK(complying.exit_code == 0);
+      }
     }
     ++checked;
   }

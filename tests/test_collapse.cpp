@@ -29,6 +29,9 @@ TEST_CASE("the column collapse of each law deposits where its stored reference s
     test::TempDir out("grainflow-collapse-" + law);
     std::vector<std::string> overrides = reference["overrides"];
     overrides.push_back("constitutive.model=" + law);
+    // a law that refuses one of the case's choices runs with the reference's own (its reason: docs)
+    for (const auto& assignment : reference.value("law_overrides", json::object()).value(law, json::array()))
+      overrides.push_back(assignment);
     Simulation simulation(resolve_case(
         read_case(test::source_dir() / "cases" / "validation" / "column_collapse_2d.json", overrides), test::registry()));
     RunOptions options;

@@ -77,6 +77,9 @@ class DruckerPrager final : public grainflow::ConstitutiveLaw {
   }
 
   std::vector<grainflow::FieldSpec> history_fields() const override { return ep::history_fields(); }
+  std::optional<grainflow::Refusal> refuse(const grainflow::SolverChoices& solver) const override {
+    return ep::refuse_half_sphere(solver);
+  }
 
   void evaluate(const grainflow::MaterialPoint& point, std::span<const double> history, std::span<double> next,
                 grainflow::MaterialResponse& response) const override {

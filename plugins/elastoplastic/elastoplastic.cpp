@@ -10,6 +10,14 @@
 
 namespace grainflow::elastoplastic {
 
+std::optional<Refusal> refuse_half_sphere(const SolverChoices& solver) {
+  if (solver.deformation_gradient != "half_sphere") return std::nullopt;
+  return Refusal{"deformation_gradient", "\"rate_integration\"",
+                 "the law makes the current configuration its reference every step, and the half-sphere "
+                 "estimator's F over one step is the difference of two noisy estimates: a bed never settles "
+                 "(7-9 mm/s of jitter on the coarse 3-D hopper, docs/model.md section 10)"};
+}
+
 ElasticParameters read_elastic_parameters(const ModelContext& context, const nlohmann::json& p) {
   ElasticParameters e{};
   e.bulk_modulus_Pa = p.at("bulk_modulus_Pa");

@@ -38,6 +38,7 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -74,6 +75,10 @@ constexpr auto concat(const char (&... parts)[N]) {
   return out;
 }
 ElasticParameters read_elastic_parameters(const ModelContext& context, const nlohmann::json& parameters);
+
+/// The conventional laws refuse the half-sphere estimator: they reset their reference every
+/// step, and its F over one step is the difference of two noisy estimates.
+std::optional<Refusal> refuse_half_sphere(const SolverChoices& solver);
 
 /// The trial state of a material point: the predictor and its invariants.
 struct Trial {

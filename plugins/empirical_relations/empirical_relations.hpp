@@ -99,7 +99,8 @@ class Relations {
 namespace grainflow::empirical {
 
 /// A strain measure: `Strain::of(F, E)` sets E to the strain of deformation gradient F and
-/// returns false if F is too singular to give one.
+/// returns false if F is too singular to give one. A measure may also say which choices of
+/// the SPH method it refuses: `static std::optional<Refusal> refuse(const SolverChoices&)`.
 template <class Strain>
 class Law final : public ConstitutiveLaw {
  public:
@@ -112,6 +113,12 @@ class Law final : public ConstitutiveLaw {
     Eigen::Matrix3d E = Eigen::Matrix3d::Zero();
     const bool degenerate = !Strain::of(point.deformation_gradient, E);
     relations_.evaluate(E, degenerate, point, history, next, response);
+  }
+  std::optional<Refusal> refuse(const SolverChoices& solver) const override {
+    if constexpr (requires { Strain::refuse(solver); })
+      return Strain::refuse(solver);
+    else
+      return std::nullopt;
   }
 
  private:

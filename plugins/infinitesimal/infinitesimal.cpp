@@ -19,6 +19,20 @@ struct InfinitesimalStrain {
     gamma = 0.5 * (H + H.transpose());
     return true;
   }
+
+  /// A grain that turns by theta gains a spurious compression of 1 - cos(theta) from gamma;
+  /// its stress and wave speed jump within a few steps, and above this Courant number the
+  /// step does not follow (docs/model.md section 3, "The infinitesimal strain's rotation").
+  static constexpr double kLargestCourantNumber = 0.35;
+
+  static std::optional<grainflow::Refusal> refuse(const grainflow::SolverChoices& solver) {
+    if (solver.courant_number <= kLargestCourantNumber) return std::nullopt;
+    return grainflow::Refusal{
+        "courant_number", "at most 0.35",
+        "the infinitesimal strain turns a grain's rotation into compression; on the 2-D column collapse a = 4 "
+        "the leapfrog at 0.7 goes unstable at 0.21 s and finishes at 0.35, as does the same law on the "
+        "rotation-free stretch at 0.7 (docs/model.md section 3)"};
+  }
 };
 
 using InfinitesimalLaw = grainflow::empirical::Law<InfinitesimalStrain>;

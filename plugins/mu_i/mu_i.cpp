@@ -47,6 +47,9 @@ class MuI final : public grainflow::ConstitutiveLaw {
   }
 
   std::vector<grainflow::FieldSpec> history_fields() const override { return ep::history_fields(); }
+  std::optional<grainflow::Refusal> refuse(const grainflow::SolverChoices& solver) const override {
+    return ep::refuse_half_sphere(solver);
+  }
 
   /// mu(I) of Jop et al. (2006).
   double friction(double inertial_number) const {

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -44,6 +45,20 @@ struct MaterialResponse {
   bool reset_reference = false;
 };
 
+/// The case's choices of SPH method (its "sph" section) that a law is asked about.
+struct SolverChoices {
+  std::string integrator;            ///< "midpoint_rk2" or "leapfrog"
+  double courant_number = 0;         ///< dt = courant_number min(h / (c + |u|))
+  std::string deformation_gradient;  ///< "rate_integration" or "half_sphere"
+};
+
+/// A choice of SolverChoices that a law cannot give sound results with.
+struct Refusal {
+  std::string sph_key;   ///< the refused key of the case's "sph" section ("integrator", ...)
+  std::string expected;  ///< what the law needs there, in words ("\"rate_integration\"")
+  std::string reason;    ///< why, and where it was measured (a section of docs/)
+};
+
 class ConstitutiveLaw {
  public:
   virtual ~ConstitutiveLaw() = default;
@@ -58,6 +73,11 @@ class ConstitutiveLaw {
   /// concurrently for different particles: must not modify the law object.
   virtual void evaluate(const MaterialPoint& point, std::span<const double> history,
                         std::span<double> next_history, MaterialResponse& response) const = 0;
+
+  /// Asked once, before anything runs: the choice of the SPH method this law refuses, if
+  /// any. The core then stops with a bad-input error that names the case's key, what the
+  /// law expects and the reason.
+  virtual std::optional<Refusal> refuse(const SolverChoices& /*solver*/) const { return std::nullopt; }
 };
 
 }  // namespace grainflow

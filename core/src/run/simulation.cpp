@@ -88,6 +88,7 @@ void Simulation::create_models() {
     return create_model<std::remove_pointer_t<decltype(kind)>>(choice, context, source);
   };
   law_ = build(resolved_.constitutive, static_cast<ConstitutiveLaw*>(nullptr));
+  check_law_accepts_solver();
   boundary_ = build(resolved_.boundary, static_cast<Boundary*>(nullptr));
   if (bool(resolved_.drag) != bool(resolved_.air))
     throw InputError(fmt::format("{}: {}: expected a {} model too (the air and the drag come together; both absent is a "
@@ -98,6 +99,19 @@ void Simulation::create_models() {
     air_ = build(*resolved_.air, static_cast<AirSolver*>(nullptr));
   }
   context_.name.clear();
+}
+
+/// A law may refuse a choice of SPH method it cannot give sound results with
+/// (ConstitutiveLaw::refuse); the run then stops here, before it writes anything.
+void Simulation::check_law_accepts_solver() const {
+  const json& sph = resolved_.config["sph"];
+  const SolverChoices choices{sph["integrator"], sph["courant_number"], sph["deformation_gradient"]};
+  const std::optional<Refusal> refusal = law_->refuse(choices);
+  if (!refusal) return;
+  throw InputError(fmt::format("{}: /sph/{}: expected {} with the constitutive law \"{}\", found {}: {}",
+                               resolved_.source, refusal->sph_key, refusal->expected,
+                               resolved_.constitutive.plugin->manifest->name, sph.value(refusal->sph_key, json()).dump(),
+                               refusal->reason));
 }
 
 void Simulation::read_events() {

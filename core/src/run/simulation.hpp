@@ -78,6 +78,7 @@ class Simulation {
   };
   void check_plane_case() const;
   void create_models();
+  void check_law_accepts_solver() const;
   void read_events();
   /// Takes a patch away for every model (an event, or a checkpoint written after one).
   void remove_patch(std::size_t patch);
