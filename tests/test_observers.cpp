@@ -184,3 +184,32 @@ TEST_CASE("angle_of_repose recovers a heap's slope from its particles and from t
   CHECK(s["left_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30));
   CHECK(s["right_deg"].is_null());
 }
+
+TEST_CASE("the core's force balance counts the walls' friction: a column held by Coulomb side walls") {
+  // Reference: static equilibrium, the walls together carry the grains' weight. A 2-D column
+  // 30 mm wide and 60 mm high between Coulomb walls (mu_w 0.3), settled, then 20 ms: its side
+  // walls hold a share of the weight by friction alone (their normal is horizontal), measured
+  // 0.16 W, which a balance of the ghosts' pair forces alone misses (it read 0.84 W here and
+  // 0.68 W for a 100 mm column). Measured balance: 0.9999 W. Tolerances: the balance within
+  // 3 % of W over the last 5 ms; the side walls' share above 0.1 W.
+  test::TempDir out("grainflow-column-friction");
+  Simulation simulation(resolve_case(
+      read_case(test::source_dir() / "cases" / "column.json",
+                {"dimensions=2", "geometry.domain.max_m=[0.03,0.005,0.08]", "bed.counts=[12,1,24]",
+                 "bed.spacing_m=0.0025", "boundary.parameters.friction_law=coulomb", "sph.integrator=leapfrog",
+                 "sph.courant_number=0.7", "run.end_time_s=0.02", "run.threads=1", "output.snapshot_interval_s=0",
+                 R"(observers=[{"model": "wall_forces", "parameters": {"patches": ["x_min", "x_max", "z_min"]}}])"}),
+      test::registry()));
+  RunOptions options;
+  options.output_directory = out.path();
+  REQUIRE(run(simulation, options) == exit_ok);
+  json summary;
+  std::ifstream(out.path() / "summary.json") >> summary;
+  const json& walls = summary["wall_forces"];
+  const double side_share =
+      walls["x_min"]["mean_load_over_weight"].get<double>() + walls["x_max"]["mean_load_over_weight"].get<double>();
+  INFO("side walls " << side_share << " W, floor " << walls["z_min"]["mean_load_over_weight"] << " W, balance "
+                     << summary["force_balance"]);
+  CHECK(side_share > 0.1);
+  CHECK(summary["force_balance"]["vertical_force_over_weight"].get<double>() == doctest::Approx(1.0).epsilon(0.03));
+}

@@ -178,7 +178,7 @@ bool Run::advance(Progress& progress, Done done, Observe observe, Extra extra) {
       return false;
     }
     const double dt = sim_.step();
-    wall_force_.add(dt, solver_.wall_force_N());
+    wall_force_.add(dt, solver_.total_wall_force_N());
     observe(dt);
     progress.update(solver_.time_s(), solver_.step_count(), dt, extra());
   }
@@ -206,7 +206,7 @@ int Run::settle() {
         vmax = solver_.max_speed_m_per_s();
         if (vmax >= threshold) quiet_since = t;
         if (t >= next_row) {
-          series.add_row({t, solver_.kinetic_energy_J(), vmax, vertical_ratio(solver_.wall_force_N()), dt});
+          series.add_row({t, solver_.kinetic_energy_J(), vmax, vertical_ratio(solver_.total_wall_force_N()), dt});
           next_row += series_interval_;
         }
         if (snapshot_interval_ > 0 && t >= next_snapshot) {
@@ -299,7 +299,7 @@ void Run::apply_events() {
 void Run::write_row(CsvSeries& series) {
   std::vector<double> row = {solver_.time_s()};
   sim_.observers().append_row(sim_.observer_view(), row);
-  append_series_values(solver_, sim_.exchange(), vertical_ratio(solver_.wall_force_N()), row);
+  append_series_values(solver_, sim_.exchange(), vertical_ratio(solver_.total_wall_force_N()), row);
   series.add_row(row);
 }
 

@@ -1016,6 +1016,12 @@ double SphSolver::step(double time_to_sync_s) {
   return dt;
 }
 
+Eigen::Vector3d SphSolver::wall_friction_force_N() const {
+  Eigen::Vector3d loss = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& patch : last_report_.friction_velocity_loss_m_per_s) loss += patch;
+  return last_dt_ > 0 ? Eigen::Vector3d(settings_.particle_mass_kg / last_dt_ * loss) : Eigen::Vector3d::Zero();
+}
+
 double SphSolver::kinetic_energy_J() const {
   const std::size_t n = store_.size();
   double sum = 0;

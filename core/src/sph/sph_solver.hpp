@@ -126,6 +126,11 @@ class SphSolver {
   /// Force of the grains on all walls and free boundaries [N] at the start of the last
   /// step, summed over the ghost-particle interactions.
   Eigen::Vector3d wall_force_N() const { return wall_force_N_; }
+  /// Friction force of the grains on all walls in the last step [N]: the particle mass over
+  /// the step times the velocity the boundary's friction took from them (after_step()).
+  Eigen::Vector3d wall_friction_force_N() const;
+  /// The whole force of the grains on the walls: wall_force_N() + wall_friction_force_N().
+  Eigen::Vector3d total_wall_force_N() const { return wall_force_N_ + wall_friction_force_N(); }
   /// Whether every force evaluation also sums the wall ghosts' forces per image (a second
   /// pass over the ghost pairs, for observers of the force on each patch).
   void set_attribute_wall_forces(bool on) { attribute_wall_forces_ = on; }
