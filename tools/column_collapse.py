@@ -15,14 +15,14 @@ a^(2/5) above (Phys. Rev. E 72, 041301, 2005), the deposit's interior packing an
 largest speed behind its front at the end.
 """
 import argparse
-import concurrent.futures
 import json
 import math
 import pathlib
 import subprocess
 import sys
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+from case_runs import BINARY, ROOT, run_all, run_case
+
 CASE = ROOT / "cases" / "validation" / "column_collapse_2d.json"
 GATE_M = 0.03  # L0: the gate's position in the case
 
@@ -38,30 +38,54 @@ def folder(out, law, a, spacing):
 
 
 def run(binary, out, law, a, spacing, extra):
-    target = folder(out, law, a, spacing)
-    if (target / "summary.json").exists():
-        return target, 0
     nx, nz = round(GATE_M / spacing), round(a * GATE_M / spacing)
-    command = [str(binary), "run", str(CASE), "--out", str(target), "--set", f"constitutive.model={law}",
-               "--set", f"bed.spacing_m={spacing}", "--set", f"bed.counts=[{nx},1,{nz}]",
-               "--set", "run.threads=1", "--set", "output.snapshot_interval_s=0.1"] + extra
-    target.mkdir(parents=True, exist_ok=True)
-    with open(target.with_suffix(".log"), "w") as log:
-        code = subprocess.call(command, stdout=log, stderr=subprocess.STDOUT)
-    return target, code
+    return run_case(binary, CASE, folder(out, law, a, spacing),
+                    [f"constitutive.model={law}", f"bed.spacing_m={spacing}", f"bed.counts=[{nx},1,{nz}]",
+                     "output.snapshot_interval_s=0.1"] + extra)
+
+
+def measured(target):
+    """(aspect ratio, run-out (L - L0)/L0, final height H/L0, summary, case) of one run."""
+    summary = json.loads((target / "summary.json").read_text())
+    case = json.loads((target / "run.json").read_text())["case"]
+    a = case["bed"]["counts"][2] * case["bed"]["spacing_m"] / GATE_M
+    d = summary["deposit"]
+    return a, (d["front_m"] - GATE_M) / GATE_M, d["height_m"] / GATE_M, summary, case
 
 
 def row(target):
-    summary = json.loads((target / "summary.json").read_text())
-    case = json.loads((target / "run.json").read_text())["case"]
-    spacing = case["bed"]["spacing_m"]
-    a = case["bed"]["counts"][2] * spacing / GATE_M
-    d = summary["deposit"]
-    runout, height = (d["front_m"] - GATE_M) / GATE_M, d["height_m"] / GATE_M
+    a, runout, height, summary, case = measured(target)
+    spacing, d = case["bed"]["spacing_m"], summary["deposit"]
     lube_runout, lube_height = lube(a)
     return (f"| {case['constitutive']['model']} | {a:g} | {spacing * 1e3:g} | {runout:.2f} | {lube_runout:.2f} | "
             f"{height:.2f} | {lube_height:.2f} | {d['packing']:.3f} | {d['max_speed_m_per_s']:.2g} | "
             f"{summary['status']} |")
+
+
+def exponents(out, laws, aspect_ratios, spacings):
+    """The power laws (L - L0)/L0 ~ a^n and H/L0 ~ a^m fitted over the finished runs with
+    a >= 1, per law and spacing, against Balmforth & Kerswell (J. Fluid Mech. 538, 2005):
+    n = 0.9 +/- 0.1 in wide channels, 0.65 +/- 0.05 in narrow slots; H0/H ~ a^0.6 (wide),
+    a^0.5 (narrow), so m = 0.4 or 0.5; and Lube et al.'s planar n = 2/3 (a > 2.8), m = 0.4."""
+    lines = ["", "| law | spacing mm | aspect ratios fitted | run-out exponent n | height exponent m |", "|---|---|---|---|---|"]
+    for law in laws:
+        for s in spacings:
+            points = [measured(folder(out, law, a, s))[:3] for a in aspect_ratios
+                      if a >= 1 and (folder(out, law, a, s) / "summary.json").exists()]
+            points = [p for p in points if p[1] > 0]
+            if len(points) < 2:
+                continue
+            log_a = [math.log(p[0]) for p in points]
+            n = slope(log_a, [math.log(p[1]) for p in points])
+            m = slope(log_a, [math.log(p[2]) for p in points])
+            lines.append(f"| {law} | {s * 1e3:g} | {', '.join(f'{p[0]:g}' for p in points)} | {n:.2f} | {m:.2f} |")
+    return "\n".join(lines) + "\n" if len(lines) > 3 else ""
+
+
+def slope(x, y):
+    """Least-squares slope of y against x."""
+    mx, my = sum(x) / len(x), sum(y) / len(y)
+    return sum((a - mx) * (b - my) for a, b in zip(x, y)) / sum((a - mx) ** 2 for a in x)
 
 
 def regenerate_reference(binary, out):
@@ -70,7 +94,7 @@ def regenerate_reference(binary, out):
     for law in reference["laws"]:
         target = out / f"regression_{law}"
         command = [str(binary), "run", str(CASE), "--out", str(target), "--set", f"constitutive.model={law}"]
-        for assignment in reference["overrides"]:
+        for assignment in reference["overrides"] + reference.get("law_overrides", {}).get(law, []):
             command += ["--set", assignment]
         subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
         d = json.loads((target / "summary.json").read_text())["deposit"]
@@ -87,7 +111,7 @@ def main():
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--set", action="append", default=[], help="extra PATH=VALUE for every run")
     parser.add_argument("--out", type=pathlib.Path, default=ROOT / "output" / "column_collapse")
-    parser.add_argument("--binary", type=pathlib.Path, default=ROOT / "build" / "bin" / "grainflow")
+    parser.add_argument("--binary", type=pathlib.Path, default=BINARY)
     parser.add_argument("--report", action="store_true", help="only rebuild the table from the folders")
     parser.add_argument("--regression", action="store_true",
                         help="rewrite tests/reference/column_collapse.json from fresh runs")
@@ -95,18 +119,15 @@ def main():
     if args.regression:
         regenerate_reference(args.binary, args.out)
         return
-    extra = [item for s in args.set for item in ("--set", s)]
     runs = [(law, a, s) for law in args.laws for a in args.aspect_ratios for s in args.spacings]
     if not args.report:
-        with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
-            for target, code in pool.map(lambda r: run(args.binary, args.out, *r, extra), runs):
-                print(f"{target.name}: exit {code}", flush=True)
+        run_all(args.jobs, [lambda r=r: run(args.binary, args.out, *r, args.set) for r in runs])
     lines = ["| law | a | spacing mm | (L-L0)/L0 | Lube | H/L0 | Lube | packing | max speed m/s | status |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for law, a, s in runs:
         target = folder(args.out, law, a, s)
         lines.append(row(target) if (target / "summary.json").exists() else f"| {law} | {a:g} | {s * 1e3:g} | no result |")
-    table = "\n".join(lines) + "\n"
+    table = "\n".join(lines) + "\n" + exponents(args.out, args.laws, args.aspect_ratios, args.spacings)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "table.md").write_text(table)
     sys.stdout.write(table)

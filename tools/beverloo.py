@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""Beverloo's law for a slot in a vacuum (cases/validation/beverloo_slot_2d.json): the mean
+mass flow rate against the slit width for several laws, and the fit of Beverloo's slot form.
+
+    PYTHONPATH=python python3 tools/beverloo.py --laws mu_i almansi \
+        --widths-mm 10 20 30 40 50 --jobs 2 --out output/beverloo
+
+Per law, the first width's run settles the bed (slit closed) and saves settled.chk; the
+other widths branch from it (the closed slit makes the settled bed the same for every
+width). Each run goes to OUT/<law>_s<spacing mm>_b<width mm>; a run whose summary.json
+exists is not run again (--report alone rebuilds the table).
+
+The slot form (Nedderman 1992, after Beverloo et al. 1961): W = C rho_b sqrt(g) L (b - b0)^(3/2),
+b0 = k d the empty annulus, L the slot's length (the slab's depth), rho_b the bed's bulk
+density. Q^(2/3) is linear in b, so a straight line through (b, Q^(2/3)) gives b0 (where it
+crosses zero) and C (from its slope); a free exponent n of Q = A (b - b0)^n is fitted too.
+The steadiness check: the rates over the window's first and second halves.
+"""
+import argparse
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+from case_runs import BINARY, ROOT, run_all, run_case
+
+CASE = ROOT / "cases" / "validation" / "beverloo_slot_2d.json"
+GRAVITY_M_PER_S2 = 9.81
+
+
+def folder(out, law, spacing_m, width_m):
+    return out / f"{law}_s{spacing_m * 1e3:g}mm_b{width_m * 1e3:g}mm"
+
+
+def resolution(spacing_m):
+    """The case's bed (300 x 150 mm) at another lattice spacing."""
+    base = json.loads(CASE.read_text())["bed"]
+    counts = [round(c * base["spacing_m"] / spacing_m) if c > 1 else 1 for c in base["counts"]]
+    return [f"bed.spacing_m={spacing_m}", f"bed.counts=[{counts[0]},{counts[1]},{counts[2]}]"]
+
+
+def runs_of_law(binary, out, law, spacing_m, widths_m, extra):
+    """The first width settles and runs; then the others from its settled bed."""
+    assignments = [f"constitutive.model={law}"] + resolution(spacing_m) + extra
+    first = folder(out, law, spacing_m, widths_m[0])
+    results = [run_case(binary, CASE, first, assignments + [f"geometry.hopper_bottom.slit_width_m={widths_m[0]}"])]
+    settled = first / "settled.chk"
+    for width in widths_m[1:]:
+        if not settled.exists():
+            break
+        results.append(run_case(binary, CASE, folder(out, law, spacing_m, width),
+                                assignments + [f"geometry.hopper_bottom.slit_width_m={width}"], settled))
+    return results
+
+
+def measured(target):
+    """(slit width [m], mean Q [kg/s], the rates over the window's two halves [kg/s], slot length [m],
+    the bed's bulk density [kg/m3], status) of one run."""
+    summary = json.loads((target / "summary.json").read_text())
+    case = json.loads((target / "run.json").read_text())["case"]
+    series = np.genfromtxt(target / "series.csv", delimiter=",", names=True)
+    window = summary["mass_flow"]["mean_rate_kg_per_s"]
+    t0, t1 = window["from_s"], window["to_s"]
+    middle = 0.5 * (t0 + t1)
+    halves = [(np.interp(b, series["t_s"], series["mass_flow_mass_kg"])
+               - np.interp(a, series["t_s"], series["mass_flow_mass_kg"])) / (b - a) for a, b in ((t0, middle), (middle, t1))]
+    domain, bed = case["geometry"]["domain"], case["bed"]
+    length_m = domain["max_m"][1] - domain["min_m"][1]
+    bulk_density = summary["mass_kg"] / (bed["counts"][0] * bed["counts"][2] * bed["spacing_m"] ** 2 * length_m)
+    return (case["geometry"]["hopper_bottom"]["slit_width_m"], window["value"], halves, length_m, bulk_density,
+            summary["status"])
+
+
+def fit(points, length_m, bulk_density):
+    """(C, b0 [m], n, A): the 3/2-law line through (b, Q^(2/3)) and the free power law
+    Q = A (b - b0_n)^n, b0_n scanned below the smallest width."""
+    widths = np.array([p[0] for p in points])
+    rates = np.array([p[1] for p in points])
+    slope, intercept = np.polyfit(widths, rates ** (2 / 3), 1)
+    b0 = -intercept / slope
+    C = slope ** 1.5 / (bulk_density * math.sqrt(GRAVITY_M_PER_S2) * length_m)
+    best = None
+    for b0_n in np.linspace(0, 0.99 * widths.min(), 200):
+        n, log_a = np.polyfit(np.log(widths - b0_n), np.log(rates), 1)
+        residual = np.sum((np.log(rates) - (log_a + n * np.log(widths - b0_n))) ** 2)
+        if best is None or residual < best[0]:
+            best = (residual, n, b0_n)
+    return C, b0, best[1], best[2]
+
+
+def table(out, laws, spacings, widths_m, grain_diameter_m):
+    lines = ["| law | spacing mm | b mm | Q kg/s | Q first half | Q second half | Beverloo (C 1.03, k 1.5) | status |",
+             "|---|---|---|---|---|---|---|---|"]
+    fits = ["| law | spacing mm | C | b0 mm | b0 / spacing | b0 / d | free exponent n (its b0 mm) |",
+            "|---|---|---|---|---|---|---|"]
+    for law in laws:
+        for spacing in spacings:
+            points = []
+            for width in widths_m:
+                target = folder(out, law, spacing, width)
+                if not (target / "summary.json").exists():
+                    lines.append(f"| {law} | {spacing * 1e3:g} | {width * 1e3:g} | no result | | | | |")
+                    continue
+                b, q, halves, length_m, rho_b, status = measured(target)
+                beverloo = 1.03 * rho_b * math.sqrt(GRAVITY_M_PER_S2) * length_m * (b - 1.5 * grain_diameter_m) ** 1.5
+                lines.append(f"| {law} | {spacing * 1e3:g} | {b * 1e3:g} | {q:.4f} | {halves[0]:.4f} | {halves[1]:.4f} | "
+                             f"{beverloo:.4f} | {status} |")
+                if status == "done":
+                    points.append((b, q))
+            if len(points) >= 3:
+                C, b0, n, b0_n = fit(points, length_m, rho_b)
+                fits.append(f"| {law} | {spacing * 1e3:g} | {C:.3f} | {b0 * 1e3:.2f} | {b0 / spacing:.2f} | "
+                            f"{b0 / grain_diameter_m:.1f} | {n:.2f} ({b0_n * 1e3:.2f}) |")
+    return "\n".join(lines) + "\n\n" + "\n".join(fits) + "\n"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--laws", nargs="+", default=["almansi", "infinitesimal", "mu_i", "drucker_prager"])
+    parser.add_argument("--widths-mm", nargs="+", type=float, default=[30, 10, 20, 40, 50],
+                        help="slit widths [mm]; the first one's run settles the bed")
+    parser.add_argument("--spacings", nargs="+", type=float, default=[2.5e-3], help="lattice spacings [m]")
+    parser.add_argument("--grain-diameter", type=float, default=200e-6, help="d of b0 = k d [m] (the paper's beads)")
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--set", action="append", default=[], help="extra PATH=VALUE for every run")
+    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "output" / "beverloo")
+    parser.add_argument("--binary", type=pathlib.Path, default=BINARY)
+    parser.add_argument("--report", action="store_true", help="only rebuild the tables from the folders")
+    args = parser.parse_args()
+    widths_m = [w * 1e-3 for w in args.widths_mm]
+    if not args.report:
+        # one task per law and spacing: its widths run one after the other from its settled bed
+        run_all(args.jobs, [lambda law=law, s=s: runs_of_law(args.binary, args.out, law, s, widths_m, args.set)[-1]
+                            for law in args.laws for s in args.spacings])
+    text = table(args.out, args.laws, args.spacings, sorted(widths_m), args.grain_diameter)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "table.md").write_text(text)
+    sys.stdout.write(text)
+
+
+if __name__ == "__main__":
+    main()
