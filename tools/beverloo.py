@@ -74,13 +74,15 @@ def measured(target):
 
 
 def fit(points, length_m, bulk_density):
-    """(C, b0 [m], n, A): the 3/2-law line through (b, Q^(2/3)) and the free power law
-    Q = A (b - b0_n)^n, b0_n scanned below the smallest width."""
+    """(C, b0 [m], n, b0_n [m]): the 3/2-law line through (b, Q^(2/3)) and the free power law
+    Q = A (b - b0_n)^n, b0_n scanned below the smallest width (n from three widths or more)."""
     widths = np.array([p[0] for p in points])
     rates = np.array([p[1] for p in points])
     slope, intercept = np.polyfit(widths, rates ** (2 / 3), 1)
     b0 = -intercept / slope
     C = slope ** 1.5 / (bulk_density * math.sqrt(GRAVITY_M_PER_S2) * length_m)
+    if len(points) < 3:  # two widths fix the 3/2-law's line and leave no freedom for n
+        return C, b0, math.nan, math.nan
     best = None
     for b0_n in np.linspace(0, 0.99 * widths.min(), 200):
         n, log_a = np.polyfit(np.log(widths - b0_n), np.log(rates), 1)
@@ -109,7 +111,7 @@ def table(out, laws, spacings, widths_m, grain_diameter_m):
                              f"{beverloo:.4f} | {status} |")
                 if status == "done":
                     points.append((b, q))
-            if len(points) >= 3:
+            if len(points) >= 2:
                 C, b0, n, b0_n = fit(points, length_m, rho_b)
                 fits.append(f"| {law} | {spacing * 1e3:g} | {C:.3f} | {b0 * 1e3:.2f} | {b0 / spacing:.2f} | "
                             f"{b0 / grain_diameter_m:.1f} | {n:.2f} ({b0_n * 1e3:.2f}) |")

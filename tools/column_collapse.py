@@ -39,9 +39,12 @@ def folder(out, law, a, spacing):
 
 def run(binary, out, law, a, spacing, extra):
     nx, nz = round(GATE_M / spacing), round(a * GATE_M / spacing)
+    # Beyond a = 4 the fronts reach the case's far wall (0.36 m: 11 L0 from the gate); 0.6 m
+    # leaves 19 L0 (Lube's run-out at a = 8 is 7.6 L0).
+    longer = ["geometry.domain.max_m=[0.6,0.005,0.26]"] if a > 4 else []
     return run_case(binary, CASE, folder(out, law, a, spacing),
                     [f"constitutive.model={law}", f"bed.spacing_m={spacing}", f"bed.counts=[{nx},1,{nz}]",
-                     "output.snapshot_interval_s=0.1"] + extra)
+                     "output.snapshot_interval_s=0.1"] + longer + extra)
 
 
 def measured(target):
@@ -70,9 +73,9 @@ def exponents(out, laws, aspect_ratios, spacings):
     lines = ["", "| law | spacing mm | aspect ratios fitted | run-out exponent n | height exponent m |", "|---|---|---|---|---|"]
     for law in laws:
         for s in spacings:
-            points = [measured(folder(out, law, a, s))[:3] for a in aspect_ratios
-                      if a >= 1 and (folder(out, law, a, s) / "summary.json").exists()]
-            points = [p for p in points if p[1] > 0]
+            runs = [measured(folder(out, law, a, s)) for a in aspect_ratios
+                    if a >= 1 and (folder(out, law, a, s) / "summary.json").exists()]
+            points = [r[:3] for r in runs if r[3]["status"] == "done" and r[1] > 0]
             if len(points) < 2:
                 continue
             log_a = [math.log(p[0]) for p in points]
