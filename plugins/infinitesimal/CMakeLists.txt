@@ -1,1 +1,1 @@
-grainflow_add_plugin(infinitesimal SOURCES infinitesimal.cpp LIBRARIES grainflow_empirical_relations INSTALL)
+grainflow_add_plugin(infinitesimal SOURCES infinitesimal.cpp LIBRARIES grainflow_empirical_relations fmt::fmt INSTALL)

@@ -8,6 +8,7 @@
 #include <grainflow/plugin.hpp>
 
 #include <Eigen/Dense>
+#include <fmt/format.h>
 
 namespace {
 
@@ -28,7 +29,7 @@ struct InfinitesimalStrain {
   static std::optional<grainflow::Refusal> refuse(const grainflow::SolverChoices& solver) {
     if (solver.courant_number <= kLargestCourantNumber) return std::nullopt;
     return grainflow::Refusal{
-        "courant_number", "at most 0.35",
+        "courant_number", fmt::format("at most {}", kLargestCourantNumber),
         "the infinitesimal strain turns a grain's rotation into compression; on the 2-D column collapse a = 4 "
         "the leapfrog at 0.7 goes unstable at 0.21 s and finishes at 0.35, as does the same law on the "
         "rotation-free stretch at 0.7 (docs/model.md section 3)"};
