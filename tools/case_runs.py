@@ -1,10 +1,11 @@
 """Running grainflow cases from the validation tools (column_collapse.py, beverloo.py).
 
-Each run goes into its own folder with its log beside it (FOLDER.log); a folder whose
-summary.json exists is taken as done and not run again, so a tool interrupted half-way
-continues where it stopped.
+Each run goes into its own folder with its log beside it (FOLDER.log); a run that came to
+its end (done, unstable) is not run again, so a tool interrupted half-way continues where it
+stopped; an interrupted run is run again from its start.
 """
 import concurrent.futures
+import json
 import pathlib
 import subprocess
 
@@ -12,11 +13,18 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 BINARY = ROOT / "build" / "bin" / "grainflow"
 
 
+def finished(target):
+    """Whether the run in `target` came to its end: done, or stopped by the run itself
+    (unstable, not settled). An interrupted run leaves a summary.json too, and is run again."""
+    summary = pathlib.Path(target) / "summary.json"
+    return summary.exists() and json.loads(summary.read_text()).get("status") != "interrupted"
+
+
 def run_case(binary, case, target, assignments, from_checkpoint=None):
     """Runs `case` into `target` with `--set` for each "PATH=VALUE" of `assignments`, on one
     thread; returns (target, exit code), 0 without running when target has a summary.json."""
     target = pathlib.Path(target)
-    if (target / "summary.json").exists():
+    if finished(target):
         return target, 0
     command = [str(binary), "run", str(case), "--out", str(target), "--set", "run.threads=1"]
     if from_checkpoint is not None:
