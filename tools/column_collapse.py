@@ -21,6 +21,8 @@ import pathlib
 import subprocess
 import sys
 
+import numpy as np
+
 from case_runs import BINARY, ROOT, run_all, run_case
 
 CASE = ROOT / "cases" / "validation" / "column_collapse_2d.json"
@@ -79,16 +81,11 @@ def exponents(out, laws, aspect_ratios, spacings):
             if len(points) < 2:
                 continue
             log_a = [math.log(p[0]) for p in points]
-            n = slope(log_a, [math.log(p[1]) for p in points])
-            m = slope(log_a, [math.log(p[2]) for p in points])
+            n = np.polyfit(log_a, [math.log(p[1]) for p in points], 1)[0]
+            m = np.polyfit(log_a, [math.log(p[2]) for p in points], 1)[0]
             lines.append(f"| {law} | {s * 1e3:g} | {', '.join(f'{p[0]:g}' for p in points)} | {n:.2f} | {m:.2f} |")
     return "\n".join(lines) + "\n" if len(lines) > 3 else ""
 
-
-def slope(x, y):
-    """Least-squares slope of y against x."""
-    mx, my = sum(x) / len(x), sum(y) / len(y)
-    return sum((a - mx) * (b - my) for a, b in zip(x, y)) / sum((a - mx) ** 2 for a in x)
 
 
 def regenerate_reference(binary, out):
