@@ -85,6 +85,11 @@ TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin
   json infinitesimal_long_step = valid_case("");
   infinitesimal_long_step["constitutive"] = {{"model", "infinitesimal"}};
   infinitesimal_long_step["sph"] = {{"integrator", "leapfrog"}, {"courant_number", 0.7}};
+  // A case's refusal of a law (refused_constitutive_laws), and a misspelt law there.
+  json refused_by_case = valid_case("");
+  refused_by_case["refused_constitutive_laws"] = {{"almansi", "measured to go unstable here"}};
+  json refused_unknown_law = valid_case("");
+  refused_unknown_law["refused_constitutive_laws"] = {{"almansy", "a typo"}};
   const Bad cases[] = {
       {"unknown key", unknown_key, "/sph/courant", "one of the keys"},
       {"wrong type", wrong_type, "/bed/spacing_m", "expected a number > 0 (m), found string \"fine\""},
@@ -100,6 +105,10 @@ TEST_CASE("an unknown key, a wrong type, a value out of range, an unknown plugin
        "expected \"rate_integration\" with the constitutive law \"mu_i\", found \"half_sphere\": the law makes"},
       {"the infinitesimal strain at a long step", infinitesimal_long_step, "/sph/courant_number",
        "expected at most 0.35 with the constitutive law \"infinitesimal\", found 0.7: the infinitesimal strain"},
+      {"a law the case refuses", refused_by_case, "/constitutive/model",
+       "expected a law this case does not refuse (/refused_constitutive_laws), found \"almansi\": measured to go"},
+      {"an unknown law among the refused", refused_unknown_law, "/refused_constitutive_laws/almansy",
+       "expected the name of a constitutive plugin (almansi, drucker_prager, infinitesimal, mu_i), found \"almansy\""},
   };
   for (const Bad& bad : cases) {
     CAPTURE(bad.what);
@@ -194,7 +203,7 @@ TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there 
   CHECK(output.find("build fingerprint") != std::string::npos);
 }
 
-TEST_CASE("every case file under cases/ passes grainflow check with each constitutive law, or the law refuses its SPH method") {
+TEST_CASE("every case file under cases/ passes grainflow check with each constitutive law, or the law refuses its SPH method, or the case refuses the law") {
   int checked = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(test::source_dir() / "cases")) {
     if (entry.path().extension() != ".json") continue;
@@ -204,11 +213,17 @@ TEST_CASE("every case file under cases/ passes grainflow check with each constit
       INFO(entry.path().filename().string() << set << ": " << result.output);
       // A law may refuse the case's SPH method (ConstitutiveLaw::refuse): exit code 2,
       // naming the key; the case then passes with what the refusals ask for.
+      // A case may refuse a law (refused_constitutive_laws, with the reason): it then
+      // passes only when told to run it anyway.
       const bool refused = result.exit_code == 2 && result.output.find(": /sph/") != std::string::npos &&
                            result.output.find("with the constitutive law") != std::string::npos;
-      CHECK((result.exit_code == 0 || refused));
-      if (refused) {
+      const bool refused_by_case =
+          result.exit_code == 2 && result.output.find(": /constitutive/model: expected a law this case does not refuse") !=
+                                       std::string::npos;
+      CHECK((result.exit_code == 0 || refused || refused_by_case));
+      if (refused || refused_by_case) {
         const auto complying = test::run_cli("check '" + entry.path().string() + "'" + set +
+                                             " --set refused_constitutive_laws={}"
                                              " --set sph.courant_number=0.35 --set sph.deformation_gradient=rate_integration");
         INFO(complying.output);
         CHECK(complying.exit_code == 0);

@@ -20,13 +20,14 @@ def finished(target):
     return summary.exists() and json.loads(summary.read_text()).get("status") != "interrupted"
 
 
-def run_case(binary, case, target, assignments, from_checkpoint=None):
-    """Runs `case` into `target` with `--set` for each "PATH=VALUE" of `assignments`, on one
-    thread; returns (target, exit code), 0 without running when target has a summary.json."""
+def run_case(binary, case, target, assignments, from_checkpoint=None, threads=1):
+    """Runs `case` into `target` with `--set` for each "PATH=VALUE" of `assignments`, on
+    `threads` threads; returns (target, exit code), 0 without running when the run in target
+    came to its end."""
     target = pathlib.Path(target)
     if finished(target):
         return target, 0
-    command = [str(binary), "run", str(case), "--out", str(target), "--set", "run.threads=1"]
+    command = [str(binary), "run", str(case), "--out", str(target), "--set", f"run.threads={threads}"]
     if from_checkpoint is not None:
         command += ["--from", str(from_checkpoint)]
     for assignment in assignments:

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -139,6 +140,32 @@ void load_default_plugins(PluginRegistry& registry) {
   for (const auto& folder : PluginRegistry::default_folders()) registry.load_folder(folder);
 }
 
+namespace {
+
+/// A case may name constitutive laws it cannot give a sound run with, each with its reason
+/// ("refused_constitutive_laws"); choosing one stops here, before anything runs.
+void refuse_law_the_case_refuses(const ResolvedCase& result, const PluginRegistry& registry) {
+  const std::vector<std::string> laws = registry.names(PluginKind::constitutive);
+  const json& refused = result.config["refused_constitutive_laws"];
+  for (const auto& item : refused.items()) {
+    const std::string& law = item.key();
+    if (std::find(laws.begin(), laws.end(), law) != laws.end()) continue;
+    std::string available;
+    for (const auto& n : laws) available += (available.empty() ? "" : ", ") + n;
+    throw InputError(fmt::format("{}: /refused_constitutive_laws/{}: expected the name of a constitutive plugin ({}), "
+                                 "found \"{}\"",
+                                 result.source, law, available, law));
+  }
+  const std::string chosen = result.config["constitutive"]["model"];
+  if (refused.contains(chosen))
+    throw InputError(fmt::format("{}: /constitutive/model: expected a law this case does not refuse "
+                                 "(/refused_constitutive_laws), found \"{}\": {} (--set refused_constitutive_laws={{}} "
+                                 "runs it anyway)",
+                                 result.source, chosen, refused[chosen].get<std::string>()));
+}
+
+}  // namespace
+
 ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
   ResolvedCase result;
   result.file = input.file;
@@ -200,6 +227,7 @@ ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
   result.config["plugin_path"] = absolute_paths;
 
   result.constitutive = chosen.at("/constitutive");
+  refuse_law_the_case_refuses(result, registry);
   result.boundary = chosen.at("/boundary");
   if (chosen.count("/drag")) result.drag = chosen.at("/drag");
   if (chosen.count("/air")) result.air = chosen.at("/air");

@@ -20,6 +20,9 @@ const nlohmann::ordered_json& case_schema() {
       "particle_density_kg_per_m3": {"type": "number", "unit": "kg/m^3", "default": 2500, "exclusiveMinimum": 0,
         "description": "Density of the grain material rho_p."}
     }},
+    "refused_constitutive_laws": {"type": "object", "default": {},
+      "additionalProperties": {"type": "string", "description": "Keyed by a constitutive plugin's name: why this case cannot give a sound run with that law, and where that was measured. Choosing the law is refused before anything runs; --set refused_constitutive_laws={} runs it anyway."},
+      "description": "Constitutive laws (plugin names) this case cannot give a sound run with, each with its reason: choosing one is refused before anything runs. --set refused_constitutive_laws={} runs them anyway."},
     "dimensions": {"type": "integer", "minimum": 2, "maximum": 3, "default": 3,
       "description": "3, or 2 for the plane x-z: one layer of particles on the domain's mid-plane in y, each standing for the whole depth of the slab (2-D kernel, no front and rear faces; docs/model.md section 9). bed.counts[1] must then be 1."},
     "gravity_m_per_s2": {"type": "array", "unit": "m/s^2", "minItems": 3, "maxItems": 3,
