@@ -51,7 +51,12 @@ def report(out, laws, rounds):
         summaries = [json.loads((r / "summary.json").read_text()) for r in runs]
         done = [s for s in summaries if s["status"] == "done"]
         if not done:
-            lines.append(f"| {law} | | | | {summaries[0]['status'] if summaries else 'not run'} | | |")
+            ended = "not run"
+            if summaries:
+                wall = summaries[0].get("run_wall_time_s")
+                ended = f"{summaries[0]['status']} at t = {summaries[0]['end_time_s']:.3f} s" + (
+                    f", after {wall:.0f} s" if wall is not None else "")
+            lines.append(f"| {law} | | | | {ended} | | |")
             continue
         case = json.loads((runs[0] / "run.json").read_text())["case"]
         wall = statistics.median(s["run_wall_time_s"] for s in done)
