@@ -44,6 +44,7 @@ add_library(grainflow_core STATIC
   src/run/observer_set.cpp
   src/run/output_schedule.cpp
   src/run/progress.cpp
+  src/run/replicate.cpp
   src/run/run.cpp
   src/run/simulation.cpp
   src/run/summary.cpp
@@ -51,10 +52,13 @@ add_library(grainflow_core STATIC
   src/sph/sampler.cpp
   src/sph/sph_settings.cpp
   src/sph/sph_solver.cpp
+  src/study/study.cpp
+  src/study/study_report.cpp
+  src/study/study_runner.cpp
   ${GIT_REVISION_FILE})
 add_dependencies(grainflow_core grainflow_git_revision)
 target_include_directories(grainflow_core PUBLIC
-  src/case src/geometry src/io src/particles src/plugins src/run src/sph)
+  src/case src/geometry src/io src/particles src/plugins src/run src/sph src/study)
 target_link_libraries(grainflow_core PUBLIC grainflow_sdk spdlog::spdlog fmt::fmt OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 target_compile_options(grainflow_core PRIVATE -Wall -Wextra)
 

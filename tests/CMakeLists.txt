@@ -27,7 +27,9 @@ add_executable(grainflow_tests
   test_particle_store.cpp
   test_plane.cpp
   test_plugins.cpp
+  test_replicates.cpp
   test_settings.cpp
+  test_study.cpp
   test_hopper.cpp
   test_surface.cpp)
 target_link_libraries(grainflow_tests PRIVATE grainflow_core grainflow_observer_common grainflow_elastoplastic doctest::doctest)

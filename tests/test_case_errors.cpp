@@ -206,7 +206,7 @@ TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there 
 TEST_CASE("every case file under cases/ passes grainflow check with each constitutive law, or the law refuses its SPH method, or the case refuses the law") {
   int checked = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(test::source_dir() / "cases")) {
-    if (entry.path().extension() != ".json") continue;
+    if (entry.path().extension() != ".json" || entry.path().parent_path().filename() == "studies") continue;
     for (const char* law : {"", "almansi", "infinitesimal", "mu_i", "drucker_prager"}) {
       const std::string set = *law ? std::string(" --set constitutive.model=") + law : "";
       const auto result = test::run_cli("check '" + entry.path().string() + "'" + set);

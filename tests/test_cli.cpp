@@ -21,7 +21,7 @@ TEST_CASE("cli: grainflow --help, --version and each command's --help exit 0 and
   // The top-level help lists the commands; --version names the program.
   const auto help = test::run_cli("--help");
   CHECK(help.exit_code == 0);
-  for (const char* command : {"run", "check", "plugins", "schema"}) CHECK(mentions(help, command));
+  for (const char* command : {"run", "check", "study", "plugins", "schema"}) CHECK(mentions(help, command));
   const auto version = test::run_cli("--version");
   CHECK(version.exit_code == 0);
   CHECK(mentions(version, "grainflow " GRAINFLOW_VERSION));
@@ -40,6 +40,10 @@ TEST_CASE("cli: grainflow --help, --version and each command's --help exit 0 and
   const auto schema_help = test::run_cli("schema --help");
   CHECK(schema_help.exit_code == 0);
   CHECK(mentions(schema_help, "--markdown"));
+  const auto study_help = test::run_cli("study --help");
+  CHECK(study_help.exit_code == 0);
+  CHECK(mentions(study_help, "--dry-run"));
+  CHECK_FALSE(mentions(study_help, "--until"));
 }
 
 TEST_CASE("cli: an option that a command does not take exits 2 and names the option") {
@@ -66,6 +70,10 @@ TEST_CASE("cli: a missing or extra case file, or an unknown command, exits 2") {
   CHECK(run.exit_code == 2);
   CHECK(mentions(run, "expected a case file"));
   CHECK(test::run_cli("check").exit_code == 2);
+  const auto study = test::run_cli("study");
+  CHECK(study.exit_code == 2);
+  CHECK(mentions(study, "expected a study file"));
+  CHECK(test::run_cli("study " + column_case() + " --jobs 0").exit_code == 2);
   // A second case file is refused, not ignored.
   const auto two = test::run_cli("check " + column_case() + " " + column_case());
   CHECK(two.exit_code == 2);

@@ -5,7 +5,10 @@ aspect ratios and resolutions, and its table against Lube et al. (2005).
     PYTHONPATH=python python3 tools/column_collapse.py --laws almansi mu_i \
         --aspect-ratios 0.5 1 2 4 --spacings 2.5e-3 --jobs 2 --out output/column_collapse
 
-Each run goes to OUT/<law>_a<aspect>_s<spacing mm>; a run whose summary.json exists is not
+--dimensions 3 runs the slab in 3-D instead: the case's depth (5 mm, symmetry planes in front
+and behind) filled with layers of particles, the 3-D kernel (docs/model.md section 9).
+
+Each run goes to OUT/<law>_a<aspect>_s<spacing mm>[_3d]; a run whose summary.json exists is not
 run again (--report alone rebuilds the table). --regression instead reruns the short runs of
 tests/reference/column_collapse.json (its "overrides", every law it lists) and rewrites
 their reference values: do it only when a change of the physics is meant. The table (OUT/table.md) gives per run the
@@ -35,18 +38,20 @@ def lube(a):
     return runout, height
 
 
-def folder(out, law, a, spacing):
-    return out / f"{law}_a{a:g}_s{spacing * 1e3:g}mm"
+def folder(out, law, a, spacing, dimensions=2):
+    return out / (f"{law}_a{a:g}_s{spacing * 1e3:g}mm" + ("_3d" if dimensions == 3 else ""))
 
 
-def run(binary, out, law, a, spacing, extra):
+def run(binary, out, law, a, spacing, dimensions, extra):
     nx, nz = round(GATE_M / spacing), round(a * GATE_M / spacing)
+    domain = json.loads(CASE.read_text())["geometry"]["domain"]
+    ny = 1 if dimensions == 2 else round((domain["max_m"][1] - domain["min_m"][1]) / spacing)
     # Beyond a = 4 the fronts reach the case's far wall (0.36 m: 11 L0 from the gate); 0.6 m
     # leaves 19 L0 (Lube's run-out at a = 8 is 7.6 L0).
     longer = ["geometry.domain.max_m=[0.6,0.005,0.26]"] if a > 4 else []
-    return run_case(binary, CASE, folder(out, law, a, spacing),
-                    [f"constitutive.model={law}", f"bed.spacing_m={spacing}", f"bed.counts=[{nx},1,{nz}]",
-                     "output.snapshot_interval_s=0.1"] + longer + extra)
+    return run_case(binary, CASE, folder(out, law, a, spacing, dimensions),
+                    [f"dimensions={dimensions}", f"constitutive.model={law}", f"bed.spacing_m={spacing}",
+                     f"bed.counts=[{nx},{ny},{nz}]", "output.snapshot_interval_s=0.1"] + longer + extra)
 
 
 def measured(target):
@@ -67,7 +72,7 @@ def row(target):
             f"{summary['status']} |")
 
 
-def exponents(out, laws, aspect_ratios, spacings):
+def exponents(out, laws, aspect_ratios, spacings, dimensions):
     """The power laws (L - L0)/L0 ~ a^n and H/L0 ~ a^m fitted over the finished runs with
     a >= 1, per law and spacing, against Balmforth & Kerswell (J. Fluid Mech. 538, 2005):
     n = 0.9 +/- 0.1 in wide channels, 0.65 +/- 0.05 in narrow slots; H0/H ~ a^0.6 (wide),
@@ -75,8 +80,8 @@ def exponents(out, laws, aspect_ratios, spacings):
     lines = ["", "| law | spacing mm | aspect ratios fitted | run-out exponent n | height exponent m |", "|---|---|---|---|---|"]
     for law in laws:
         for s in spacings:
-            runs = [measured(folder(out, law, a, s)) for a in aspect_ratios
-                    if a >= 1 and (folder(out, law, a, s) / "summary.json").exists()]
+            runs = [measured(folder(out, law, a, s, dimensions)) for a in aspect_ratios
+                    if a >= 1 and (folder(out, law, a, s, dimensions) / "summary.json").exists()]
             points = [r[:3] for r in runs if r[3]["status"] == "done" and r[1] > 0]
             if len(points) < 2:
                 continue
@@ -108,6 +113,7 @@ def main():
     parser.add_argument("--laws", nargs="+", default=["almansi", "infinitesimal", "mu_i", "drucker_prager"])
     parser.add_argument("--aspect-ratios", nargs="+", type=float, default=[0.5, 1, 2, 4, 8])
     parser.add_argument("--spacings", nargs="+", type=float, default=[2.5e-3], help="lattice spacings [m]")
+    parser.add_argument("--dimensions", type=int, choices=[2, 3], default=2, help="3: the slab in 3-D")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--set", action="append", default=[], help="extra PATH=VALUE for every run")
     parser.add_argument("--out", type=pathlib.Path, default=ROOT / "output" / "column_collapse")
@@ -121,13 +127,13 @@ def main():
         return
     runs = [(law, a, s) for law in args.laws for a in args.aspect_ratios for s in args.spacings]
     if not args.report:
-        run_all(args.jobs, [lambda r=r: run(args.binary, args.out, *r, args.set) for r in runs])
+        run_all(args.jobs, [lambda r=r: run(args.binary, args.out, *r, args.dimensions, args.set) for r in runs])
     lines = ["| law | a | spacing mm | (L-L0)/L0 | Lube | H/L0 | Lube | packing | max speed m/s | status |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for law, a, s in runs:
-        target = folder(args.out, law, a, s)
+        target = folder(args.out, law, a, s, args.dimensions)
         lines.append(row(target) if (target / "summary.json").exists() else f"| {law} | {a:g} | {s * 1e3:g} | no result |")
-    table = "\n".join(lines) + "\n" + exponents(args.out, args.laws, args.aspect_ratios, args.spacings)
+    table = "\n".join(lines) + "\n" + exponents(args.out, args.laws, args.aspect_ratios, args.spacings, args.dimensions)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "table.md").write_text(table)
     sys.stdout.write(table)

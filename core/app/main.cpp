@@ -1,6 +1,7 @@
 // grainflow: the command-line interface (CLI11).
 //   grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]
 //   grainflow check CASE [--set path=value]...
+//   grainflow study STUDY [--out DIR] [--jobs N] [--threads T] [--dry-run] [--report] [--rerun-failed]
 //   grainflow plugins
 //   grainflow schema [--markdown]
 //   grainflow --version
@@ -11,6 +12,8 @@
 #include "input_error.hpp"
 #include "json_schema.hpp"
 #include "run.hpp"
+#include "study.hpp"
+#include "study_runner.hpp"
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -37,6 +40,8 @@ const Command kCommands[] = {
     {"run", "CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]",
      "run a case (or repeat a run from its run.json)"},
     {"check", "CASE [--set path=value]...", "validate a case and the plugins it chooses; write nothing"},
+    {"study", "STUDY [--out DIR] [--jobs N] [--threads T] [--dry-run] [--report] [--rerun-failed]",
+     "run a study's variants and replicates (docs/studies.md), or rebuild its tables"},
     {"plugins", "", "list every plugin found, with its parameters, units and defaults"},
     {"schema", "[--markdown]", "print the case-file reference (every key, type, unit, default, range)"},
 };
@@ -69,6 +74,9 @@ struct Arguments {
   std::optional<double> until;
   std::string from;
   bool markdown = false;
+  std::string study_file;
+  std::optional<int> jobs, threads;
+  bool dry_run = false, report = false, rerun_failed = false;
 };
 
 /// --until's check, on the text as given: a finite time >= 0 in seconds.
@@ -103,6 +111,21 @@ void add_case_options(CLI::App& command, Arguments& a) {
   command.footer(std::string(kSetSyntax) + "\n" + kExitCodes);
 }
 
+void add_study_options(CLI::App& study, Arguments& a) {
+  study.add_option("STUDY", a.study_file, "the study file (JSON)")->type_name("")->required();
+  study.add_option("--out", a.out, "the folder of the runs' folders (default: the study's output_directory)")
+      ->type_name("DIR");
+  study.add_option_function<int>("--jobs", [&a](const int& n) { a.jobs = n; }, "runs at once (default: cores / threads)")
+      ->type_name("N")
+      ->check(CLI::Range(1, 4096));
+  study.add_option_function<int>("--threads", [&a](const int& n) { a.threads = n; }, "OpenMP threads of each run")
+      ->type_name("T")
+      ->check(CLI::Range(1, 4096));
+  study.add_flag("--dry-run", a.dry_run, "list every run, its state and its command; run nothing");
+  study.add_flag("--report", a.report, "rebuild study.csv and study.md from the runs' folders; run nothing");
+  study.add_flag("--rerun-failed", a.rerun_failed, "run the failed runs again (their folders set aside first)");
+}
+
 void add_commands(CLI::App& app, Arguments& a) {
   CLI::App* run = add_command(app, kCommands[0]);
   add_case_options(*run, a);
@@ -115,8 +138,9 @@ void add_commands(CLI::App& app, Arguments& a) {
       ->type_name("CHECKPOINT");
   CLI::App* check = add_command(app, kCommands[1]);
   add_case_options(*check, a);
-  add_command(app, kCommands[2]);
-  CLI::App* schema = add_command(app, kCommands[3]);
+  add_study_options(*add_command(app, kCommands[2]), a);
+  add_command(app, kCommands[3]);
+  CLI::App* schema = add_command(app, kCommands[4]);
   schema->add_flag("--markdown", a.markdown, "print the reference as Markdown tables");
 }
 
@@ -136,7 +160,7 @@ void describe(CLI::App& app, Arguments& a) {
 void refuse_leftovers(const CLI::App& app, const Arguments& a) {
   if (a.command.empty()) {
     const std::vector<std::string> left = app.remaining();
-    throw InputError(fmt::format("expected a command (run, check, plugins or schema), found {}\n{}",
+    throw InputError(fmt::format("expected a command (run, check, study, plugins or schema), found {}\n{}",
                                  left.empty() ? "none" : "\"" + left.front() + "\"", usage()));
   }
   const std::vector<std::string> left = app.remaining(true);
@@ -151,6 +175,8 @@ void refuse_leftovers(const CLI::App& app, const Arguments& a) {
   }
   if ((a.command == "run" || a.command == "check") && a.case_file.empty())
     throw InputError(fmt::format("{}: expected a case file (CASE), found none\n{}", a.command, usage(a.command)));
+  if (a.command == "study" && a.study_file.empty())
+    throw InputError(fmt::format("study: expected a study file (STUDY), found none\n{}", usage("study")));
 }
 
 /// Reads the command line into `a`; throws CLI::Success for --help and --version, InputError
@@ -252,7 +278,30 @@ int print_schema(bool markdown) {
       print_parameters(p->parameter_schema, prefix, markdown);
     }
   }
+  std::cout << fmt::format("\n{}Study file (grainflow study, docs/studies.md)\n\n", markdown ? "### " : "");
+  print_parameters(study_schema(), "", markdown);
   return 0;
+}
+
+/// The program itself, for the runs of a study.
+std::filesystem::path this_executable() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot find this program's path (/proc/self/exe): " + ec.message());
+  return self;
+}
+
+int study(const Arguments& args) {
+  const Study study = load_study(args.study_file, args.out.empty() ? std::nullopt
+                                                                   : std::optional<std::filesystem::path>(args.out));
+  StudyOptions options;
+  options.jobs = args.jobs;
+  options.threads = args.threads;
+  options.dry_run = args.dry_run;
+  options.report_only = args.report;
+  options.rerun_failed = args.rerun_failed;
+  options.executable = this_executable();
+  return run_study(study, options);
 }
 
 }  // namespace
@@ -264,6 +313,7 @@ int main(int argc, char** argv) {
     parse(app, args, argc, argv);
     if (args.command == "plugins") return list_plugins();
     if (args.command == "schema") return print_schema(args.markdown);
+    if (args.command == "study") return study(args);
 
     const CaseDocument document = read_case(args.case_file, args.overrides);
     PluginRegistry registry;

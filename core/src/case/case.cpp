@@ -72,13 +72,10 @@ void apply_override(json& document, const std::string& argument) {
 
 }  // namespace
 
-CaseDocument read_case(const fs::path& file, const std::vector<std::string>& overrides) {
-  CaseDocument result;
-  result.file = file;
-  result.overrides = overrides;
+json read_json_file(const fs::path& file) {
   const std::string text = read_text(file);
   try {
-    result.document = json::parse(text);
+    return json::parse(text);
   } catch (const json::parse_error& e) {
     const auto [line, column] = line_and_column(text, e.byte == 0 ? 0 : e.byte - 1);
     std::string what = e.what();
@@ -86,6 +83,13 @@ CaseDocument read_case(const fs::path& file, const std::vector<std::string>& ove
     throw InputError(fmt::format("{}:{}:{}: expected valid JSON, found a syntax error ({})", file.string(), line,
                                  column, colon == std::string::npos ? what : what.substr(colon + 2)));
   }
+}
+
+CaseDocument read_case(const fs::path& file, const std::vector<std::string>& overrides) {
+  CaseDocument result;
+  result.file = file;
+  result.overrides = overrides;
+  result.document = read_json_file(file);
   // A run.json repeats its run: take the resolved case it holds.
   if (result.document.is_object() && result.document.contains("grainflow") && result.document.contains("case"))
     result.document = json(result.document["case"]);

@@ -20,6 +20,10 @@ struct CaseDocument {
   std::vector<std::string> overrides;  ///< the --set arguments, as given
 };
 
+/// Reads a JSON file; throws InputError naming the file (and the line and column of a
+/// syntax error).
+nlohmann::json read_json_file(const std::filesystem::path& file);
+
 /// Reads a case file (or a run.json, whose "case" it takes) and applies `--set path=value`
 /// overrides: path is dotted ("sph.courant_number", "domain.max_m.2") or a JSON pointer;
 /// value is JSON, or else a string. Throws InputError naming the file or the override.

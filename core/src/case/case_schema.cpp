@@ -114,6 +114,14 @@ const nlohmann::ordered_json& case_schema() {
         "description": "Simulated time after settling (t = 0 is the end of settling)."},
       "threads": {"type": "integer", "unit": "1", "default": 0, "minimum": 0,
         "description": "OpenMP threads; 0: OMP_NUM_THREADS or every core."},
+      "seed": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4294967295,
+        "description": "Replicate: 0 the unperturbed initial state, bit for bit; any other value a reproducible perturbation of it (run.perturbation), the same bits on any thread count. Two seeds differ by chance alone."},
+      "perturbation": {"type": "object", "description": "What a seed other than 0 perturbs (docs/model.md, \"Replicates\").", "properties": {
+        "lattice_jitter_fraction": {"type": "number", "unit": "1", "default": 0.05, "minimum": 0, "maximum": 0.25,
+          "description": "Each point of the bed's lattice moved along each axis (in the plane, in 2-D) by up to this fraction of the spacing, uniformly at random, before settling; not applied to a run that starts from a checkpoint."},
+        "velocity_m_per_s": {"type": "number", "unit": "m/s", "default": 5.0e-4, "minimum": 0,
+          "description": "Each particle's velocity changed at t = 0 (after settling, or on the t = 0 checkpoint it branches from) by up to this along each axis (in the plane, in 2-D), uniformly at random; the default is settling's own threshold, run.settle.max_speed_m_per_s."}
+      }},
       "settle": {"type": "object", "description": "Settling of the bed under gravity before t = 0 (section 3).", "properties": {
         "enabled": {"type": "boolean", "default": true, "description": "Settle first."},
         "max_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 5.0e-4, "exclusiveMinimum": 0,

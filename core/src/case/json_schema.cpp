@@ -220,6 +220,9 @@ void for_each_schema_leaf(const ordered_json& schema, const std::string& path,
     return;
   }
   visit(path, schema);
+  // An array of objects: the array, then each item's keys.
+  if (schema.value("type", "") == "array" && schema.contains("items") && schema["items"].contains("properties"))
+    for_each_schema_leaf(schema["items"], path + "/<k>", visit);
 }
 
 }  // namespace grainflow

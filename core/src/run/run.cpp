@@ -4,6 +4,7 @@
 #include "output.hpp"
 #include "output_schedule.hpp"
 #include "progress.hpp"
+#include "replicate.hpp"
 #include "sampler.hpp"
 #include "summary.hpp"
 
@@ -47,6 +48,9 @@ class Run {
   void prepare_output();
   void write_run_info() const;
   int settle();
+  /// run.seed's perturbation of the velocities at t = 0 (after settling, or on the t = 0
+  /// checkpoint the run branches from).
+  void perturb_at_start();
   int run_to_end();
   int finish(int code, const std::string& status);
   /// Steps until `done()`; after each step `observe(dt)`. False if interrupted first.
@@ -75,6 +79,7 @@ class Run {
   double end_time_ = 0, weight_N_ = 0;
   Eigen::Vector3d down_;
   int snapshot_index_ = 0, settle_index_ = 0;
+  double run_wall_start_ = 0;  ///< omp_get_wtime() at the start of the time loop (0 before)
   json summary_;
 };
 
@@ -126,10 +131,12 @@ int Run::execute() {
       if (!c_["run"]["settle"]["enabled"].get<bool>()) sim_.start_measurements();
       else if (const int code = settle(); code != exit_ok) return code;
     }
+    if (!continuing_) perturb_at_start();
     return run_to_end();
   } catch (const InstabilityError& e) {
     spdlog::error("{}", e.what());
     summary_["diagnosis"] = e.what();
+    if (run_wall_start_ > 0) summary_["run_wall_time_s"] = omp_get_wtime() - run_wall_start_;
     write_snapshot("snapshots/failed.vtu");
     return finish(exit_failed, "unstable");
   }
@@ -243,6 +250,19 @@ int Run::settle() {
   return exit_ok;
 }
 
+void Run::perturb_at_start() {
+  const json& run = c_["run"];
+  const std::uint64_t seed = run["seed"];
+  if (seed == 0) return;
+  const double velocity = run["perturbation"]["velocity_m_per_s"];
+  perturb_velocities(solver_.particle_view(), seed, velocity, sim_.context().dimensions);
+  spdlog::info("seed {}: velocities perturbed by up to {:.3g} mm/s along each axis{}", seed, 1e3 * velocity,
+               options_.from_checkpoint.empty()
+                   ? fmt::format(", the lattice by up to {:.3g} of the spacing",
+                                 run["perturbation"]["lattice_jitter_fraction"].get<double>())
+                   : "");
+}
+
 /// The run proper, from t = 0 (or the checkpoint's time) to the end time.
 int Run::run_to_end() {
   std::vector<std::string> columns = {"t_s"};
@@ -264,7 +284,7 @@ int Run::run_to_end() {
     if (!continuing_) write_grid(index);  // else written by the run this one continues
   }
   Progress progress("run", start, end_time_, progress_interval_);
-  const double wall_start = omp_get_wtime();
+  run_wall_start_ = omp_get_wtime();
   const bool completed = advance(
       progress, [&] { return solver_.time_s() >= end_time_; },
       [&](double) {
@@ -280,7 +300,7 @@ int Run::run_to_end() {
         }
       },
       [] { return std::string(); });
-  summary_["run_wall_time_s"] = omp_get_wtime() - wall_start;
+  summary_["run_wall_time_s"] = omp_get_wtime() - run_wall_start_;
   if (!completed) {
     write_snapshot("");
     write_checkpoint_file(out_dir_ / "interrupted.chk");

@@ -4,6 +4,7 @@
 #include "geometry_builder.hpp"
 #include "input_error.hpp"
 #include "model_factory.hpp"
+#include "replicate.hpp"
 #include "sampler.hpp"
 #include "sph_settings.hpp"
 #include "summary.hpp"
@@ -40,8 +41,11 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   observers_ = std::make_unique<ObserverSet>(resolved_, context_, series_columns(bool(air_)), summary_keys());
   build_observer_view();
   read_events();
-  solver_->add_particles(bed_lattice(c["bed"], geometry_, resolved_.source),
-                         c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3);
+  std::vector<Eigen::Vector3d> lattice = bed_lattice(c["bed"], geometry_, resolved_.source);
+  jitter_lattice(lattice, c["run"]["seed"].get<std::uint64_t>(),
+                 c["run"]["perturbation"]["lattice_jitter_fraction"].get<double>() * c["bed"]["spacing_m"].get<double>(),
+                 geometry_.dimensions);
+  solver_->add_particles(lattice, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3);
 }
 
 Simulation::~Simulation() {

@@ -1,0 +1,25 @@
+#pragma once
+// Replicates by seed (case keys run.seed and run.perturbation; docs/model.md, "Replicates"):
+// a seed other than 0 perturbs the initial state reproducibly. The numbers come from a
+// counter-based generator keyed by (seed, what is perturbed, particle, axis), so that a seed
+// gives the same bits on any thread count and whatever else the run draws.
+
+#include <grainflow/boundary.hpp>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace grainflow {
+
+/// Moves each lattice point along each axis by up to `amplitude_m`, uniformly at random; in
+/// 2-D only in the plane x-z. Seed 0 leaves the lattice as it is.
+void jitter_lattice(std::vector<Eigen::Vector3d>& positions, std::uint64_t seed, double amplitude_m, int dimensions);
+
+/// Adds to each particle's velocity up to `amplitude_m_per_s` along each axis, uniformly at
+/// random, keyed by the particle's place in the store; in 2-D only in the plane x-z. Seed 0
+/// leaves the velocities as they are.
+void perturb_velocities(const ParticleView& particles, std::uint64_t seed, double amplitude_m_per_s, int dimensions);
+
+}  // namespace grainflow

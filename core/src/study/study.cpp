@@ -1,0 +1,327 @@
+#include "study.hpp"
+
+#include "case.hpp"
+#include "input_error.hpp"
+#include "json_schema.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <map>
+#include <set>
+
+namespace grainflow {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const nlohmann::ordered_json& study_schema() {
+  static const nlohmann::ordered_json schema = nlohmann::ordered_json::parse(R"json(
+{
+  "type": "object",
+  "description": "A grainflow study.",
+  "required": ["case"],
+  "properties": {
+    "description": {"type": "string", "default": "", "description": "Free text."},
+    "case": {"type": "string", "description": "The base case file, relative to the study file."},
+    "set": {"type": "array", "items": {"type": "string"}, "default": [],
+      "description": "--set assignments (PATH=VALUE) of every run, the stage's too."},
+    "output_directory": {"type": "string", "default": "",
+      "description": "The folder of the runs' folders, relative to the working folder; empty: output/studies/<the study file's name without .json>. --out replaces it."},
+    "stage": {"type": "object", "description": "A shared stage: the base case settled once (run.end_time_s = 0), every run branching from its settled.chk.", "properties": {
+      "enabled": {"type": "boolean", "default": false, "description": "Settle once and branch every run from it."},
+      "per_axes": {"type": "array", "items": {"type": "string"}, "default": [],
+        "description": "Axes whose values change the settled bed (a law that settles a bed of its own, a resolution): one stage per combination of their values."},
+      "set": {"type": "array", "items": {"type": "string"}, "default": [], "description": "--set assignments of the stage alone."}
+    }},
+    "axes": {"type": "array", "default": [], "description": "The variants' axes, in the order of the runs' folder names.",
+      "items": {"type": "object", "required": ["name", "values"], "properties": {
+        "name": {"type": "string", "description": "The axis (letters, digits, '.', '-', '_'; a column of study.csv)."},
+        "values": {"type": "array", "minItems": 1, "description": "Its values.",
+          "items": {"type": "object", "required": ["name", "set"], "properties": {
+            "name": {"type": "string", "description": "The value's name (letters, digits, '.', '-', '_'; part of the folder names)."},
+            "set": {"type": "array", "items": {"type": "string"}, "description": "Its --set assignments."}
+          }}}
+      }}},
+    "combine": {"type": "string", "enum": ["product", "zip"], "default": "product",
+      "description": "Every combination of the axes' values, or their first values together, their second, ... (axes of one length)."},
+    "replicates": {"type": "integer", "unit": "1", "default": 1, "minimum": 1, "maximum": 10000,
+      "description": "Runs of each variant, with run.seed = first_seed, first_seed + 1, ..."},
+    "first_seed": {"type": "integer", "unit": "1", "default": 1, "minimum": 0, "maximum": 4294957295,
+      "description": "The first replicate's run.seed (0: the unperturbed state)."},
+    "threads_per_run": {"type": "integer", "unit": "1", "default": 1, "minimum": 1, "maximum": 4096,
+      "description": "OpenMP threads of each run (run.threads); --threads replaces it."},
+    "jobs": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4096,
+      "description": "Runs at once; 0: the cores over threads_per_run. --jobs replaces it."},
+    "metrics": {"type": "array", "default": [], "description": "The scalars of summary.json that study.md tabulates per variant.",
+      "items": {"type": "object", "required": ["name", "summary_key"], "properties": {
+        "name": {"type": "string", "description": "The metric's name in study.md."},
+        "summary_key": {"type": "string", "description": "Its dotted path in summary.json (a column of study.csv), e.g. hopper.mean_flow_rate_kg_per_s.value."},
+        "unit": {"type": "string", "default": "", "description": "Its unit, for the table."},
+        "reference": {"type": "number", "description": "A reference value (a paper's), for the table."},
+        "band": {"type": "number", "minimum": 0, "description": "The reference's band: within reference +- band counts as a match."},
+        "reference_source": {"type": "string", "default": "", "description": "Where the reference comes from."}
+      }}}
+  }
+}
+)json");
+  return schema;
+}
+
+namespace {
+
+/// Letters, digits, '.', '-', '_': safe in a folder name and a CSV header.
+bool plain_name(const std::string& name) {
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char c) {
+    return std::isalnum(c) || c == '.' || c == '-' || c == '_';
+  });
+}
+
+/// One value of one axis, as the study gives it.
+struct AxisValue {
+  std::size_t axis = 0, index = 0;
+  std::string name;
+  std::vector<std::string> set;
+};
+
+/// The parts of a case that a settled bed carries: a run branching from a stage must agree
+/// with it there.
+constexpr const char* kSettledKeys[] = {"/dimensions", "/material", "/geometry", "/bed"};
+
+
+std::string joined(const std::vector<std::pair<std::string, std::string>>& values, const std::string& prefix) {
+  std::string name = prefix;
+  for (const auto& [axis, value] : values) name += (name.empty() ? "" : "_") + axis + "-" + value;
+  return name;
+}
+
+}  // namespace
+
+Study load_study(const fs::path& file, const std::optional<fs::path>& output_directory) {
+  const std::string source = file.string();
+  const json document =
+      validate_json(study_schema(), read_json_file(file), "", ValidationContext{source, nullptr});
+  const auto fail = [&](const std::string& path, const std::string& what) {
+    throw InputError(fmt::format("{}: {}: {}", source, path, what));
+  };
+
+  Study study;
+  study.file = file;
+  study.description = document["description"];
+  study.case_file = fs::path(document["case"].get<std::string>());
+  if (study.case_file.is_relative()) study.case_file = (fs::absolute(file).parent_path() / study.case_file).lexically_normal();
+  if (!fs::is_regular_file(study.case_file))
+    fail("/case", fmt::format("expected a case file, found \"{}\" missing", study.case_file.string()));
+  const std::string own = document["output_directory"];
+  study.output_directory = output_directory ? *output_directory
+                           : own.empty()    ? fs::path("output") / "studies" / file.stem()
+                                            : fs::path(own);
+  study.threads_per_run = document["threads_per_run"];
+  study.jobs = document["jobs"];
+
+  // The axes and their values.
+  std::vector<std::vector<AxisValue>> axes;
+  for (std::size_t a = 0; a < document["axes"].size(); ++a) {
+    const json& axis = document["axes"][a];
+    const std::string name = axis["name"];
+    const std::string path = fmt::format("/axes/{}", a);
+    if (!plain_name(name)) fail(path + "/name", fmt::format("expected letters, digits, '.', '-' or '_', found \"{}\"", name));
+    if (std::find(study.axes.begin(), study.axes.end(), name) != study.axes.end())
+      fail(path + "/name", fmt::format("expected a name no other axis has, found \"{}\" again", name));
+    study.axes.push_back(name);
+    std::vector<AxisValue> values;
+    std::set<std::string> seen;
+    for (std::size_t v = 0; v < axis["values"].size(); ++v) {
+      const json& value = axis["values"][v];
+      const std::string value_name = value["name"];
+      const std::string value_path = fmt::format("{}/values/{}/name", path, v);
+      if (!plain_name(value_name))
+        fail(value_path, fmt::format("expected letters, digits, '.', '-' or '_', found \"{}\"", value_name));
+      if (!seen.insert(value_name).second)
+        fail(value_path, fmt::format("expected a name no other value of axis \"{}\" has, found \"{}\" again", name,
+                                     value_name));
+      values.push_back(AxisValue{a, v, value_name, value["set"].get<std::vector<std::string>>()});
+    }
+    axes.push_back(values);
+  }
+  const std::string combine = document["combine"];
+  if (combine == "zip")
+    for (std::size_t a = 1; a < axes.size(); ++a)
+      if (axes[a].size() != axes[0].size())
+        fail(fmt::format("/axes/{}/values", a),
+             fmt::format("expected {} values to zip with axis \"{}\", found {}", axes[0].size(), study.axes[0],
+                         axes[a].size()));
+
+  // The variants: each a list of one value per axis.
+  std::vector<std::vector<AxisValue>> variants;
+  if (axes.empty()) {
+    variants.push_back({});
+  } else if (combine == "zip") {
+    for (std::size_t k = 0; k < axes[0].size(); ++k) {
+      std::vector<AxisValue> variant;
+      for (const auto& axis : axes) variant.push_back(axis[k]);
+      variants.push_back(variant);
+    }
+  } else {
+    variants.push_back({});
+    for (const auto& axis : axes) {
+      std::vector<std::vector<AxisValue>> longer;
+      for (const auto& partial : variants)
+        for (const AxisValue& value : axis) {
+          longer.push_back(partial);
+          longer.back().push_back(value);
+        }
+      variants = longer;
+    }
+  }
+
+  const std::vector<std::string> common = document["set"].get<std::vector<std::string>>();
+  const auto described = [&](const std::vector<AxisValue>& variant) {
+    std::string text;
+    for (const AxisValue& v : variant)
+      text += fmt::format("{}axis \"{}\" value \"{}\" (/axes/{}/values/{})", text.empty() ? "" : ", ",
+                          study.axes[v.axis], v.name, v.axis, v.index);
+    return text.empty() ? std::string("the base case") : text;
+  };
+  // Resolves a run's case as its run.json will record it; an error names the study, the
+  // axes' values and the case's message.
+  PluginRegistry registry;
+  load_default_plugins(registry);
+  const auto resolve = [&](const std::vector<AxisValue>& variant, const std::vector<std::string>& overrides) {
+    try {
+      return resolve_case(read_case(study.case_file, overrides), registry).config;
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}: {}: {}", source, described(variant), e.what()));
+    }
+  };
+  // Each value alone first, so that a bad one is named by itself.
+  for (const auto& axis : axes)
+    for (const AxisValue& value : axis) {
+      std::vector<std::string> overrides = common;
+      overrides.insert(overrides.end(), value.set.begin(), value.set.end());
+      resolve({value}, overrides);
+    }
+
+  // The stages.
+  const json& stage = document["stage"];
+  std::vector<std::size_t> stage_axes;
+  for (std::size_t k = 0; k < stage["per_axes"].size(); ++k) {
+    const std::string name = stage["per_axes"][k];
+    const auto at = std::find(study.axes.begin(), study.axes.end(), name);
+    if (at == study.axes.end())
+      fail(fmt::format("/stage/per_axes/{}", k), fmt::format("expected the name of an axis, found \"{}\"", name));
+    stage_axes.push_back(std::size_t(at - study.axes.begin()));
+  }
+  std::map<std::string, std::size_t> stage_of_key;
+  const auto stage_for = [&](const std::vector<AxisValue>& variant) -> std::string {
+    if (!stage["enabled"].get<bool>()) return "";
+    std::vector<std::pair<std::string, std::string>> values;
+    std::vector<AxisValue> chosen;
+    for (const AxisValue& v : variant)
+      if (std::find(stage_axes.begin(), stage_axes.end(), v.axis) != stage_axes.end()) {
+        values.emplace_back(study.axes[v.axis], v.name);
+        chosen.push_back(v);
+      }
+    const std::string name = joined(values, "stage");
+    if (stage_of_key.count(name)) return name;
+    StudyRun run;
+    run.name = name;
+    run.axis_values = values;
+    run.overrides = common;
+    for (const AxisValue& v : chosen) run.overrides.insert(run.overrides.end(), v.set.begin(), v.set.end());
+    for (const auto& s : stage["set"]) run.overrides.push_back(s);
+    run.overrides.push_back("run.end_time_s=0");
+    run.resolved_case = resolve(chosen, run.overrides);
+    stage_of_key[name] = study.stages.size();
+    study.stages.push_back(run);
+    return name;
+  };
+
+  // The runs: every variant times the seeds.
+  const std::uint32_t first_seed = document["first_seed"], replicates = document["replicates"];
+  for (const auto& variant : variants) {
+    std::vector<std::string> overrides = common;
+    std::vector<std::pair<std::string, std::string>> values;
+    for (const AxisValue& v : variant) {
+      overrides.insert(overrides.end(), v.set.begin(), v.set.end());
+      values.emplace_back(study.axes[v.axis], v.name);
+    }
+    const std::string stage_name = stage_for(variant);
+    for (std::uint32_t k = 0; k < replicates; ++k) {
+      StudyRun run;
+      run.seed = first_seed + k;
+      run.name = joined(values, "") + (values.empty() ? "" : "_") + fmt::format("seed{}", run.seed);
+      run.axis_values = values;
+      run.overrides = overrides;
+      run.overrides.push_back(fmt::format("run.seed={}", run.seed));
+      run.stage = stage_name;
+      run.resolved_case = resolve(variant, run.overrides);
+      if (!stage_name.empty()) {
+        const json& settled = study.stages[stage_of_key.at(stage_name)].resolved_case;
+        for (const char* key : kSettledKeys) {
+          const json::json_pointer pointer(key);
+          if (run.resolved_case[pointer] != settled[pointer])
+            throw InputError(fmt::format(
+                "{}: {}: expected {} as the shared stage \"{}\" settles it, found it changed: add the axis that "
+                "changes it to /stage/per_axes",
+                source, described(variant), key, stage_name));
+        }
+      }
+      study.runs.push_back(run);
+    }
+  }
+
+  for (std::size_t m = 0; m < document["metrics"].size(); ++m) {
+    const json& metric = document["metrics"][m];
+    StudyMetric parsed{metric["name"], metric["summary_key"], metric["unit"], std::nullopt, std::nullopt,
+                       metric["reference_source"]};
+    if (metric.contains("reference")) parsed.reference = metric["reference"].get<double>();
+    if (metric.contains("band")) parsed.band = metric["band"].get<double>();
+    if (parsed.band && !parsed.reference)
+      fail(fmt::format("/metrics/{}/band", m), "expected a reference beside the band, found none");
+    study.metrics.push_back(parsed);
+  }
+  return study;
+}
+
+const char* run_state_name(RunState state) {
+  switch (state) {
+    case RunState::pending: return "pending";
+    case RunState::done: return "done";
+    case RunState::interrupted: return "interrupted";
+    case RunState::failed: return "failed";
+    case RunState::incomplete: return "incomplete";
+    case RunState::changed: return "changed";
+  }
+  return "?";
+}
+
+RunState run_state(const Study& study, const StudyRun& run) {
+  const fs::path folder = run_folder(study, run);
+  if (!fs::exists(folder / "run.json")) return fs::exists(folder) && !fs::is_empty(folder) ? RunState::incomplete
+                                                                                         : RunState::pending;
+  json recorded;
+  try {
+    recorded = read_json_file(folder / "run.json").at("case");
+  } catch (const std::exception&) {
+    return RunState::incomplete;
+  }
+  // The thread count does not change the results (docs/performance.md).
+  json expected = run.resolved_case;
+  for (json* c : {&recorded, &expected})
+    if (c->contains("run")) (*c)["run"].erase("threads");
+  if (recorded != expected) return RunState::changed;
+  if (!fs::exists(folder / "summary.json")) return RunState::incomplete;
+  std::string status;
+  try {
+    status = read_json_file(folder / "summary.json").value("status", "");
+  } catch (const std::exception&) {
+    return RunState::incomplete;
+  }
+  if (status == "done") return RunState::done;
+  if (status.rfind("interrupted", 0) == 0)  // "interrupted while settling" leaves no checkpoint
+    return fs::exists(folder / "interrupted.chk") ? RunState::interrupted : RunState::incomplete;
+  return RunState::failed;
+}
+
+}  // namespace grainflow

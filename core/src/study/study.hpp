@@ -1,0 +1,74 @@
+#pragma once
+// Studies (`grainflow study STUDY.json`, docs/studies.md): a base case, an optional shared
+// stage that settles once, and axes of named values (each value one or several --set
+// assignments) combined as a product or zipped, times a number of replicates (run.seed).
+// Every run is resolved and validated when the study is loaded, before anything runs.
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace grainflow {
+
+const nlohmann::ordered_json& study_schema();
+
+/// One metric the study's table reports: a scalar of summary.json and, where the study gives
+/// one, its reference value and band.
+struct StudyMetric {
+  std::string name;
+  std::string summary_key;  ///< dotted path into summary.json ("hopper.mean_flow_rate_kg_per_s.value")
+  std::string unit;
+  std::optional<double> reference, band;
+  std::string reference_source;
+};
+
+/// One `grainflow run` of the study: the shared stage, or a variant and seed.
+struct StudyRun {
+  std::string name;                                              ///< its folder under the study's
+  std::vector<std::pair<std::string, std::string>> axis_values;  ///< (axis, value) in the axes' order
+  std::uint32_t seed = 0;
+  std::vector<std::string> overrides;  ///< the --set assignments, in order
+  std::string stage;                   ///< the stage run it branches from ("" none, or it is one)
+  nlohmann::json resolved_case;        ///< the case as the run will record it (run.json's "case")
+};
+
+struct Study {
+  std::filesystem::path file;              ///< the study file
+  std::string description;
+  std::filesystem::path case_file;         ///< the base case, as the runs are given it
+  std::filesystem::path output_directory;  ///< where every run's folder goes
+  std::vector<std::string> axes;           ///< the axes' names, in order
+  std::vector<StudyRun> stages;            ///< shared stages (one, or one per value of per_axes)
+  std::vector<StudyRun> runs;              ///< the variants times the seeds
+  std::vector<StudyMetric> metrics;
+  int threads_per_run = 1;
+  int jobs = 0;  ///< concurrent runs (0: the cores over threads_per_run)
+};
+
+/// Reads and validates a study file and resolves every run against the base case; throws
+/// InputError naming the study file, the JSON path and, for a bad value, its axis and value.
+/// `output_directory` (from --out) replaces the study's own.
+Study load_study(const std::filesystem::path& file, const std::optional<std::filesystem::path>& output_directory);
+
+/// What a run's folder holds, against the run's resolved case.
+enum class RunState {
+  pending,      ///< nothing there yet
+  done,         ///< finished (summary.json status "done") with the same case
+  interrupted,  ///< stopped with its interrupted.chk: to be continued from it
+  failed,       ///< ended without finishing (unstable, not settled, bad input)
+  incomplete,   ///< started and killed before it wrote its summary: to be run again
+  changed,      ///< holds a run of another resolved case: to be set aside and run again
+};
+const char* run_state_name(RunState state);
+RunState run_state(const Study& study, const StudyRun& run);
+
+/// The folder of a run.
+inline std::filesystem::path run_folder(const Study& study, const StudyRun& run) {
+  return study.output_directory / run.name;
+}
+
+}  // namespace grainflow

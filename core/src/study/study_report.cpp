@@ -1,0 +1,180 @@
+// study.csv (one row per run: its axes, seed, status, wall time and every scalar of its
+// summary.json) and study.md (per variant: mean, standard error and n of the study's
+// metrics over the replicates, beside the reference and its band).
+#include "study_runner.hpp"
+
+#include "case.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+
+namespace grainflow {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+/// Every scalar of `value` under a dotted name ("hopper.mean_flow_rate_kg_per_s.value",
+/// "force_balance.wall_force_N.2"), in the order met.
+void flatten(const json& value, const std::string& prefix, std::vector<std::pair<std::string, json>>& out) {
+  if (value.is_object()) {
+    for (const auto& [key, item] : value.items()) flatten(item, prefix.empty() ? key : prefix + "." + key, out);
+  } else if (value.is_array()) {
+    for (std::size_t k = 0; k < value.size(); ++k) flatten(value[k], prefix + "." + std::to_string(k), out);
+  } else {
+    out.emplace_back(prefix, value);
+  }
+}
+
+std::string csv_cell(const json& value) {
+  if (value.is_null()) return "";
+  if (value.is_number_float()) return fmt::format("{:.10g}", value.get<double>());
+  if (!value.is_string()) return value.dump();
+  const std::string text = value.get<std::string>();
+  if (text.find_first_of(",\"\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return quoted + "\"";
+}
+
+/// What study.csv and study.md know of one run.
+struct RunResult {
+  std::string status;
+  json exit_code, wall_time_s;
+  std::map<std::string, json> scalars;
+};
+
+RunResult result_of(const Study& study, const StudyRun& run, const json& record) {
+  RunResult r;
+  const RunState state = run_state(study, run);
+  r.status = run_state_name(state);
+  const fs::path summary_file = run_folder(study, run) / "summary.json";
+  if (state != RunState::pending && state != RunState::changed && state != RunState::incomplete &&
+      fs::exists(summary_file)) {
+    const json summary = read_json_file(summary_file);
+    r.status = summary.value("status", r.status);
+    std::vector<std::pair<std::string, json>> scalars;
+    flatten(summary, "", scalars);
+    for (auto& [k, v] : scalars) r.scalars[k] = v;
+  }
+  r.exit_code = record.value("exit_code", json());
+  r.wall_time_s = record.value("wall_time_s", json());
+  return r;
+}
+
+std::string number_text(double v) { return fmt::format("{:.4g}", v); }
+
+}  // namespace
+
+void write_study_report(const Study& study) {
+  json records = json::object();
+  if (fs::exists(study.output_directory / "study_runs.json"))
+    records = read_json_file(study.output_directory / "study_runs.json").value("runs", json::object());
+  std::vector<RunResult> results;
+  std::vector<std::string> columns;  // summary scalars, in the order first met
+  std::map<std::string, bool> known;
+  for (const StudyRun& run : study.runs) {
+    results.push_back(result_of(study, run, records.value(run.name, json::object())));
+    const fs::path summary_file = run_folder(study, run) / "summary.json";
+    if (results.back().scalars.empty()) continue;
+    std::vector<std::pair<std::string, json>> ordered;
+    flatten(read_json_file(summary_file), "", ordered);
+    for (const auto& [k, v] : ordered)
+      if (!known[k]) {
+        known[k] = true;
+        columns.push_back(k);
+      }
+  }
+  fs::create_directories(study.output_directory);
+
+  // study.csv
+  {
+    std::ofstream csv(study.output_directory / "study.csv");
+    csv << "run";
+    for (const auto& axis : study.axes) csv << "," << axis;
+    csv << ",seed,status,exit_code,wall_time_s";
+    for (const auto& c : columns) csv << "," << c;
+    csv << "\n";
+    for (std::size_t k = 0; k < study.runs.size(); ++k) {
+      const StudyRun& run = study.runs[k];
+      const RunResult& r = results[k];
+      csv << run.name;
+      for (const auto& [axis, value] : run.axis_values) csv << "," << value;
+      csv << "," << run.seed << "," << csv_cell(r.status) << "," << csv_cell(r.exit_code) << ","
+          << csv_cell(r.wall_time_s);
+      for (const auto& c : columns) csv << "," << (r.scalars.count(c) ? csv_cell(r.scalars.at(c)) : "");
+      csv << "\n";
+    }
+  }
+
+  // study.md: the variants in the order of the runs.
+  std::vector<std::vector<std::pair<std::string, std::string>>> variants;
+  std::map<std::vector<std::pair<std::string, std::string>>, std::vector<std::size_t>> runs_of;
+  for (std::size_t k = 0; k < study.runs.size(); ++k) {
+    auto& list = runs_of[study.runs[k].axis_values];
+    if (list.empty()) variants.push_back(study.runs[k].axis_values);
+    list.push_back(k);
+  }
+  std::ofstream md(study.output_directory / "study.md");
+  md << "# Study " << study.file.filename().string() << "\n\n";
+  if (!study.description.empty()) md << study.description << "\n\n";
+  std::map<std::string, int> by_status;
+  for (const RunResult& r : results) ++by_status[r.status];
+  std::string counts;
+  for (const auto& [status, n] : by_status) counts += fmt::format("{}{} {}", counts.empty() ? "" : ", ", n, status);
+  md << fmt::format("Base case `{}`, {} run(s): {}.", study.case_file.string(), results.size(), counts);
+  md << " Means over the finished replicates (status done), with the standard error of the mean "
+        "(sample standard deviation over sqrt(n)); rebuilt by `grainflow study "
+     << study.file.filename().string() << " --report`.\n";
+  const std::string header_axes = [&] {
+    std::string h;
+    for (const auto& axis : study.axes) h += "| " + axis + " ";
+    return h;
+  }();
+  for (const StudyMetric& metric : study.metrics) {
+    md << fmt::format("\n## {}{}\n\n`{}`", metric.name, metric.unit.empty() ? "" : " [" + metric.unit + "]",
+                      metric.summary_key);
+    if (metric.reference)
+      md << fmt::format("; reference {}{}{}", number_text(*metric.reference),
+                        metric.band ? " +- " + number_text(*metric.band) : "",
+                        metric.reference_source.empty() ? "" : " (" + metric.reference_source + ")");
+    md << "\n\n" << header_axes << "| n (of runs) | mean | standard error | min | max |"
+       << (metric.band ? " within the band |" : "") << "\n";
+    for (std::size_t a = 0; a < study.axes.size(); ++a) md << "|---";
+    md << "|---|---|---|---|---|" << (metric.band ? "---|" : "") << "\n";
+    for (const auto& variant : variants) {
+      std::vector<double> values;
+      for (std::size_t k : runs_of[variant]) {
+        const RunResult& r = results[k];
+        if (r.status == "done" && r.scalars.count(metric.summary_key) && r.scalars.at(metric.summary_key).is_number())
+          values.push_back(r.scalars.at(metric.summary_key).get<double>());
+      }
+      for (const auto& [axis, value] : variant) md << "| " << value << " ";
+      md << fmt::format("| {} ({}) ", values.size(), runs_of[variant].size());
+      if (values.empty()) {
+        md << "| | | | |" << (metric.band ? " |" : "") << "\n";
+        continue;
+      }
+      double mean = 0, lo = values[0], hi = values[0];
+      for (double v : values) {
+        mean += v / double(values.size());
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      double square_sum = 0;
+      for (double v : values) square_sum += (v - mean) * (v - mean);
+      const std::string error =
+          values.size() > 1 ? number_text(std::sqrt(square_sum / double(values.size() - 1) / double(values.size()))) : "";
+      md << fmt::format("| {} | {} | {} | {} |", number_text(mean), error, number_text(lo), number_text(hi));
+      if (metric.band) md << (std::abs(mean - *metric.reference) <= *metric.band ? " yes |" : " no |");
+      md << "\n";
+    }
+  }
+}
+
+}  // namespace grainflow

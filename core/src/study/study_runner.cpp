@@ -1,0 +1,298 @@
+#include "study_runner.hpp"
+
+#include "case.hpp"
+#include "run.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <set>
+#include <thread>
+
+namespace grainflow {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// The study's record of its runs (study_runs.json): status, exit code, wall time, and the
+/// log's last lines of a run that failed. Kept across calls; written whole after each change.
+class RunRecords {
+ public:
+  explicit RunRecords(fs::path file) : file_(std::move(file)) {
+    if (fs::exists(file_)) {
+      try {
+        records_ = read_json_file(file_).value("runs", json::object());
+      } catch (const std::exception&) {
+        records_ = json::object();  // a damaged record is rebuilt from the runs' folders
+      }
+    }
+  }
+  void set(const std::string& run, const json& record) {
+    records_[run] = record;
+    save();
+  }
+  const json& all() const { return records_; }
+
+ private:
+  void save() const {
+    const fs::path partial = file_.string() + ".partial";
+    std::ofstream(partial) << json{{"runs", records_}}.dump(2) << '\n';
+    fs::rename(partial, file_);
+  }
+  fs::path file_;
+  json records_ = json::object();
+};
+
+/// The last `lines` lines of a text file.
+std::string tail_of(const fs::path& file, std::size_t lines) {
+  std::ifstream in(file);
+  std::vector<std::string> kept;
+  for (std::string line; std::getline(in, line);) {
+    kept.push_back(line);
+    if (kept.size() > lines) kept.erase(kept.begin());
+  }
+  std::string text;
+  for (const auto& l : kept) text += l + "\n";
+  return text;
+}
+
+/// One run to launch: the study's run, and where it starts from.
+struct Task {
+  const StudyRun* run = nullptr;
+  fs::path from;            ///< the checkpoint it starts from (empty: settle from the lattice)
+  std::string depends_on;   ///< the stage that must be done first ("" none)
+};
+
+struct Running {
+  Task task;
+  Clock::time_point started;
+};
+
+std::vector<std::string> command_of(const Study& study, const Task& task, int threads, const fs::path& executable) {
+  std::vector<std::string> args = {executable.string(), "run", study.case_file.string(), "--out",
+                                   run_folder(study, *task.run).string()};
+  for (const auto& o : task.run->overrides) args.insert(args.end(), {"--set", o});
+  args.insert(args.end(), {"--set", fmt::format("run.threads={}", threads)});
+  if (!task.from.empty()) args.insert(args.end(), {"--from", task.from.string()});
+  return args;
+}
+
+std::string shell_text(const std::vector<std::string>& args) {
+  std::string text;
+  for (const auto& a : args) {
+    const bool plain = a.find_first_of(" \"'[]{}$*?;&|<>()\\") == std::string::npos && !a.empty();
+    std::string quoted = "'";
+    for (char c : a) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    text += (text.empty() ? "" : " ") + (plain ? a : quoted + "'");
+  }
+  return text;
+}
+
+/// Starts `args` with its output to `log`; returns the child's pid.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(fmt::format("cannot start a run: fork failed ({})", std::strerror(errno)));
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+/// Moves a run's folder aside (OUT/superseded/NAME.K) so that two resolved cases never share
+/// one folder and nothing is deleted.
+void set_aside(const Study& study, const StudyRun& run, const std::string& why) {
+  const fs::path folder = run_folder(study, run);
+  const fs::path aside = study.output_directory / "superseded";
+  fs::create_directories(aside);
+  int k = 1;
+  while (fs::exists(aside / fmt::format("{}.{}", run.name, k))) ++k;
+  const fs::path target = aside / fmt::format("{}.{}", run.name, k);
+  fs::rename(folder, target);
+  std::cout << fmt::format("study: {} {}: moved to {}\n", run.name, why, target.string());
+}
+
+std::string duration_text(double seconds) {
+  if (seconds < 90) return fmt::format("{:.0f}s", seconds);
+  if (seconds < 5400) return fmt::format("{:.0f}m", seconds / 60);
+  return fmt::format("{:.1f}h", seconds / 3600);
+}
+
+}  // namespace
+
+int run_study(const Study& study, const StudyOptions& options) {
+  const int threads = options.threads.value_or(study.threads_per_run);
+  const int cores = std::max(1, int(std::thread::hardware_concurrency()));
+  const int jobs = std::max(1, options.jobs.value_or(study.jobs > 0 ? study.jobs : cores / threads));
+  if (options.report_only) {
+    write_study_report(study);
+    return exit_ok;
+  }
+
+  // What each run's folder holds, and what is to be done with it.
+  std::vector<Task> tasks;
+  std::map<std::string, bool> stage_ready;  // false until done
+  std::set<std::string> stages_to_run;
+  std::size_t skipped = 0, failed_before = 0;
+  const auto plan = [&](const StudyRun& run, bool is_stage) {
+    RunState state = run_state(study, run);
+    // A stage run again makes every run that branches from it stale.
+    const bool stage_rerun = !run.stage.empty() && stages_to_run.count(run.stage) > 0;
+    if (stage_rerun && state != RunState::pending) state = RunState::changed;
+    Task task{&run, {}, run.stage};
+    if (is_stage) stage_ready[run.name] = false;
+    if (!run.stage.empty()) task.from = study.output_directory / run.stage / "settled.chk";
+    const auto line = [&](const std::string& what) {
+      if (options.dry_run)
+        std::cout << fmt::format("{:<40} {:<12} {}\n", run.name, run_state_name(state), what);
+    };
+    switch (state) {
+      case RunState::done:
+        if (is_stage) stage_ready[run.name] = true;
+        ++skipped;
+        line("kept");
+        return;
+      case RunState::failed:
+        if (!options.rerun_failed) {
+          ++failed_before;
+          line("kept (--rerun-failed runs it again)");
+          return;
+        }
+        break;
+      case RunState::interrupted:
+        task.from = run_folder(study, run) / "interrupted.chk";
+        task.depends_on.clear();
+        break;
+      default:
+        break;
+    }
+    if (is_stage) stages_to_run.insert(run.name);
+    line(shell_text(command_of(study, task, threads, options.executable)));
+    if (!options.dry_run && (state == RunState::changed || state == RunState::incomplete ||
+                             state == RunState::failed))
+      set_aside(study, run,
+                state != RunState::changed ? run_state_name(state)
+                : stage_rerun              ? "branched from a stage that is run again"
+                                           : "holds a run of another case");
+    tasks.push_back(task);
+  };
+  if (options.dry_run)
+    std::cout << fmt::format("study {}: {} stage(s), {} run(s) into {}, {} at once with {} thread(s) each\n",
+                             study.file.string(), study.stages.size(), study.runs.size(),
+                             study.output_directory.string(), jobs, threads);
+  for (const StudyRun& stage : study.stages) plan(stage, true);
+  for (const StudyRun& run : study.runs) plan(run, false);
+  if (options.dry_run) return exit_ok;
+
+  fs::create_directories(study.output_directory / "logs");
+  RunRecords records(study.output_directory / "study_runs.json");
+  install_interrupt_handler();
+  std::map<pid_t, Running> running;
+  std::size_t done = 0, failed = 0;
+  std::vector<double> wall_times;
+  const std::size_t total = tasks.size();
+  Clock::time_point last_progress = Clock::now();
+  const auto progress = [&](bool now) {
+    if (!now && Clock::now() - last_progress < std::chrono::seconds(10)) return;
+    last_progress = Clock::now();
+    const std::size_t waiting = total - done - failed - running.size();
+    std::string eta;
+    if (!wall_times.empty()) {
+      double mean = 0;
+      for (double w : wall_times) mean += w / double(wall_times.size());
+      eta = fmt::format("; ETA {}", duration_text(mean * double(waiting + running.size()) / double(jobs)));
+    }
+    std::cout << fmt::format("study: {} of {} done, {} running, {} failed, {} waiting{}\n", done, total, running.size(),
+                             failed, waiting, eta)
+              << std::flush;
+  };
+
+  std::vector<bool> launched(tasks.size(), false);
+  bool stopping = false;
+  while (true) {
+    if (interrupt_requested() && !stopping) {
+      stopping = true;
+      std::cout << "study: interrupted; stopping every run (each writes its interrupted.chk)\n";
+      for (const auto& [pid, r] : running) kill(pid, SIGINT);
+    }
+    // Launch what is ready, in order, up to the number of jobs.
+    for (std::size_t k = 0; !stopping && k < tasks.size() && int(running.size()) < jobs; ++k) {
+      if (launched[k]) continue;
+      const Task& task = tasks[k];
+      if (!task.depends_on.empty() && !stage_ready[task.depends_on]) continue;
+      launched[k] = true;
+      const auto args = command_of(study, task, threads, options.executable);
+      const pid_t pid = spawn(args, study.output_directory / "logs" / (task.run->name + ".log"));
+      running[pid] = Running{task, Clock::now()};
+      records.set(task.run->name, {{"status", "running"}, {"command", shell_text(args)}});
+    }
+    if (running.empty()) break;
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid <= 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      progress(false);
+      continue;
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const Running r = it->second;
+    running.erase(it);
+    const double wall = std::chrono::duration<double>(Clock::now() - r.started).count();
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    const StudyRun& run = *r.task.run;
+    const fs::path log = study.output_directory / "logs" / (run.name + ".log");
+    json record = {{"exit_code", code}, {"wall_time_s", wall}, {"command", shell_text(command_of(study, r.task, threads, options.executable))}};
+    if (code == exit_ok) {
+      record["status"] = "done";
+      ++done;
+      wall_times.push_back(wall);
+      if (stage_ready.count(run.name)) stage_ready[run.name] = true;
+    } else {
+      record["status"] = code == exit_interrupted ? "interrupted" : code == exit_input ? "bad input" : "failed";
+      record["log_tail"] = tail_of(log, 12);
+      if (code != exit_interrupted) {
+        ++failed;
+        std::cout << fmt::format("study: {} {} (exit {}); its log: {}\n", run.name, record["status"].get<std::string>(),
+                                 code, log.string());
+      }
+    }
+    records.set(run.name, record);
+    progress(true);
+  }
+  write_study_report(study);
+  if (stopping) return exit_interrupted;
+  // A stage that failed leaves its runs unlaunched: they count as failed.
+  std::size_t blocked = 0;
+  for (std::size_t k = 0; k < tasks.size(); ++k) blocked += !launched[k];
+  if (blocked > 0) std::cout << fmt::format("study: {} run(s) not started: their stage failed\n", blocked);
+  std::cout << fmt::format("study: {} run(s) done now, {} kept from before, {} failed; {} and {}\n", done, skipped,
+                           failed + failed_before + blocked, (study.output_directory / "study.csv").string(),
+                           (study.output_directory / "study.md").string());
+  return failed + failed_before + blocked > 0 ? exit_failed : exit_ok;
+}
+
+}  // namespace grainflow

@@ -1,0 +1,29 @@
+#pragma once
+// Running a study (study.hpp) on this machine, and its results (study.csv, study.md).
+
+#include "study.hpp"
+
+#include <filesystem>
+#include <optional>
+
+namespace grainflow {
+
+struct StudyOptions {
+  std::optional<int> jobs;           ///< --jobs: runs at once (else the study's, else the cores over threads)
+  std::optional<int> threads;        ///< --threads: OpenMP threads per run (else the study's)
+  bool dry_run = false;              ///< list the runs, their state and command; run nothing
+  bool report_only = false;          ///< rebuild study.csv and study.md from the folders
+  bool rerun_failed = false;         ///< run failed runs again (their folders set aside first)
+  std::filesystem::path executable;  ///< the grainflow program the runs use
+};
+
+/// Runs what the study's folders do not hold yet (stages first), concurrently and never
+/// more threads than cores unless told, then writes study.csv and study.md. Returns 0 when
+/// every run is done, 1 when one failed, 130 when interrupted (every run then stopped with
+/// its interrupted.chk, and the next call continues them).
+int run_study(const Study& study, const StudyOptions& options);
+
+/// study.csv and study.md from the runs' folders and the study's record of them.
+void write_study_report(const Study& study);
+
+}  // namespace grainflow

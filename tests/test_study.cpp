@@ -1,0 +1,120 @@
+// grainflow study (docs/studies.md): every run resolved before anything runs, a bad value
+// named by its axis, value and JSON path; runs into folders named by their axes and seed,
+// a shared settled stage, study.csv and study.md; a rerun keeps what is done and reruns
+// what changed, setting the old folder aside.
+#include "test_support.hpp"
+
+#include <doctest/doctest.h>
+
+#include <fstream>
+#include <iterator>
+
+using nlohmann::json;
+
+namespace {
+
+std::string text_of(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+/// A study of the 2-D column collapse at 5 mm (6 x 6 particles), settled once for 5 ms,
+/// then 10 ms per run: two laws, two replicates.
+json small_study(const std::string& mu_i_set) {
+  const std::string collapse = (grainflow::test::source_dir() / "cases" / "validation" / "column_collapse_2d.json").string();
+  return json{
+      {"case", collapse},
+      {"set", {"bed.spacing_m=0.005", "bed.counts=[6,1,6]", "run.end_time_s=0.01", "output.snapshot_interval_s=0",
+               "run.settle.max_time_s=0.005"}},
+      {"stage", {{"enabled", true}}},
+      {"axes", {{{"name", "law"},
+                 {"values", {{{"name", "almansi"}, {"set", {"constitutive.model=almansi"}}},
+                             {{"name", "mu_i"}, {"set", {"constitutive.model=mu_i", mu_i_set}}}}}}}},
+      {"replicates", 2},
+      {"threads_per_run", 1},
+      {"metrics", {{{"name", "run-out front"}, {"summary_key", "deposit.front_m"}, {"unit", "m"},
+                    {"reference", 0.04}, {"band", 0.01}, {"reference_source", "a test value"}}}}};
+}
+
+grainflow::test::CommandResult study(const std::filesystem::path& file, const std::string& options = "") {
+  return grainflow::test::run_cli("study '" + file.string() + "' " + options);
+}
+
+}  // namespace
+
+TEST_CASE("study: a bad value is refused before anything runs, naming the study, the axis, the value and the JSON path") {
+  grainflow::test::TempDir dir("grainflow-study-bad");
+  json bad = small_study("sph.courant_number=0.7");
+  bad["axes"][0]["values"][1]["set"] = {"constitutive.model=mu_j"};
+  bad["output_directory"] = (dir.path() / "out").string();
+  std::ofstream(dir.path() / "bad.json") << bad.dump(2);
+  const auto result = study(dir.path() / "bad.json");
+  INFO(result.output);
+  CHECK(result.exit_code == 2);
+  CHECK(result.output.find("bad.json: axis \"law\" value \"mu_i\" (/axes/0/values/1)") != std::string::npos);
+  CHECK(result.output.find("/constitutive/model: expected the name of a constitutive plugin") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir.path() / "out"));
+
+  json unknown = small_study("sph.courant_number=0.7");
+  unknown["replicate"] = 3;
+  std::ofstream(dir.path() / "unknown.json") << unknown.dump(2);
+  const auto refused = study(dir.path() / "unknown.json");
+  CHECK(refused.exit_code == 2);
+  CHECK(refused.output.find("unknown.json: /replicate: expected one of the keys") != std::string::npos);
+}
+
+TEST_CASE("study: runs, a shared stage, study.csv and study.md; a rerun keeps what is done and reruns what changed") {
+  grainflow::test::TempDir dir("grainflow-study");
+  const std::filesystem::path file = dir.path() / "collapse.json", out = dir.path() / "out";
+  std::ofstream(file) << small_study("sph.courant_number=0.7").dump(2);
+  const auto first = study(file, "--out '" + out.string() + "' --jobs 2");
+  INFO(first.output);
+  REQUIRE(first.exit_code == 0);
+  for (const char* run : {"stage", "law-almansi_seed1", "law-almansi_seed2", "law-mu_i_seed1", "law-mu_i_seed2"})
+    CHECK_MESSAGE(std::filesystem::exists(out / run / "summary.json"), run);
+  // Every run branched from the stage's settled bed.
+  const json run_info = json::parse(text_of(out / "law-mu_i_seed2" / "run.json"));
+  CHECK(run_info["grainflow"]["from_checkpoint"].get<std::string>().find("stage/settled.chk") != std::string::npos);
+  CHECK(run_info["case"]["run"]["seed"] == 2);
+
+  const std::string csv = text_of(out / "study.csv");
+  CHECK(csv.rfind("run,law,seed,status,exit_code,wall_time_s,", 0) == 0);
+  CHECK(csv.find("\nlaw-mu_i_seed2,mu_i,2,done,0,") != std::string::npos);
+  CHECK(csv.find(",deposit.front_m,") != std::string::npos);
+  const std::string md = text_of(out / "study.md");
+  CHECK(md.find("## run-out front [m]") != std::string::npos);
+  CHECK(md.find("| almansi | 2 (2) |") != std::string::npos);
+
+  // Run again: nothing is run. Then one value changes: its two runs are set aside and rerun.
+  const auto again = study(file, "--out '" + out.string() + "'");
+  CHECK(again.exit_code == 0);
+  CHECK(again.output.find("0 run(s) done now, 5 kept from before") != std::string::npos);
+  std::ofstream(file) << small_study("sph.courant_number=0.6").dump(2);
+  const auto changed = study(file, "--out '" + out.string() + "' --jobs 2");
+  INFO(changed.output);
+  CHECK(changed.exit_code == 0);
+  CHECK(changed.output.find("2 run(s) done now, 3 kept from before") != std::string::npos);
+  CHECK(std::filesystem::exists(out / "superseded" / "law-mu_i_seed1.1" / "summary.json"));
+  CHECK(json::parse(text_of(out / "law-mu_i_seed1" / "run.json"))["case"]["sph"]["courant_number"] == 0.6);
+
+  // --report rebuilds the tables from the folders and the study's record alone.
+  const std::string after_change = text_of(out / "study.csv");
+  std::filesystem::remove(out / "study.csv");
+  CHECK(study(file, "--out '" + out.string() + "' --report").exit_code == 0);
+  CHECK(text_of(out / "study.csv") == after_change);
+}
+
+TEST_CASE("study: every study under cases/studies/ resolves every run (grainflow study --dry-run)") {
+  int checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(grainflow::test::source_dir() / "cases" / "studies")) {
+    if (entry.path().extension() != ".json") continue;
+    grainflow::test::TempDir dir("grainflow-study-dry");
+    const auto result = study(entry.path(), "--dry-run --out '" + (dir.path() / "out").string() + "'");
+    INFO(entry.path().filename().string() << ": " << result.output);
+    CHECK(result.exit_code == 0);
+    CHECK(result.output.find(" pending ") != std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(dir.path() / "out"));
+    ++checked;
+  }
+  CHECK(checked > 0);
+}
