@@ -53,6 +53,7 @@ add_library(grainflow_core STATIC
   src/sph/sph_settings.cpp
   src/sph/sph_solver.cpp
   src/study/study.cpp
+  src/study/study_figures.cpp
   src/study/study_report.cpp
   src/study/study_runner.cpp
   ${GIT_REVISION_FILE})

@@ -121,6 +121,20 @@ TEST_CASE("cli: check takes --set both as --set path=value and as --set=path=val
   CHECK(mentions(bad, "/sph/courant_number:"));
 }
 
+TEST_CASE("cli: --set KEY=null leaves an optional key out: the case in air becomes the vacuum") {
+  // Reference: the schema's rule that an absent "air" (with its "drag") is a vacuum.
+  const std::string air = "'" + (test::source_dir() / "cases" / "hopper_air.json").string() + "'";
+  const auto vacuum = test::run_cli("check " + air + " --set air=null --set drag=null");
+  CHECK(vacuum.exit_code == 0);
+  CHECK(mentions(vacuum, "vacuum"));
+  // Half of it is refused as before: the air and the drag come together.
+  const auto half = test::run_cli("check " + air + " --set air=null");
+  CHECK(half.exit_code == 2);
+  CHECK(mentions(half, "/air: expected an air model too"));
+  // A key with a default or a required one is not removed: null is then a wrong type.
+  CHECK(test::run_cli("check " + air + " --set sph.courant_number=null").exit_code == 2);
+}
+
 TEST_CASE("cli: grainflow-bench --help exits 0, an unknown option exits 2") {
   // --help lists the benchmark's options.
   const auto help = test::run_program(GRAINFLOW_TEST_BENCH, "--help");

@@ -6,6 +6,8 @@
 
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 #include <iterator>
 
@@ -102,6 +104,13 @@ TEST_CASE("study: runs, a shared stage, study.csv and study.md; a rerun keeps wh
   std::filesystem::remove(out / "study.csv");
   CHECK(study(file, "--out '" + out.string() + "' --report").exit_code == 0);
   CHECK(text_of(out / "study.csv") == after_change);
+  CHECK(std::filesystem::exists(out / "figures" / "metric_1_run_out_front.svg"));
+
+  // A second study into a folder that a running one holds is refused (here: this process's id).
+  std::ofstream(out / "study.lock") << getpid() << "\n";
+  const auto locked = study(file, "--out '" + out.string() + "'");
+  CHECK(locked.exit_code == 2);
+  CHECK(locked.output.find("expected no other grainflow study running into this folder") != std::string::npos);
 }
 
 TEST_CASE("study: every study under cases/studies/ resolves every run (grainflow study --dry-run)") {

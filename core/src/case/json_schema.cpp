@@ -193,6 +193,11 @@ json validate_json(const ordered_json& schema, const json& value, const std::str
         if (!properties.contains(key)) result[key] = validate_json(extra, item, child_path(path, key), context);
     for (const auto& [key, sub] : properties.items()) {
       const std::string sub_path = child_path(path, key);
+      // null for an optional key without a default is the key left out (--set air=null).
+      if (value.contains(key) && value[key].is_null() && !sub.contains("default") && !required.count(key)) {
+        if (open) result.erase(key);
+        continue;
+      }
       if (value.contains(key)) {
         result[key] = validate_json(sub, value[key], sub_path, context);
       } else if (sub.contains("default")) {

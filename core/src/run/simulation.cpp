@@ -95,9 +95,9 @@ void Simulation::create_models() {
   check_law_accepts_solver();
   boundary_ = build(resolved_.boundary, static_cast<Boundary*>(nullptr));
   if (bool(resolved_.drag) != bool(resolved_.air))
-    throw InputError(fmt::format("{}: {}: expected a {} model too (the air and the drag come together; both absent is a "
+    throw InputError(fmt::format("{}: {}: expected {} model too (the air and the drag come together; both absent is a "
                                  "vacuum), found none",
-                                 source, resolved_.air ? "/drag" : "/air", resolved_.air ? "drag" : "air"));
+                                 source, resolved_.air ? "/drag" : "/air", resolved_.air ? "a drag" : "an air"));
   if (resolved_.air) {
     drag_ = build(*resolved_.drag, static_cast<DragLaw*>(nullptr));
     air_ = build(*resolved_.air, static_cast<AirSolver*>(nullptr));

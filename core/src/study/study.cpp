@@ -53,7 +53,11 @@ const nlohmann::ordered_json& study_schema() {
       "description": "OpenMP threads of each run (run.threads); --threads replaces it."},
     "jobs": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4096,
       "description": "Runs at once; 0: the cores over threads_per_run. --jobs replaces it."},
-    "metrics": {"type": "array", "default": [], "description": "The scalars of summary.json that study.md tabulates per variant.",
+    "series_figure": {"type": "object", "description": "One column of the runs' series.csv drawn against time, a band per variant (figures/series_<column>.svg).", "properties": {
+      "column": {"type": "string", "default": "", "description": "The column (flow_rate_kg_per_s, ...); empty: no such figure."},
+      "unit": {"type": "string", "default": "", "description": "Its unit, for the axis."}
+    }},
+    "metrics": {"type": "array", "default": [], "description": "The scalars of summary.json that study.md tabulates per variant, each with a figure (figures/metric_<k>_<name>.svg).",
       "items": {"type": "object", "required": ["name", "summary_key"], "properties": {
         "name": {"type": "string", "description": "The metric's name in study.md."},
         "summary_key": {"type": "string", "description": "Its dotted path in summary.json (a column of study.csv), e.g. hopper.mean_flow_rate_kg_per_s.value."},
@@ -84,9 +88,10 @@ struct AxisValue {
   std::vector<std::string> set;
 };
 
-/// The parts of a case that a settled bed carries: a run branching from a stage must agree
-/// with it there.
-constexpr const char* kSettledKeys[] = {"/dimensions", "/material", "/geometry", "/bed"};
+/// The parts of a case that a settled bed's checkpoint carries: a run branching from a stage
+/// must agree with it there. (The geometry may differ: a wider slit behind the closed gate
+/// leaves the settled bed as it is; that a change does not is the study's to say.)
+constexpr const char* kSettledKeys[] = {"/dimensions", "/material", "/bed"};
 
 
 std::string joined(const std::vector<std::pair<std::string, std::string>>& values, const std::string& prefix) {
@@ -116,6 +121,8 @@ Study load_study(const fs::path& file, const std::optional<fs::path>& output_dir
   study.output_directory = output_directory ? *output_directory
                            : own.empty()    ? fs::path("output") / "studies" / file.stem()
                                             : fs::path(own);
+  study.series_figure_column = document["series_figure"]["column"];
+  study.series_figure_unit = document["series_figure"]["unit"];
   study.threads_per_run = document["threads_per_run"];
   study.jobs = document["jobs"];
 

@@ -45,6 +45,7 @@ struct Study {
   std::vector<StudyRun> stages;            ///< shared stages (one, or one per value of per_axes)
   std::vector<StudyRun> runs;              ///< the variants times the seeds
   std::vector<StudyMetric> metrics;
+  std::string series_figure_column, series_figure_unit;  ///< series.csv's column drawn over time ("" none)
   int threads_per_run = 1;
   int jobs = 0;  ///< concurrent runs (0: the cores over threads_per_run)
 };

@@ -4,13 +4,16 @@
 #include "study_runner.hpp"
 
 #include "case.hpp"
+#include "study_figures.hpp"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <sstream>
 
 namespace grainflow {
 
@@ -62,12 +65,49 @@ RunResult result_of(const Study& study, const StudyRun& run, const json& record)
     flatten(summary, "", scalars);
     for (auto& [k, v] : scalars) r.scalars[k] = v;
   }
+  // A run under way: its folder has no summary yet, the study's record says so.
+  if (state == RunState::incomplete && record.value("status", "") == "running") r.status = "running";
   r.exit_code = record.value("exit_code", json());
   r.wall_time_s = record.value("wall_time_s", json());
   return r;
 }
 
 std::string number_text(double v) { return fmt::format("{:.4g}", v); }
+
+/// A file name from a metric's name: lower case, other characters as '_'.
+std::string slug(const std::string& name) {
+  std::string out;
+  for (unsigned char c : name) out += std::isalnum(c) ? char(std::tolower(c)) : '_';
+  return out;
+}
+
+/// (t [s], value) of one column of a run's series.csv; empty if it has no such column.
+std::vector<std::pair<double, double>> series_column(const fs::path& file, const std::string& column) {
+  std::ifstream in(file);
+  std::string line;
+  if (!std::getline(in, line)) return {};
+  const auto split = [](const std::string& text) {
+    std::vector<std::string> cells;
+    std::stringstream s(text);
+    for (std::string cell; std::getline(s, cell, ',');) cells.push_back(cell);
+    return cells;
+  };
+  const std::vector<std::string> names = split(line);
+  const auto at = std::find(names.begin(), names.end(), column);
+  if (names.empty() || names[0] != "t_s" || at == names.end()) return {};
+  const std::size_t index = std::size_t(at - names.begin());
+  std::vector<std::pair<double, double>> rows;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = split(line);
+    if (cells.size() <= index) continue;
+    try {
+      rows.emplace_back(std::stod(cells[0]), std::stod(cells[index]));
+    } catch (const std::exception&) {
+      // a cell that is not a number (a run cut off mid-row) ends nothing: the row is skipped
+    }
+  }
+  return rows;
+}
 
 }  // namespace
 
@@ -136,7 +176,17 @@ void write_study_report(const Study& study) {
     for (const auto& axis : study.axes) h += "| " + axis + " ";
     return h;
   }();
-  for (const StudyMetric& metric : study.metrics) {
+  const fs::path figures = study.output_directory / "figures";
+  fs::create_directories(figures);
+  std::vector<std::string> variant_names;
+  for (const auto& variant : variants) {
+    std::string name;
+    for (const auto& [axis, value] : variant) name += (name.empty() ? "" : ", ") + value;
+    variant_names.push_back(name.empty() ? "all" : name);
+  }
+  for (std::size_t m = 0; m < study.metrics.size(); ++m) {
+    const StudyMetric& metric = study.metrics[m];
+    std::vector<std::vector<double>> figure_values;
     md << fmt::format("\n## {}{}\n\n`{}`", metric.name, metric.unit.empty() ? "" : " [" + metric.unit + "]",
                       metric.summary_key);
     if (metric.reference)
@@ -154,6 +204,7 @@ void write_study_report(const Study& study) {
         if (r.status == "done" && r.scalars.count(metric.summary_key) && r.scalars.at(metric.summary_key).is_number())
           values.push_back(r.scalars.at(metric.summary_key).get<double>());
       }
+      figure_values.push_back(values);
       for (const auto& [axis, value] : variant) md << "| " << value << " ";
       md << fmt::format("| {} ({}) ", values.size(), runs_of[variant].size());
       if (values.empty()) {
@@ -174,6 +225,27 @@ void write_study_report(const Study& study) {
       if (metric.band) md << (std::abs(mean - *metric.reference) <= *metric.band ? " yes |" : " no |");
       md << "\n";
     }
+    const std::string figure = fmt::format("metric_{}_{}.svg", m + 1, slug(metric.name));
+    write_metric_figure(figures / figure, metric, variant_names, figure_values);
+    md << fmt::format("\n![{}](figures/{})\n", metric.name, figure);
+  }
+
+  // One column of series.csv over time, a band per variant.
+  if (!study.series_figure_column.empty()) {
+    std::vector<std::vector<std::vector<std::pair<double, double>>>> series;
+    for (const auto& variant : variants) {
+      series.emplace_back();
+      for (std::size_t k : runs_of[variant])
+        if (results[k].status == "done") {
+          auto rows = series_column(run_folder(study, study.runs[k]) / "series.csv", study.series_figure_column);
+          if (!rows.empty()) series.back().push_back(std::move(rows));
+        }
+    }
+    const std::string figure = "series_" + slug(study.series_figure_column) + ".svg";
+    write_series_band_figure(figures / figure, study.series_figure_column, study.series_figure_unit, variant_names,
+                             series);
+    md << fmt::format("\n## {} against time\n\n![{}](figures/{})\n", study.series_figure_column,
+                      study.series_figure_column, figure);
   }
 }
 

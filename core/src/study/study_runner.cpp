@@ -1,6 +1,7 @@
 #include "study_runner.hpp"
 
 #include "case.hpp"
+#include "input_error.hpp"
 #include "run.hpp"
 
 #include <fmt/format.h>
@@ -16,6 +17,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -55,6 +57,42 @@ class RunRecords {
   }
   fs::path file_;
   json records_ = json::object();
+};
+
+/// The study's claim on its folder (study.lock, holding the process id) while it runs: a
+/// second study into the same folder would take the first one's runs under way for killed
+/// ones and set them aside. A lock whose process is gone is taken over.
+class FolderLock {
+ public:
+  explicit FolderLock(fs::path file) : file_(std::move(file)) {
+    for (int attempt = 0; attempt < 2; ++attempt) {
+      const int fd = ::open(file_.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+      if (fd >= 0) {
+        const std::string pid = std::to_string(getpid()) + "\n";
+        const bool written = ::write(fd, pid.data(), pid.size()) == ssize_t(pid.size());
+        close(fd);
+        if (written) return;
+        break;
+      }
+      long holder = 0;
+      std::ifstream(file_) >> holder;
+      if (holder > 0 && kill(pid_t(holder), 0) == 0)
+        throw InputError(fmt::format("{}: expected no other grainflow study running into this folder, found process {} "
+                                     "(wait for it, or stop it with Ctrl-C)",
+                                     file_.parent_path().string(), holder));
+      fs::remove(file_);  // its process is gone
+    }
+    throw InputError(fmt::format("{}: cannot be written ({})", file_.string(), std::strerror(errno)));
+  }
+  ~FolderLock() {
+    std::error_code ignored;
+    fs::remove(file_, ignored);
+  }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  fs::path file_;
 };
 
 /// The last `lines` lines of a text file.
@@ -203,6 +241,11 @@ int run_study(const Study& study, const StudyOptions& options) {
     std::cout << fmt::format("study {}: {} stage(s), {} run(s) into {}, {} at once with {} thread(s) each\n",
                              study.file.string(), study.stages.size(), study.runs.size(),
                              study.output_directory.string(), jobs, threads);
+  std::optional<FolderLock> lock;
+  if (!options.dry_run) {
+    fs::create_directories(study.output_directory);
+    lock.emplace(study.output_directory / "study.lock");
+  }
   for (const StudyRun& stage : study.stages) plan(stage, true);
   for (const StudyRun& run : study.runs) plan(run, false);
   if (options.dry_run) return exit_ok;
@@ -231,14 +274,14 @@ int run_study(const Study& study, const StudyOptions& options) {
   };
 
   std::vector<bool> launched(tasks.size(), false);
-  bool stopping = false;
+  bool stopping = false, ended_one = false;
   while (true) {
     if (interrupt_requested() && !stopping) {
       stopping = true;
       std::cout << "study: interrupted; stopping every run (each writes its interrupted.chk)\n";
       for (const auto& [pid, r] : running) kill(pid, SIGINT);
     }
-    // Launch what is ready, in order, up to the number of jobs.
+    // Launch what is ready, in order, up to the number of jobs; then say where it stands.
     for (std::size_t k = 0; !stopping && k < tasks.size() && int(running.size()) < jobs; ++k) {
       if (launched[k]) continue;
       const Task& task = tasks[k];
@@ -249,12 +292,13 @@ int run_study(const Study& study, const StudyOptions& options) {
       running[pid] = Running{task, Clock::now()};
       records.set(task.run->name, {{"status", "running"}, {"command", shell_text(args)}});
     }
+    progress(ended_one);
+    ended_one = false;
     if (running.empty()) break;
     int status = 0;
     const pid_t pid = waitpid(-1, &status, WNOHANG);
     if (pid <= 0) {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
-      progress(false);
       continue;
     }
     const auto it = running.find(pid);
@@ -269,7 +313,7 @@ int run_study(const Study& study, const StudyOptions& options) {
     if (code == exit_ok) {
       record["status"] = "done";
       ++done;
-      wall_times.push_back(wall);
+      if (!stage_ready.count(run.name)) wall_times.push_back(wall);  // the ETA's: the variants' runs
       if (stage_ready.count(run.name)) stage_ready[run.name] = true;
     } else {
       record["status"] = code == exit_interrupted ? "interrupted" : code == exit_input ? "bad input" : "failed";
@@ -281,7 +325,7 @@ int run_study(const Study& study, const StudyOptions& options) {
       }
     }
     records.set(run.name, record);
-    progress(true);
+    ended_one = true;
   }
   write_study_report(study);
   if (stopping) return exit_interrupted;
