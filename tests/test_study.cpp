@@ -127,3 +127,31 @@ TEST_CASE("study: every study under cases/studies/ resolves every run (grainflow
   }
   CHECK(checked > 0);
 }
+
+TEST_CASE("study: SIGTERM stops every run with its interrupted.chk (exit 130), and the next call continues them") {
+  // Reference: grainflow run's own continuation in place (tests/test_hopper.cpp); here the
+  // study must hand each run its interrupted.chk and record the interruption.
+  grainflow::test::TempDir dir("grainflow-study-interrupt");
+  const std::filesystem::path file = dir.path() / "collapse.json", out = dir.path() / "out";
+  json two_seeds = small_study("sph.courant_number=0.7");
+  two_seeds["set"] = {"run.end_time_s=0.6", "output.snapshot_interval_s=0", "run.settle.max_time_s=0.005"};
+  two_seeds["axes"][0]["values"].erase(1);  // almansi alone: the collapse of 288 particles, about 10 s a run
+  two_seeds["stage"]["enabled"] = false;
+  std::ofstream(file) << two_seeds.dump(2);
+  const std::string command = "'" + std::string(GRAINFLOW_TEST_CLI) + "' study '" + file.string() + "' --out '" +
+                              out.string() + "' --jobs 2";
+  const auto stopped = grainflow::test::run_program("/bin/sh", "-c \"" + command + " & sleep 3; kill -TERM \\$!; wait \\$!\"");
+  INFO(stopped.output);
+  CHECK(stopped.exit_code == 130);
+  for (const char* run : {"law-almansi_seed1", "law-almansi_seed2"}) {
+    CHECK_MESSAGE(std::filesystem::exists(out / run / "interrupted.chk"), run);
+    CHECK(json::parse(text_of(out / "study_runs.json"))["runs"][run]["status"] == "interrupted");
+  }
+  const auto continued = study(file, "--out '" + out.string() + "' --jobs 2");
+  INFO(continued.output);
+  CHECK(continued.exit_code == 0);
+  CHECK(continued.output.find("2 run(s) done now, 0 kept from before") != std::string::npos);
+  const json run_info = json::parse(text_of(out / "law-almansi_seed1" / "run.json"));
+  CHECK(run_info["grainflow"]["from_checkpoint"].get<std::string>().find("interrupted.chk") != std::string::npos);
+  CHECK(json::parse(text_of(out / "law-almansi_seed1" / "summary.json"))["status"] == "done");
+}
