@@ -64,3 +64,8 @@ add_test(NAME python_tests
 set_tests_properties(python_tests PROPERTIES FIXTURES_REQUIRED python_run TIMEOUT 300
   ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1;GRAINFLOW_TEST_RUN=${CMAKE_CURRENT_BINARY_DIR}/python_fixture_run"
   FAIL_REGULAR_EXPRESSION "skipped=")
+
+# grainflow study --executor slurm against a real Slurm; skipped where none answers.
+add_test(NAME study_slurm
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_slurm.sh $<TARGET_FILE:grainflow> ${PROJECT_SOURCE_DIR})
+set_tests_properties(study_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT OMP_NUM_THREADS=1)

@@ -1,7 +1,8 @@
 // grainflow: the command-line interface (CLI11).
 //   grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]
 //   grainflow check CASE [--set path=value]...
-//   grainflow study STUDY [--out DIR] [--jobs N] [--threads T] [--dry-run] [--report] [--rerun-failed]
+//   grainflow study STUDY [--out DIR] [--jobs N] [--threads T] [--executor local|slurm] [--dry-run] [--report]
+//                   [--rerun-failed]
 //   grainflow plugins
 //   grainflow schema [--markdown]
 //   grainflow --version
@@ -40,7 +41,7 @@ const Command kCommands[] = {
     {"run", "CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]",
      "run a case (or repeat a run from its run.json)"},
     {"check", "CASE [--set path=value]...", "validate a case and the plugins it chooses; write nothing"},
-    {"study", "STUDY [--out DIR] [--jobs N] [--threads T] [--dry-run] [--report] [--rerun-failed]",
+    {"study", "STUDY [--out DIR] [--jobs N] [--threads T] [--executor local|slurm] [--dry-run] [--report] [--rerun-failed]",
      "run a study's variants and replicates (docs/studies.md), or rebuild its tables"},
     {"plugins", "", "list every plugin found, with its parameters, units and defaults"},
     {"schema", "[--markdown]", "print the case-file reference (every key, type, unit, default, range)"},
@@ -77,6 +78,7 @@ struct Arguments {
   std::string study_file;
   std::optional<int> jobs, threads;
   bool dry_run = false, report = false, rerun_failed = false;
+  std::string executor = "local";
 };
 
 /// --until's check, on the text as given: a finite time >= 0 in seconds.
@@ -121,6 +123,9 @@ void add_study_options(CLI::App& study, Arguments& a) {
   study.add_option_function<int>("--threads", [&a](const int& n) { a.threads = n; }, "OpenMP threads of each run")
       ->type_name("T")
       ->check(CLI::Range(1, 4096));
+  study.add_option("--executor", a.executor, "local (default) or slurm (sbatch array jobs; docs/studies.md)")
+      ->type_name("local|slurm")
+      ->check(CLI::IsMember({"local", "slurm"}));
   study.add_flag("--dry-run", a.dry_run, "list every run, its state and its command; run nothing");
   study.add_flag("--report", a.report, "rebuild study.csv and study.md from the runs' folders; run nothing");
   study.add_flag("--rerun-failed", a.rerun_failed, "run the failed runs again (their folders set aside first)");
@@ -300,6 +305,7 @@ int study(const Arguments& args) {
   options.dry_run = args.dry_run;
   options.report_only = args.report;
   options.rerun_failed = args.rerun_failed;
+  options.executor = args.executor;
   options.executable = this_executable();
   return run_study(study, options);
 }

@@ -57,6 +57,11 @@ const nlohmann::ordered_json& study_schema() {
       "column": {"type": "string", "default": "", "description": "The column (flow_rate_kg_per_s, ...); empty: no such figure."},
       "unit": {"type": "string", "default": "", "description": "Its unit, for the axis."}
     }},
+    "slurm": {"type": "object", "description": "The resources of each array task with --executor slurm (one run, threads_per_run cores).", "properties": {
+      "partition": {"type": "string", "default": "", "description": "sbatch --partition; empty: the cluster's default."},
+      "time_limit": {"type": "string", "default": "", "description": "sbatch --time per run (e.g. 02:00:00); a run past it stops with its interrupted.chk, and the study submitted again continues it."},
+      "arguments": {"type": "array", "items": {"type": "string"}, "default": [], "description": "Further sbatch options, e.g. --mem=4G or --account=NAME."}
+    }},
     "metrics": {"type": "array", "default": [], "description": "The scalars of summary.json that study.md tabulates per variant, each with a figure (figures/metric_<k>_<name>.svg).",
       "items": {"type": "object", "required": ["name", "summary_key"], "properties": {
         "name": {"type": "string", "description": "The metric's name in study.md."},
@@ -123,6 +128,9 @@ Study load_study(const fs::path& file, const std::optional<fs::path>& output_dir
                                             : fs::path(own);
   study.series_figure_column = document["series_figure"]["column"];
   study.series_figure_unit = document["series_figure"]["unit"];
+  study.slurm_partition = document["slurm"]["partition"];
+  study.slurm_time_limit = document["slurm"]["time_limit"];
+  study.slurm_arguments = document["slurm"]["arguments"].get<std::vector<std::string>>();
   study.threads_per_run = document["threads_per_run"];
   study.jobs = document["jobs"];
 

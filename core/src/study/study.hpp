@@ -46,6 +46,8 @@ struct Study {
   std::vector<StudyRun> runs;              ///< the variants times the seeds
   std::vector<StudyMetric> metrics;
   std::string series_figure_column, series_figure_unit;  ///< series.csv's column drawn over time ("" none)
+  std::string slurm_partition, slurm_time_limit;  ///< sbatch --partition, --time ("" Slurm's default)
+  std::vector<std::string> slurm_arguments;       ///< further sbatch options
   int threads_per_run = 1;
   int jobs = 0;  ///< concurrent runs (0: the cores over threads_per_run)
 };

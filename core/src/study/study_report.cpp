@@ -119,7 +119,11 @@ void write_study_report(const Study& study) {
   std::vector<std::string> columns;  // summary scalars, in the order first met
   std::map<std::string, bool> known;
   for (const StudyRun& run : study.runs) {
-    results.push_back(result_of(study, run, records.value(run.name, json::object())));
+    // A run submitted to Slurm: its array task's record, once the task has ended.
+    json record = records.value(run.name, json::object());
+    const fs::path slurm_record = study.output_directory / "slurm" / "records" / (run.name + ".json");
+    if (record.value("status", "") == "submitted" && fs::exists(slurm_record)) record = read_json_file(slurm_record);
+    results.push_back(result_of(study, run, record));
     const fs::path summary_file = run_folder(study, run) / "summary.json";
     if (results.back().scalars.empty()) continue;
     std::vector<std::pair<std::string, json>> ordered;

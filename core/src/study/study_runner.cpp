@@ -34,7 +34,7 @@ using Clock = std::chrono::steady_clock;
 /// log's last lines of a run that failed. Kept across calls; written whole after each change.
 class RunRecords {
  public:
-  explicit RunRecords(fs::path file) : file_(std::move(file)) {
+  explicit RunRecords(fs::path file, bool writable = true) : file_(std::move(file)), writable_(writable) {
     if (fs::exists(file_)) {
       try {
         records_ = read_json_file(file_).value("runs", json::object());
@@ -51,11 +51,13 @@ class RunRecords {
 
  private:
   void save() const {
+    if (!writable_) return;  // a dry run writes nothing
     const fs::path partial = file_.string() + ".partial";
     std::ofstream(partial) << json{{"runs", records_}}.dump(2) << '\n';
     fs::rename(partial, file_);
   }
   fs::path file_;
+  bool writable_ = true;
   json records_ = json::object();
 };
 
@@ -179,43 +181,55 @@ std::string duration_text(double seconds) {
   return fmt::format("{:.1f}h", seconds / 3600);
 }
 
-}  // namespace
+/// What is to be run, after looking at every run's folder.
+struct Plan {
+  std::vector<Task> tasks;                  ///< stages first
+  std::map<std::string, bool> stage_ready;  ///< false until done
+  std::size_t kept = 0, failed_before = 0, queued = 0;
+};
 
-int run_study(const Study& study, const StudyOptions& options) {
-  const int threads = options.threads.value_or(study.threads_per_run);
-  const int cores = std::max(1, int(std::thread::hardware_concurrency()));
-  const int jobs = std::max(1, options.jobs.value_or(study.jobs > 0 ? study.jobs : cores / threads));
-  if (options.report_only) {
-    write_study_report(study);
-    return exit_ok;
-  }
+/// Whether Slurm still holds `job` (queued or running).
+bool slurm_holds(const std::string& job) {
+  const std::string command = "squeue -h -j '" + job + "' 2>/dev/null";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return false;
+  char buffer[256];
+  const bool listed = std::fgets(buffer, sizeof buffer, pipe) != nullptr;
+  pclose(pipe);
+  return listed;
+}
 
-  // What each run's folder holds, and what is to be done with it.
-  std::vector<Task> tasks;
-  std::map<std::string, bool> stage_ready;  // false until done
+Plan plan_study(const Study& study, const StudyOptions& options, int threads, const RunRecords& records) {
+  Plan plan;
   std::set<std::string> stages_to_run;
-  std::size_t skipped = 0, failed_before = 0;
-  const auto plan = [&](const StudyRun& run, bool is_stage) {
+  const auto plan_one = [&](const StudyRun& run, bool is_stage) {
     RunState state = run_state(study, run);
     // A stage run again makes every run that branches from it stale.
     const bool stage_rerun = !run.stage.empty() && stages_to_run.count(run.stage) > 0;
     if (stage_rerun && state != RunState::pending) state = RunState::changed;
     Task task{&run, {}, run.stage};
-    if (is_stage) stage_ready[run.name] = false;
+    if (is_stage) plan.stage_ready[run.name] = false;
     if (!run.stage.empty()) task.from = study.output_directory / run.stage / "settled.chk";
     const auto line = [&](const std::string& what) {
       if (options.dry_run)
         std::cout << fmt::format("{:<40} {:<12} {}\n", run.name, run_state_name(state), what);
     };
+    // A run that a Slurm job of this study still holds is left to it.
+    const json record = records.all().value(run.name, json::object());
+    if (record.value("status", "") == "submitted" && slurm_holds(record.value("slurm_job", ""))) {
+      ++plan.queued;
+      line("queued in Slurm job " + record.value("slurm_job", ""));
+      return;
+    }
     switch (state) {
       case RunState::done:
-        if (is_stage) stage_ready[run.name] = true;
-        ++skipped;
+        if (is_stage) plan.stage_ready[run.name] = true;
+        ++plan.kept;
         line("kept");
         return;
       case RunState::failed:
         if (!options.rerun_failed) {
-          ++failed_before;
+          ++plan.failed_before;
           line("kept (--rerun-failed runs it again)");
           return;
         }
@@ -235,23 +249,17 @@ int run_study(const Study& study, const StudyOptions& options) {
                 state != RunState::changed ? run_state_name(state)
                 : stage_rerun              ? "branched from a stage that is run again"
                                            : "holds a run of another case");
-    tasks.push_back(task);
+    plan.tasks.push_back(task);
   };
-  if (options.dry_run)
-    std::cout << fmt::format("study {}: {} stage(s), {} run(s) into {}, {} at once with {} thread(s) each\n",
-                             study.file.string(), study.stages.size(), study.runs.size(),
-                             study.output_directory.string(), jobs, threads);
-  std::optional<FolderLock> lock;
-  if (!options.dry_run) {
-    fs::create_directories(study.output_directory);
-    lock.emplace(study.output_directory / "study.lock");
-  }
-  for (const StudyRun& stage : study.stages) plan(stage, true);
-  for (const StudyRun& run : study.runs) plan(run, false);
-  if (options.dry_run) return exit_ok;
+  for (const StudyRun& stage : study.stages) plan_one(stage, true);
+  for (const StudyRun& run : study.runs) plan_one(run, false);
+  return plan;
+}
 
-  fs::create_directories(study.output_directory / "logs");
-  RunRecords records(study.output_directory / "study_runs.json");
+/// The local executor: `jobs` runs at once, stages first.
+int run_local(const Study& study, Plan& plan, const StudyOptions& options, int threads, int jobs, RunRecords& records) {
+  const std::vector<Task>& tasks = plan.tasks;
+  auto& stage_ready = plan.stage_ready;
   install_interrupt_handler();
   std::map<pid_t, Running> running;
   std::size_t done = 0, failed = 0;
@@ -333,10 +341,125 @@ int run_study(const Study& study, const StudyOptions& options) {
   std::size_t blocked = 0;
   for (std::size_t k = 0; k < tasks.size(); ++k) blocked += !launched[k];
   if (blocked > 0) std::cout << fmt::format("study: {} run(s) not started: their stage failed\n", blocked);
-  std::cout << fmt::format("study: {} run(s) done now, {} kept from before, {} failed; {} and {}\n", done, skipped,
-                           failed + failed_before + blocked, (study.output_directory / "study.csv").string(),
+  std::cout << fmt::format("study: {} run(s) done now, {} kept from before, {} failed; {} and {}\n", done, plan.kept,
+                           failed + plan.failed_before + blocked, (study.output_directory / "study.csv").string(),
                            (study.output_directory / "study.md").string());
-  return failed + failed_before + blocked > 0 ? exit_failed : exit_ok;
+  return failed + plan.failed_before + blocked > 0 ? exit_failed : exit_ok;
+}
+
+/// The script of every array task: it runs line SLURM_ARRAY_TASK_ID + 1 of its task list
+/// ("NAME<tab>COMMAND") and records the run's exit code and wall time in
+/// slurm/records/NAME.json. It ignores SIGTERM itself (a time limit's or scancel's), so that
+/// it outlives the run, which stops with its interrupted.chk.
+constexpr const char* kArrayScript = R"sh(#!/bin/bash
+# Written by grainflow study --executor slurm: one array task, one run.
+trap '' TERM INT
+list="$1"
+records="$2"
+line=$(sed -n "$((SLURM_ARRAY_TASK_ID + 1))p" "$list")
+name=${line%%$'\t'*}
+command=${line#*$'\t'}
+start=$(date +%s.%N)
+eval "$command"
+code=$?
+end=$(date +%s.%N)
+case $code in 0) status=done ;; 130) status=interrupted ;; 2) status="bad input" ;; *) status=failed ;; esac
+printf '{"status": "%s", "exit_code": %d, "wall_time_s": %s, "slurm_job": "%s_%s"}\n' "$status" "$code" \
+  "$(awk "BEGIN {print $end - $start}")" "$SLURM_ARRAY_JOB_ID" "$SLURM_ARRAY_TASK_ID" > "$records/$name.json"
+exit $code
+)sh";
+
+/// Submits one array job of `tasks`; returns its job id.
+std::string submit_array(const Study& study, const std::vector<const Task*>& tasks, const std::string& label,
+                         const std::string& dependency, const StudyOptions& options, int threads, int jobs) {
+  const fs::path folder = fs::absolute(study.output_directory / "slurm");
+  const fs::path list = folder / (label + ".tasks");
+  {
+    std::ofstream out(list);
+    for (const Task* task : tasks)
+      out << task->run->name << '\t' << shell_text(command_of(study, *task, threads, options.executable)) << " > "
+          << shell_text({fs::absolute(study.output_directory / "logs" / (task->run->name + ".log")).string()})
+          << " 2>&1\n";
+  }
+  std::vector<std::string> sbatch = {"sbatch", "--parsable", fmt::format("--array=0-{}%{}", tasks.size() - 1, jobs),
+                                     "--ntasks=1", fmt::format("--cpus-per-task={}", threads),
+                                     "--job-name=grainflow-" + study.file.stem().string() + "-" + label,
+                                     "--output=" + (folder / (label + "_%A_%a.out")).string()};
+  if (!study.slurm_partition.empty()) sbatch.push_back("--partition=" + study.slurm_partition);
+  if (!study.slurm_time_limit.empty()) sbatch.push_back("--time=" + study.slurm_time_limit);
+  if (!dependency.empty()) sbatch.push_back("--dependency=afterok:" + dependency);
+  for (const auto& a : study.slurm_arguments) sbatch.push_back(a);
+  sbatch.insert(sbatch.end(), {(folder / "array_task.sh").string(), list.string(), (folder / "records").string()});
+  FILE* pipe = popen((shell_text(sbatch) + " 2>&1").c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot run sbatch");
+  std::string output;
+  char buffer[512];
+  while (std::fgets(buffer, sizeof buffer, pipe)) output += buffer;
+  const int status = pclose(pipe);
+  while (!output.empty() && std::isspace(static_cast<unsigned char>(output.back()))) output.pop_back();
+  if (status != 0 || output.empty() || output.find_first_not_of("0123456789;") != std::string::npos)
+    throw InputError(fmt::format("{}: sbatch refused the {} array: {}", study.file.string(), label, output));
+  return output.substr(0, output.find(';'));  // "JOBID" or "JOBID;CLUSTER"
+}
+
+/// The Slurm executor: the stages as one array job, the runs as another depending on it.
+int submit_slurm(const Study& study, const Plan& plan, const StudyOptions& options, int threads, int jobs,
+                 RunRecords& records) {
+  const fs::path folder = study.output_directory / "slurm";
+  fs::create_directories(folder / "records");
+  std::ofstream(folder / "array_task.sh") << kArrayScript;
+  fs::permissions(folder / "array_task.sh", fs::perms::owner_all | fs::perms::group_read | fs::perms::others_read);
+  std::vector<const Task*> stages, runs;
+  for (const Task& task : plan.tasks) (plan.stage_ready.count(task.run->name) ? stages : runs).push_back(&task);
+  std::string stage_job;
+  const auto record_submitted = [&](const std::vector<const Task*>& tasks, const std::string& job) {
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+      fs::remove(folder / "records" / (tasks[k]->run->name + ".json"));
+      records.set(tasks[k]->run->name, {{"status", "submitted"}, {"slurm_job", fmt::format("{}_{}", job, k)}});
+    }
+  };
+  if (!stages.empty()) {
+    stage_job = submit_array(study, stages, "stages", "", options, threads, jobs);
+    record_submitted(stages, stage_job);
+  }
+  std::string run_job;
+  if (!runs.empty()) {
+    run_job = submit_array(study, runs, "runs", stage_job, options, threads, jobs);
+    record_submitted(runs, run_job);
+  }
+  std::cout << fmt::format("study: {} stage(s){} and {} run(s){} submitted, {} kept, {} failed kept, {} still queued; "
+                           "once they are done: grainflow study {} --report\n",
+                           stages.size(), stage_job.empty() ? "" : " (job " + stage_job + ")", runs.size(),
+                           run_job.empty() ? "" : " (job " + run_job + ")", plan.kept, plan.failed_before, plan.queued,
+                           study.file.string());
+  return exit_ok;
+}
+
+}  // namespace
+
+int run_study(const Study& study, const StudyOptions& options) {
+  const int threads = options.threads.value_or(study.threads_per_run);
+  const int cores = std::max(1, int(std::thread::hardware_concurrency()));
+  const int jobs = std::max(1, options.jobs.value_or(study.jobs > 0 ? study.jobs : cores / threads));
+  if (options.report_only) {
+    write_study_report(study);
+    return exit_ok;
+  }
+  if (options.dry_run)
+    std::cout << fmt::format("study {}: {} stage(s), {} run(s) into {}, {} at once with {} thread(s) each{}\n",
+                             study.file.string(), study.stages.size(), study.runs.size(),
+                             study.output_directory.string(), jobs, threads,
+                             options.executor == "slurm" ? ", as Slurm array jobs" : "");
+  std::optional<FolderLock> lock;
+  if (!options.dry_run) {
+    fs::create_directories(study.output_directory / "logs");
+    lock.emplace(study.output_directory / "study.lock");
+  }
+  RunRecords records(study.output_directory / "study_runs.json", !options.dry_run);
+  Plan plan = plan_study(study, options, threads, records);
+  if (options.dry_run) return exit_ok;
+  if (options.executor == "slurm") return submit_slurm(study, plan, options, threads, jobs, records);
+  return run_local(study, plan, options, threads, jobs, records);
 }
 
 }  // namespace grainflow

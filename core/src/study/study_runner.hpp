@@ -14,13 +14,15 @@ struct StudyOptions {
   bool dry_run = false;              ///< list the runs, their state and command; run nothing
   bool report_only = false;          ///< rebuild study.csv and study.md from the folders
   bool rerun_failed = false;         ///< run failed runs again (their folders set aside first)
+  std::string executor = "local";    ///< "local" or "slurm" (sbatch array jobs)
   std::filesystem::path executable;  ///< the grainflow program the runs use
 };
 
-/// Runs what the study's folders do not hold yet (stages first), concurrently and never
-/// more threads than cores unless told, then writes study.csv and study.md. Returns 0 when
+/// Runs what the study's folders do not hold yet (stages first), then writes study.csv and
+/// study.md. Local: concurrently, never more threads than cores unless told; returns 0 when
 /// every run is done, 1 when one failed, 130 when interrupted (every run then stopped with
-/// its interrupted.chk, and the next call continues them).
+/// its interrupted.chk, and the next call continues them). Slurm: submits the stages as one
+/// array job and the runs as another that depends on it, and returns 0 once submitted.
 int run_study(const Study& study, const StudyOptions& options);
 
 /// study.csv and study.md from the runs' folders and the study's record of them.
