@@ -7,7 +7,7 @@ benchmark), with the time step each law allows.
 
 Each law settles its own bed once (OUT/<law>_settled, not timed), then runs t = 0-1.0 s from
 it with the leapfrog at the largest Courant number it accepts, at most 0.7 (asked of
-`grainflow check`: a law that refuses 0.7 names its largest); the rounds alternate the laws
+`grainflow check`: a law that refuses 0.7 names its largest), a law the case refuses too; the rounds alternate the laws
 (OUT/<law>_round<k>). The table gives the runs' own run_wall_time_s (summary.json), medians
 over the rounds, and the ratio to almansi's. Run it alone: on 2 cores a run beside it
 measures nothing. A finished run is not run again (--report alone rebuilds the table).
@@ -28,7 +28,7 @@ LONGEST_COURANT_NUMBER = 0.7  # the leapfrog's, docs/performance.md "The 1.0 s r
 def courant_number(binary, law):
     """0.7, or the largest the law accepts when it refuses 0.7 (its refusal names it)."""
     command = [str(binary), "check", str(CASE), "--set", f"constitutive.model={law}", "--set", "sph.integrator=leapfrog",
-               "--set", f"sph.courant_number={LONGEST_COURANT_NUMBER}"]
+               "--set", f"sph.courant_number={LONGEST_COURANT_NUMBER}", "--set", "refused_constitutive_laws={}"]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode == 0:
         return LONGEST_COURANT_NUMBER
@@ -39,7 +39,9 @@ def courant_number(binary, law):
 
 
 def assignments(law, courant):
-    return [f"constitutive.model={law}", "sph.integrator=leapfrog", f"sph.courant_number={courant}"]
+    # A law the case refuses is run anyway: what it costs until it fails is the measurement.
+    return [f"constitutive.model={law}", "sph.integrator=leapfrog", f"sph.courant_number={courant}",
+            "refused_constitutive_laws={}"]
 
 
 def report(out, laws, rounds):

@@ -321,10 +321,14 @@ RunState run_state(const Study& study, const StudyRun& run) {
   } catch (const std::exception&) {
     return RunState::incomplete;
   }
-  // The thread count does not change the results (docs/performance.md).
+  // What does not change the results: the thread count (docs/performance.md), the case's
+  // description and the laws it refuses (a run of a refused law got past the refusal).
   json expected = run.resolved_case;
-  for (json* c : {&recorded, &expected})
+  for (json* c : {&recorded, &expected}) {
     if (c->contains("run")) (*c)["run"].erase("threads");
+    c->erase("description");
+    c->erase("refused_constitutive_laws");
+  }
   if (recorded != expected) return RunState::changed;
   if (!fs::exists(folder / "summary.json")) return RunState::incomplete;
   std::string status;
