@@ -209,7 +209,7 @@ void write_series_band_figure(const std::filesystem::path& file, const std::stri
         << "\n"
         << fmt::format(R"svg(<polyline points="{}" fill="none" stroke="{}" stroke-width="1.2"/>)svg", middle, kColours[k % 8])
         << "\n"
-        << fmt::format(R"svg(<text x="{}" y="{}" fill="{}">{} (n = {})</text>)svg", kLeft + 10 + 170 * double(k % 4),
+        << fmt::format(R"svg(<text x="{}" y="{}" fill="{}">{} (n = {})</text>)svg", kLeft + 10 + 150 * double(k % 4),
                        kHeight - kBottom + 52 + 16 * double(k / 4), kColours[k % 8], escaped(variants[k]),
                        series[k].size())
         << "\n";

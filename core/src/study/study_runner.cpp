@@ -1,3 +1,7 @@
+// Running a study: plan_study() looks at every run's folder and decides what to run, keep,
+// continue or set aside; run_local() runs the plan on this machine as child processes of
+// `grainflow run`; submit_slurm() hands it to Slurm as two array jobs. Both keep the record
+// study_runs.json; write_study_report() (study_report.cpp) turns the folders into tables.
 #include "study_runner.hpp"
 
 #include "case.hpp"
