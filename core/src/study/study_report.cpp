@@ -50,6 +50,7 @@ struct RunResult {
   std::string status;
   json exit_code, wall_time_s;
   std::map<std::string, json> scalars;
+  std::vector<std::string> keys;  ///< the scalars' names in summary.json's order
 };
 
 RunResult result_of(const Study& study, const StudyRun& run, const json& record) {
@@ -63,7 +64,10 @@ RunResult result_of(const Study& study, const StudyRun& run, const json& record)
     r.status = summary.value("status", r.status);
     std::vector<std::pair<std::string, json>> scalars;
     flatten(summary, "", scalars);
-    for (auto& [k, v] : scalars) r.scalars[k] = v;
+    for (auto& [k, v] : scalars) {
+      r.keys.push_back(k);
+      r.scalars[k] = v;
+    }
   }
   // A run under way: its folder has no summary yet, the study's record says so.
   if (state == RunState::incomplete && record.value("status", "") == "running") r.status = "running";
@@ -103,7 +107,7 @@ std::vector<std::pair<double, double>> series_column(const fs::path& file, const
     try {
       rows.emplace_back(std::stod(cells[0]), std::stod(cells[index]));
     } catch (const std::exception&) {
-      // a cell that is not a number (a run cut off mid-row) ends nothing: the row is skipped
+      // a row cut off mid-write (a run killed) is skipped
     }
   }
   return rows;
@@ -124,11 +128,7 @@ void write_study_report(const Study& study) {
     const fs::path slurm_record = study.output_directory / "slurm" / "records" / (run.name + ".json");
     if (record.value("status", "") == "submitted" && fs::exists(slurm_record)) record = read_json_file(slurm_record);
     results.push_back(result_of(study, run, record));
-    const fs::path summary_file = run_folder(study, run) / "summary.json";
-    if (results.back().scalars.empty()) continue;
-    std::vector<std::pair<std::string, json>> ordered;
-    flatten(read_json_file(summary_file), "", ordered);
-    for (const auto& [k, v] : ordered)
+    for (const std::string& k : results.back().keys)
       if (!known[k]) {
         known[k] = true;
         columns.push_back(k);
