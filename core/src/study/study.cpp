@@ -98,7 +98,6 @@ struct AxisValue {
 /// leaves the settled bed as it is; that a change does not is the study's to say.)
 constexpr const char* kSettledKeys[] = {"/dimensions", "/material", "/bed"};
 
-
 std::string joined(const std::vector<std::pair<std::string, std::string>>& values, const std::string& prefix) {
   std::string name = prefix;
   for (const auto& [axis, value] : values) name += (name.empty() ? "" : "_") + axis + "-" + value;
@@ -123,9 +122,11 @@ Study load_study(const fs::path& file, const std::optional<fs::path>& output_dir
   if (!fs::is_regular_file(study.case_file))
     fail("/case", fmt::format("expected a case file, found \"{}\" missing", study.case_file.string()));
   const std::string own = document["output_directory"];
-  study.output_directory = output_directory ? *output_directory
-                           : own.empty()    ? fs::path("output") / "studies" / file.stem()
-                                            : fs::path(own);
+  // Absolute, so that the runs (and Slurm's tasks, wherever they start) find it.
+  study.output_directory = fs::absolute(output_directory ? *output_directory
+                                        : own.empty()    ? fs::path("output") / "studies" / file.stem()
+                                                         : fs::path(own))
+                               .lexically_normal();
   study.series_figure_column = document["series_figure"]["column"];
   study.series_figure_unit = document["series_figure"]["unit"];
   study.slurm_partition = document["slurm"]["partition"];
