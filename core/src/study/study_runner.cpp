@@ -24,6 +24,7 @@
 #include <optional>
 #include <set>
 #include <thread>
+#include <utility>
 
 namespace grainflow {
 
@@ -123,6 +124,7 @@ struct Task {
 
 struct Running {
   Task task;
+  std::string command;  ///< as the record gives it
   Clock::time_point started;
 };
 
@@ -192,15 +194,20 @@ struct Plan {
   std::size_t kept = 0, failed_before = 0, queued = 0;
 };
 
+/// What a shell command prints on its standard output, and its exit status (-1 if it could
+/// not be started).
+std::pair<int, std::string> output_of(const std::string& command) {
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return {-1, ""};
+  std::string output;
+  char buffer[512];
+  while (std::fgets(buffer, sizeof buffer, pipe)) output += buffer;
+  return {pclose(pipe), output};
+}
+
 /// Whether Slurm still holds `job` (queued or running).
 bool slurm_holds(const std::string& job) {
-  const std::string command = "squeue -h -j '" + job + "' 2>/dev/null";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return false;
-  char buffer[256];
-  const bool listed = std::fgets(buffer, sizeof buffer, pipe) != nullptr;
-  pclose(pipe);
-  return listed;
+  return !output_of("squeue -h -j '" + job + "' 2>/dev/null").second.empty();
 }
 
 Plan plan_study(const Study& study, const StudyOptions& options, int threads, const RunRecords& records) {
@@ -301,8 +308,8 @@ int run_local(const Study& study, Plan& plan, const StudyOptions& options, int t
       launched[k] = true;
       const auto args = command_of(study, task, threads, options.executable);
       const pid_t pid = spawn(args, study.output_directory / "logs" / (task.run->name + ".log"));
-      running[pid] = Running{task, Clock::now()};
-      records.set(task.run->name, {{"status", "running"}, {"command", shell_text(args)}});
+      running[pid] = Running{task, shell_text(args), Clock::now()};
+      records.set(task.run->name, {{"status", "running"}, {"command", running[pid].command}});
     }
     progress(ended_one);
     ended_one = false;
@@ -321,7 +328,7 @@ int run_local(const Study& study, Plan& plan, const StudyOptions& options, int t
     const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     const StudyRun& run = *r.task.run;
     const fs::path log = study.output_directory / "logs" / (run.name + ".log");
-    json record = {{"exit_code", code}, {"wall_time_s", wall}, {"command", shell_text(command_of(study, r.task, threads, options.executable))}};
+    json record = {{"exit_code", code}, {"wall_time_s", wall}, {"command", r.command}};
     if (code == exit_ok) {
       record["status"] = "done";
       ++done;
@@ -394,12 +401,8 @@ std::string submit_array(const Study& study, const std::vector<const Task*>& tas
   if (!dependency.empty()) sbatch.push_back("--dependency=afterok:" + dependency);
   for (const auto& a : study.slurm_arguments) sbatch.push_back(a);
   sbatch.insert(sbatch.end(), {(folder / "array_task.sh").string(), list.string(), (folder / "records").string()});
-  FILE* pipe = popen((shell_text(sbatch) + " 2>&1").c_str(), "r");
-  if (!pipe) throw std::runtime_error("cannot run sbatch");
-  std::string output;
-  char buffer[512];
-  while (std::fgets(buffer, sizeof buffer, pipe)) output += buffer;
-  const int status = pclose(pipe);
+  auto [status, output] = output_of(shell_text(sbatch) + " 2>&1");
+  if (status == -1) throw std::runtime_error("cannot run sbatch");
   while (!output.empty() && std::isspace(static_cast<unsigned char>(output.back()))) output.pop_back();
   if (status != 0 || output.empty() || output.find_first_not_of("0123456789;") != std::string::npos)
     throw InputError(fmt::format("{}: sbatch refused the {} array: {}", study.file.string(), label, output));
