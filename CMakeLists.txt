@@ -20,6 +20,7 @@ find_package(spdlog REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(doctest REQUIRED)
 find_package(CLI11 2.1 REQUIRED)  # header-only; the command lines of grainflow and grainflow-bench
+find_package(OpenSSL 3 REQUIRED)  # libcrypto's SHA-256 of every plugin library opened (run.json)
 
 include(GNUInstallDirs)
 set(GRAINFLOW_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/grainflow/plugins")

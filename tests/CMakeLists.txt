@@ -69,3 +69,14 @@ set_tests_properties(python_tests PROPERTIES FIXTURES_REQUIRED python_run TIMEOU
 add_test(NAME study_slurm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_slurm.sh $<TARGET_FILE:grainflow> ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT OMP_NUM_THREADS=1)
+
+# The corpus of bad inputs (issue 18): each refused with its exit code and message, nothing written.
+add_test(NAME bad_input_corpus
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/run_corpus.py $<TARGET_FILE:grainflow>)
+set_tests_properties(bad_input_corpus PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
+
+# Runs killed at random moments (SIGKILL, SIGTERM, SIGINT) leave files that parse, and their
+# continuations equal the straight run byte for byte (issue 18; tools/kill_and_resume.py).
+add_test(NAME kill_and_resume
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/kill_and_resume.py $<TARGET_FILE:grainflow> --rounds 8 --seed 1)
+set_tests_properties(kill_and_resume PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)

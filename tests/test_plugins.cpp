@@ -23,7 +23,7 @@ TEST_CASE("a library built for another plugin ABI is refused, naming the file an
   PluginRegistry r;
   std::string message;
   try {
-    r.load_folder(test::stale_dir() / "stale_abi");
+    r.load_folder(test::stale_dir() / "stale_abi", "test");
   } catch (const InputError& e) {
     message = e.what();
   }
@@ -37,7 +37,7 @@ TEST_CASE("a library with another build fingerprint is refused, naming the file 
   PluginRegistry r;
   std::string message;
   try {
-    r.load_folder(test::stale_dir() / "wrong_fingerprint");
+    r.load_folder(test::stale_dir() / "wrong_fingerprint", "test");
   } catch (const InputError& e) {
     message = e.what();
   }
@@ -47,10 +47,45 @@ TEST_CASE("a library with another build fingerprint is refused, naming the file 
   CHECK(r.plugins().empty());
 }
 
-TEST_CASE("the same plugin reached through two folders loads once, and a missing folder is skipped") {
+TEST_CASE("the same plugin reached through two folders loads once; a missing folder is refused") {
   PluginRegistry r;
-  r.load_folder(test::plugin_dir());
-  r.load_folder(test::plugin_dir() / "." );
-  r.load_folder(test::plugin_dir() / "no-such-folder");
+  r.load_folder(test::plugin_dir(), "test");
+  r.load_folder(test::plugin_dir() / ".", "test");
   CHECK(r.names(PluginKind::constitutive).size() == 4);
+  CHECK_THROWS_WITH_AS(r.load_folder(test::plugin_dir() / "no-such-folder", "test"),
+                       doctest::Contains("test: expected a folder of plugin libraries, found nothing"), InputError);
+}
+
+TEST_CASE("a plugin library or folder that others may write is refused before it is opened; every library opened is listed with its SHA-256") {
+  namespace fs = std::filesystem;
+  test::TempDir dir("grainflow-trust");
+  const fs::path folder = dir.path() / "plugins";
+  fs::create_directories(folder);
+  const fs::path library = folder / "almansi.so";
+  fs::copy_file(test::plugin_dir() / "almansi.so", library);
+  const auto owner_only = fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                          fs::perms::others_read | fs::perms::others_exec;  // 755
+  fs::permissions(folder, owner_only);
+  fs::permissions(library, owner_only);
+  SUBCASE("a library the group may write") {
+    fs::permissions(library, fs::perms::group_write, fs::perm_options::add);
+    PluginRegistry r;
+    CHECK_THROWS_WITH_AS(r.load_folder(folder, "test"), doctest::Contains("chmod go-w"), InputError);
+    CHECK(r.opened_libraries().empty());
+  }
+  SUBCASE("a folder anyone may write") {
+    fs::permissions(folder, fs::perms::others_write, fs::perm_options::add);
+    PluginRegistry r;
+    CHECK_THROWS_WITH_AS(r.load_folder(folder, "GRAINFLOW_PLUGIN_PATH"),
+                         doctest::Contains("GRAINFLOW_PLUGIN_PATH: expected a folder only its owner"), InputError);
+  }
+  SUBCASE("a trusted library: opened, with the SHA-256 that sha256sum gives") {
+    PluginRegistry r;
+    r.load_folder(folder, "test");
+    REQUIRE(r.opened_libraries().size() == 1);
+    const test::CommandResult sum = test::run_program("sha256sum", "'" + library.string() + "'");
+    REQUIRE(sum.output.size() > 64);
+    CHECK(r.opened_libraries()[0].sha256 == sum.output.substr(0, 64));
+    CHECK(r.find(PluginKind::constitutive, "almansi")->sha256 == sum.output.substr(0, 64));
+  }
 }

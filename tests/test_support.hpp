@@ -44,7 +44,7 @@ class TempDir {
 inline PluginRegistry& registry() {
   static PluginRegistry* r = [] {
     auto* reg = new PluginRegistry;
-    reg->load_folder(plugin_dir());
+    reg->load_folder(plugin_dir(), "the build's plugin folder");
     return reg;
   }();
   return *r;

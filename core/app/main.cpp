@@ -1,5 +1,5 @@
 // grainflow: the command-line interface (CLI11).
-//   grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]
+//   grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT] [--overwrite]
 //   grainflow check CASE [--set path=value]...
 //   grainflow study STUDY [--out DIR] [--jobs N] [--threads T] [--executor local|slurm] [--dry-run] [--report]
 //                   [--rerun-failed]
@@ -12,6 +12,7 @@
 #include "case.hpp"
 #include "input_error.hpp"
 #include "json_schema.hpp"
+#include "output_file.hpp"
 #include "run.hpp"
 #include "study.hpp"
 #include "study_runner.hpp"
@@ -38,7 +39,7 @@ struct Command {
   const char* description;
 };
 const Command kCommands[] = {
-    {"run", "CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT]",
+    {"run", "CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT] [--overwrite]",
      "run a case (or repeat a run from its run.json)"},
     {"check", "CASE [--set path=value]...", "validate a case and the plugins it chooses; write nothing"},
     {"study", "STUDY [--out DIR] [--jobs N] [--threads T] [--executor local|slurm] [--dry-run] [--report] [--rerun-failed]",
@@ -50,7 +51,8 @@ const Command kCommands[] = {
 const char* const kSetSyntax = R"(--set takes a dotted path or a JSON pointer and a JSON value (or a bare string):
   --set sph.courant_number=0.2  --set domain.max_m.2=0.3  --set constitutive.model=infinitesimal)";
 const char* const kExitCodes =
-    "exit codes: 0 done, 1 the run failed (unstable, not settled), 2 bad input, 130 interrupted";
+    "exit codes: 0 done, 1 the run failed (unstable, not settled), 2 bad input, 3 an output could not be written\n"
+    "(a full disk), 130 interrupted";
 
 /// The usage line of one command, or of all of them (`name` empty).
 std::string usage(const std::string& name = "") {
@@ -74,6 +76,7 @@ struct Arguments {
   std::string out;
   std::optional<double> until;
   std::string from;
+  bool overwrite = false;
   bool markdown = false;
   std::string study_file;
   std::optional<int> jobs, threads;
@@ -141,6 +144,8 @@ void add_commands(CLI::App& app, Arguments& a) {
       ->check(CLI::Validator(check_time, ""));
   run->add_option("--from", a.from, "start from a saved state (settled.chk, final.chk, ...) instead of settling")
       ->type_name("CHECKPOINT");
+  run->add_flag("--overwrite", a.overwrite,
+                "clear the outputs of another run from the output folder first (else such a folder is refused)");
   CLI::App* check = add_command(app, kCommands[1]);
   add_case_options(*check, a);
   add_study_options(*add_command(app, kCommands[2]), a);
@@ -327,6 +332,7 @@ int main(int argc, char** argv) {
     const ResolvedCase resolved = resolve_case(document, registry);
     Simulation simulation(resolved);
     if (args.command == "check") {
+      simulation.refuse_unrunnable_start();
       std::cout << fmt::format("{}: valid ({} particles, constitutive {}, boundary {}, {})\n", resolved.source,
                                simulation.solver().store().size(), resolved.constitutive.plugin->manifest->name,
                                resolved.boundary.plugin->manifest->name,
@@ -340,6 +346,7 @@ int main(int argc, char** argv) {
     options.output_directory = args.out;
     options.until_s = args.until;
     options.from_checkpoint = args.from;
+    options.overwrite = args.overwrite;
     options.command_line.assign(argv, argv + argc);
     return run(simulation, options);
   } catch (const CLI::Success& e) {  // --help, --version
@@ -347,6 +354,9 @@ int main(int argc, char** argv) {
   } catch (const InputError& e) {
     std::cerr << "grainflow: error: " << e.what() << "\n";
     return exit_input;
+  } catch (const OutputError& e) {  // a study's tables, a file before the run's log is open
+    std::cerr << "grainflow: error: " << e.what() << "\n";
+    return exit_output;
   } catch (const std::exception& e) {
     std::cerr << "grainflow: internal error: " << e.what() << "\n";
     return exit_failed;

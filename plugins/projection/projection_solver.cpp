@@ -38,7 +38,7 @@ const char* const kParameterSchema = R"json({
       "description": "Upper bound of the step, also for air at rest (2e-4 s: the coarse hopper in air gives the same Q, stream widths and S_pz as with 1e-4 s, docs/performance.md)."},
     "pressure_tolerance": {"type": "number", "unit": "1", "default": 1e-8, "exclusiveMinimum": 0, "exclusiveMaximum": 1,
       "description": "The pressure iterations stop when no cell keeps a divergence error |div(Phi u) + dPhi/dt| above this fraction of the largest divergence the projection removes (max-norm residual of the pressure equation over its right-hand side)."},
-    "max_pressure_iterations": {"type": "integer", "unit": "1", "default": 200, "minimum": 1,
+    "max_pressure_iterations": {"type": "integer", "unit": "1", "default": 200, "minimum": 1, "maximum": 1000000,
       "description": "Conjugate-gradient iterations allowed per pressure solve; more leave a warning in the log."},
     "patches": {"type": "object", "default": {}, "description": "Treatment per patch name (a face such as \"z_max\" or a patch of the geometry); a patch not named here gets the treatment its type implies: wall no_slip, symmetry slip, open open, periodic periodic. A patch inside the domain blocks every cell face whose two cell centres lie on either side of it (a staircase that no air crosses).",
       "additionalProperties": {"type": "object", "properties": {

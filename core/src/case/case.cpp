@@ -1,6 +1,7 @@
 #include "case.hpp"
 
 #include "input_error.hpp"
+#include "json_reader.hpp"
 #include "json_schema.hpp"
 
 #include <fmt/format.h>
@@ -16,31 +17,10 @@ using nlohmann::json;
 
 namespace {
 
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(fmt::format("{}: cannot be read", file.string()));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-/// Line and column of a byte offset, for parse errors.
-std::pair<std::size_t, std::size_t> line_and_column(const std::string& text, std::size_t offset) {
-  std::size_t line = 1, column = 1;
-  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      column = 1;
-    } else {
-      ++column;
-    }
-  }
-  return {line, column};
-}
-
 json::json_pointer override_pointer(const std::string& path, const std::string& argument) {
   std::string pointer = path;
-  if (pointer.empty()) throw InputError(fmt::format("--set {}: expected path=value, found an empty path", argument));
+  if (pointer.empty())
+    throw InputError(fmt::format("--set {}: expected path=value, found an empty path", bounded_excerpt(argument)));
   if (pointer.front() != '/') {
     std::string converted;
     for (char c : pointer) converted += c == '.' ? '/' : c;
@@ -49,41 +29,30 @@ json::json_pointer override_pointer(const std::string& path, const std::string& 
   try {
     return json::json_pointer(pointer);
   } catch (const std::exception& e) {
-    throw InputError(fmt::format("--set {}: expected a dotted path or JSON pointer, found \"{}\" ({})", argument,
-                                 path, e.what()));
+    throw InputError(fmt::format("--set {}: expected a dotted path or JSON pointer, found \"{}\" ({})",
+                                 bounded_excerpt(argument), bounded_excerpt(path), json_error_reason(e)));
   }
 }
 
 void apply_override(json& document, const std::string& argument) {
+  refuse_non_utf8(argument, "--set " + bounded_excerpt(argument));
   const auto eq = argument.find('=');
   if (eq == std::string::npos)
-    throw InputError(fmt::format("--set {}: expected path=value, found no '='", argument));
+    throw InputError(fmt::format("--set {}: expected path=value, found no '='", bounded_excerpt(argument)));
   const auto pointer = override_pointer(argument.substr(0, eq), argument);
   const std::string text = argument.substr(eq + 1);
-  json value = json::parse(text, nullptr, false);
-  if (value.is_discarded()) value = text;
+  // JSON, read as strictly as a file; anything else is a bare string.
+  const json value = json::accept(text) ? parse_json_text(text, "--set " + bounded_excerpt(argument)) : json(text);
   // Array elements are addressed by index; a missing parent object is created.
   try {
     document[pointer] = value;
   } catch (const std::exception& e) {
-    throw InputError(fmt::format("--set {}: cannot set {} in this case ({})", argument, pointer.to_string(), e.what()));
+    throw InputError(fmt::format("--set {}: cannot set {} in this case ({})", bounded_excerpt(argument),
+                                 bounded_excerpt(pointer.to_string()), json_error_reason(e)));
   }
 }
 
 }  // namespace
-
-json read_json_file(const fs::path& file) {
-  const std::string text = read_text(file);
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    const auto [line, column] = line_and_column(text, e.byte == 0 ? 0 : e.byte - 1);
-    std::string what = e.what();
-    const auto colon = what.rfind(": ");
-    throw InputError(fmt::format("{}:{}:{}: expected valid JSON, found a syntax error ({})", file.string(), line,
-                                 column, colon == std::string::npos ? what : what.substr(colon + 2)));
-  }
-}
 
 CaseDocument read_case(const fs::path& file, const std::vector<std::string>& overrides) {
   CaseDocument result;
@@ -140,8 +109,15 @@ void refuse_moved_keys(const json& document, const std::string& source) {
 
 }  // namespace
 
+json results_relevant_case(json config) {
+  if (config.contains("run")) config["run"].erase("threads");
+  config.erase("description");
+  config.erase("refused_constitutive_laws");
+  return config;
+}
+
 void load_default_plugins(PluginRegistry& registry) {
-  for (const auto& folder : PluginRegistry::default_folders()) registry.load_folder(folder);
+  for (const auto& folder : PluginRegistry::default_folders()) registry.load_folder(folder.path, folder.named_by);
 }
 
 namespace {
@@ -176,7 +152,7 @@ ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
   result.source = input.file.string();
   if (!input.overrides.empty()) {
     result.source += " (with";
-    for (const auto& o : input.overrides) result.source += " --set " + o;
+    for (const auto& o : input.overrides) result.source += " --set " + bounded_excerpt(o, 120);
     result.source += ")";
   }
 
@@ -187,10 +163,10 @@ ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
     ValidationContext plain{result.source, nullptr};
     const json paths = validate_json(case_schema()["properties"]["plugin_path"], input.document["plugin_path"],
                                      "/plugin_path", plain);
-    for (const auto& p : paths) {
-      fs::path folder = p.get<std::string>();
+    for (std::size_t k = 0; k < paths.size(); ++k) {
+      fs::path folder = paths[k].get<std::string>();
       if (folder.is_relative()) folder = fs::absolute(input.file).parent_path() / folder;
-      registry.load_folder(folder);
+      registry.load_folder(folder, fmt::format("{}: /plugin_path/{}", result.source, k));
     }
   }
 
@@ -229,6 +205,9 @@ ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
     absolute_paths.push_back(folder.lexically_normal().string());
   }
   result.config["plugin_path"] = absolute_paths;
+
+  for (const OpenedLibrary& library : registry.opened_libraries())
+    result.opened_libraries.push_back({{"file", library.file.string()}, {"sha256", library.sha256}});
 
   result.constitutive = chosen.at("/constitutive");
   refuse_law_the_case_refuses(result, registry);

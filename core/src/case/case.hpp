@@ -2,6 +2,7 @@
 // Reading a case file, applying command-line overrides, and validating the whole of it
 // (core schema and every chosen plugin's schema) before anything runs.
 
+#include "json_reader.hpp"
 #include "plugin_registry.hpp"
 
 #include <nlohmann/json.hpp>
@@ -19,10 +20,6 @@ struct CaseDocument {
   nlohmann::json document;             ///< as read, overrides applied
   std::vector<std::string> overrides;  ///< the --set arguments, as given
 };
-
-/// Reads a JSON file; throws InputError naming the file (and the line and column of a
-/// syntax error).
-nlohmann::json read_json_file(const std::filesystem::path& file);
 
 /// Reads a case file (or a run.json, whose "case" it takes) and applies `--set path=value`
 /// overrides: path is dotted ("sph.courant_number", "domain.max_m.2") or a JSON pointer;
@@ -44,11 +41,17 @@ struct ResolvedCase {
   std::optional<ModelChoice> drag, air;
   std::vector<ModelChoice> observers;  ///< in the case's order
   std::string source;     ///< how messages name the case ("cases/x.json", with --set noted)
+  nlohmann::json opened_libraries = nlohmann::json::array();  ///< every library opened: [{file, sha256}]
 };
 
 /// Validates the case against the core schema and the chosen plugins' schemas, loading
 /// the case's plugin_path folders into `registry` first. Throws InputError.
 ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry);
+
+/// A resolved case without what does not change its results (run.threads: the results are
+/// the same on any thread count; the description; the laws it refuses), for telling whether
+/// two runs are runs of one case.
+nlohmann::json results_relevant_case(nlohmann::json config);
 
 /// The registry for a case: the default folders plus the case's plugin_path.
 void load_default_plugins(PluginRegistry& registry);

@@ -17,7 +17,7 @@ const nlohmann::ordered_json& case_schema() {
     "material": {"type": "object", "description": "The real grains (paper Table 1).", "properties": {
       "particle_diameter_m": {"type": "number", "unit": "m", "default": 2.0e-4, "exclusiveMinimum": 0,
         "description": "Grain diameter Dp."},
-      "particle_density_kg_per_m3": {"type": "number", "unit": "kg/m^3", "default": 2500, "exclusiveMinimum": 0,
+      "particle_density_kg_per_m3": {"type": "number", "unit": "kg/m^3", "default": 2500, "exclusiveMinimum": 0, "maximum": 100000,
         "description": "Density of the grain material rho_p."}
     }},
     "refused_constitutive_laws": {"type": "object", "default": {},
@@ -70,7 +70,7 @@ const nlohmann::ordered_json& case_schema() {
       "required": ["min_m", "counts"], "properties": {
       "min_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
         "description": "Lower corner of the lattice; particles sit at min_m + (i + 1/2) spacing_m."},
-      "counts": {"type": "array", "minItems": 3, "maxItems": 3, "items": {"type": "integer", "minimum": 1},
+      "counts": {"type": "array", "minItems": 3, "maxItems": 3, "items": {"type": "integer", "minimum": 1, "maximum": 1000000},
         "description": "Particles along x, y and z (Table 1: 60 x 3 x 50)."},
       "spacing_m": {"type": "number", "unit": "m", "default": 1.6667e-3, "exclusiveMinimum": 0,
         "description": "Lattice spacing; the particle mass is m0 = rho_p packing spacing^3 (2-D: rho_p packing spacing^2 times the domain's depth in y)."},
@@ -84,6 +84,8 @@ const nlohmann::ordered_json& case_schema() {
         "description": "dt = courant_number min(h / (c + |u|)) with c the constitutive law's wave speed."},
       "force_time_step_factor": {"type": "number", "unit": "1", "default": 0.25, "exclusiveMinimum": 0, "maximum": 1,
         "description": "dt <= force_time_step_factor min(sqrt(h / |du/dt|))."},
+      "min_time_step_s": {"type": "number", "unit": "s", "default": 1e-9, "exclusiveMinimum": 0,
+        "description": "The shortest time step a run may take: a case whose first step is shorter is refused before anything is written, and a run whose step falls below it (or below 1e-3 of its first) stops with a diagnosis of the particle that sets it. The paper's hopper steps at 1e-6 to 1e-5 s."},
       "artificial_viscosity_alpha": {"type": "number", "unit": "1", "default": 0.1, "minimum": 0,
         "description": "Linear coefficient of Monaghan's artificial viscosity."},
       "artificial_viscosity_beta": {"type": "number", "unit": "1", "default": 0.2, "minimum": 0,
@@ -112,7 +114,7 @@ const nlohmann::ordered_json& case_schema() {
     "run": {"type": "object", "description": "What the run does.", "properties": {
       "end_time_s": {"type": "number", "unit": "s", "default": 0, "minimum": 0,
         "description": "Simulated time after settling (t = 0 is the end of settling)."},
-      "threads": {"type": "integer", "unit": "1", "default": 0, "minimum": 0,
+      "threads": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4096,
         "description": "OpenMP threads; 0: OMP_NUM_THREADS or every core."},
       "seed": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4294967295,
         "description": "Replicate: 0 the unperturbed initial state, bit for bit; any other value a reproducible perturbation of it (run.perturbation), the same bits on any thread count. Two seeds differ by chance alone."},

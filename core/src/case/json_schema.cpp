@@ -1,6 +1,7 @@
 #include "json_schema.hpp"
 
 #include "input_error.hpp"
+#include "json_reader.hpp"
 
 #include <fmt/format.h>
 
@@ -11,6 +12,32 @@ namespace grainflow {
 
 using nlohmann::json;
 using nlohmann::ordered_json;
+
+namespace {
+
+/// Appends the JSON text of `value` to `out` until `out` holds more than `limit` characters:
+/// a message never renders more of a value than it shows.
+void append_bounded_dump(const json& value, std::string& out, std::size_t limit) {
+  const auto text_of = [](const json& v) { return v.dump(-1, ' ', false, json::error_handler_t::replace); };
+  if (value.is_array() || value.is_object()) {
+    out += value.is_array() ? '[' : '{';
+    bool first = true;
+    for (const auto& [key, item] : value.items()) {
+      if (out.size() > limit) return;
+      if (!first) out += ',';
+      first = false;
+      if (value.is_object()) out += text_of(json(bounded_excerpt(key, limit))) + ':';
+      append_bounded_dump(item, out, limit);
+    }
+    out += value.is_array() ? ']' : '}';
+  } else if (value.is_string()) {
+    out += text_of(json(bounded_excerpt(value.get_ref<const std::string&>(), limit)));
+  } else {
+    out += text_of(value);
+  }
+}
+
+}  // namespace
 
 std::string describe_json_value(const json& value) {
   std::string kind;
@@ -25,9 +52,9 @@ std::string describe_json_value(const json& value) {
     case json::value_t::object: kind = "object"; break;
     default: kind = "value"; break;
   }
-  std::string text = value.dump();
-  if (text.size() > 60) text = text.substr(0, 57) + "...";
-  return kind + " " + text;
+  std::string text;
+  append_bounded_dump(value, text, 60);
+  return kind + " " + bounded_excerpt(text, 60);
 }
 
 namespace {
@@ -122,11 +149,19 @@ json validate_json(const ordered_json& schema, const json& value, const std::str
     if (schema.contains("maximum")) expect(v <= schema["maximum"].get<double>());
     if (schema.contains("exclusiveMinimum")) expect(v > schema["exclusiveMinimum"].get<double>());
     if (schema.contains("exclusiveMaximum")) expect(v < schema["exclusiveMaximum"].get<double>());
-    if (type == "integer") return json(value.get<std::int64_t>());
+    if (type == "integer") {
+      // Beyond 2^53 a double no longer holds every integer, and a count would overflow.
+      if (std::abs(v) > 9007199254740992.0)
+        fail(context, path, describe_schema_expectation(schema) + " of magnitude at most 2^53",
+             describe_json_value(value));
+      return json(std::int64_t(v));
+    }
     return value;
   }
   if (type == "string") {
     expect(value.is_string());
+    if (value.get_ref<const std::string&>().find('\0') != std::string::npos)
+      fail(context, path, describe_schema_expectation(schema) + " without NUL characters", "a NUL (\\u0000) in it");
     if (schema.contains("enum")) {
       bool found = false;
       for (const auto& e : schema["enum"]) found = found || e.get<std::string>() == value.get<std::string>();

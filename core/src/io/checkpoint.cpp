@@ -1,11 +1,14 @@
 #include "checkpoint.hpp"
 
 #include "input_error.hpp"
+#include "json_reader.hpp"
+#include "output_file.hpp"
 
 #include <grainflow/version.hpp>
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 
@@ -47,43 +50,94 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
   header["dimensions"] = info.dimensions;
   header["observers"] = info.observers;
   header["air_state_values"] = info.air_state.size();
+  header["phase"] = info.phase;
+  header["run_state"] = info.run_state;
   json fields = json::array();
   for (std::size_t f = 0; f < store.field_count(); ++f)
     fields.push_back({{"name", store.field(f).spec.name}, {"components", store.field(f).spec.components}});
   header["fields"] = fields;
   const std::string text = header.dump();
 
-  const fs::path partial = file.string() + ".partial";
-  {
-    std::ofstream out(partial, std::ios::binary);
-    if (!out) throw std::runtime_error("cannot write " + partial.string());
-    Fnv1a sum;
-    const auto put = [&](const void* data, std::size_t bytes) {
-      out.write(static_cast<const char*>(data), std::streamsize(bytes));
-      sum.add(data, bytes);
-    };
-    put(kMagic.data(), kMagic.size());
-    const std::uint64_t length = text.size();
-    put(&length, sizeof length);
-    put(text.data(), text.size());
-    std::vector<double> values(store.size());  // one component of one field, contiguous
-    for (std::size_t f = 0; f < store.field_count(); ++f)
-      for (int c = 0; c < store.field(f).spec.components; ++c) {
-        const ParticleStore::ConstColumn column = store.column(f, c);
-        for (std::size_t i = 0; i < values.size(); ++i) values[i] = column[i];
-        put(values.data(), values.size() * sizeof(double));
-      }
-    put(info.air_state.data(), info.air_state.size() * sizeof(double));
-    out.write(reinterpret_cast<const char*>(&sum.hash), sizeof sum.hash);
-    if (!out) throw std::runtime_error("error while writing " + partial.string());
-  }
-  fs::rename(partial, file);  // a reader never sees half a checkpoint
+  std::string bytes;
+  Fnv1a sum;
+  const auto put = [&](const void* data, std::size_t size) {
+    bytes.append(static_cast<const char*>(data), size);
+    sum.add(data, size);
+  };
+  put(kMagic.data(), kMagic.size());
+  const std::uint64_t length = text.size();
+  put(&length, sizeof length);
+  put(text.data(), text.size());
+  std::vector<double> values(store.size());  // one component of one field, contiguous
+  for (std::size_t f = 0; f < store.field_count(); ++f)
+    for (int c = 0; c < store.field(f).spec.components; ++c) {
+      const ParticleStore::ConstColumn column = store.column(f, c);
+      for (std::size_t i = 0; i < values.size(); ++i) values[i] = column[i];
+      put(values.data(), values.size() * sizeof(double));
+    }
+  put(info.air_state.data(), info.air_state.size() * sizeof(double));
+  bytes.append(reinterpret_cast<const char*>(&sum.hash), sizeof sum.hash);
+  // A reader never sees half a checkpoint, and one written survives a crash of the machine.
+  write_file_atomically(file, bytes, /*durable=*/true);
 }
+
+namespace {
+
+/// A checkpoint's header read into `info` and its list of fields; throws (through `fail`)
+/// for a key that is missing or of the wrong type, and for a clock that cannot be.
+struct HeaderFields {
+  std::string name;
+  int components;
+};
+
+template <class Fail>
+std::vector<HeaderFields> read_header(const json& header, CheckpointInfo& info, std::size_t& particles, Fail fail) {
+  std::vector<HeaderFields> fields;
+  try {
+    info.clock.time_s = header.at("time_s").get<double>();
+    info.clock.steps = header.at("steps").get<std::uint64_t>();
+    info.clock.first_time_step_s = header.at("first_time_step_s").get<double>();
+    info.clock.last_time_step_s = header.at("last_time_step_s").get<double>();
+    // Leapfrog's pending update of rho_b and F; checkpoints from before the leapfrog have none.
+    info.clock.lagged_update_time_step_s = header.value("lagged_update_time_step_s", 0.0);
+    info.removed_walls = header.at("removed_walls").get<std::vector<std::string>>();
+    info.plugins = header.at("plugins");
+    info.particle_mass_kg = header.at("particle_mass_kg").get<double>();
+    info.dimensions = header.value("dimensions", 3);  // checkpoints from before the 2-D mode are 3-D
+    // Each observer's state by its name; a checkpoint from before the observers has none.
+    info.observers = header.value("observers", json::object());
+    // Checkpoints from before the settling could be interrupted are of the run proper.
+    info.phase = header.value("phase", std::string("running"));
+    info.run_state = header.value("run_state", json::object());
+    particles = header.at("particles").get<std::size_t>();
+    for (const auto& f : header.at("fields"))
+      fields.push_back({f.at("name").get<std::string>(), f.at("components").get<int>()});
+  } catch (const json::exception& e) {
+    fail("a header that is not a grainflow checkpoint's (" + json_error_reason(e) + ")");
+  }
+  const auto& clock = info.clock;
+  if (!(std::isfinite(clock.time_s) && clock.time_s >= 0))
+    fail(fmt::format("a time of {} s (expected a finite time >= 0)", clock.time_s));
+  for (double dt : {clock.first_time_step_s, clock.last_time_step_s, clock.lagged_update_time_step_s})
+    if (!(std::isfinite(dt) && dt >= 0)) fail(fmt::format("a time step of {} s (expected a finite step >= 0)", dt));
+  if (!(std::isfinite(info.particle_mass_kg) && info.particle_mass_kg > 0))
+    fail(fmt::format("a particle mass of {} kg (expected a finite mass > 0)", info.particle_mass_kg));
+  if (!info.observers.is_object()) fail("observers' states that are not an object");
+  if (info.phase != "settling" && info.phase != "running")
+    fail(fmt::format("phase \"{}\" (expected \"settling\" or \"running\")", bounded_excerpt(info.phase)));
+  if (!info.run_state.is_object()) fail("a run state that is not an object");
+  for (const HeaderFields& f : fields)
+    if (f.components < 1 || f.components > 9)
+      fail(fmt::format("field \"{}\" of {} components (expected 1 to 9)", bounded_excerpt(f.name), f.components));
+  return fields;
+}
+
+}  // namespace
 
 CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::vector<std::string>& missing,
                                std::vector<std::string>& ignored) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot be read", file.string()));
+  if (!in || fs::is_directory(file)) throw InputError(fmt::format("{}: cannot be read", file.string()));
   const std::string bytes((std::istreambuf_iterator<char>(in)), {});
   const auto fail = [&](const std::string& what) {
     throw InputError(fmt::format("{}: expected a grainflow checkpoint, found {}", file.string(), what));
@@ -98,51 +152,52 @@ CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::
   std::uint64_t length = 0;
   std::memcpy(&length, bytes.data() + kMagic.size(), 8);
   std::size_t at = kMagic.size() + 8;
-  if (at + length > bytes.size() - 8) fail("a header longer than the file");
-  const json header = json::parse(bytes.substr(at, length));
+  const std::size_t end = bytes.size() - 8;  // where the checksum starts
+  if (length > end - at) fail("a header longer than the file");
+  const json header = parse_json_text(bytes.substr(at, length), file.string() + " (its header)");
   at += length;
 
   CheckpointInfo info;
-  info.clock.time_s = header.at("time_s");
-  info.clock.steps = header.at("steps");
-  info.clock.first_time_step_s = header.at("first_time_step_s");
-  info.clock.last_time_step_s = header.at("last_time_step_s");
-  // Leapfrog's pending update of rho_b and F; checkpoints from before the leapfrog have none.
-  info.clock.lagged_update_time_step_s = header.value("lagged_update_time_step_s", 0.0);
-  info.removed_walls = header.at("removed_walls").get<std::vector<std::string>>();
-  info.plugins = header.at("plugins");
-  info.particle_mass_kg = header.at("particle_mass_kg");
-  info.dimensions = header.value("dimensions", 3);  // checkpoints from before the 2-D mode are 3-D
-  // Each observer's state by its name; a checkpoint from before the observers has none.
-  info.observers = header.value("observers", json::object());
-  const std::size_t n = header.at("particles");
-  store.resize(n);
+  std::size_t n = 0;
+  const std::vector<HeaderFields> fields = read_header(header, info, n, fail);
+  if (n != store.size())
+    fail(fmt::format("{} particles, where the case has {} (bed.counts): the checkpoint was written for another bed", n,
+                     store.size()));
+  // The data's length is checked against the header before anything is read.
+  std::size_t values = 0;
+  for (const HeaderFields& f : fields) values += std::size_t(f.components) * n;
+  const std::size_t air_values = header.value("air_state_values", std::size_t(0));
+  if ((end - at) / sizeof(double) != values + air_values || (end - at) % sizeof(double) != 0)
+    fail("data of another length than its header says");
 
   std::vector<bool> loaded(store.field_count(), false);
-  for (const auto& f : header.at("fields")) {
-    const std::string name = f.at("name");
-    const int components = f.at("components");
-    const std::size_t bytes_needed = std::size_t(components) * n * sizeof(double);
-    if (at + bytes_needed > bytes.size() - 8) fail("field data shorter than its header says");
-    const auto id = store.find(name);
-    if (id && store.field(*id).spec.components == components) {
-      for (int c = 0; c < components; ++c) {
+  for (const HeaderFields& f : fields) {
+    const std::size_t bytes_of_field = std::size_t(f.components) * n * sizeof(double);
+    const auto id = store.find(f.name);
+    if (id && store.field(*id).spec.components == f.components) {
+      for (int c = 0; c < f.components; ++c) {
         const ParticleStore::Column column = store.column(*id, c);
-        const char* values = bytes.data() + at + std::size_t(c) * n * sizeof(double);
-        for (std::size_t i = 0; i < n; ++i) std::memcpy(&column[i], values + i * sizeof(double), sizeof(double));
+        const char* data = bytes.data() + at + std::size_t(c) * n * sizeof(double);
+        for (std::size_t i = 0; i < n; ++i) {
+          std::memcpy(&column[i], data + i * sizeof(double), sizeof(double));
+          if (!std::isfinite(column[i]))
+            fail(fmt::format("a value of {} in field \"{}\" (component {}) of particle {} (expected finite values)",
+                             column[i], f.name, c, i));
+        }
       }
       loaded[*id] = true;
     } else {
-      ignored.push_back(name);
+      ignored.push_back(f.name);
     }
-    at += bytes_needed;
+    at += bytes_of_field;
   }
   for (std::size_t f = 0; f < store.field_count(); ++f)
     if (!loaded[f]) missing.push_back(store.field(f).spec.name);
-  const std::size_t air_values = header.value("air_state_values", std::size_t(0));
-  if (at + air_values * sizeof(double) != bytes.size() - 8) fail("data of another length than its header says");
   info.air_state.resize(air_values);
   std::memcpy(info.air_state.data(), bytes.data() + at, air_values * sizeof(double));
+  for (std::size_t k = 0; k < air_values; ++k)
+    if (!std::isfinite(info.air_state[k])) fail(fmt::format("a value of {} in the air's state (expected finite values)",
+                                                            info.air_state[k]));
   return info;
 }
 

@@ -25,14 +25,21 @@ struct CheckpointInfo {
   int dimensions = 3;
   nlohmann::json observers = nlohmann::json::object();  ///< each observer's save_state() by its name
   std::vector<double> air_state;  ///< the air and its coupling (GrainAirExchange::save_state()), or empty
+  /// "settling" (a run continued from it settles on) or "running" (the run proper).
+  std::string phase = "running";
+  /// The run loop's own state (its schedules, collections and averages), so that a run
+  /// continued from the checkpoint writes what the uninterrupted run writes.
+  nlohmann::json run_state = nlohmann::json::object();
 };
 
 void write_checkpoint(const std::filesystem::path& file, const ParticleStore& store, const CheckpointInfo& info);
 
-/// Reads a checkpoint into `store` (resized to its particle count). Fields of the store that
-/// the checkpoint lacks keep their initial values and are listed in `missing`; fields of the
-/// checkpoint that the store lacks are listed in `ignored`. Throws InputError for a file that
-/// is not a checkpoint, is truncated, fails its checksum, or whose particle mass differs.
+/// Reads a checkpoint into `store`, which must hold as many particles as the checkpoint.
+/// Fields of the store that the checkpoint lacks keep their initial values and are listed in
+/// `missing`; fields of the checkpoint that the store lacks are listed in `ignored`. Throws
+/// InputError for a file that is not a checkpoint, is truncated, fails its checksum, has a
+/// header with a key missing or a clock that cannot be (a negative or non-finite time), holds
+/// another number of particles, or a value that is not finite.
 CheckpointInfo read_checkpoint(const std::filesystem::path& file, ParticleStore& store,
                                std::vector<std::string>& missing, std::vector<std::string>& ignored);
 

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace grainflow {
@@ -39,25 +41,23 @@ CsvSeries::CsvSeries(const fs::path& file, std::vector<std::string> columns, std
         last_kept_time_s_ = t;
       }
   }
-  out_.open(file);
-  if (!out_) throw std::runtime_error("cannot write " + file.string());
-  out_ << header << '\n';
-  for (const auto& line : kept) out_ << line << '\n';
+  std::string initial = header + '\n';
+  for (const auto& line : kept) initial += line + '\n';
+  out_ = std::make_unique<AppendFile>(file, initial);
   kept_rows_ = kept.size();
 }
 
 void CsvSeries::add_row(const std::vector<double>& values) {
   if (values.size() != columns_) throw std::logic_error("CsvSeries: wrong number of values");
-  for (std::size_t c = 0; c < values.size(); ++c) out_ << (c ? "," : "") << fmt::format("{:.9g}", values[c]);
-  out_ << '\n';
-  out_.flush();  // a row at a time, so that a running or interrupted run can be read
+  std::string row;
+  for (std::size_t c = 0; c < values.size(); ++c) row += fmt::format("{}{:.9g}", c ? "," : "", values[c]);
+  out_->append(row + '\n');  // a row at a time, so that a running or interrupted run can be read
 }
 
 void write_particles_vtu(const fs::path& file, const ParticleStore& store, ParticleStore::FieldId position_field,
                          const std::vector<ExtraArray>& extras) {
   const std::size_t n = store.size();
-  std::ofstream out(file, std::ios::binary);
-  if (!out) throw std::runtime_error("cannot write " + file.string());
+  std::ostringstream out(std::ios::binary);
 
   // Each data array is appended as a UInt64 byte count followed by the values.
   std::uint64_t offset = 0;
@@ -134,7 +134,7 @@ void write_particles_vtu(const fs::path& file, const ParticleStore& store, Parti
   out.write(reinterpret_cast<const char*>(&type_bytes), sizeof(type_bytes));
   out.write(reinterpret_cast<const char*>(types.data()), std::streamsize(n));
   out << "\n  </AppendedData>\n</VTKFile>\n";
-  if (!out) throw std::runtime_error("error while writing " + file.string());
+  write_file_atomically(file, out.view());
 }
 
 void PvdCollection::add(double time_s, const std::string& relative_file) {
@@ -157,12 +157,25 @@ std::size_t PvdCollection::keep_entries_until(double time_s) {
   return entries_.size();
 }
 
+nlohmann::json PvdCollection::entries_json() const {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& [t, f] : entries_) list.push_back({t, f});
+  return list;
+}
+
+void PvdCollection::keep_existing_entries(const nlohmann::json& entries) {
+  entries_.clear();
+  for (const auto& e : entries)
+    if (fs::exists(file_.parent_path() / e.at(1).get<std::string>()))
+      entries_.emplace_back(e.at(0).get<double>(), e.at(1).get<std::string>());
+}
+
 void PvdCollection::write() const {
-  std::ofstream out(file_);
-  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
-         "  <Collection>\n";
-  for (const auto& [t, f] : entries_) out << fmt::format("    <DataSet timestep=\"{:.9g}\" file=\"{}\"/>\n", t, f);
-  out << "  </Collection>\n</VTKFile>\n";
+  std::string text = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
+                     "  <Collection>\n";
+  for (const auto& [t, f] : entries_) text += fmt::format("    <DataSet timestep=\"{:.9g}\" file=\"{}\"/>\n", t, f);
+  text += "  </Collection>\n</VTKFile>\n";
+  write_file_atomically(file_, text);
 }
 
 }  // namespace grainflow

@@ -2,10 +2,13 @@
 // Files a run writes: CSV series with units in the header, VTU particle snapshots and a
 // PVD collection of them for ParaView (python/grainflow reads both from Python).
 
+#include "output_file.hpp"
 #include "particle_store.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
-#include <fstream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -26,7 +29,7 @@ class CsvSeries {
   std::optional<double> last_kept_time_s() const { return last_kept_time_s_; }
 
  private:
-  std::ofstream out_;
+  std::unique_ptr<AppendFile> out_;
   std::size_t columns_;
   std::size_t kept_rows_ = 0;
   std::optional<double> last_kept_time_s_;
@@ -44,11 +47,12 @@ struct ExtraArray {
 
 /// Writes the real particles of `store` as an unstructured grid of vertices (VTK XML,
 /// raw appended Float64 data): the field `position_field` as the points, every other
-/// field and each extra array as point data.
+/// field and each extra array as point data. Whole or not at all (write_file_atomically).
 void write_particles_vtu(const std::filesystem::path& file, const ParticleStore& store,
                          ParticleStore::FieldId position_field, const std::vector<ExtraArray>& extras);
 
-/// The ParaView collection that lists snapshots with their times.
+/// The ParaView collection that lists snapshots with their times, rewritten whole
+/// (write_file_atomically) at every add().
 class PvdCollection {
  public:
   explicit PvdCollection(std::filesystem::path file) : file_(std::move(file)) {}
@@ -57,6 +61,11 @@ class PvdCollection {
   /// Takes over the entries up to time_s from the collection already in the file (a run
   /// continued into the folder of the run it came from); returns how many.
   std::size_t keep_entries_until(double time_s);
+  /// The entries as [[time_s, file], ...] (a checkpoint keeps them), and back.
+  nlohmann::json entries_json() const;
+  /// Takes the entries of entries_json() whose files exist beside the collection (a run
+  /// continued in its own folder keeps them; a fresh folder has none).
+  void keep_existing_entries(const nlohmann::json& entries);
   std::size_t size() const { return entries_.size(); }
   std::optional<double> last_time_s() const {
     return entries_.empty() ? std::nullopt : std::optional<double>(entries_.back().first);

@@ -5,10 +5,15 @@
 #include <fmt/format.h>
 
 #include <dlfcn.h>
+#include <openssl/evp.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <memory>
 #include <sstream>
 
@@ -33,26 +38,68 @@ fs::path executable_path() {
 
 }  // namespace
 
-std::vector<fs::path> PluginRegistry::default_folders() {
-  std::vector<fs::path> folders;
+std::vector<PluginRegistry::Folder> PluginRegistry::default_folders() {
+  std::vector<Folder> folders;
   const fs::path exe = executable_path();
-  if (!exe.empty()) folders.push_back(exe.parent_path().parent_path() / "lib" / "grainflow" / "plugins");
+  if (!exe.empty())
+    folders.push_back({exe.parent_path().parent_path() / "lib" / "grainflow" / "plugins",
+                       "the plugin folder of " + exe.string()});
   if (const char* env = std::getenv("GRAINFLOW_PLUGIN_PATH")) {
     std::stringstream in(env);
     std::string item;
     while (std::getline(in, item, ':'))
-      if (!item.empty()) folders.emplace_back(item);
+      if (!item.empty()) folders.push_back({item, "GRAINFLOW_PLUGIN_PATH"});
   }
   return folders;
 }
 
-void PluginRegistry::load_folder(const fs::path& folder) {
+namespace {
+
+/// Refuses, before anything in it is opened, a library or folder that others than its
+/// owner may change (its mode lets the group or others write, or it belongs to someone who
+/// is neither this user nor root): whoever can change it can run code as this user.
+void refuse_untrusted(const fs::path& path, const std::string& what) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0)
+    throw InputError(fmt::format("{}: {} cannot be examined: {}", what, path.string(), std::strerror(errno)));
+  const bool others_write = (info.st_mode & (S_IWGRP | S_IWOTH)) != 0;
+  const bool foreign_owner = info.st_uid != ::geteuid() && info.st_uid != 0;
+  if (others_write || foreign_owner)
+    throw InputError(fmt::format(
+        "{}: expected a {} only its owner (this user or root) can write, found {} {:o} owned by user {}; a library "
+        "there runs as you when it is opened (docs/plugin-guide.md, \"Trust\"): chmod go-w it if you trust it",
+        what, fs::is_directory(path) ? "folder" : "library", path.string(), info.st_mode & 07777, info.st_uid));
+}
+
+/// The SHA-256 of a file, in hexadecimal (OpenSSL's EVP digest).
+std::string sha256_of_file(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(fmt::format("plugin library {}: cannot be read", file.string()));
+  std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> context(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+  EVP_DigestInit_ex(context.get(), EVP_sha256(), nullptr);
+  std::vector<char> buffer(1 << 16);
+  while (in.read(buffer.data(), std::streamsize(buffer.size())) || in.gcount() > 0)
+    EVP_DigestUpdate(context.get(), buffer.data(), std::size_t(in.gcount()));
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  EVP_DigestFinal_ex(context.get(), digest, &length);
+  std::string hex;
+  for (unsigned int i = 0; i < length; ++i) hex += fmt::format("{:02x}", digest[i]);
+  return hex;
+}
+
+}  // namespace
+
+void PluginRegistry::load_folder(const fs::path& folder, const std::string& named_by) {
   std::error_code ec;
   const fs::path canonical = fs::weakly_canonical(folder, ec);
   const fs::path key = ec ? folder : canonical;
   if (std::find(folders_.begin(), folders_.end(), key) != folders_.end()) return;
+  if (!fs::is_directory(key, ec))
+    throw InputError(fmt::format("{}: expected a folder of plugin libraries, found {} at {}", named_by,
+                                 fs::exists(key, ec) ? "a file" : "nothing", folder.string()));
+  refuse_untrusted(key, named_by);
   folders_.push_back(key);
-  if (!fs::is_directory(key, ec)) return;
   std::vector<fs::path> files;
   for (const auto& entry : fs::directory_iterator(key, ec))
     if (entry.is_regular_file() && entry.path().extension() == ".so") files.push_back(entry.path());
@@ -123,10 +170,16 @@ LoadedPlugin read_manifest(void* library, const fs::path& file) {
 }  // namespace
 
 bool PluginRegistry::load_file(const fs::path& file) {
+  refuse_untrusted(file, "plugin library " + file.string());
+  refuse_untrusted(file.parent_path().empty() ? fs::path(".") : file.parent_path(),
+                   "the folder of plugin library " + file.string());
+  const std::string sha256 = sha256_of_file(file);
   Library library(dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL));
   if (!library) throw InputError(fmt::format("plugin library {}: cannot be opened: {}", file.string(), dl_error()));
+  opened_.push_back({file, sha256});
   if (!check_data_symbols(library.get(), file)) return false;
   LoadedPlugin plugin = read_manifest(library.get(), file);
+  plugin.sha256 = sha256;
   for (const auto& other : plugins_) {
     if (other.manifest->kind != plugin.manifest->kind || std::string(other.manifest->name) != plugin.manifest->name)
       continue;

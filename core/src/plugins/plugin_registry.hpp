@@ -14,11 +14,23 @@ namespace grainflow {
 
 struct LoadedPlugin {
   std::filesystem::path file;
+  std::string sha256;  ///< of the library file, as opened
   const PluginManifest* manifest = nullptr;
   nlohmann::ordered_json parameter_schema;
 };
 
+/// A shared library the registry opened (its initialisers ran), plugin or not.
+struct OpenedLibrary {
+  std::filesystem::path file;
+  std::string sha256;
+};
+
 /// Owns the opened plugin libraries for the life of the program.
+///
+/// Trust (docs/plugin-guide.md, "Trust"): opening a library runs its code. A library, or the
+/// folder it is in, that anyone but its owner may write, or that belongs to neither the user
+/// nor root, is refused before it is opened, as ssh refuses such keys; every library opened
+/// is listed with its SHA-256 (run.json records them).
 class PluginRegistry {
  public:
   PluginRegistry() = default;
@@ -26,11 +38,13 @@ class PluginRegistry {
   PluginRegistry& operator=(const PluginRegistry&) = delete;
   ~PluginRegistry();
 
-  /// Opens every shared library in `folder` that exports the grainflow entry point.
-  /// Throws InputError for a library built for another ABI version or with another build
-  /// fingerprint (naming the file and both values), for a malformed schema, and for two
-  /// plugins of the same kind and name (naming both files). A missing folder is skipped.
-  void load_folder(const std::filesystem::path& folder);
+  /// Opens every shared library in `folder` that exports the grainflow entry point;
+  /// `named_by` says where the folder was named ("GRAINFLOW_PLUGIN_PATH", "case.json:
+  /// /plugin_path/0"), for the messages. Throws InputError for a folder that does not exist,
+  /// is not a folder or is not trusted, for a library built for another ABI version or with
+  /// another build fingerprint (naming the file and both values), for a malformed schema,
+  /// and for two plugins of the same kind and name (naming both files).
+  void load_folder(const std::filesystem::path& folder, const std::string& named_by);
   /// Opens one library; same checks as load_folder(). Returns false if it is not a
   /// grainflow plugin at all (no entry point).
   bool load_file(const std::filesystem::path& file);
@@ -39,13 +53,20 @@ class PluginRegistry {
   std::vector<std::string> names(PluginKind kind) const;
   const std::vector<LoadedPlugin>& plugins() const { return plugins_; }
   const std::vector<std::filesystem::path>& folders() const { return folders_; }
+  const std::vector<OpenedLibrary>& opened_libraries() const { return opened_; }
 
+  /// A plugin folder and where it was named.
+  struct Folder {
+    std::filesystem::path path;
+    std::string named_by;
+  };
   /// The build's (or installation's) plugin folder next to the running executable, then
   /// the folders of GRAINFLOW_PLUGIN_PATH (separated by ':').
-  static std::vector<std::filesystem::path> default_folders();
+  static std::vector<Folder> default_folders();
 
  private:
   std::vector<LoadedPlugin> plugins_;
+  std::vector<OpenedLibrary> opened_;
   std::vector<void*> handles_;
   std::vector<std::filesystem::path> folders_;
 };

@@ -1,7 +1,9 @@
 #include "run.hpp"
 
 #include "input_error.hpp"
+#include "json_reader.hpp"
 #include "output.hpp"
+#include "output_file.hpp"
 #include "output_schedule.hpp"
 #include "progress.hpp"
 #include "replicate.hpp"
@@ -18,6 +20,8 @@
 #include <csignal>
 #include <fstream>
 
+#include <unistd.h>
+
 namespace grainflow {
 
 namespace fs = std::filesystem;
@@ -25,9 +29,9 @@ using nlohmann::json;
 
 namespace {
 
-std::atomic<bool> g_interrupt{false};
+std::atomic<int> g_interrupts{0};
 
-extern "C" void on_interrupt(int) { g_interrupt.store(true); }
+extern "C" void on_interrupt(int) { g_interrupts.fetch_add(1); }
 
 std::string utc_now() {
   const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -46,6 +50,8 @@ class Run {
  private:
   // Phases.
   void prepare_output();
+  void make_output_folder() const;
+  void refuse_another_runs_folder() const;
   void write_run_info() const;
   int settle();
   /// run.seed's perturbation of the velocities at t = 0 (after settling, or on the t = 0
@@ -64,6 +70,9 @@ class Run {
   void write_grid(std::size_t index);
   void append_air_fields(std::vector<GridArray>& arrays) const;
   void write_checkpoint_file(const fs::path& file);
+  /// What a checkpoint keeps of the run loop, and where a continued run takes it back.
+  json run_state() const;
+  void restore_run_state(const json& state);
   double vertical_ratio(const Eigen::Vector3d& force) const { return force.dot(down_) / weight_N_; }
 
   Simulation& sim_;
@@ -73,13 +82,22 @@ class Run {
   fs::path out_dir_;
   std::shared_ptr<spdlog::sinks::sink> file_sink_;
   PvdCollection pvd_, settle_pvd_, grid_pvd_;
-  bool continuing_ = false;  ///< from a checkpoint after t = 0: the folder's earlier output is kept
+  bool continuing_ = false;  ///< from a checkpoint of the run proper once begun: the folder's earlier output is kept
+  bool resume_settling_ = false;  ///< from a checkpoint taken while settling: settling goes on
+  bool settling_ = false;         ///< in the settling phase now (what a checkpoint records)
+  json restored_run_state_ = json::object();  ///< the checkpoint's run state, if continued
+  /// Settling's schedule and stillness clock (kept in its checkpoints).
+  double quiet_since_s_ = 0, next_settle_row_s_ = 0, next_settle_snapshot_s_ = 0;
   TrailingAverage wall_force_;
   double series_interval_ = 0, snapshot_interval_ = 0, progress_interval_ = 0;
   double end_time_ = 0, weight_N_ = 0;
   Eigen::Vector3d down_;
   int snapshot_index_ = 0, settle_index_ = 0;
   double run_wall_start_ = 0;  ///< omp_get_wtime() at the start of the time loop (0 before)
+  fs::path last_checkpoint_;   ///< the last checkpoint written whole, if any
+  double interrupt_wall_s_ = -1;  ///< omp_get_wtime() at the first interrupt (-1: none yet)
+  static constexpr double kInterruptGrace_s = 5;
+  bool run_started_ = false;  ///< the run proper has written its start (its first row and snapshot)
   json summary_;
 };
 
@@ -115,8 +133,12 @@ int Run::execute() {
   // A checkpoint is read, and refused if damaged, before anything is written.
   if (!options_.from_checkpoint.empty()) {
     const CheckpointInfo info = sim_.restore(options_.from_checkpoint);
-    spdlog::info("continuing from {} at t = {:.6f} s (step {})", options_.from_checkpoint.string(), info.clock.time_s,
-                 info.clock.steps);
+    resume_settling_ = info.phase == "settling";
+    restored_run_state_ = info.run_state;
+    spdlog::info("continuing {} from {} at t = {:.6f} s (step {})", resume_settling_ ? "to settle" : "the run",
+                 options_.from_checkpoint.string(), info.clock.time_s, info.clock.steps);
+  } else {
+    sim_.refuse_unrunnable_start();
   }
   prepare_output();
   summary_["particles"] = solver_.store().size();
@@ -130,6 +152,8 @@ int Run::execute() {
       write_snapshot("snapshots/initial.vtu");
       if (!c_["run"]["settle"]["enabled"].get<bool>()) sim_.start_measurements();
       else if (const int code = settle(); code != exit_ok) return code;
+    } else if (resume_settling_) {
+      if (const int code = settle(); code != exit_ok) return code;
     }
     if (!continuing_) perturb_at_start();
     return run_to_end();
@@ -139,22 +163,106 @@ int Run::execute() {
     if (run_wall_start_ > 0) summary_["run_wall_time_s"] = omp_get_wtime() - run_wall_start_;
     write_snapshot("snapshots/failed.vtu");
     return finish(exit_failed, "unstable");
+  } catch (const OutputError& e) {
+    // A full disk, a file-size limit: stop, say which file and why, keep the last good
+    // checkpoint (a checkpoint that failed left no partial file).
+    spdlog::error("{}; the run stopped at t = {:.6f} s (step {}); {}", e.what(), solver_.time_s(), solver_.step_count(),
+                  last_checkpoint_.empty() ? std::string("it wrote no checkpoint")
+                                           : "its last checkpoint is " + last_checkpoint_.string());
+    spdlog::default_logger()->flush();
+    summary_["diagnosis"] = e.what();
+    try {
+      finish(exit_output, "output failed");
+    } catch (const OutputError&) {  // the summary cannot be written either: the log has said it
+    }
+    return exit_output;
   }
 }
 
 void Run::prepare_output() {
-  fs::create_directories(out_dir_ / "snapshots");
-  // A run continued from a checkpoint taken after t = 0 keeps what its folder already holds
-  // from before the checkpoint's time (the run it came from, if the folder is that run's):
-  // the log, the series rows (run_to_end()) and the snapshot collections' entries.
-  continuing_ = !options_.from_checkpoint.empty() && solver_.time_s() > 0;
-  file_sink_ = std::make_shared<spdlog::sinks::basic_file_sink_mt>((out_dir_ / "grainflow.log").string(), !continuing_);
-  if (continuing_) {
-    for (PvdCollection* collection : {&pvd_, &grid_pvd_}) collection->keep_entries_until(solver_.time_s());
-    snapshot_index_ = int(pvd_.size());  // new snapshot files after the kept ones
-  }
+  refuse_another_runs_folder();
+  make_output_folder();
+  // A continued run keeps what its folder already holds from before the checkpoint's time
+  // (the run it came from, if the folder is that run's): the log, the series rows
+  // (run_to_end()) and the snapshot collections' entries. A checkpoint of the run proper continues it (settled.chk, taken before the run proper
+  // began, starts a run afresh from t = 0); one from before the run state was kept
+  // continues where its time is past 0.
+  continuing_ = !options_.from_checkpoint.empty() && !resume_settling_ &&
+                restored_run_state_.value("run_started", solver_.time_s() > 0);
+  file_sink_ = std::make_shared<spdlog::sinks::basic_file_sink_mt>((out_dir_ / "grainflow.log").string(),
+                                                                   !continuing_ && !resume_settling_);
+  if (!options_.from_checkpoint.empty()) restore_run_state(restored_run_state_);
   spdlog::default_logger()->sinks().push_back(file_sink_);
+  // The log reaches the file within seconds, a warning at once (a killed run keeps its log).
+  spdlog::flush_every(std::chrono::seconds(2));
+  spdlog::default_logger()->flush_on(spdlog::level::warn);
   write_run_info();
+}
+
+/// What a run writes into its folder (and --overwrite clears).
+constexpr const char* kRunOutputs[] = {"run.json",  "summary.json", "series.csv",      "settle.csv",     "grainflow.log",
+                                       "particles.pvd", "settle.pvd", "grids.pvd",     "settled.chk",    "final.chk",
+                                       "interrupted.chk", "snapshots", "grids",        "checkpoints"};
+
+/// The case of a run.json, for comparing runs: what may differ between a run and its
+/// continuation (the end time, --until) left out, and what does not change results.
+json comparable_case(json config) {
+  config = results_relevant_case(std::move(config));
+  if (config.contains("run")) config["run"].erase("end_time_s");
+  return config;
+}
+
+/// A folder with another run's outputs is refused before anything is written (two runs'
+/// checkpoints and snapshots side by side mislead), unless --overwrite clears them or this
+/// run continues that one: the same resolved case, from a checkpoint in that folder.
+void Run::refuse_another_runs_folder() const {
+  std::error_code ec;
+  std::vector<fs::path> present;
+  for (const char* name : kRunOutputs)
+    if (fs::exists(out_dir_ / name, ec)) present.push_back(out_dir_ / name);
+  if (present.empty()) return;
+  const std::string named_by =
+      options_.output_directory.empty() ? fmt::format("{}: /output/directory", sim_.resolved().source) : "--out";
+  if (options_.overwrite) {
+    for (const fs::path& p : present) fs::remove_all(p, ec);
+    if (ec)
+      throw InputError(fmt::format("{}: --overwrite could not clear {}: {}", named_by, out_dir_.string(), ec.message()));
+    spdlog::info("--overwrite: cleared the outputs of the run before in {}", out_dir_.string());
+    return;
+  }
+  const fs::path from = options_.from_checkpoint.empty() ? fs::path() : fs::weakly_canonical(options_.from_checkpoint, ec);
+  const fs::path folder = fs::weakly_canonical(out_dir_, ec);
+  const bool from_this_folder = !from.empty() && (from.parent_path() == folder || from.parent_path().parent_path() == folder);
+  std::string recorded_case = "no run.json";
+  if (fs::exists(out_dir_ / "run.json")) {
+    try {
+      const json earlier = read_json_file(out_dir_ / "run.json");
+      if (from_this_folder && comparable_case(earlier.at("case")) == comparable_case(c_)) return;  // its continuation
+      recorded_case = "run.json of " + bounded_excerpt(earlier.at("grainflow").value("case_file", "?"), 200) +
+                      (from_this_folder ? ", another resolved case" : "");
+    } catch (const std::exception& e) {
+      recorded_case = fmt::format("a run.json that cannot be read ({})", bounded_excerpt(e.what(), 200));
+    }
+  }
+  throw InputError(fmt::format(
+      "{}: expected a folder without another run's outputs, found them in {} ({}; {}): --overwrite clears them; "
+      "--from {} continues that run",
+      named_by, bounded_excerpt(out_dir_.string(), 200), recorded_case, present.front().filename().string(),
+      (out_dir_ / "interrupted.chk").string()));
+}
+
+/// The output folder made (and checked writable) before anything is written into it; a
+/// folder that cannot be is bad input.
+void Run::make_output_folder() const {
+  const std::string named_by = options_.output_directory.empty()
+                                   ? fmt::format("{}: /output/directory", sim_.resolved().source)
+                                   : "--out";
+  std::error_code ec;
+  fs::create_directories(out_dir_ / "snapshots", ec);
+  if (!ec && ::access(out_dir_.c_str(), W_OK) != 0) ec = std::error_code(errno, std::generic_category());
+  if (ec)
+    throw InputError(fmt::format("{}: expected a folder that can be made and written, found \"{}\" ({})", named_by,
+                                 bounded_excerpt(out_dir_.string(), 200), ec.message()));
 }
 
 void Run::write_run_info() const {
@@ -171,18 +279,36 @@ void Run::write_run_info() const {
                            {"started_utc", utc_now()},
                            {"threads", omp_get_max_threads()}};
   run_info["plugins"] = sim_.plugins();
+  run_info["opened_libraries"] = sim_.resolved().opened_libraries;
   json case_copy = c_;
   case_copy["run"]["end_time_s"] = end_time_;
   run_info["case"] = case_copy;
-  std::ofstream(out_dir_ / "run.json") << run_info.dump(2) << '\n';
+  write_file_atomically(out_dir_ / "run.json", run_info.dump(2) + '\n');
 }
 
 template <class Done, class Observe, class Extra>
 bool Run::advance(Progress& progress, Done done, Observe observe, Extra extra) {
   while (!done()) {
+    // An interrupt stops the run where the next step would rebuild the neighbour lists
+    // anyway, so that the run continued from interrupted.chk takes the steps the
+    // uninterrupted run takes, bit for bit. A still bed rebuilds rarely: after
+    // kInterruptGrace_s of wall time it stops where it is (its continuation then differs from
+    // the uninterrupted run in the last bits); a second interrupt stops at once.
     if (interrupt_requested()) {
-      progress.finish();
-      return false;
+      if (interrupt_wall_s_ < 0) {
+        interrupt_wall_s_ = omp_get_wtime();
+        spdlog::info("interrupted: stopping at the next rebuild of the neighbour lists, within {} s "
+                     "(interrupt again to stop at once)",
+                     kInterruptGrace_s);
+      }
+      const bool at_rebuild = solver_.next_step_rebuilds_neighbours();
+      if (at_rebuild || g_interrupts.load() >= 2 || omp_get_wtime() - interrupt_wall_s_ > kInterruptGrace_s) {
+        if (!at_rebuild)
+          spdlog::warn("stopped between rebuilds of the neighbour lists: a run continued from interrupted.chk "
+                       "will differ from an uninterrupted one in the last bits");
+        progress.finish();
+        return false;
+      }
     }
     const double dt = sim_.step();
     wall_force_.add(dt, solver_.total_wall_force_N());
@@ -200,27 +326,32 @@ int Run::settle() {
   const double threshold = settle["max_speed_m_per_s"], hold = settle["hold_time_s"];
   const double min_time = settle["min_time_s"], max_time = settle["max_time_s"];
   solver_.set_velocity_damping_time_s(settle["damping_time_s"].get<double>());
-  CsvSeries series(out_dir_ / "settle.csv", {"t_settle_s", "kinetic_energy_J", "max_speed_m_per_s",
-                                             "wall_force_over_weight", "courant_time_step_s"});
+  // A settling continued from its interrupted.chk goes on with its rows, snapshots and clocks.
+  CsvSeries series(out_dir_ / "settle.csv",
+                   {"t_settle_s", "kinetic_energy_J", "max_speed_m_per_s", "wall_force_over_weight",
+                    "courant_time_step_s"},
+                   resume_settling_ ? std::optional<double>(solver_.time_s()) : std::nullopt);
+  if (!resume_settling_) next_settle_snapshot_s_ = snapshot_interval_;
+  settling_ = true;
   Progress progress("settling", 0, 0, progress_interval_);
   const double wall_start = omp_get_wtime();
-  double quiet_since = 0, next_row = 0, next_snapshot = snapshot_interval_, vmax = 0;
+  double vmax = 0;
   bool settled = false, gave_up = false;
   const bool completed = advance(
       progress, [&] { return settled || gave_up; },
       [&](double dt) {
         const double t = solver_.time_s();
         vmax = solver_.max_speed_m_per_s();
-        if (vmax >= threshold) quiet_since = t;
-        if (t >= next_row) {
+        if (vmax >= threshold) quiet_since_s_ = t;
+        if (t >= next_settle_row_s_) {
           series.add_row({t, solver_.kinetic_energy_J(), vmax, vertical_ratio(solver_.total_wall_force_N()), dt});
-          next_row += series_interval_;
+          next_settle_row_s_ += series_interval_;
         }
-        if (snapshot_interval_ > 0 && t >= next_snapshot) {
+        if (snapshot_interval_ > 0 && t >= next_settle_snapshot_s_) {
           write_snapshot("settle");
-          next_snapshot += snapshot_interval_;
+          next_settle_snapshot_s_ += snapshot_interval_;
         }
-        settled = t >= min_time && t - quiet_since >= hold;
+        settled = t >= min_time && t - quiet_since_s_ >= hold;
         gave_up = !settled && t >= max_time;
       },
       [&] { return fmt::format("max speed {:.3g} mm/s", 1e3 * vmax); });
@@ -229,6 +360,7 @@ int Run::settle() {
                         {"force_balance_error", std::abs(vertical_ratio(wall_force_.mean()) - 1.0)}};
   if (!completed) {
     write_snapshot("snapshots/interrupted.vtu");
+    write_checkpoint_file(out_dir_ / "interrupted.chk");
     return finish(exit_interrupted, "interrupted while settling");
   }
   if (gave_up && settle["on_timeout"] == "continue") {
@@ -244,6 +376,7 @@ int Run::settle() {
   spdlog::info("settled after {:.4f} s of simulated time ({} steps, {:.1f} s of wall time)", solver_.time_s(),
                solver_.step_count(), omp_get_wtime() - wall_start);
   solver_.set_velocity_damping_time_s(0);
+  settling_ = false;
   sim_.restart_clock();  // t = 0 is the settled state, where the measurements start
   sim_.start_measurements();
   if (settle["checkpoint"].get<bool>()) write_checkpoint_file(out_dir_ / "settled.chk");
@@ -274,10 +407,14 @@ int Run::run_to_end() {
     spdlog::info("continuing {}: kept its {} rows up to t = {:.6f} s and {} snapshots",
                  (out_dir_ / "series.csv").string(), series.kept_rows(), start, pvd_.size());
   apply_events();
-  // The state at the start, unless the folder already holds it (continued in place).
-  const auto held = [&](std::optional<double> t) { return continuing_ && t && same_written_time(*t, start); };
-  if (!held(pvd_.last_time_s())) write_snapshot("");
-  if (!held(series.last_kept_time_s())) write_row(series);
+  // The state at the start: a continued run's start is no time of the schedule (its rows
+  // and snapshots up to there are the run's it continues).
+  if (!continuing_) {
+    solver_.evaluate_diagnostics_of_state();
+    write_snapshot("");
+    write_row(series);
+  }
+  run_started_ = true;
   OutputSchedule schedule(c_["output"], start, end_time_);
   if (schedule.grid_at_start()) {
     const std::size_t index = schedule.take_grid_at_start();
@@ -301,8 +438,8 @@ int Run::run_to_end() {
       },
       [] { return std::string(); });
   summary_["run_wall_time_s"] = omp_get_wtime() - run_wall_start_;
-  if (!completed) {
-    write_snapshot("");
+  if (!completed) {  // the state where it stopped, outside the run's collection of snapshots
+    write_snapshot("snapshots/interrupted.vtu");
     write_checkpoint_file(out_dir_ / "interrupted.chk");
     return finish(exit_interrupted, "interrupted");
   }
@@ -380,8 +517,62 @@ void Run::append_air_fields(std::vector<GridArray>& arrays) const {
   scalar_field("exchange_coefficient_kg_per_m3_s", exchange.exchange_coefficient_kg_per_m3_s());
 }
 
+json Run::run_state() const {
+  json state = {{"wall_force_average", wall_force_.save()},
+                {"snapshots", pvd_.entries_json()},
+                {"snapshot_index", snapshot_index_},
+                {"grids", grid_pvd_.entries_json()},
+                {"settle_snapshots", settle_pvd_.entries_json()},
+                {"settle_snapshot_index", settle_index_},
+                {"neighbour_rebuilds", solver_.neighbour_rebuilds()},
+                {"run_started", run_started_}};
+  if (summary_.contains("settle")) {  // without its wall time: checkpoints hold no wall times
+    state["settle_summary"] = summary_["settle"];
+    state["settle_summary"].erase("wall_time_s");
+  }
+  if (settling_)
+    state["settling"] = {{"quiet_since_s", quiet_since_s_},
+                         {"next_row_s", next_settle_row_s_},
+                         {"next_snapshot_s", next_settle_snapshot_s_}};
+  return state;
+}
+
+/// A run from a checkpoint takes back the run loop's state (a branch from settled.chk its
+/// averages and counters too, so that it equals the run that settled); the collections keep
+/// the entries whose files are in this folder, and new snapshots are numbered after every
+/// one the run had written, so that none is overwritten. A checkpoint written before the
+/// run state was kept has none: a continued run's collections then come from the folder's
+/// files.
+void Run::restore_run_state(const json& state) {
+  if (!state.contains("snapshots")) {
+    if (continuing_)
+      for (PvdCollection* collection : {&pvd_, &grid_pvd_}) collection->keep_entries_until(solver_.time_s());
+    snapshot_index_ = int(pvd_.size());
+    return;
+  }
+  wall_force_.restore(state.at("wall_force_average").get<std::vector<double>>());
+  pvd_.keep_existing_entries(state.at("snapshots"));
+  grid_pvd_.keep_existing_entries(state.at("grids"));
+  settle_pvd_.keep_existing_entries(state.at("settle_snapshots"));
+  snapshot_index_ = state.at("snapshot_index").get<int>();
+  settle_index_ = state.at("settle_snapshot_index").get<int>();
+  solver_.set_neighbour_rebuilds(state.at("neighbour_rebuilds").get<std::size_t>());
+  if (state.contains("settle_summary")) summary_["settle"] = state["settle_summary"];
+  if (state.contains("settling")) {
+    const json& settling = state["settling"];
+    quiet_since_s_ = settling.at("quiet_since_s");
+    next_settle_row_s_ = settling.at("next_row_s");
+    next_settle_snapshot_s_ = settling.at("next_snapshot_s");
+  }
+}
+
 void Run::write_checkpoint_file(const fs::path& file) {
-  write_checkpoint(file, solver_.store(), sim_.checkpoint_info());
+  CheckpointInfo info = sim_.checkpoint_info();
+  info.phase = settling_ ? "settling" : "running";
+  info.run_state = run_state();
+  write_checkpoint(file, solver_.store(), info);
+  last_checkpoint_ = file;
+  spdlog::default_logger()->flush();
   // The run goes on from freshly built neighbour lists, exactly as one continued from
   // this checkpoint does: that is what makes the two agree bit for bit.
   solver_.invalidate_neighbours();
@@ -392,7 +583,7 @@ int Run::finish(int code, const std::string& status) {
   summary_["status"] = status;
   add_run_summary(solver_, sim_.exchange(), wall_force_, down_, weight_N_, summary_);
   sim_.observers().add_summaries(sim_.observer_view(), summary_);
-  std::ofstream(out_dir_ / "summary.json") << summary_.dump(2) << '\n';
+  write_file_atomically(out_dir_ / "summary.json", summary_.dump(2) + '\n');
   spdlog::info("{}: t = {:.6f} s after {} steps; summary in {}", status, solver_.time_s(), solver_.step_count(),
                (out_dir_ / "summary.json").string());
   return code;
@@ -404,7 +595,7 @@ void install_interrupt_handler() {
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
 }
-bool interrupt_requested() { return g_interrupt.load(); }
+bool interrupt_requested() { return g_interrupts.load() > 0; }
 
 int run(Simulation& simulation, const RunOptions& options) {
   const int threads = simulation.config()["run"]["threads"].get<int>();

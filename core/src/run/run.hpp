@@ -23,10 +23,15 @@ struct RunOptions {
   std::optional<double> until_s;           ///< overrides run.end_time_s
   std::filesystem::path from_checkpoint;   ///< start from this saved state instead of settling
   std::vector<std::string> command_line;   ///< recorded in run.json
+  /// A folder holding another run's outputs is refused unless this is set (they are cleared
+  /// first) or the run continues that run (the same resolved case, from its own checkpoint).
+  bool overwrite = false;
 };
 
 /// Exit codes of `grainflow run`.
-enum ExitCode : int { exit_ok = 0, exit_failed = 1, exit_input = 2, exit_interrupted = 130 };
+/// exit_output: an output file could not be written (a full disk; the message names the file
+/// and the system's reason; the last good checkpoint is kept).
+enum ExitCode : int { exit_ok = 0, exit_failed = 1, exit_input = 2, exit_output = 3, exit_interrupted = 130 };
 
 /// Runs the case the simulation was built from (with the case's run.threads); returns an
 /// ExitCode. Throws InputError for a checkpoint that does not fit, before writing anything.

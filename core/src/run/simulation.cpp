@@ -145,7 +145,7 @@ json Simulation::plugins() const {
   for (const ModelChoice* choice : chosen) {
     const PluginManifest* m = choice->plugin->manifest;
     list.push_back({{"kind", kind_name(m->kind)}, {"name", m->name}, {"version", m->version},
-                    {"file", choice->plugin->file.string()}});
+                    {"file", choice->plugin->file.string()}, {"sha256", choice->plugin->sha256}});
   }
   return list;
 }
@@ -183,6 +183,15 @@ CheckpointInfo Simulation::restore(const fs::path& file) {
   if (exchange_ && !info.air_state.empty()) exchange_->restore_state(info.air_state);
   else if (exchange_) exchange_->start_at(solver_->time_s());
   return info;
+}
+
+void Simulation::refuse_unrunnable_start() {
+  const auto [dt, why] = solver_->startable_time_step();
+  const double floor = solver_->settings().min_time_step_s;
+  if (!(std::isfinite(dt) && dt >= floor))
+    throw InputError(fmt::format("{}: /sph/min_time_step_s: expected a first time step of at least {:.3g} s, found {:.3g} "
+                                 "s; {} (the case's spacing, densities, gravity or the law's moduli make it so)",
+                                 resolved_.source, floor, dt, why));
 }
 
 CheckpointInfo Simulation::checkpoint_info() const {

@@ -39,6 +39,11 @@ class Simulation {
   /// checkpoint starts its air at rest); throws InputError where it was written for another
   /// bed. Returns what it read.
   CheckpointInfo restore(const std::filesystem::path& file);
+  /// Refuses (InputError) a case that cannot give a meaningful run: its first time step,
+  /// with the rates evaluated on the initial state, is not finite or is below
+  /// sph.min_time_step_s (a spacing of 1e-300 m, a particle density of 1e308 kg/m^3, a
+  /// gravity of 1e308 m/s^2). Called before anything is written.
+  void refuse_unrunnable_start();
   /// What a checkpoint of the present state holds besides the particles.
   CheckpointInfo checkpoint_info() const;
 

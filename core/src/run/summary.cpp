@@ -43,6 +43,19 @@ void TrailingAverage::add(double dt, const Eigen::Vector3d& value) {
   }
 }
 
+std::vector<double> TrailingAverage::save() const {
+  std::vector<double> state = {total_dt_};
+  for (const auto& [dt, v] : samples_) state.insert(state.end(), {dt, v.x(), v.y(), v.z()});
+  return state;
+}
+
+void TrailingAverage::restore(const std::vector<double>& state) {
+  samples_.clear();
+  total_dt_ = state.empty() ? 0.0 : state[0];
+  for (std::size_t k = 1; k + 3 < state.size(); k += 4)
+    samples_.emplace_back(state[k], Eigen::Vector3d(state[k + 1], state[k + 2], state[k + 3]));
+}
+
 Eigen::Vector3d TrailingAverage::mean() const {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const auto& [dt, v] : samples_) sum += dt * v;

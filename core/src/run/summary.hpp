@@ -31,6 +31,9 @@ class TrailingAverage {
   void add(double dt, const Eigen::Vector3d& value);
   Eigen::Vector3d mean() const;
   double span_s() const { return total_dt_; }
+  /// Its state, exactly (for a checkpoint): [total_dt, dt0, x0, y0, z0, dt1, ...].
+  std::vector<double> save() const;
+  void restore(const std::vector<double>& state);
 
  private:
   double window_s_;

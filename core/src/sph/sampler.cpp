@@ -1,10 +1,12 @@
 #include "sampler.hpp"
 
+#include "output_file.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <fstream>
 #include <numeric>
+#include <sstream>
 
 namespace grainflow {
 
@@ -94,8 +96,7 @@ std::vector<GridArray> grid_arrays(const FieldGrid& grid) {
 }
 
 void write_grid_vti(const std::filesystem::path& file, const GridSpec& grid, const std::vector<GridArray>& arrays) {
-  std::ofstream out(file, std::ios::binary);
-  if (!out) throw std::runtime_error("cannot write " + file.string());
+  std::ostringstream out(std::ios::binary);
   std::uint64_t offset = 0;
   std::string header = "<?xml version=\"1.0\"?>\n";
   header += "<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
@@ -117,7 +118,7 @@ void write_grid_vti(const std::filesystem::path& file, const GridSpec& grid, con
     out.write(reinterpret_cast<const char*>(a.values.data()), std::streamsize(bytes));
   }
   out << "\n  </AppendedData>\n</VTKFile>\n";
-  if (!out) throw std::runtime_error("error while writing " + file.string());
+  write_file_atomically(file, out.view());
 }
 
 }  // namespace grainflow

@@ -15,6 +15,7 @@ struct NumberKey {
 constexpr NumberKey kNumbers[] = {
     {"courant_number", &SphSettings::courant_number},
     {"force_time_step_factor", &SphSettings::force_time_step_factor},
+    {"min_time_step_s", &SphSettings::min_time_step_s},
     {"artificial_viscosity_alpha", &SphSettings::artificial_viscosity_alpha},
     {"artificial_viscosity_beta", &SphSettings::artificial_viscosity_beta},
     {"half_sphere_radius_factor", &SphSettings::half_sphere_radius_factor},

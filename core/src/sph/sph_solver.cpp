@@ -901,6 +901,58 @@ double SphSolver::courant_time_step() const {
   return dt;
 }
 
+std::string SphSolver::describe_particle(std::size_t i) const {
+  const auto value = [&](ParticleStore::FieldId f, int c) { return store_.component(f, c)[i]; };
+  return fmt::format(
+      "particle {} at ({:.6g}, {:.6g}, {:.6g}) m, velocity ({:.4g}, {:.4g}, {:.4g}) m/s, acceleration |a| {:.4g} m/s^2, "
+      "packing {:.4g}, stress xx yy zz xy yz zx ({:.4g}, {:.4g}, {:.4g}, {:.4g}, {:.4g}, {:.4g}) Pa, wave speed {:.4g} m/s",
+      i, value(fields_.position, 0), value(fields_.position, 1), value(fields_.position, 2), value(fields_.velocity, 0),
+      value(fields_.velocity, 1), value(fields_.velocity, 2),
+      std::sqrt(acceleration_[3 * i] * acceleration_[3 * i] + acceleration_[3 * i + 1] * acceleration_[3 * i + 1] +
+                acceleration_[3 * i + 2] * acceleration_[3 * i + 2]),
+      value(fields_.bulk_density, 0) / settings_.particle_density_kg_per_m3, value(fields_.stress, 0),
+      value(fields_.stress, 1), value(fields_.stress, 2), value(fields_.stress, 3), value(fields_.stress, 4),
+      value(fields_.stress, 5), value(fields_.wave_speed, 0));
+}
+
+std::string SphSolver::time_step_limit() const {
+  const std::size_t n = store_.size();
+  const double* h = store_.component(fields_.smoothing_length, 0);
+  const double* c = store_.component(fields_.wave_speed, 0);
+  const double cn = settings_.courant_number, ff = settings_.force_time_step_factor;
+  double dt = std::numeric_limits<double>::infinity();
+  std::size_t limiting = n;
+  bool by_force = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    double speed2 = 0, a2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      speed2 += std::pow(store_.component(fields_.velocity, k)[i], 2);
+      a2 += acceleration_[3 * i + k] * acceleration_[3 * i + k];
+    }
+    const double wave = cn * h[i] / (c[i] + std::sqrt(speed2)), force = ff * std::sqrt(h[i] / std::sqrt(a2));
+    // A non-finite limit is the limit: it is what went wrong.
+    if (!(wave >= dt) || !std::isfinite(wave)) dt = wave, limiting = i, by_force = false;
+    if (!(force >= dt) || std::isnan(force)) dt = force, limiting = i, by_force = true;
+    if (!std::isfinite(dt)) break;
+  }
+  if (limiting == n) return "no particle limits the step";
+  return fmt::format("the step is set by the {} of {}",
+                     by_force ? "acceleration (dt <= force_time_step_factor sqrt(h / |a|))"
+                              : "wave speed and speed (dt <= courant_number h / (c + |u|))",
+                     describe_particle(limiting));
+}
+
+void SphSolver::evaluate_diagnostics_of_state() {
+  evaluate_current_state();
+  last_courant_dt_ = courant_time_step();
+  last_report_ = BoundaryStepReport{};
+}
+
+std::pair<double, std::string> SphSolver::startable_time_step() {
+  evaluate_current_state();
+  return {courant_time_step(), time_step_limit()};
+}
+
 void SphSolver::midpoint_rk2_update(double dt) {
   const std::size_t n = store_.size();
   const auto x = vector_columns(store_, fields_.position), v = vector_columns(store_, fields_.velocity);
@@ -970,14 +1022,18 @@ double SphSolver::step(double time_to_sync_s) {
                     : std::isfinite(time_to_sync_s) ? time_to_sync_s / std::ceil(time_to_sync_s / courant_dt)
                                                     : courant_dt;
   if (!std::isfinite(dt) || dt <= 0)
-    throw InstabilityError(fmt::format("time step is {} s at t = {:.6f} s: no particle gives a Courant limit", dt,
-                                       time_s_));
+    throw InstabilityError(fmt::format("time step is {} s at t = {:.6f} s (step {}): {}", dt, time_s_, steps_,
+                                       time_step_limit()));
   if (first_dt_ == 0) first_dt_ = courant_dt;
-  if (courant_dt < 1e-3 * first_dt_)
+  // A step that has fallen by three orders of magnitude, or below the floor, would take the
+  // run hours to go nowhere: it stops here, with the particle that sets the step.
+  if (courant_dt < 1e-3 * first_dt_ || courant_dt < settings_.min_time_step_s)
     throw InstabilityError(fmt::format(
-        "time step collapsed to {:.3e} s at t = {:.6f} s (the first step was {:.3e} s): a particle is accelerating "
-        "without bound; see the last snapshot",
-        courant_dt, time_s_, first_dt_));
+        "time step collapsed to {:.3e} s at t = {:.6f} s (step {}; the first step was {:.3e} s, the floor "
+        "sph.min_time_step_s is {:.3g} s): {}. A force that grows without bound sets such a step (a stress the law "
+        "cannot bound, grains driven into a wall); it is in snapshots/failed.vtu. A smaller courant_number only "
+        "delays it (docs/model.md, the infinitesimal strain's rotation)",
+        courant_dt, time_s_, steps_, first_dt_, settings_.min_time_step_s, time_step_limit()));
 
   if (leapfrog) {
     leapfrog_update(dt);
@@ -1063,11 +1119,23 @@ void SphSolver::check_health(const char* where) const {
     const bool finite = std::isfinite(x[0][i]) && std::isfinite(x[1][i]) && std::isfinite(x[2][i]) &&
                         std::isfinite(v[0][i]) && std::isfinite(v[1][i]) && std::isfinite(v[2][i]) &&
                         std::isfinite(rho[i]);
-    if (!finite || rho[i] <= 0)
-      throw InstabilityError(fmt::format(
-          "{} at t = {:.6f} s (step {}): particle {} has position ({:.6g}, {:.6g}, {:.6g}) m, velocity ({:.6g}, "
-          "{:.6g}, {:.6g}) m/s and bulk density {:.6g} kg/m^3; the run went unstable (try a smaller courant_number)",
-          where, time_s_, steps_, i, x[0][i], x[1][i], x[2][i], v[0][i], v[1][i], v[2][i], rho[i]));
+    if (!finite || rho[i] <= 0) {
+      const bool state_finite = std::isfinite(x[0][i]) && std::isfinite(x[1][i]) && std::isfinite(x[2][i]) &&
+                                std::isfinite(v[0][i]) && std::isfinite(v[1][i]) && std::isfinite(v[2][i]);
+      const std::string tripped =
+          !state_finite ? "its position or velocity is not finite"
+          : std::isfinite(rho[i]) ? fmt::format("its bulk density fell to {:.6g} kg/m^3 (not > 0)", rho[i])
+                                  : "its bulk density is not finite";
+      const std::string remedy =
+          !state_finite
+              ? "an acceleration overflowed in one step: a force diverged (the stress above, or a wall's); the step "
+                "before was {:.3e} s, so the force grew within a step rather than the step being too long"
+              : "the continuity equation (Eq 16) emptied its volume in one step: its neighbours converge or part "
+                "faster than the step of {:.3e} s resolves, which follows a stress the law could not bound; a smaller "
+                "courant_number helps only if series.csv shows the step had not been falling";
+      throw InstabilityError(fmt::format("{} at t = {:.6f} s (step {}): {}; {}. {}", where, time_s_, steps_, tripped,
+                                         describe_particle(i), fmt::format(fmt::runtime(remedy), last_dt_)));
+    }
     for (int a = 0; a < 3; ++a) {
       if (x[a][i] < settings_.domain_min_m[a] - tolerance || x[a][i] > settings_.domain_max_m[a] + tolerance)
         throw InstabilityError(fmt::format(

@@ -46,6 +46,7 @@ struct SphSettings {
   // From the case's "sph" section (case_schema.cpp documents each).
   double courant_number{};
   double force_time_step_factor{};
+  double min_time_step_s{};
   double artificial_viscosity_alpha{};
   double artificial_viscosity_beta{};
   DeformationGradientMethod deformation_gradient{};
@@ -107,6 +108,22 @@ class SphSolver {
   /// time_to_sync_s / ceil(time_to_sync_s / Courant step), so the grains arrive at the sync
   /// time without a sliver of a step.
   double step(double time_to_sync_s = std::numeric_limits<double>::infinity());
+  /// The step the state at hand allows [s], its rates evaluated first, and the particle that
+  /// sets it (Run refuses a case whose first step is below sph.min_time_step_s before it
+  /// writes anything).
+  std::pair<double, std::string> startable_time_step();
+  /// Makes the diagnostics (wall force, Courant step, per-image wall forces) those of the
+  /// state at hand, with no step's friction: the run proper's first row is then a function
+  /// of its start state alone, whether it follows settling or starts from a checkpoint.
+  void evaluate_diagnostics_of_state();
+  /// One particle's state for a diagnosis: index, position, velocity, packing, stress.
+  std::string describe_particle(std::size_t i) const;
+  /// Whether the next step() will rebuild the neighbour lists (it updates the smoothing
+  /// lengths as that step would). A checkpoint taken there continues bit for bit.
+  bool next_step_rebuilds_neighbours() {
+    update_smoothing_lengths();
+    return !neighbour_lists_valid();
+  }
   /// Ends the neighbour lists' validity (after a wall was removed, say).
   void invalidate_neighbours() { rebuild_needed_ = true; }
 
@@ -149,6 +166,8 @@ class SphSolver {
   const NeighbourList& neighbours() const { return neighbours_; }
   const StageTimes& stage_times() const { return times_; }
   std::size_t neighbour_rebuilds() const { return rebuilds_; }
+  /// A continued run counts on from its checkpoint's count.
+  void set_neighbour_rebuilds(std::size_t count) { rebuilds_ = count; }
 
   /// Field ids of the core's particle fields.
   struct Fields {
@@ -217,6 +236,9 @@ class SphSolver {
   void leapfrog_update(double dt);
   double courant_time_step() const;
   void check_health(const char* where) const;
+  /// Why the time step is what it is: the particle that sets it and the limit (wave speed
+  /// or acceleration), for the diagnosis of a collapsing step.
+  std::string time_step_limit() const;
   void resize_work_arrays();
 
   SphSettings settings_;

@@ -322,15 +322,8 @@ RunState run_state(const Study& study, const StudyRun& run) {
   } catch (const std::exception&) {
     return RunState::incomplete;
   }
-  // What does not change the results: the thread count (docs/performance.md), the case's
-  // description and the laws it refuses (a run of a refused law got past the refusal).
-  json expected = run.resolved_case;
-  for (json* c : {&recorded, &expected}) {
-    if (c->contains("run")) (*c)["run"].erase("threads");
-    c->erase("description");
-    c->erase("refused_constitutive_laws");
-  }
-  if (recorded != expected) return RunState::changed;
+  // What does not change the results is left out (a run of a refused law got past the refusal).
+  if (results_relevant_case(recorded) != results_relevant_case(run.resolved_case)) return RunState::changed;
   if (!fs::exists(folder / "summary.json")) return RunState::incomplete;
   std::string status;
   try {
@@ -339,7 +332,7 @@ RunState run_state(const Study& study, const StudyRun& run) {
     return RunState::incomplete;
   }
   if (status == "done") return RunState::done;
-  if (status.rfind("interrupted", 0) == 0)  // "interrupted while settling" leaves no checkpoint
+  if (status.rfind("interrupted", 0) == 0)  // "interrupted" or "interrupted while settling"
     return fs::exists(folder / "interrupted.chk") ? RunState::interrupted : RunState::incomplete;
   return RunState::failed;
 }

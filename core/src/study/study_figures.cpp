@@ -4,6 +4,8 @@
 // (mean +- one standard deviation over the replicates).
 #include "study_figures.hpp"
 
+#include "output_file.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -82,7 +84,7 @@ class Plot {
   std::ostringstream& out() { return svg_; }
   void write(const std::filesystem::path& file) {
     svg_ << "</svg>\n";
-    std::ofstream(file) << svg_.str();
+    write_file_atomically(file, svg_.str());
   }
 
  private:

@@ -4,6 +4,7 @@
 #include "study_runner.hpp"
 
 #include "case.hpp"
+#include "output_file.hpp"
 #include "study_figures.hpp"
 
 #include <fmt/format.h>
@@ -138,7 +139,7 @@ void write_study_report(const Study& study) {
 
   // study.csv
   {
-    std::ofstream csv(study.output_directory / "study.csv");
+    std::ostringstream csv;
     csv << "run";
     for (const auto& axis : study.axes) csv << "," << axis;
     csv << ",seed,status,exit_code,wall_time_s";
@@ -154,6 +155,7 @@ void write_study_report(const Study& study) {
       for (const auto& c : columns) csv << "," << (r.scalars.count(c) ? csv_cell(r.scalars.at(c)) : "");
       csv << "\n";
     }
+    write_file_atomically(study.output_directory / "study.csv", csv.str());
   }
 
   // study.md: the variants in the order of the runs.
@@ -164,7 +166,7 @@ void write_study_report(const Study& study) {
     if (list.empty()) variants.push_back(study.runs[k].axis_values);
     list.push_back(k);
   }
-  std::ofstream md(study.output_directory / "study.md");
+  std::ostringstream md;
   md << "# Study " << study.file.filename().string() << "\n\n";
   if (!study.description.empty()) md << study.description << "\n\n";
   std::map<std::string, int> by_status;
@@ -251,6 +253,7 @@ void write_study_report(const Study& study) {
     md << fmt::format("\n## {} against time\n\n![{}](figures/{})\n", study.series_figure_column,
                       study.series_figure_column, figure);
   }
+  write_file_atomically(study.output_directory / "study.md", md.str());
 }
 
 }  // namespace grainflow

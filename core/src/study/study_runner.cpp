@@ -6,6 +6,7 @@
 
 #include "case.hpp"
 #include "input_error.hpp"
+#include "output_file.hpp"
 #include "run.hpp"
 
 #include <fmt/format.h>
@@ -57,9 +58,7 @@ class RunRecords {
  private:
   void save() const {
     if (!writable_) return;  // a dry run writes nothing
-    const fs::path partial = file_.string() + ".partial";
-    std::ofstream(partial) << json{{"runs", records_}}.dump(2) << '\n';
-    fs::rename(partial, file_);
+    write_file_atomically(file_, json{{"runs", records_}}.dump(2) + '\n');
   }
   fs::path file_;
   bool writable_ = true;
@@ -153,6 +152,9 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(fmt::format("cannot start a run: fork failed ({})", std::strerror(errno)));
   if (pid == 0) {
+    // A group of its own: a Ctrl-C at the terminal reaches the study alone, which passes one
+    // interrupt on to each run (two would stop a run at once, off its exact continuation).
+    setpgid(0, 0);
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       dup2(fd, STDOUT_FILENO);
@@ -385,13 +387,12 @@ std::string submit_array(const Study& study, const std::vector<const Task*>& tas
                          const std::string& dependency, const StudyOptions& options, int threads, int jobs) {
   const fs::path folder = fs::absolute(study.output_directory / "slurm");
   const fs::path list = folder / (label + ".tasks");
-  {
-    std::ofstream out(list);
-    for (const Task* task : tasks)
-      out << task->run->name << '\t' << shell_text(command_of(study, *task, threads, options.executable)) << " > "
-          << shell_text({fs::absolute(study.output_directory / "logs" / (task->run->name + ".log")).string()})
-          << " 2>&1\n";
-  }
+  std::string lines;
+  for (const Task* task : tasks)
+    lines += task->run->name + '\t' + shell_text(command_of(study, *task, threads, options.executable)) + " > " +
+             shell_text({fs::absolute(study.output_directory / "logs" / (task->run->name + ".log")).string()}) +
+             " 2>&1\n";
+  write_file_atomically(list, lines);
   std::vector<std::string> sbatch = {"sbatch", "--parsable", fmt::format("--array=0-{}%{}", tasks.size() - 1, jobs),
                                      "--ntasks=1", fmt::format("--cpus-per-task={}", threads),
                                      "--job-name=grainflow-" + study.file.stem().string() + "-" + label,
@@ -414,7 +415,7 @@ int submit_slurm(const Study& study, const Plan& plan, const StudyOptions& optio
                  RunRecords& records) {
   const fs::path folder = study.output_directory / "slurm";
   fs::create_directories(folder / "records");
-  std::ofstream(folder / "array_task.sh") << kArrayScript;
+  write_file_atomically(folder / "array_task.sh", kArrayScript);
   fs::permissions(folder / "array_task.sh", fs::perms::owner_all | fs::perms::group_read | fs::perms::others_read);
   std::vector<const Task*> stages, runs;
   for (const Task& task : plan.tasks) (plan.stage_ready.count(task.run->name) ? stages : runs).push_back(&task);
