@@ -12,6 +12,7 @@
 #include "case.hpp"
 #include "input_error.hpp"
 #include "json_schema.hpp"
+#include "memory_estimate.hpp"
 #include "output_file.hpp"
 #include "run.hpp"
 #include "study.hpp"
@@ -330,6 +331,7 @@ int main(int argc, char** argv) {
     PluginRegistry registry;
     load_default_plugins(registry);
     const ResolvedCase resolved = resolve_case(document, registry);
+    refuse_case_beyond_memory(resolved);  // before the particles are allocated
     Simulation simulation(resolved);
     if (args.command == "check") {
       simulation.refuse_unrunnable_start();

@@ -1,0 +1,34 @@
+#pragma once
+// The memory a case will need, estimated from its sizes before anything is allocated, so
+// that a case beyond the machine (counts of 1000^3, a domain of a million metres, a grid of
+// 1e-9 m cells) is refused with the estimate instead of ending in bad_alloc.
+
+#include "case.hpp"
+
+#include <string>
+
+namespace grainflow {
+
+struct MemoryEstimate {
+  double particles = 0;          ///< the bed's lattice points (an upper bound: a seed keeps fewer)
+  double particle_bytes = 0;     ///< their fields, work arrays and neighbour pairs
+  double search_cells = 0;       ///< cells of the neighbour search's grid over the domain
+  double grid_cells = 0;         ///< cells of the output grid (output.grid)
+  double air_cells = 0;          ///< cells of the air's grid (air.parameters.cell_size_m), if any
+  double total_bytes() const;
+  /// "9000 particles x 3.5 KB + ..." for the message.
+  std::string breakdown() const;
+};
+
+/// Bytes per particle, measured as the peak resident memory of runs of the column at 9000
+/// and 72,000 particles (3-D: 2.9 KB) and of a plane column of 30,000 (2-D: 1.7 KB), with a
+/// margin of a fifth for walls' ghosts and laws with more state.
+constexpr double kBytesPerParticle3d = 3.5e3, kBytesPerParticle2d = 2.1e3;
+
+MemoryEstimate estimate_memory(const nlohmann::json& config);
+
+/// Throws InputError, naming /run/max_memory_GiB and the estimate, when the case needs more
+/// than run.max_memory_GiB (0: the machine's physical memory).
+void refuse_case_beyond_memory(const ResolvedCase& resolved);
+
+}  // namespace grainflow
