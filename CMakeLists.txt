@@ -11,6 +11,13 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(GRAINFLOW_NATIVE_ARCH "Compile for this machine's processor (-march=native), so that neighbour loops vectorise" ON)
+# The fuzz targets of tests/fuzz (tools/fuzz.sh): everything instrumented for libFuzzer, with
+# AddressSanitizer and UndefinedBehaviorSanitizer; needs clang.
+option(GRAINFLOW_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+if(GRAINFLOW_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Everything comes from Debian's packages through find_package; nothing is fetched.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -40,6 +47,9 @@ add_subdirectory(tools)
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
+endif()
+if(GRAINFLOW_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Package for out-of-tree plugins: find_package(grainflow) gives grainflow::sdk and

@@ -139,8 +139,13 @@ CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::
   std::ifstream in(file, std::ios::binary);
   if (!in || fs::is_directory(file)) throw InputError(fmt::format("{}: cannot be read", file.string()));
   const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  return parse_checkpoint(bytes, file.string(), store, missing, ignored);
+}
+
+CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& source, ParticleStore& store,
+                                std::vector<std::string>& missing, std::vector<std::string>& ignored) {
   const auto fail = [&](const std::string& what) {
-    throw InputError(fmt::format("{}: expected a grainflow checkpoint, found {}", file.string(), what));
+    throw InputError(fmt::format("{}: expected a grainflow checkpoint, found {}", source, what));
   };
   if (bytes.size() < kMagic.size() + 16 || bytes.compare(0, kMagic.size(), kMagic) != 0)
     fail("a file without the checkpoint signature");
@@ -154,7 +159,7 @@ CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::
   std::size_t at = kMagic.size() + 8;
   const std::size_t end = bytes.size() - 8;  // where the checksum starts
   if (length > end - at) fail("a header longer than the file");
-  const json header = parse_json_text(bytes.substr(at, length), file.string() + " (its header)");
+  const json header = parse_json_text(bytes.substr(at, length), source + " (its header)");
   at += length;
 
   CheckpointInfo info;

@@ -42,5 +42,8 @@ void write_checkpoint(const std::filesystem::path& file, const ParticleStore& st
 /// another number of particles, or a value that is not finite.
 CheckpointInfo read_checkpoint(const std::filesystem::path& file, ParticleStore& store,
                                std::vector<std::string>& missing, std::vector<std::string>& ignored);
+/// read_checkpoint() on the file's bytes; `source` names it in the messages.
+CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& source, ParticleStore& store,
+                                std::vector<std::string>& missing, std::vector<std::string>& ignored);
 
 }  // namespace grainflow

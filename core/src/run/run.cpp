@@ -97,6 +97,8 @@ class Run {
   fs::path last_checkpoint_;   ///< the last checkpoint written whole, if any
   double interrupt_wall_s_ = -1;  ///< omp_get_wtime() at the first interrupt (-1: none yet)
   static constexpr double kInterruptGrace_s = 5;
+  double last_log_flush_s_ = 0;  ///< omp_get_wtime() of the last flush of the log
+  static constexpr double kLogFlush_s = 2;
   bool run_started_ = false;  ///< the run proper has written its start (its first row and snapshot)
   json summary_;
 };
@@ -193,8 +195,9 @@ void Run::prepare_output() {
                                                                    !continuing_ && !resume_settling_);
   if (!options_.from_checkpoint.empty()) restore_run_state(restored_run_state_);
   spdlog::default_logger()->sinks().push_back(file_sink_);
-  // The log reaches the file within seconds, a warning at once (a killed run keeps its log).
-  spdlog::flush_every(std::chrono::seconds(2));
+  // The log reaches the file at once for a warning, else every kLogFlush_s while stepping
+  // (advance()) and at every checkpoint: a killed run keeps its log. (On this thread: a
+  // flushing thread would race the sinks' list, which a Run changes.)
   spdlog::default_logger()->flush_on(spdlog::level::warn);
   write_run_info();
 }
@@ -314,6 +317,10 @@ bool Run::advance(Progress& progress, Done done, Observe observe, Extra extra) {
     wall_force_.add(dt, solver_.total_wall_force_N());
     observe(dt);
     progress.update(solver_.time_s(), solver_.step_count(), dt, extra());
+    if (const double now = omp_get_wtime(); now - last_log_flush_s_ > kLogFlush_s) {
+      spdlog::default_logger()->flush();
+      last_log_flush_s_ = now;
+    }
   }
   progress.finish();
   return true;
