@@ -15,7 +15,7 @@ option(GRAINFLOW_NATIVE_ARCH "Compile for this machine's processor (-march=nativ
 # AddressSanitizer and UndefinedBehaviorSanitizer; needs clang.
 option(GRAINFLOW_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 if(GRAINFLOW_FUZZ)
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

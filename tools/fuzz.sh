@@ -26,6 +26,6 @@ for target in fuzz_case_parser fuzz_checkpoint; do
   mkdir -p "build-fuzz/findings/$target"
   echo "== $target, $seconds s"
   build-fuzz/bin/$target -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=4096 \
-    -artifact_prefix="build-fuzz/findings/$target/" "$corpus" 2>&1 | grep -E "^#[0-9]+ +DONE|ERROR|SUMMARY|Done" || true
+    -artifact_prefix="build-fuzz/findings/$target/" "$corpus" 2>&1 | grep -E "runtime error|ERROR|SUMMARY|Done|artifact" || true
 done
 echo "findings (crashing inputs):"; find build-fuzz/findings -type f | sed 's/^/  /'

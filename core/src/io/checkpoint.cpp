@@ -61,6 +61,7 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
   std::string bytes;
   Fnv1a sum;
   const auto put = [&](const void* data, std::size_t size) {
+    if (size == 0) return;  // an empty vector's data() may be null
     bytes.append(static_cast<const char*>(data), size);
     sum.add(data, size);
   };
@@ -199,7 +200,8 @@ CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& sou
   for (std::size_t f = 0; f < store.field_count(); ++f)
     if (!loaded[f]) missing.push_back(store.field(f).spec.name);
   info.air_state.resize(air_values);
-  std::memcpy(info.air_state.data(), bytes.data() + at, air_values * sizeof(double));
+  if (air_values > 0)  // memcpy to the null data() of an empty vector is undefined, even of 0 bytes
+    std::memcpy(info.air_state.data(), bytes.data() + at, air_values * sizeof(double));
   for (std::size_t k = 0; k < air_values; ++k)
     if (!std::isfinite(info.air_state[k])) fail(fmt::format("a value of {} in the air's state (expected finite values)",
                                                             info.air_state[k]));
