@@ -11,6 +11,7 @@
 
 #include "case.hpp"
 #include "input_error.hpp"
+#include "json_reader.hpp"
 #include "json_schema.hpp"
 #include "memory_estimate.hpp"
 #include "output_file.hpp"
@@ -195,6 +196,9 @@ void refuse_leftovers(const CLI::App& app, const Arguments& a) {
 void parse(CLI::App& app, Arguments& a, int argc, char** argv) {
   describe(app, a);
   std::vector<std::string> args(argv + 1, argv + argc);
+  // run.json records the command line: what it cannot hold is refused here.
+  for (std::size_t k = 0; k < args.size(); ++k)
+    refuse_non_utf8(args[k], fmt::format("argument {} (\"{}\")", k + 1, bounded_excerpt(args[k])));
   if (!args.empty() && (args[0] == "help" || args[0] == "version")) args[0] = "--" + args[0];  // the old spellings
   std::reverse(args.begin(), args.end());  // CLI11 takes them last first
   std::optional<CLI::RequiredError> required;
