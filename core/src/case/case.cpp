@@ -35,7 +35,6 @@ json::json_pointer override_pointer(const std::string& path, const std::string& 
 }
 
 void apply_override(json& document, const std::string& argument) {
-  refuse_non_utf8(argument, "--set " + bounded_excerpt(argument));
   const auto eq = argument.find('=');
   if (eq == std::string::npos)
     throw InputError(fmt::format("--set {}: expected path=value, found no '='", bounded_excerpt(argument)));

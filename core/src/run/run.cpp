@@ -52,6 +52,10 @@ class Run {
   void prepare_output();
   void make_output_folder() const;
   void refuse_another_runs_folder() const;
+  /// Where the output folder was named, for the messages: --out, or the case's key.
+  std::string output_folder_named_by() const {
+    return options_.output_directory.empty() ? sim_.resolved().source + ": /output/directory" : "--out";
+  }
   void write_run_info() const;
   int settle();
   /// run.seed's perturbation of the velocities at t = 0 (after settling, or on the t = 0
@@ -224,8 +228,7 @@ void Run::refuse_another_runs_folder() const {
   for (const char* name : kRunOutputs)
     if (fs::exists(out_dir_ / name, ec)) present.push_back(out_dir_ / name);
   if (present.empty()) return;
-  const std::string named_by =
-      options_.output_directory.empty() ? fmt::format("{}: /output/directory", sim_.resolved().source) : "--out";
+  const std::string named_by = output_folder_named_by();
   if (options_.overwrite) {
     for (const fs::path& p : present) fs::remove_all(p, ec);
     if (ec)
@@ -257,9 +260,7 @@ void Run::refuse_another_runs_folder() const {
 /// The output folder made (and checked writable) before anything is written into it; a
 /// folder that cannot be is bad input.
 void Run::make_output_folder() const {
-  const std::string named_by = options_.output_directory.empty()
-                                   ? fmt::format("{}: /output/directory", sim_.resolved().source)
-                                   : "--out";
+  const std::string named_by = output_folder_named_by();
   std::error_code ec;
   fs::create_directories(out_dir_ / "snapshots", ec);
   if (!ec && ::access(out_dir_.c_str(), W_OK) != 0) ec = std::error_code(errno, std::generic_category());
