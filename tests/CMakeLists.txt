@@ -41,7 +41,9 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mu_i drucker_prager mirror_walls projection schiller_naumann
                  stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose deposit test_stale_abi test_wrong_fingerprint)
-doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
+# tools/sanitize.sh raises it: the sanitized build runs 6 to 10 times slower.
+set(GRAINFLOW_TEST_TIMEOUT_S 1200 CACHE STRING "Timeout of each doctest case [s]")
+doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} ENVIRONMENT OMP_NUM_THREADS=1)
 
 # A third party builds the example plugin of docs/plugin-guide.md against the installed
 # SDK with find_package(grainflow) and runs a case with it.

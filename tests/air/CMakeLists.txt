@@ -21,7 +21,7 @@ target_compile_definitions(grainflow_air_tests PRIVATE
   GRAINFLOW_AIR_PLUGIN_FILE="$<TARGET_FILE:projection>"
   GRAINFLOW_BOUNDARY_PLUGIN_FILE="$<TARGET_FILE:mirror_walls>")
 add_dependencies(grainflow_air_tests projection mirror_walls)
-doctest_discover_tests(grainflow_air_tests PROPERTIES TIMEOUT 1200 ENVIRONMENT OMP_NUM_THREADS=1)
+doctest_discover_tests(grainflow_air_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} ENVIRONMENT OMP_NUM_THREADS=1)
 
 # Cost per air step on the paper's grid (80 x 4 x 200 cells): grainflow_air_benchmark [steps].
 add_executable(grainflow_air_benchmark benchmark.cpp)
