@@ -27,6 +27,7 @@ add_executable(grainflow_tests
   test_particle_store.cpp
   test_plane.cpp
   test_plugins.cpp
+  test_bed.cpp
   test_replicates.cpp
   test_settings.cpp
   test_study.cpp

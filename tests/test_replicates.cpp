@@ -56,7 +56,7 @@ TEST_CASE("run.seed: seed 0 builds the lattice itself; another seed moves each p
   Simulation unperturbed(coarse_plane_hopper({}));
   const ResolvedCase resolved = coarse_plane_hopper({});
   const std::vector<Eigen::Vector3d> lattice =
-      bed_lattice(resolved.config["bed"], unperturbed.geometry(), resolved.source);
+      bed_lattice(resolved.config["bed"], unperturbed.geometry(), resolved.source).positions;
   CHECK(positions(unperturbed) == lattice);
 
   Simulation seed3(coarse_plane_hopper({"run.seed=3", "run.perturbation.lattice_jitter_fraction=0.1"}));

@@ -34,6 +34,10 @@ namespace {
 
 using namespace grainflow;
 
+/// `check` builds at most this many of the bed's particles (x fastest: the rows on the floor),
+/// about 15 MB in 3-D, so that checking a case of millions of particles stays cheap.
+constexpr std::size_t kCheckSampleParticles = 4096;
+
 /// The commands, with their synopsis (for the messages) and what they do (for --help).
 struct Command {
   const char* name;
@@ -336,17 +340,20 @@ int main(int argc, char** argv) {
     load_default_plugins(registry);
     const ResolvedCase resolved = resolve_case(document, registry);
     refuse_case_beyond_memory(resolved);  // before the particles are allocated
-    Simulation simulation(resolved);
     if (args.command == "check") {
-      simulation.refuse_unrunnable_start();
+      // The models and a sample of the bed: the first step is evaluated on the sample (its
+      // particles all start at rest, like the whole bed's); run evaluates it on the whole bed.
+      Simulation sample(resolved, kCheckSampleParticles);
+      sample.refuse_unrunnable_start();
       std::cout << fmt::format("{}: valid ({} particles, constitutive {}, boundary {}, {})\n", resolved.source,
-                               simulation.solver().store().size(), resolved.constitutive.plugin->manifest->name,
+                               sample.bed_particle_count(), resolved.constitutive.plugin->manifest->name,
                                resolved.boundary.plugin->manifest->name,
                                resolved.air ? fmt::format("drag {}, air {}", resolved.drag->plugin->manifest->name,
                                                           resolved.air->plugin->manifest->name)
                                             : std::string("vacuum"));
       return exit_ok;
     }
+    Simulation simulation(resolved);
     install_interrupt_handler();
     RunOptions options;
     options.output_directory = args.out;

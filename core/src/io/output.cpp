@@ -14,11 +14,12 @@ namespace grainflow {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+/// Whether two times written with 9 significant digits are the same instant.
 bool same_written_time(double a_s, double b_s) {
   return std::abs(a_s - b_s) <= 1e-8 * std::max(std::abs(a_s), std::abs(b_s)) + 1e-15;
 }
-
-namespace {
 
 /// t at or before until_s, as written with 9 significant digits.
 bool not_after(double t_s, double until_s) { return t_s < until_s || same_written_time(t_s, until_s); }
@@ -38,7 +39,6 @@ CsvSeries::CsvSeries(const fs::path& file, std::vector<std::string> columns, std
         const double t = std::strtod(line.c_str(), nullptr);
         if (!not_after(t, *keep_rows_until_s)) break;
         kept.push_back(line);
-        last_kept_time_s_ = t;
       }
   }
   std::string initial = header + '\n';

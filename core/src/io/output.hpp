@@ -25,18 +25,12 @@ class CsvSeries {
             std::optional<double> keep_rows_until_s = std::nullopt);
   void add_row(const std::vector<double>& values);
   std::size_t kept_rows() const { return kept_rows_; }
-  /// The time of the last row kept, if any.
-  std::optional<double> last_kept_time_s() const { return last_kept_time_s_; }
 
  private:
   std::unique_ptr<AppendFile> out_;
   std::size_t columns_;
   std::size_t kept_rows_ = 0;
-  std::optional<double> last_kept_time_s_;
 };
-
-/// Whether two times written with 9 significant digits are the same instant.
-bool same_written_time(double a_s, double b_s);
 
 /// An extra per-particle array for a snapshot (derived quantities such as packing).
 struct ExtraArray {
@@ -67,9 +61,6 @@ class PvdCollection {
   /// continued in its own folder keeps them; a fresh folder has none).
   void keep_existing_entries(const nlohmann::json& entries);
   std::size_t size() const { return entries_.size(); }
-  std::optional<double> last_time_s() const {
-    return entries_.empty() ? std::nullopt : std::optional<double>(entries_.back().first);
-  }
 
  private:
   std::filesystem::path file_;

@@ -104,7 +104,7 @@ void PluginRegistry::load_folder(const fs::path& folder, const std::string& name
   for (const auto& entry : fs::directory_iterator(key, ec))
     if (entry.is_regular_file() && entry.path().extension() == ".so") files.push_back(entry.path());
   std::sort(files.begin(), files.end());
-  for (const auto& f : files) load_file(f);
+  for (const auto& f : files) load_file_in_trusted_folder(f);
 }
 
 namespace {
@@ -170,9 +170,13 @@ LoadedPlugin read_manifest(void* library, const fs::path& file) {
 }  // namespace
 
 bool PluginRegistry::load_file(const fs::path& file) {
-  refuse_untrusted(file, "plugin library " + file.string());
   refuse_untrusted(file.parent_path().empty() ? fs::path(".") : file.parent_path(),
                    "the folder of plugin library " + file.string());
+  return load_file_in_trusted_folder(file);
+}
+
+bool PluginRegistry::load_file_in_trusted_folder(const fs::path& file) {
+  refuse_untrusted(file, "plugin library " + file.string());
   const std::string sha256 = sha256_of_file(file);
   Library library(dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL));
   if (!library) throw InputError(fmt::format("plugin library {}: cannot be opened: {}", file.string(), dl_error()));

@@ -65,6 +65,9 @@ class PluginRegistry {
   static std::vector<Folder> default_folders();
 
  private:
+  /// load_file() once the library's folder is known to be trusted.
+  bool load_file_in_trusted_folder(const std::filesystem::path& file);
+
   std::vector<LoadedPlugin> plugins_;
   std::vector<OpenedLibrary> opened_;
   std::vector<void*> handles_;

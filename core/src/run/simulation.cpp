@@ -26,7 +26,7 @@ using nlohmann::json;
 
 const char* git_revision() { return grainflow_git_revision; }
 
-Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
+Simulation::Simulation(const ResolvedCase& resolved, std::size_t bed_particles_at_most) : resolved_(resolved) {
   const json& c = resolved_.config;
   geometry_ = build_geometry(c["geometry"], c["dimensions"].get<int>(), resolved_.source);
   check_plane_case();
@@ -41,11 +41,12 @@ Simulation::Simulation(const ResolvedCase& resolved) : resolved_(resolved) {
   observers_ = std::make_unique<ObserverSet>(resolved_, context_, series_columns(bool(air_)), summary_keys());
   build_observer_view();
   read_events();
-  std::vector<Eigen::Vector3d> lattice = bed_lattice(c["bed"], geometry_, resolved_.source);
-  jitter_lattice(lattice, c["run"]["seed"].get<std::uint64_t>(),
+  BedLattice bed = bed_lattice(c["bed"], geometry_, resolved_.source, bed_particles_at_most);
+  bed_particle_count_ = bed.particle_count;
+  jitter_lattice(bed.positions, c["run"]["seed"].get<std::uint64_t>(),
                  c["run"]["perturbation"]["lattice_jitter_fraction"].get<double>() * c["bed"]["spacing_m"].get<double>(),
                  geometry_.dimensions);
-  solver_->add_particles(lattice, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3);
+  solver_->add_particles(bed.positions, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3);
 }
 
 Simulation::~Simulation() {

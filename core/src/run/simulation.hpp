@@ -18,7 +18,9 @@
 #include <grainflow/geometry.hpp>
 #include <grainflow/observer.hpp>
 
+#include <cstddef>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -30,8 +32,11 @@ class Simulation {
  public:
   /// Builds the geometry, the models, the observers and the bed. Checks what the schemas
   /// cannot (geometry that spans several keys, the models' own cross-checks) and throws
-  /// InputError. Writes nothing.
-  explicit Simulation(const ResolvedCase& resolved);
+  /// InputError. Writes nothing. `bed_particles_at_most` keeps only the bed's first
+  /// particles (x fastest, so the floor's rows): `check` evaluates the first step on such a
+  /// sample instead of allocating the whole bed.
+  explicit Simulation(const ResolvedCase& resolved,
+                      std::size_t bed_particles_at_most = std::numeric_limits<std::size_t>::max());
   ~Simulation();
 
   /// Reads a checkpoint into the particles, the solver's clock, the geometry (removed
@@ -73,6 +78,8 @@ class Simulation {
   const ResolvedCase& resolved() const { return resolved_; }
   const nlohmann::json& config() const { return resolved_.config; }
   const Geometry& geometry() const { return geometry_; }
+  /// The particles of the whole bed (more than the store holds when built with a sample).
+  std::size_t bed_particle_count() const { return bed_particle_count_; }
   const ModelContext& context() const { return context_; }
 
  private:
@@ -104,6 +111,7 @@ class Simulation {
   std::unique_ptr<ObserverSet> observers_;
   std::vector<Event> events_;
   std::vector<std::string> removed_patches_;
+  std::size_t bed_particle_count_ = 0;
   std::optional<AirView> air_view_;  ///< what observer_view() points the observers to, in air
   GridSpec output_grid_;
   ObserverView view_;

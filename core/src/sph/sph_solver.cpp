@@ -1139,10 +1139,12 @@ void SphSolver::check_health(const char* where) const {
     for (int a = 0; a < 3; ++a) {
       if (x[a][i] < settings_.domain_min_m[a] - tolerance || x[a][i] > settings_.domain_max_m[a] + tolerance)
         throw InstabilityError(fmt::format(
-            "{} at t = {:.6f} s (step {}): particle {} left the domain through the {} {} face, at ({:.6g}, {:.6g}, "
-            "{:.6g}) m with velocity ({:.4g}, {:.4g}, {:.4g}) m/s",
-            where, time_s_, steps_, i, x[a][i] < settings_.domain_min_m[a] ? "lower" : "upper", axis_name[a], x[0][i],
-            x[1][i], x[2][i], v[0][i], v[1][i], v[2][i]));
+            "{} at t = {:.6f} s (step {}): it left the domain through the {} {} face; {}. A particle leaves only "
+            "through a face without a wall or by crossing a wall within one step (the step was {:.3e} s): give "
+            "that face a wall or move it out of the grains' way, or find the force that threw the particle (its "
+            "stress above, or a wall's)",
+            where, time_s_, steps_, x[a][i] < settings_.domain_min_m[a] ? "lower" : "upper", axis_name[a],
+            describe_particle(i), last_dt_));
     }
   }
 }

@@ -1,0 +1,43 @@
+// The bed's sample for `check` (Simulation's bed_particles_at_most): the first particles of
+// the whole bed, the whole bed counted, and a first step that the sample gives as the whole
+// bed does (issue 18, class 4: `check` computes sizes instead of allocating them).
+#include "run.hpp"
+#include "test_support.hpp"
+
+#include <doctest/doctest.h>
+
+using namespace grainflow;
+
+namespace {
+
+/// cases/hopper_wedge.json at its own resolution (7206 particles, filled from a seed point).
+ResolvedCase wedge_hopper() {
+  return resolve_case(read_case(test::source_dir() / "cases" / "hopper_wedge.json", {}), test::registry());
+}
+
+}  // namespace
+
+TEST_CASE("bed: a sample holds the whole bed's first particles and counts all of them, and gives the first step the whole bed gives") {
+  // Reference: the lattice at rest is the same state in the sample and in the bed, so the
+  // sample's particles equal the bed's first ones bit for bit, and the first step (each
+  // particle's wave speed and its acceleration, gravity at rest) differs only where the
+  // sample's cut edge changes a particle's neighbours: within 1 % (measured: equal, 1.956e-6 s).
+  const ResolvedCase resolved = wedge_hopper();
+  Simulation whole(resolved);
+  Simulation sample(resolved, 500);
+  REQUIRE(whole.solver().store().size() == 7206);
+  CHECK(whole.bed_particle_count() == 7206);
+  CHECK(sample.bed_particle_count() == 7206);
+  REQUIRE(sample.solver().store().size() == 500);
+  const ParticleView w = whole.solver().particle_view(), s = sample.solver().particle_view();
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < s.count; ++i) differing += s.position(i) != w.position(i);
+  CHECK(differing == 0);
+  const double dt_whole = whole.solver().startable_time_step().first;
+  const double dt_sample = sample.solver().startable_time_step().first;
+  MESSAGE("first step: whole bed ", dt_whole, " s, sample of 500 ", dt_sample, " s");
+  CHECK(dt_sample == doctest::Approx(dt_whole).epsilon(0.01));
+
+  Simulation larger_than_bed(resolved, 100000);
+  CHECK(larger_than_bed.solver().store().size() == 7206);
+}
