@@ -83,3 +83,11 @@ set_tests_properties(bad_input_corpus PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM
 add_test(NAME kill_and_resume
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/kill_and_resume.py $<TARGET_FILE:grainflow> --rounds 8 --seed 1)
 set_tests_properties(kill_and_resume PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
+
+# Runs into a tmpfs too small for their outputs stop with exit 3, naming the file and
+# ENOSPC, leave no partial file and continue from their last good checkpoint to the
+# straight run's outputs (issue 18; tools/disk_full.py). Skipped where no tmpfs can be
+# mounted (neither root nor unprivileged user namespaces).
+add_test(NAME disk_full
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/disk_full.py $<TARGET_FILE:grainflow> --rounds 6 --seed 1)
+set_tests_properties(disk_full PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT OMP_NUM_THREADS=1)

@@ -109,6 +109,23 @@ def compare(reference, continued):
     return differing
 
 
+def report(label, problems):
+    """Prints a round's outcome; returns whether it failed."""
+    if problems:
+        print(f"FAIL {label}\n  " + "\n  ".join(problems[:12]))
+    else:
+        print(f"ok   {label}")
+    return bool(problems)
+
+
+def finish(root, keep, rounds, failures):
+    """Removes the work folder unless kept, prints the count and exits (1 if any round failed)."""
+    if not keep:
+        shutil.rmtree(root, ignore_errors=True)
+    print(f"{rounds - failures} of {rounds} rounds passed")
+    sys.exit(1 if failures else 0)
+
+
 def run(grainflow, case, folder, extra=()):
     return subprocess.Popen([grainflow, "run", case, "--out", folder, *extra], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
@@ -166,15 +183,8 @@ def main():
                 problems.append("the rerun failed")
         problems += [f"differs from the straight run: {d}" for d in compare(reference, folder)]
         label = f"round {k}: {signal.Signals(sig).name} after {delay:.2f} s (exit {code}), {how}"
-        if problems:
-            failures += 1
-            print(f"FAIL {label}\n  " + "\n  ".join(problems[:12]))
-        else:
-            print(f"ok   {label}")
-    if not args.keep:
-        shutil.rmtree(root, ignore_errors=True)
-    print(f"{args.rounds - failures} of {args.rounds} rounds passed")
-    sys.exit(1 if failures else 0)
+        failures += report(label, problems)
+    finish(root, args.keep, args.rounds, failures)
 
 
 if __name__ == "__main__":
