@@ -8,7 +8,8 @@ that the run stops with exit 3 and a message that names the file and the system'
 that no partial file is left, that every file left parses (kill_and_resume.check_files),
 that the message names the last good checkpoint, and that a continuation from it on a
 disk with room (or a rerun, where none was written) ends with outputs equal to the straight
-run's byte for byte, wall times aside.
+run's byte for byte, wall times aside. First, an --out on a read-only mount must be refused
+as bad input (exit 2) before anything is written.
 
     tools/disk_full.py build/bin/grainflow [--rounds 6] [--seed 1] [--keep DIR]
 
@@ -63,6 +64,18 @@ def run_on_full_disk(prefix, grainflow, case, size_bytes, mount_point, left):
     return done.returncode, done.stdout  # the log's console sink and the error, together
 
 
+def check_read_only_mount(prefix, grainflow, case, mount_point):
+    """An --out on a read-only mount is bad input (exit 2, naming --out and the reason), found
+    before anything is written; returns the problems."""
+    os.makedirs(mount_point, exist_ok=True)
+    script = 'mount -t tmpfs -o ro tmpfs "$1" || exit 200; "$2" run "$3" --out "$1/out"'
+    done = subprocess.run([*prefix, "sh", "-c", script, "sh", mount_point, grainflow, case],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    problems = [] if done.returncode == 2 else [f"exit {done.returncode}, expected 2"]
+    problems += [f"the message lacks \"{w}\"" for w in ("--out", "Read-only file system") if w not in done.stdout]
+    return problems + ([f"message: {done.stdout.strip()[-600:]}"] if problems else [])
+
+
 def check_failure(code, stderr, mount_point, left):
     """The problems with how a run on a full disk stopped; the checkpoint to continue from."""
     problems = []
@@ -110,7 +123,8 @@ def main():
     needed = tmpfs_bytes(reference)
     print(f"straight run: {needed // 1024} KB of outputs on a tmpfs")
 
-    failures = 0
+    failures = report("an --out on a read-only mount", check_read_only_mount(prefix, grainflow, case,
+                                                                            os.path.join(root, "read_only")))
     for k in range(args.rounds):
         size = chance.randrange(16, needed // PAGE) * PAGE
         left = os.path.join(root, f"round_{k:02d}")
@@ -132,7 +146,7 @@ def main():
         if problems:
             problems.append("message: " + stderr.strip()[-600:])
         failures += report(label, problems)
-    finish(root, args.keep, args.rounds, failures)
+    finish(root, args.keep, args.rounds + 1, failures)
 
 if __name__ == "__main__":
     main()

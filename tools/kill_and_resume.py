@@ -122,7 +122,7 @@ def finish(root, keep, rounds, failures):
     """Removes the work folder unless kept, prints the count and exits (1 if any round failed)."""
     if not keep:
         shutil.rmtree(root, ignore_errors=True)
-    print(f"{rounds - failures} of {rounds} rounds passed")
+    print(f"{rounds - failures} of {rounds} checks passed")
     sys.exit(1 if failures else 0)
 
 
