@@ -135,7 +135,8 @@ class FixtureRun(unittest.TestCase):
         self.assertGreaterEqual(len(t), 2)
         self.assertTrue(np.all(np.diff(t) > 0), t)
         self.assertTrue(np.all(self.out.settle["max_speed_m_per_s"] >= 0))
-        self.assertLessEqual(t[-1], self.out.summary["settle"]["time_s"])
+        # settle.csv writes 9 significant digits, summary.json all 17: the last row may round up.
+        self.assertLessEqual(t[-1], self.out.summary["settle"]["time_s"] * (1 + 1e-8))
 
     def test_snapshots_hold_every_particle(self):
         times, files = self.out.collection("particles")
