@@ -35,6 +35,12 @@ struct Fnv1a {
 
 }  // namespace
 
+std::uint64_t checkpoint_checksum(std::string_view bytes) {
+  Fnv1a sum;
+  sum.add(bytes.data(), bytes.size());
+  return sum.hash;
+}
+
 void write_checkpoint(const fs::path& file, const ParticleStore& store, const CheckpointInfo& info) {
   json header;
   header["grainflow_version"] = GRAINFLOW_VERSION;
@@ -150,11 +156,9 @@ CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& sou
   };
   if (bytes.size() < kMagic.size() + 16 || bytes.compare(0, kMagic.size(), kMagic) != 0)
     fail("a file without the checkpoint signature");
-  Fnv1a sum;
-  sum.add(bytes.data(), bytes.size() - 8);
   std::uint64_t stored = 0;
   std::memcpy(&stored, bytes.data() + bytes.size() - 8, 8);
-  if (stored != sum.hash) fail("a checksum mismatch (the file is damaged or truncated)");
+  if (stored != checkpoint_checksum(std::string_view(bytes).substr(0, bytes.size() - 8))) fail("a checksum mismatch (the file is damaged or truncated)");
   std::uint64_t length = 0;
   std::memcpy(&length, bytes.data() + kMagic.size(), 8);
   std::size_t at = kMagic.size() + 8;

@@ -13,6 +13,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace grainflow {
@@ -42,6 +43,9 @@ void write_checkpoint(const std::filesystem::path& file, const ParticleStore& st
 /// another number of particles, or a value that is not finite.
 CheckpointInfo read_checkpoint(const std::filesystem::path& file, ParticleStore& store,
                                std::vector<std::string>& missing, std::vector<std::string>& ignored);
+/// The checksum a checkpoint ends with (its last 8 bytes): FNV-1a 64 of all the
+/// bytes before it.
+std::uint64_t checkpoint_checksum(std::string_view bytes);
 /// read_checkpoint() on the file's bytes; `source` names it in the messages.
 CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& source, ParticleStore& store,
                                 std::vector<std::string>& missing, std::vector<std::string>& ignored);
