@@ -158,7 +158,8 @@ CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& sou
     fail("a file without the checkpoint signature");
   std::uint64_t stored = 0;
   std::memcpy(&stored, bytes.data() + bytes.size() - 8, 8);
-  if (stored != checkpoint_checksum(std::string_view(bytes).substr(0, bytes.size() - 8))) fail("a checksum mismatch (the file is damaged or truncated)");
+  if (stored != checkpoint_checksum(std::string_view(bytes).substr(0, bytes.size() - 8)))
+    fail("a checksum mismatch (the file is damaged or truncated)");
   std::uint64_t length = 0;
   std::memcpy(&length, bytes.data() + kMagic.size(), 8);
   std::size_t at = kMagic.size() + 8;
