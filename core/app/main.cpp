@@ -353,14 +353,15 @@ int main(int argc, char** argv) {
                                             : std::string("vacuum"));
       return exit_ok;
     }
-    Simulation simulation(resolved);
-    install_interrupt_handler();
     RunOptions options;
     options.output_directory = args.out;
     options.until_s = args.until;
     options.from_checkpoint = args.from;
     options.overwrite = args.overwrite;
     options.command_line.assign(argv, argv + argc);
+    refuse_another_runs_folder(resolved, options);  // before the bed is built: a refusal costs nothing
+    Simulation simulation(resolved);
+    install_interrupt_handler();
     return run(simulation, options);
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);

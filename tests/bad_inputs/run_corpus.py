@@ -12,7 +12,9 @@ out), or from a checkpoint of the base case's run with its header changed
 ("checkpoint"); "folders" makes folders beside the case with the modes given; "before" is
 a command run first (it must succeed; the entry's command must then leave its outputs as
 they were); "file_size_limit_bytes" runs the command under that limit on every file it
-writes (RLIMIT_FSIZE: a full disk, for one file at a time). "{case}", "{dir}" and "{checkpoint}" in its command are replaced by the
+writes (RLIMIT_FSIZE: a full disk, for one file at a time); "memory_limit_bytes" under that
+limit on its address space (RLIMIT_AS: a refusal that must come before the particles are
+allocated). "{case}", "{dir}" and "{checkpoint}" in its command are replaced by the
 case file, the entry's folder and the checkpoint.
 """
 import argparse
@@ -103,11 +105,18 @@ def listing(folder):
     return found
 
 
-def file_size_limit(limit):
-    """A preexec_fn: writes beyond `limit` bytes fail with EFBIG (SIGXFSZ ignored)."""
+def resource_limits(entry):
+    """A preexec_fn for the entry's limits, or None: file_size_limit_bytes (writes beyond it
+    fail with EFBIG, SIGXFSZ ignored) and memory_limit_bytes (allocations beyond it fail)."""
+    file_size, memory = entry.get("file_size_limit_bytes"), entry.get("memory_limit_bytes")
+    if file_size is None and memory is None:
+        return None
     def apply():
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+        if file_size is not None:
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (file_size, file_size))
+        if memory is not None:
+            resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
     return apply
 
 
@@ -181,9 +190,8 @@ def main():
             if first.returncode != 0:
                 sys.exit(f"{entry['what']}: the command before fails (exit {first.returncode})")
             before = listing(out)
-        limit = entry.get("file_size_limit_bytes")
         result = subprocess.run([args.grainflow] + filled(entry["command"]), capture_output=True, env=env, timeout=120,
-                                preexec_fn=file_size_limit(limit) if limit else None)
+                                preexec_fn=resource_limits(entry))
         message = (result.stderr + result.stdout).decode("utf-8", "replace")
         problems = []
         if result.returncode != entry["exit"]:

@@ -6,7 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 namespace grainflow {
@@ -61,17 +64,65 @@ MemoryEstimate estimate_memory(const json& config) {
   return e;
 }
 
+namespace {
+
+/// A limit in bytes read from a cgroup file ("max" or a huge value: none).
+double cgroup_limit_bytes(const std::string& file) {
+  std::ifstream in(file);
+  std::string text;
+  if (!(in >> text) || text == "max") return HUGE_VAL;
+  try {
+    const double bytes = std::stod(text);
+    return bytes > 0 && bytes < 1e18 ? bytes : HUGE_VAL;
+  } catch (const std::exception&) {
+    return HUGE_VAL;
+  }
+}
+
+/// The memory limit of this process's cgroup (a container, a Slurm task's --mem), v2 or v1.
+double cgroup_memory_limit_bytes() {
+  std::ifstream in("/proc/self/cgroup");
+  double limit = HUGE_VAL;
+  for (std::string line; std::getline(in, line);) {
+    const auto first = line.find(':'), second = line.find(':', first + 1);
+    if (first == std::string::npos || second == std::string::npos) continue;
+    const std::string controllers = line.substr(first + 1, second - first - 1), path = line.substr(second + 1);
+    if (controllers.empty())
+      limit = std::min(limit, cgroup_limit_bytes("/sys/fs/cgroup" + path + "/memory.max"));
+    else if (controllers == "memory")
+      limit = std::min(limit, cgroup_limit_bytes("/sys/fs/cgroup/memory" + path + "/memory.limit_in_bytes"));
+  }
+  return limit;
+}
+
+}  // namespace
+
+ProcessMemoryLimit process_memory_limit() {
+  ProcessMemoryLimit limit{double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)), "this machine's memory"};
+  if (const double cgroup = cgroup_memory_limit_bytes(); cgroup < limit.bytes)
+    limit = {cgroup, "this process's cgroup memory limit (a container's, a Slurm task's --mem)"};
+  rlimit address_space{};
+  if (getrlimit(RLIMIT_AS, &address_space) == 0 && address_space.rlim_cur != RLIM_INFINITY &&
+      double(address_space.rlim_cur) < limit.bytes)
+    limit = {double(address_space.rlim_cur), "this process's address-space limit (ulimit -v)"};
+  return limit;
+}
+
 void refuse_case_beyond_memory(const ResolvedCase& resolved) {
   const MemoryEstimate e = estimate_memory(resolved.config);
   double limit_GiB = resolved.config["run"]["max_memory_GiB"];
-  const bool machine = limit_GiB == 0;
-  if (machine) limit_GiB = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)) / kGiB;
+  std::string limited_by = "run.max_memory_GiB";
+  if (limit_GiB == 0) {
+    const ProcessMemoryLimit process = process_memory_limit();
+    limit_GiB = process.bytes / kGiB;
+    limited_by = process.source;
+  }
   const double need_GiB = e.total_bytes() / kGiB;
   if (need_GiB > limit_GiB)
     throw InputError(fmt::format(
         "{}: /run/max_memory_GiB: expected a case that needs at most {:.3g} GiB ({}), found one that needs about {:.3g} "
         "GiB ({}); raise run.max_memory_GiB if the estimate is too high for this case",
-        resolved.source, limit_GiB, machine ? "this machine's memory" : "run.max_memory_GiB", need_GiB, e.breakdown()));
+        resolved.source, limit_GiB, limited_by, need_GiB, e.breakdown()));
 }
 
 }  // namespace grainflow

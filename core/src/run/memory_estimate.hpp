@@ -27,8 +27,16 @@ constexpr double kBytesPerParticle3d = 3.5e3, kBytesPerParticle2d = 2.1e3;
 
 MemoryEstimate estimate_memory(const nlohmann::json& config);
 
+/// The memory this process may use: the least of the machine's physical memory, its
+/// cgroup's limit (a container, a Slurm task's --mem) and its address-space limit.
+struct ProcessMemoryLimit {
+  double bytes;
+  std::string source;  ///< which of the three, for messages
+};
+ProcessMemoryLimit process_memory_limit();
+
 /// Throws InputError, naming /run/max_memory_GiB and the estimate, when the case needs more
-/// than run.max_memory_GiB (0: the machine's physical memory).
+/// than run.max_memory_GiB (0: the memory this process may use, process_memory_limit()).
 void refuse_case_beyond_memory(const ResolvedCase& resolved);
 
 }  // namespace grainflow

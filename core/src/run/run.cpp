@@ -40,6 +40,32 @@ std::string utc_now() {
   return text;
 }
 
+/// What a run writes into its folder (and --overwrite clears).
+constexpr const char* kRunOutputs[] = {"run.json",  "summary.json", "series.csv",      "settle.csv",     "grainflow.log",
+                                       "particles.pvd", "settle.pvd", "grids.pvd",     "settled.chk",    "final.chk",
+                                       "interrupted.chk", "snapshots", "grids",        "checkpoints"};
+
+std::vector<fs::path> earlier_run_outputs(const fs::path& folder) {
+  std::error_code ec;
+  std::vector<fs::path> present;
+  for (const char* name : kRunOutputs)
+    if (fs::exists(folder / name, ec)) present.push_back(folder / name);
+  return present;
+}
+
+/// Where the output folder was named, for the messages: --out, or the case's key.
+std::string output_folder_named_by(const ResolvedCase& resolved, const RunOptions& options) {
+  return options.output_directory.empty() ? resolved.source + ": /output/directory" : "--out";
+}
+
+/// The case of a run.json, for comparing runs: what may differ between a run and its
+/// continuation (the end time, --until) left out, and what does not change results.
+json comparable_case(json config) {
+  config = results_relevant_case(std::move(config));
+  if (config.contains("run")) config["run"].erase("end_time_s");
+  return config;
+}
+
 /// One run: its output folder, its files and their schedules, and the phases.
 class Run {
  public:
@@ -51,11 +77,7 @@ class Run {
   // Phases.
   void prepare_output();
   void make_output_folder() const;
-  void refuse_another_runs_folder() const;
-  /// Where the output folder was named, for the messages: --out, or the case's key.
-  std::string output_folder_named_by() const {
-    return options_.output_directory.empty() ? sim_.resolved().source + ": /output/directory" : "--out";
-  }
+  void clear_earlier_outputs() const;
   void write_run_info() const;
   int settle();
   /// run.seed's perturbation of the velocities at t = 0 (after settling, or on the t = 0
@@ -112,8 +134,7 @@ Run::Run(Simulation& simulation, const RunOptions& options)
       solver_(simulation.solver()),
       c_(simulation.config()),
       options_(options),
-      out_dir_(options.output_directory.empty() ? fs::path(c_["output"]["directory"].get<std::string>())
-                                                : options.output_directory),
+      out_dir_(run_output_folder(simulation.resolved(), options)),
       pvd_(out_dir_ / "particles.pvd"),
       settle_pvd_(out_dir_ / "settle.pvd"),
       grid_pvd_(out_dir_ / "grids.pvd"),
@@ -186,7 +207,8 @@ int Run::execute() {
 }
 
 void Run::prepare_output() {
-  refuse_another_runs_folder();
+  refuse_another_runs_folder(sim_.resolved(), options_);  // again: the folder may have changed since main's check
+  if (options_.overwrite) clear_earlier_outputs();
   make_output_folder();
   // A continued run keeps what its folder already holds from before the checkpoint's time
   // (the run it came from, if the folder is that run's): the log, the series rows
@@ -206,61 +228,21 @@ void Run::prepare_output() {
   write_run_info();
 }
 
-/// What a run writes into its folder (and --overwrite clears).
-constexpr const char* kRunOutputs[] = {"run.json",  "summary.json", "series.csv",      "settle.csv",     "grainflow.log",
-                                       "particles.pvd", "settle.pvd", "grids.pvd",     "settled.chk",    "final.chk",
-                                       "interrupted.chk", "snapshots", "grids",        "checkpoints"};
-
-/// The case of a run.json, for comparing runs: what may differ between a run and its
-/// continuation (the end time, --until) left out, and what does not change results.
-json comparable_case(json config) {
-  config = results_relevant_case(std::move(config));
-  if (config.contains("run")) config["run"].erase("end_time_s");
-  return config;
-}
-
-/// A folder with another run's outputs is refused before anything is written (two runs'
-/// checkpoints and snapshots side by side mislead), unless --overwrite clears them or this
-/// run continues that one: the same resolved case, from a checkpoint in that folder.
-void Run::refuse_another_runs_folder() const {
-  std::error_code ec;
-  std::vector<fs::path> present;
-  for (const char* name : kRunOutputs)
-    if (fs::exists(out_dir_ / name, ec)) present.push_back(out_dir_ / name);
+void Run::clear_earlier_outputs() const {
+  const std::vector<fs::path> present = earlier_run_outputs(out_dir_);
   if (present.empty()) return;
-  const std::string named_by = output_folder_named_by();
-  if (options_.overwrite) {
-    for (const fs::path& p : present) fs::remove_all(p, ec);
-    if (ec)
-      throw InputError(fmt::format("{}: --overwrite could not clear {}: {}", named_by, out_dir_.string(), ec.message()));
-    spdlog::info("--overwrite: cleared the outputs of the run before in {}", out_dir_.string());
-    return;
-  }
-  const fs::path from = options_.from_checkpoint.empty() ? fs::path() : fs::weakly_canonical(options_.from_checkpoint, ec);
-  const fs::path folder = fs::weakly_canonical(out_dir_, ec);
-  const bool from_this_folder = !from.empty() && (from.parent_path() == folder || from.parent_path().parent_path() == folder);
-  std::string recorded_case = "no run.json";
-  if (fs::exists(out_dir_ / "run.json")) {
-    try {
-      const json earlier = read_json_file(out_dir_ / "run.json");
-      if (from_this_folder && comparable_case(earlier.at("case")) == comparable_case(c_)) return;  // its continuation
-      recorded_case = "run.json of " + bounded_excerpt(earlier.at("grainflow").value("case_file", "?"), 200) +
-                      (from_this_folder ? ", another resolved case" : "");
-    } catch (const std::exception& e) {
-      recorded_case = fmt::format("a run.json that cannot be read ({})", bounded_excerpt(e.what(), 200));
-    }
-  }
-  throw InputError(fmt::format(
-      "{}: expected a folder without another run's outputs, found them in {} ({}; {}): --overwrite clears them; "
-      "--from {} continues that run",
-      named_by, bounded_excerpt(out_dir_.string(), 200), recorded_case, present.front().filename().string(),
-      (out_dir_ / "interrupted.chk").string()));
+  std::error_code ec;
+  for (const fs::path& p : present) fs::remove_all(p, ec);
+  if (ec)
+    throw InputError(fmt::format("{}: --overwrite could not clear {}: {}", output_folder_named_by(sim_.resolved(), options_),
+                                 out_dir_.string(), ec.message()));
+  spdlog::info("--overwrite: cleared the outputs of the run before in {}", out_dir_.string());
 }
 
 /// The output folder made (and checked writable) before anything is written into it; a
 /// folder that cannot be is bad input.
 void Run::make_output_folder() const {
-  const std::string named_by = output_folder_named_by();
+  const std::string named_by = output_folder_named_by(sim_.resolved(), options_);
   std::error_code ec;
   fs::create_directories(out_dir_ / "snapshots", ec);
   if (!ec && ::access(out_dir_.c_str(), W_OK) != 0) ec = std::error_code(errno, std::generic_category());
@@ -604,6 +586,37 @@ void install_interrupt_handler() {
   std::signal(SIGTERM, on_interrupt);
 }
 bool interrupt_requested() { return g_interrupts.load() > 0; }
+
+fs::path run_output_folder(const ResolvedCase& resolved, const RunOptions& options) {
+  return options.output_directory.empty() ? fs::path(resolved.config["output"]["directory"].get<std::string>())
+                                          : options.output_directory;
+}
+
+void refuse_another_runs_folder(const ResolvedCase& resolved, const RunOptions& options) {
+  const fs::path out_dir = run_output_folder(resolved, options);
+  const std::vector<fs::path> present = earlier_run_outputs(out_dir);
+  if (present.empty() || options.overwrite) return;
+  std::error_code ec;
+  const fs::path from = options.from_checkpoint.empty() ? fs::path() : fs::weakly_canonical(options.from_checkpoint, ec);
+  const fs::path folder = fs::weakly_canonical(out_dir, ec);
+  const bool from_this_folder = !from.empty() && (from.parent_path() == folder || from.parent_path().parent_path() == folder);
+  std::string recorded_case = "no run.json";
+  if (fs::exists(out_dir / "run.json")) {
+    try {
+      const json earlier = read_json_file(out_dir / "run.json");
+      if (from_this_folder && comparable_case(earlier.at("case")) == comparable_case(resolved.config)) return;  // its continuation
+      recorded_case = "run.json of " + bounded_excerpt(earlier.at("grainflow").value("case_file", "?"), 200) +
+                      (from_this_folder ? ", another resolved case" : "");
+    } catch (const std::exception& e) {
+      recorded_case = fmt::format("a run.json that cannot be read ({})", bounded_excerpt(e.what(), 200));
+    }
+  }
+  throw InputError(fmt::format(
+      "{}: expected a folder without another run's outputs, found them in {} ({}; {}): --overwrite clears them; "
+      "--from {} continues that run",
+      output_folder_named_by(resolved, options), bounded_excerpt(out_dir.string(), 200), recorded_case,
+      present.front().filename().string(), (out_dir / "interrupted.chk").string()));
+}
 
 int run(Simulation& simulation, const RunOptions& options) {
   const int threads = simulation.config()["run"]["threads"].get<int>();

@@ -33,6 +33,15 @@ struct RunOptions {
 /// and the system's reason; the last good checkpoint is kept).
 enum ExitCode : int { exit_ok = 0, exit_failed = 1, exit_input = 2, exit_output = 3, exit_interrupted = 130 };
 
+/// The folder the run writes into: --out, else the case's output.directory.
+std::filesystem::path run_output_folder(const ResolvedCase& resolved, const RunOptions& options);
+
+/// Throws InputError when the run's folder holds another run's outputs, unless --overwrite
+/// is given (run() clears them, once the checkpoint has been read) or the run continues
+/// that run (the same resolved case, from a checkpoint in that folder). Needs no particles:
+/// `grainflow run` calls it before the bed is built, and run() again before writing.
+void refuse_another_runs_folder(const ResolvedCase& resolved, const RunOptions& options);
+
 /// Runs the case the simulation was built from (with the case's run.threads); returns an
 /// ExitCode. Throws InputError for a checkpoint that does not fit, before writing anything.
 int run(Simulation& simulation, const RunOptions& options);
