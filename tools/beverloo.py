@@ -16,15 +16,13 @@ density. Q^(2/3) is linear in b, so a straight line through (b, Q^(2/3)) gives b
 crosses zero) and C (from its slope); a free exponent n of Q = A (b - b0)^n is fitted too.
 The steadiness check: the rates over the window's first and second halves.
 """
-import argparse
 import json
 import math
-import pathlib
 import sys
 
 import numpy as np
 
-from case_runs import BINARY, ROOT, run_all, run_case
+from case_runs import ROOT, parser_with_common_options, run_all, run_case
 
 CASE = ROOT / "cases" / "validation" / "beverloo_slot_2d.json"
 GRAVITY_M_PER_S2 = 9.81
@@ -119,17 +117,11 @@ def table(out, laws, spacings, widths_m, grain_diameter_m):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--laws", nargs="+", default=["almansi", "infinitesimal", "mu_i", "drucker_prager"])
+    parser = parser_with_common_options(__doc__, ["almansi", "infinitesimal", "mu_i", "drucker_prager"], [2.5e-3],
+                                        "beverloo")
     parser.add_argument("--widths-mm", nargs="+", type=float, default=[30, 10, 20, 40, 50],
                         help="slit widths [mm]; the first one's run settles the bed")
-    parser.add_argument("--spacings", nargs="+", type=float, default=[2.5e-3], help="lattice spacings [m]")
     parser.add_argument("--grain-diameter", type=float, default=200e-6, help="d of b0 = k d [m] (the paper's beads)")
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--set", action="append", default=[], help="extra PATH=VALUE for every run")
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "output" / "beverloo")
-    parser.add_argument("--binary", type=pathlib.Path, default=BINARY)
-    parser.add_argument("--report", action="store_true", help="only rebuild the tables from the folders")
     args = parser.parse_args()
     widths_m = [w * 1e-3 for w in args.widths_mm]
     if not args.report:

@@ -4,6 +4,7 @@ Each run goes into its own folder with its log beside it (FOLDER.log); a run tha
 its end (done, unstable) is not run again, so a tool interrupted half-way continues where it
 stopped; an interrupted run is run again from its start.
 """
+import argparse
 import concurrent.futures
 import json
 import pathlib
@@ -11,6 +12,20 @@ import subprocess
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 BINARY = ROOT / "build" / "bin" / "grainflow"
+
+
+def parser_with_common_options(doc, laws, spacings_m, out_name):
+    """The validation tools' command line: --laws, --spacings, --jobs, --set, --out,
+    --binary and --report, with the tool's defaults; the tool adds its own axes."""
+    parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--laws", nargs="+", default=laws)
+    parser.add_argument("--spacings", nargs="+", type=float, default=spacings_m, help="lattice spacings [m]")
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--set", action="append", default=[], help="extra PATH=VALUE for every run")
+    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "output" / out_name)
+    parser.add_argument("--binary", type=pathlib.Path, default=BINARY)
+    parser.add_argument("--report", action="store_true", help="only rebuild the tables from the folders")
+    return parser
 
 
 def finished(target):

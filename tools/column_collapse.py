@@ -17,16 +17,14 @@ run-out (L - L0)/L0 and the final height H/L0 against Lube et al.'s planar fits:
 a^(2/5) above (Phys. Rev. E 72, 041301, 2005), the deposit's interior packing and the
 largest speed behind its front at the end.
 """
-import argparse
 import json
 import math
-import pathlib
 import subprocess
 import sys
 
 import numpy as np
 
-from case_runs import BINARY, ROOT, run_all, run_case
+from case_runs import ROOT, parser_with_common_options, run_all, run_case
 
 CASE = ROOT / "cases" / "validation" / "column_collapse_2d.json"
 GATE_M = 0.03  # L0: the gate's position in the case
@@ -109,16 +107,10 @@ def regenerate_reference(binary, out):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--laws", nargs="+", default=["almansi", "infinitesimal", "mu_i", "drucker_prager"])
+    parser = parser_with_common_options(__doc__, ["almansi", "infinitesimal", "mu_i", "drucker_prager"], [2.5e-3],
+                                        "column_collapse")
     parser.add_argument("--aspect-ratios", nargs="+", type=float, default=[0.5, 1, 2, 4, 8])
-    parser.add_argument("--spacings", nargs="+", type=float, default=[2.5e-3], help="lattice spacings [m]")
     parser.add_argument("--dimensions", type=int, choices=[2, 3], default=2, help="3: the slab in 3-D")
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--set", action="append", default=[], help="extra PATH=VALUE for every run")
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "output" / "column_collapse")
-    parser.add_argument("--binary", type=pathlib.Path, default=BINARY)
-    parser.add_argument("--report", action="store_true", help="only rebuild the table from the folders")
     parser.add_argument("--regression", action="store_true",
                         help="rewrite tests/reference/column_collapse.json from fresh runs")
     args = parser.parse_args()
