@@ -7,8 +7,9 @@ mass flow rate against the slit width for several laws, and the fit of Beverloo'
 
 Per law, the first width's run settles the bed (slit closed) and saves settled.chk; the
 other widths branch from it (the closed slit makes the settled bed the same for every
-width). Each run goes to OUT/<law>_s<spacing mm>_b<width mm>; a run whose summary.json
-exists is not run again (--report alone rebuilds the table).
+width). Each run goes to OUT/<law>_s<spacing mm>_b<width mm>[_3d]; a run whose summary.json
+exists is not run again (--report alone rebuilds the table). --dimensions 3 runs the slab in
+3-D: the case's 5 mm depth between its symmetry planes filled with layers of particles.
 
 The slot form (Nedderman 1992, after Beverloo et al. 1961): W = C rho_b sqrt(g) L (b - b0)^(3/2),
 b0 = k d the empty annulus, L the slot's length (the slab's depth), rho_b the bed's bulk
@@ -22,33 +23,35 @@ import sys
 
 import numpy as np
 
-from case_runs import ROOT, parser_with_common_options, run_all, run_case
+from case_runs import ROOT, add_dimensions_option, layers_across_depth, parser_with_common_options, run_all, run_case
 
 CASE = ROOT / "cases" / "validation" / "beverloo_slot_2d.json"
 GRAVITY_M_PER_S2 = 9.81
 
 
-def folder(out, law, spacing_m, width_m):
-    return out / f"{law}_s{spacing_m * 1e3:g}mm_b{width_m * 1e3:g}mm"
+def folder(out, law, spacing_m, width_m, dimensions):
+    return out / (f"{law}_s{spacing_m * 1e3:g}mm_b{width_m * 1e3:g}mm" + ("_3d" if dimensions == 3 else ""))
 
 
-def resolution(spacing_m):
-    """The case's bed (300 x 150 mm) at another lattice spacing."""
-    base = json.loads(CASE.read_text())["bed"]
-    counts = [round(c * base["spacing_m"] / spacing_m) if c > 1 else 1 for c in base["counts"]]
-    return [f"bed.spacing_m={spacing_m}", f"bed.counts=[{counts[0]},{counts[1]},{counts[2]}]"]
+def resolution(spacing_m, dimensions):
+    """The case's bed (300 x 150 mm) at another lattice spacing, in the plane or as the slab in 3-D."""
+    case = json.loads(CASE.read_text())
+    base = case["bed"]
+    nx, nz = (round(base["counts"][axis] * base["spacing_m"] / spacing_m) for axis in (0, 2))
+    ny = layers_across_depth(case, spacing_m, dimensions)
+    return [f"dimensions={dimensions}", f"bed.spacing_m={spacing_m}", f"bed.counts=[{nx},{ny},{nz}]"]
 
 
-def runs_of_law(binary, out, law, spacing_m, widths_m, extra):
+def runs_of_law(binary, out, law, spacing_m, widths_m, dimensions, extra):
     """The first width settles and runs; then the others from its settled bed."""
-    assignments = [f"constitutive.model={law}"] + resolution(spacing_m) + extra
-    first = folder(out, law, spacing_m, widths_m[0])
+    assignments = [f"constitutive.model={law}"] + resolution(spacing_m, dimensions) + extra
+    first = folder(out, law, spacing_m, widths_m[0], dimensions)
     results = [run_case(binary, CASE, first, assignments + [f"geometry.hopper_bottom.slit_width_m={widths_m[0]}"])]
     settled = first / "settled.chk"
     for width in widths_m[1:]:
         if not settled.exists():
             break
-        results.append(run_case(binary, CASE, folder(out, law, spacing_m, width),
+        results.append(run_case(binary, CASE, folder(out, law, spacing_m, width, dimensions),
                                 assignments + [f"geometry.hopper_bottom.slit_width_m={width}"], settled))
     return results
 
@@ -90,8 +93,9 @@ def fit(points, length_m, bulk_density):
     return C, b0, best[1], best[2]
 
 
-def table(out, laws, spacings, widths_m, grain_diameter_m):
-    lines = ["| law | spacing mm | b mm | Q kg/s | Q first half | Q second half | Beverloo (C 1.03, k 1.5) | status |",
+def table(out, laws, spacings, widths_m, dimensions, grain_diameter_m):
+    lines = ["2-D" if dimensions == 2 else "The slab in 3-D", "",
+             "| law | spacing mm | b mm | Q kg/s | Q first half | Q second half | Beverloo (C 1.03, k 1.5) | status |",
              "|---|---|---|---|---|---|---|---|"]
     fits = ["| law | spacing mm | C | b0 mm | b0 / spacing | b0 / d | free exponent n (its b0 mm) |",
             "|---|---|---|---|---|---|---|"]
@@ -99,7 +103,7 @@ def table(out, laws, spacings, widths_m, grain_diameter_m):
         for spacing in spacings:
             points = []
             for width in widths_m:
-                target = folder(out, law, spacing, width)
+                target = folder(out, law, spacing, width, dimensions)
                 if not (target / "summary.json").exists():
                     lines.append(f"| {law} | {spacing * 1e3:g} | {width * 1e3:g} | no result | | | | |")
                     continue
@@ -121,14 +125,15 @@ def main():
                                         "beverloo")
     parser.add_argument("--widths-mm", nargs="+", type=float, default=[30, 10, 20, 40, 50],
                         help="slit widths [mm]; the first one's run settles the bed")
+    add_dimensions_option(parser)
     parser.add_argument("--grain-diameter", type=float, default=200e-6, help="d of b0 = k d [m] (the paper's beads)")
     args = parser.parse_args()
     widths_m = [w * 1e-3 for w in args.widths_mm]
     if not args.report:
         # one task per law and spacing: its widths run one after the other from its settled bed
-        run_all(args.jobs, [lambda law=law, s=s: runs_of_law(args.binary, args.out, law, s, widths_m, args.set)[-1]
+        run_all(args.jobs, [lambda law=law, s=s: runs_of_law(args.binary, args.out, law, s, widths_m, args.dimensions, args.set)[-1]
                             for law in args.laws for s in args.spacings])
-    text = table(args.out, args.laws, args.spacings, sorted(widths_m), args.grain_diameter)
+    text = table(args.out, args.laws, args.spacings, sorted(widths_m), args.dimensions, args.grain_diameter)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "table.md").write_text(text)
     sys.stdout.write(text)

@@ -28,6 +28,22 @@ def parser_with_common_options(doc, laws, spacings_m, out_name):
     return parser
 
 
+def add_dimensions_option(parser):
+    """--dimensions 2|3 for the tools whose case can run as the slab in 3-D."""
+    parser.add_argument("--dimensions", type=int, choices=[2, 3], default=2,
+                        help="3: the slab in 3-D, the case's depth between its symmetry planes filled with layers "
+                             "of particles, the 3-D kernel (docs/model.md section 9)")
+
+
+def layers_across_depth(case, spacing_m, dimensions):
+    """The bed's particle count across the slab's depth: 1 in 2-D, the case's domain depth
+    over the spacing in 3-D."""
+    if dimensions == 2:
+        return 1
+    domain = case["geometry"]["domain"]
+    return round((domain["max_m"][1] - domain["min_m"][1]) / spacing_m)
+
+
 def finished(target):
     """Whether the run in `target` came to its end: done, or stopped by the run itself
     (unstable, not settled). An interrupted run leaves a summary.json too, and is run again."""

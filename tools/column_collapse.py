@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 
-from case_runs import ROOT, parser_with_common_options, run_all, run_case
+from case_runs import ROOT, add_dimensions_option, layers_across_depth, parser_with_common_options, run_all, run_case
 
 CASE = ROOT / "cases" / "validation" / "column_collapse_2d.json"
 GATE_M = 0.03  # L0: the gate's position in the case
@@ -42,8 +42,7 @@ def folder(out, law, a, spacing, dimensions=2):
 
 def run(binary, out, law, a, spacing, dimensions, extra):
     nx, nz = round(GATE_M / spacing), round(a * GATE_M / spacing)
-    domain = json.loads(CASE.read_text())["geometry"]["domain"]
-    ny = 1 if dimensions == 2 else round((domain["max_m"][1] - domain["min_m"][1]) / spacing)
+    ny = layers_across_depth(json.loads(CASE.read_text()), spacing, dimensions)
     # Beyond a = 4 the fronts reach the case's far wall (0.36 m: 11 L0 from the gate); 0.6 m
     # leaves 19 L0 (Lube's run-out at a = 8 is 7.6 L0).
     longer = ["geometry.domain.max_m=[0.6,0.005,0.26]"] if a > 4 else []
@@ -109,8 +108,8 @@ def regenerate_reference(binary, out):
 def main():
     parser = parser_with_common_options(__doc__, ["almansi", "infinitesimal", "mu_i", "drucker_prager"], [2.5e-3],
                                         "column_collapse")
+    add_dimensions_option(parser)
     parser.add_argument("--aspect-ratios", nargs="+", type=float, default=[0.5, 1, 2, 4, 8])
-    parser.add_argument("--dimensions", type=int, choices=[2, 3], default=2, help="3: the slab in 3-D")
     parser.add_argument("--regression", action="store_true",
                         help="rewrite tests/reference/column_collapse.json from fresh runs")
     args = parser.parse_args()
