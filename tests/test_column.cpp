@@ -55,3 +55,23 @@ TEST_CASE("the granular column settles and the walls carry its weight within 2 %
 TEST_CASE("with the leapfrog integrator the column settles and the walls carry its weight within 2 %") {
   check_column_settles({"sph.integrator=leapfrog"});
 }
+
+// A bed that has not settled by run.settle.max_time_s stops (exit 1) and says why: grains still
+// faster than the threshold, or below it for less than the hold time. 0.002 s of a 2-D column.
+TEST_CASE("an unsettled bed stops with exit 1 and says whether it was too fast or held too briefly") {
+  const std::string column = "run '" + (test::source_dir() / "cases" / "column.json").string() +
+                             "' --set dimensions=2 --set bed.spacing_m=0.0025 --set bed.counts=[12,1,20]"
+                             " --set geometry.domain.max_m=[0.03,0.005,0.12] --set run.settle.max_time_s=0.002";
+  test::TempDir out("grainflow-unsettled");
+  const auto fast = test::run_cli(column + " --set run.settle.max_speed_m_per_s=1e-12 --out '" +
+                                  (out.path() / "fast").string() + "'");
+  CHECK(fast.exit_code == 1);
+  CHECK(fast.output.find("the bed did not settle in 0.002 s: the largest speed is still") != std::string::npos);
+  // Below a threshold of 10 m/s from the start, but the hold (10 ms) is longer than the 2 ms allowed.
+  const auto brief = test::run_cli(column + " --set run.settle.max_speed_m_per_s=10 --set run.settle.hold_time_s=0.01"
+                                   " --out '" + (out.path() / "brief").string() + "'");
+  CHECK(brief.exit_code == 1);
+  CAPTURE(brief.output);
+  CHECK(brief.output.find("has stayed below the threshold 1e+04 mm/s for only the last 2 ms of the 10 ms it must hold") !=
+        std::string::npos);
+}

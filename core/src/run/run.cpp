@@ -353,14 +353,21 @@ int Run::settle() {
     write_checkpoint_file(out_dir_ / "interrupted.chk");
     return finish(exit_interrupted, "interrupted while settling");
   }
+  // Why it gave up: still too fast, or below the threshold for less than the hold time.
+  const auto unsettled_reason = [&] {
+    if (vmax >= threshold)
+      return fmt::format("the largest speed is still {:.3g} mm/s (threshold {:.3g} mm/s)", 1e3 * vmax, 1e3 * threshold);
+    return fmt::format("the largest speed, {:.3g} mm/s, has stayed below the threshold {:.3g} mm/s for only the last "
+                       "{:.3g} ms of the {:.3g} ms it must hold (run.settle.hold_time_s)",
+                       1e3 * vmax, 1e3 * threshold, 1e3 * (solver_.time_s() - quiet_since_s_), 1e3 * hold);
+  };
   if (gave_up && settle["on_timeout"] == "continue") {
-    spdlog::warn("the bed has not settled in {} s (largest speed {:.3g} mm/s); going on as run.settle.on_timeout says",
-                 max_time, 1e3 * vmax);
+    spdlog::warn("the bed has not settled in {} s: {}; going on as run.settle.on_timeout says", max_time,
+                 unsettled_reason());
   } else if (gave_up) {
     write_snapshot("snapshots/unsettled.vtu");
-    spdlog::error("the bed did not settle in {} s: the largest speed is still {:.3g} mm/s (threshold {:.3g} mm/s); "
-                  "raise run.settle.max_time_s or look at snapshots/unsettled.vtu",
-                  max_time, 1e3 * vmax, 1e3 * threshold);
+    spdlog::error("the bed did not settle in {} s: {}; raise run.settle.max_time_s or look at snapshots/unsettled.vtu",
+                  max_time, unsettled_reason());
     return finish(exit_failed, "not settled");
   }
   spdlog::info("settled after {:.4f} s of simulated time ({} steps, {:.1f} s of wall time)", solver_.time_s(),
