@@ -32,6 +32,7 @@ add_executable(grainflow_tests
   test_settings.cpp
   test_study.cpp
   test_hopper.cpp
+  test_hopper_regression.cpp
   test_surface.cpp)
 target_link_libraries(grainflow_tests PRIVATE grainflow_core grainflow_observer_common grainflow_elastoplastic doctest::doctest)
 target_compile_definitions(grainflow_tests PRIVATE

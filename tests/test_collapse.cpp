@@ -1,13 +1,10 @@
 // The planar column collapse per constitutive law, against stored reference values: a
 // regression test of the whole method (the law, the walls, the separation), seconds per law.
-#include "run.hpp"
-#include "simulation.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
 
 #include <cmath>
-#include <fstream>
 
 using namespace grainflow;
 using nlohmann::json;
@@ -32,13 +29,8 @@ TEST_CASE("the column collapse of each law deposits where its stored reference s
     // a law that refuses one of the case's choices runs with the reference's own (its reason: docs)
     for (const auto& assignment : reference.value("law_overrides", json::object()).value(law, json::array()))
       overrides.push_back(assignment);
-    Simulation simulation(resolve_case(
-        read_case(test::source_dir() / "cases" / "validation" / "column_collapse_2d.json", overrides), test::registry()));
-    RunOptions options;
-    options.output_directory = out.path();
-    REQUIRE(run(simulation, options) == exit_ok);
-    json summary;
-    std::ifstream(out.path() / "summary.json") >> summary;
+    const json summary =
+        test::run_to_summary(test::source_dir() / "cases" / "validation" / "column_collapse_2d.json", overrides, out.path());
     const json& deposit = summary["deposit"];
     const double runout = deposit["front_m"].get<double>() - gate_m;
     CHECK(runout == doctest::Approx(expected["front_m"].get<double>() - gate_m).epsilon(0.05));

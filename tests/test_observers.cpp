@@ -193,18 +193,13 @@ TEST_CASE("the core's force balance counts the walls' friction: a column held by
   // 0.68 W for a 100 mm column). Measured balance: 0.9999 W. Tolerances: the balance within
   // 3 % of W over the last 5 ms; the side walls' share above 0.1 W.
   test::TempDir out("grainflow-column-friction");
-  Simulation simulation(resolve_case(
-      read_case(test::source_dir() / "cases" / "column.json",
-                {"dimensions=2", "geometry.domain.max_m=[0.03,0.005,0.08]", "bed.counts=[12,1,24]",
-                 "bed.spacing_m=0.0025", "boundary.parameters.friction_law=coulomb", "sph.integrator=leapfrog",
-                 "sph.courant_number=0.7", "run.end_time_s=0.02", "run.threads=1", "output.snapshot_interval_s=0",
-                 R"(observers=[{"model": "wall_forces", "parameters": {"patches": ["x_min", "x_max", "z_min"]}}])"}),
-      test::registry()));
-  RunOptions options;
-  options.output_directory = out.path();
-  REQUIRE(run(simulation, options) == exit_ok);
-  json summary;
-  std::ifstream(out.path() / "summary.json") >> summary;
+  const json summary = test::run_to_summary(
+      test::source_dir() / "cases" / "column.json",
+      {"dimensions=2", "geometry.domain.max_m=[0.03,0.005,0.08]", "bed.counts=[12,1,24]", "bed.spacing_m=0.0025",
+       "boundary.parameters.friction_law=coulomb", "sph.integrator=leapfrog", "sph.courant_number=0.7",
+       "run.end_time_s=0.02", "run.threads=1", "output.snapshot_interval_s=0",
+       R"(observers=[{"model": "wall_forces", "parameters": {"patches": ["x_min", "x_max", "z_min"]}}])"},
+      out.path());
   const json& walls = summary["wall_forces"];
   const double side_share =
       walls["x_min"]["mean_load_over_weight"].get<double>() + walls["x_max"]["mean_load_over_weight"].get<double>();

@@ -6,12 +6,15 @@
 #include "geometry_builder.hpp"
 #include "json_schema.hpp"
 #include "plugin_registry.hpp"
+#include "run.hpp"
+#include "simulation.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <stdexcept>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <random>
 #include <string>
@@ -99,6 +102,20 @@ inline ResolvedCase resolve(const nlohmann::json& document, const std::string& n
   input.file = name;
   input.document = document;
   return resolve_case(input, registry());
+}
+
+/// Runs the case file `case_file` with `overrides` into the folder `out` and returns its
+/// summary.json; throws where the run does not end with exit 0.
+inline nlohmann::json run_to_summary(const std::filesystem::path& case_file, const std::vector<std::string>& overrides,
+                                     const std::filesystem::path& out) {
+  Simulation simulation(resolve_case(read_case(case_file, overrides), registry()));
+  RunOptions options;
+  options.output_directory = out;
+  if (const int code = run(simulation, options); code != exit_ok)
+    throw std::runtime_error(case_file.string() + " ended with exit code " + std::to_string(code));
+  nlohmann::json summary;
+  std::ifstream(out / "summary.json") >> summary;
+  return summary;
 }
 
 struct CommandResult {
