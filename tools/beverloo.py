@@ -108,6 +108,10 @@ def table(out, laws, spacings, widths_m, dimensions, grain_diameter_m):
                     lines.append(f"| {law} | {spacing * 1e3:g} | {width * 1e3:g} | no result | | | | |")
                     continue
                 b, q, halves, length_m, rho_b, status = measured(target)
+                if status != "done":  # unstable, not settled: no rate over the window
+                    t_end = json.loads((target / "summary.json").read_text())["end_time_s"]
+                    lines.append(f"| {law} | {spacing * 1e3:g} | {b * 1e3:g} | {status} at {t_end:.3f} s | | | | {status} |")
+                    continue
                 beverloo = 1.03 * rho_b * math.sqrt(GRAVITY_M_PER_S2) * length_m * (b - 1.5 * grain_diameter_m) ** 1.5
                 lines.append(f"| {law} | {spacing * 1e3:g} | {b * 1e3:g} | {q:.4f} | {halves[0]:.4f} | {halves[1]:.4f} | "
                              f"{beverloo:.4f} | {status} |")
