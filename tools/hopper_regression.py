@@ -7,12 +7,13 @@ and writes each metric's mean and sample standard deviation over them, with the 
 
 Do it only when a change of the physics is meant, and say so in the commit. --check also runs
 the test's own seed and prints how far each of its metrics lies from the mean, in standard
-deviations. Each run goes to OUT/seed<K> with its log beside it; a finished run is not run
-again (delete OUT to rerun).
+deviations. Each run goes to OUT/seed<K> with its log beside it; what an earlier call left
+there is removed first, so that the reference is always this build's.
 """
 import argparse
 import json
 import pathlib
+import shutil
 import statistics
 
 from case_runs import BINARY, ROOT, run_all, run_case
@@ -48,6 +49,8 @@ def main():
     args = parser.parse_args()
     reference = json.loads(REFERENCE.read_text())
     seeds = reference["replicate_seeds"] + ([reference["test_seed"]] if args.check else [])
+    for seed in seeds:  # an earlier build's runs would pass for this one's (run_case skips finished runs)
+        shutil.rmtree(args.out / f"seed{seed}", ignore_errors=True)
     for target, code in run_all(args.jobs, [lambda s=s: run_seed(args.binary, reference, args.out, s) for s in seeds]):
         if code != 0:
             raise SystemExit(f"{target}: exit {code} (its log: {target}.log)")
