@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <sstream>
 
 using namespace grainflow;
 using nlohmann::json;
@@ -15,11 +14,9 @@ using nlohmann::json;
 namespace {
 
 /// The value at a dotted path of summary.json ("hopper.mean_flow_rate_kg_per_s.value").
-double value_at(const json& summary, const std::string& dotted_key) {
-  const json* value = &summary;
-  std::stringstream keys(dotted_key);
-  for (std::string key; std::getline(keys, key, '.');) value = &value->at(key);
-  return value->get<double>();
+double value_at(const json& summary, std::string dotted_key) {
+  std::ranges::replace(dotted_key, '.', '/');
+  return summary.at(json::json_pointer("/" + dotted_key)).get<double>();
 }
 
 }  // namespace

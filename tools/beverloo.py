@@ -58,7 +58,7 @@ def runs_of_law(binary, out, law, spacing_m, widths_m, dimensions, extra):
 
 def measured(target):
     """(slit width [m], mean Q [kg/s], the rates over the window's two halves [kg/s], slot length [m],
-    the bed's bulk density [kg/m3], status) of one run."""
+    the bed's bulk density [kg/m3], summary.json) of one run."""
     summary = json.loads((target / "summary.json").read_text())
     case = json.loads((target / "run.json").read_text())["case"]
     series = np.genfromtxt(target / "series.csv", delimiter=",", names=True)
@@ -71,7 +71,7 @@ def measured(target):
     length_m = domain["max_m"][1] - domain["min_m"][1]
     bulk_density = summary["mass_kg"] / (bed["counts"][0] * bed["counts"][2] * bed["spacing_m"] ** 2 * length_m)
     return (case["geometry"]["hopper_bottom"]["slit_width_m"], window["value"], halves, length_m, bulk_density,
-            summary["status"])
+            summary)
 
 
 def fit(points, length_m, bulk_density):
@@ -107,10 +107,11 @@ def table(out, laws, spacings, widths_m, dimensions, grain_diameter_m):
                 if not (target / "summary.json").exists():
                     lines.append(f"| {law} | {spacing * 1e3:g} | {width * 1e3:g} | no result | | | | |")
                     continue
-                b, q, halves, length_m, rho_b, status = measured(target)
+                b, q, halves, length_m, rho_b, summary = measured(target)
+                status = summary["status"]
                 if status != "done":  # unstable, not settled: no rate over the window
-                    t_end = json.loads((target / "summary.json").read_text())["end_time_s"]
-                    lines.append(f"| {law} | {spacing * 1e3:g} | {b * 1e3:g} | {status} at {t_end:.3f} s | | | | {status} |")
+                    lines.append(f"| {law} | {spacing * 1e3:g} | {b * 1e3:g} | {status} at {summary['end_time_s']:.3f} s "
+                                 f"| | | | {status} |")
                     continue
                 beverloo = 1.03 * rho_b * math.sqrt(GRAVITY_M_PER_S2) * length_m * (b - 1.5 * grain_diameter_m) ** 1.5
                 lines.append(f"| {law} | {spacing * 1e3:g} | {b * 1e3:g} | {q:.4f} | {halves[0]:.4f} | {halves[1]:.4f} | "

@@ -26,7 +26,8 @@ from case_runs import ROOT, parser_with_common_options, run_all, run_case
 
 CASE = ROOT / "cases" / "validation" / "standing_heap_2d.json"
 BASE_M = (0.05, 0.25)  # the heap's base along x; its crest is over the middle
-DEPTH_M = 0.005        # the slab's depth (the 2-D case's y extent)
+_DOMAIN = json.loads(CASE.read_text())["geometry"]["domain"]
+DEPTH_M = _DOMAIN["max_m"][1] - _DOMAIN["min_m"][1]  # the slab's depth (the 2-D case's y extent)
 
 
 def tent(angle_deg):
@@ -87,7 +88,7 @@ def main():
     parser = parser_with_common_options(__doc__, ["almansi", "mu_i", "drucker_prager"], [0.0016666667], "standing_heap")
     parser.add_argument("--angles-deg", nargs="+", type=float, default=[26, 29, 32, 35, 40])
     args = parser.parse_args()
-    top_m = json.loads(CASE.read_text())["geometry"]["domain"]["max_m"][2]
+    top_m = _DOMAIN["max_m"][2]
     for angle in args.angles_deg:
         if not 0 < angle or tent(angle)[1] > 0.9 * top_m:
             parser.error(f"--angles-deg: expected angles whose crest stays below 90 % of the case's domain "
