@@ -69,6 +69,10 @@ set_tests_properties(python_tests PROPERTIES FIXTURES_REQUIRED python_run TIMEOU
   ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1;GRAINFLOW_TEST_RUN=${CMAKE_CURRENT_BINARY_DIR}/python_fixture_run"
   FAIL_REGULAR_EXPRESSION "skipped=")
 
+# tools/study_table.py, the report's table of a study, on a synthetic study.csv.
+add_test(NAME study_table COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_study_table.py)
+set_tests_properties(study_table PROPERTIES TIMEOUT 60 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
 # grainflow study --executor slurm against a real Slurm; skipped where none answers.
 add_test(NAME study_slurm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_slurm.sh $<TARGET_FILE:grainflow> ${PROJECT_SOURCE_DIR})

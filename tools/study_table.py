@@ -1,0 +1,174 @@
+#!/usr/bin/python3
+"""A study's results as one table: a row per metric, a column per variant (docs/validation.md).
+
+    PYTHONPATH=python tools/study_table.py STUDY.json STUDY_FOLDER \
+        [--ratio LABEL SUMMARY_KEY AXIS=VALUE [REFERENCE BAND]] [--into FILE]
+
+Reads the study file (its axes and metrics, with the references and bands it gives) and the
+folder's study.csv (`grainflow study STUDY.json` or `--report` writes it). Every cell is the
+mean over the variant's finished replicates (status done), its standard error (sample
+standard deviation over sqrt(n)) and n; a mean outside the reference's band is in bold.
+
+`--ratio` adds a row of a metric over two variants: the mean of SUMMARY_KEY in the variant
+AXIS=VALUE over its mean in each column's variant, with the standard error of the ratio to
+first order, (r SE)^2 = r^2 ((SE_a / a)^2 + (SE_b / b)^2). The paper's peak ratio Q*/Q is
+`--ratio "peak ratio Q*/Q" hopper.peak_flow_rate_kg_per_s gas=vacuum 1.5 0.3`.
+
+AXIS=VALUE may name several axes, comma-separated (`floor=mu0.3,recompaction=off`); it must
+name one variant. `--into FILE` replaces the lines between `<!-- study_table: STUDY_NAME -->`
+(the study file's name without .json) and `<!-- end study_table -->` in FILE by the table, so
+that a report keeps its prose and takes its numbers from the runs; without it the table goes
+to standard output.
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import statistics
+import sys
+
+
+def mean_and_error(values):
+    """(mean, standard error of the mean, n) of a list of floats; the error is None for n < 2."""
+    n = len(values)
+    if n == 0:
+        return None, None, 0
+    mean = statistics.fmean(values)
+    error = statistics.stdev(values) / math.sqrt(n) if n > 1 else None
+    return mean, error, n
+
+
+def decimals_for(mean, error):
+    """Decimals that show the error to two significant figures (four of the mean without one)."""
+    scale = error if error else abs(mean)
+    if not scale:
+        return 2
+    return max(0, 1 - math.floor(math.log10(scale)) + (0 if error else 2))
+
+
+def cell(mean, error, n, reference=None, band=None):
+    if n == 0 or mean is None:
+        return "-"
+    digits = decimals_for(mean, error)
+    text = f"{mean:.{digits}f}" + (f" +- {error:.{digits}f}" if error is not None else "") + f" ({n})"
+    outside = reference is not None and band is not None and abs(mean - reference) > band
+    return f"**{text}**" if outside else text
+
+
+def number(text):
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
+def read_variants(study, csv_path):
+    """{variant label: [row, ...]} of the finished runs, variants in the study's order."""
+    axes = [axis["name"] for axis in study.get("axes", [])]
+    with open(csv_path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    variants = {}
+    for row in rows:
+        label = ", ".join(f"{axis}={row[axis]}" for axis in axes) or "base"
+        variants.setdefault(label, [])
+        if row["status"] == "done":
+            variants[label].append(row)
+    return variants
+
+
+def column(rows, key):
+    values = [number(row.get(key, "")) for row in rows]
+    return [v for v in values if v is not None]
+
+
+def reference_text(reference, band, source=None):
+    if reference is None:
+        return ""
+    text = f"{reference:g}" + (f" +- {band:g}" if band is not None else "")
+    return f"{text} ({source})" if source else text
+
+
+def parse_ratios(raw):
+    ratios = []
+    for words in raw or []:
+        if len(words) not in (3, 5):
+            sys.exit(f"--ratio takes LABEL SUMMARY_KEY AXIS=VALUE [REFERENCE BAND], found {len(words)} words: {words}")
+        label, key, numerator = words[:3]
+        reference, band = (float(words[3]), float(words[4])) if len(words) == 5 else (None, None)
+        ratios.append((label, key, numerator, reference, band))
+    return ratios
+
+
+def table(study, variants, ratios):
+    labels = list(variants)
+    lines = ["| metric | paper | " + " | ".join(labels) + " |", "|---" * (len(labels) + 2) + "|"]
+    for metric in study["metrics"]:
+        unit = metric.get("unit", "")
+        name = metric["name"] + (f" [{unit}]" if unit and unit != "1" else "")
+        reference, band = metric.get("reference"), metric.get("band")
+        cells = [cell(*mean_and_error(column(variants[v], metric["summary_key"])), reference, band) for v in labels]
+        lines.append(f"| {name} | {reference_text(reference, band, metric.get('reference_source'))} | "
+                     + " | ".join(cells) + " |")
+    for label, key, numerator, reference, band in ratios:
+        wanted = {part.strip() for part in numerator.split(",")}
+        matches = [v for v in labels if wanted <= set(v.split(", "))]
+        if len(matches) != 1:
+            sys.exit(f"--ratio {label!r}: {numerator!r} names {len(matches)} variants of {labels}, expected one")
+        a, a_error, a_n = mean_and_error(column(variants[matches[0]], key))
+        cells = []
+        for v in labels:
+            b, b_error, b_n = mean_and_error(column(variants[v], key))
+            if v == matches[0] or a_n == 0 or b_n == 0 or not b:
+                cells.append("-")
+                continue
+            ratio = a / b
+            error = (ratio * math.hypot(a_error / a, b_error / b)
+                     if a_error is not None and b_error is not None else None)
+            cells.append(cell(ratio, error, min(a_n, b_n), reference, band))
+        lines.append(f"| {label} ({matches[0]} over the column's) | {reference_text(reference, band)} | "
+                     + " | ".join(cells) + " |")
+    walls = [mean_and_error(column(variants[v], "wall_time_s")) for v in labels]
+    lines.append("| wall time of a run [min] | | " + " | ".join(
+        "-" if n == 0 else f"{mean / 60:.1f}" for mean, _, n in walls) + " |")
+    return "\n".join(lines)
+
+
+def replace_between_markers(path, marker, text):
+    begin, end = f"<!-- study_table: {marker} -->", "<!-- end study_table -->"
+    with open(path) as f:
+        lines = f.read().split("\n")
+    try:
+        first = lines.index(begin)
+        last = lines.index(end, first)
+    except ValueError:
+        sys.exit(f"{path}: expected the lines {begin!r} and then {end!r}, not found")
+    lines[first + 1:last] = text.split("\n")
+    with open(path, "w") as f:
+        f.write("\n".join(lines))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("study", help="the study file (JSON)")
+    parser.add_argument("folder", help="the study's folder of runs, holding study.csv")
+    parser.add_argument("--ratio", nargs="+", action="append", metavar="WORD",
+                        help="LABEL SUMMARY_KEY AXIS=VALUE [REFERENCE BAND]: a metric of one variant over each column's")
+    parser.add_argument("--into", metavar="FILE", help="replace the table between the folder's markers in FILE")
+    args = parser.parse_args()
+    with open(args.study) as f:
+        study = json.load(f)
+    csv_path = os.path.join(args.folder, "study.csv")
+    if not os.path.exists(csv_path):
+        sys.exit(f"{csv_path}: not found (run `grainflow study {args.study} --report` first)")
+    text = table(study, read_variants(study, csv_path), parse_ratios(args.ratio))
+    if args.into:
+        replace_between_markers(args.into, os.path.splitext(os.path.basename(args.study))[0], text)
+    else:
+        print(text)
+
+
+if __name__ == "__main__":
+    main()
