@@ -15,7 +15,9 @@ first order, (r SE)^2 = r^2 ((SE_a / a)^2 + (SE_b / b)^2). The paper's peak rati
 `--ratio "peak ratio Q*/Q" hopper.peak_flow_rate_kg_per_s gas=vacuum 1.5 0.3`.
 
 AXIS=VALUE may name several axes, comma-separated (`floor=mu0.3,recompaction=off`); it must
-name one variant. `--into FILE` replaces the lines between `<!-- study_table: STUDY_NAME -->`
+name one variant. `--band-only ROW AXIS=VALUE` lets a row's band (a metric's name, or a ratio's
+label) mark that variant alone, where the paper gives the reference for one gas. Lengths (unit
+m) are shown in mm, speeds (m/s) in mm/s. The metrics' reference_source follow the table. `--into FILE` replaces the lines between `<!-- study_table: STUDY_NAME -->`
 (the study file's name without .json) and `<!-- end study_table -->` in FILE by the table, so
 that a report keeps its prose and takes its numbers from the runs; without it the table goes
 to standard output.
@@ -41,11 +43,11 @@ def mean_and_error(values):
 
 
 def decimals_for(mean, error):
-    """Decimals that show the error to two significant figures (four of the mean without one)."""
-    scale = error if error else abs(mean)
-    if not scale:
-        return 2
-    return max(0, 1 - math.floor(math.log10(scale)) + (0 if error else 2))
+    """Decimals that show the error to two significant figures, the mean to at most four."""
+    at_most = 3 - math.floor(math.log10(abs(mean))) if mean else 2
+    if not error:
+        return max(0, at_most)
+    return max(0, min(1 - math.floor(math.log10(error)), at_most))
 
 
 def cell(mean, error, n, reference=None, band=None):
@@ -79,16 +81,29 @@ def read_variants(study, csv_path):
     return variants
 
 
-def column(rows, key):
+def column(rows, key, scale=1.0):
     values = [number(row.get(key, "")) for row in rows]
-    return [v for v in values if v is not None]
+    return [scale * v for v in values if v is not None]
 
 
-def reference_text(reference, band, source=None):
+def display_unit(unit):
+    """(unit shown, factor): lengths in mm and speeds in mm/s, as the hopper's widths and creep are read."""
+    return {"m": ("mm", 1e3), "m/s": ("mm/s", 1e3)}.get(unit, (unit, 1.0))
+
+
+def variant_matcher(spec, labels, what):
+    """The one variant label that AXIS=VALUE[,AXIS=VALUE...] names."""
+    wanted = {part.strip() for part in spec.split(",")}
+    matches = [v for v in labels if wanted <= set(v.split(", "))]
+    if len(matches) != 1:
+        sys.exit(f"{what}: {spec!r} names {len(matches)} variants of {labels}, expected one")
+    return matches[0]
+
+
+def reference_text(reference, band):
     if reference is None:
         return ""
-    text = f"{reference:g}" + (f" +- {band:g}" if band is not None else "")
-    return f"{text} ({source})" if source else text
+    return f"{reference:g}" + (f" +- {band:g}" if band is not None else "")
 
 
 def parse_ratios(raw):
@@ -102,37 +117,50 @@ def parse_ratios(raw):
     return ratios
 
 
-def table(study, variants, ratios):
+def banded(name, label, band_only, labels):
+    """Whether the band of the row `name` marks the variant `label` (--band-only)."""
+    if name not in band_only:
+        return True
+    return label == variant_matcher(band_only[name], labels, f"--band-only {name!r}")
+
+
+def table(study, variants, ratios, band_only):
     labels = list(variants)
     lines = ["| metric | paper | " + " | ".join(labels) + " |", "|---" * (len(labels) + 2) + "|"]
     for metric in study["metrics"]:
-        unit = metric.get("unit", "")
+        unit, scale = display_unit(metric.get("unit", ""))
         name = metric["name"] + (f" [{unit}]" if unit and unit != "1" else "")
         reference, band = metric.get("reference"), metric.get("band")
-        cells = [cell(*mean_and_error(column(variants[v], metric["summary_key"])), reference, band) for v in labels]
-        lines.append(f"| {name} | {reference_text(reference, band, metric.get('reference_source'))} | "
+        if reference is not None:
+            reference, band = scale * reference, None if band is None else scale * band
+        cells = [cell(*mean_and_error(column(variants[v], metric["summary_key"], scale)),
+                      *((reference, band) if banded(metric["name"], v, band_only, labels) else (None, None)))
+                 for v in labels]
+        lines.append(f"| {name} | {reference_text(reference, band)} | "
                      + " | ".join(cells) + " |")
     for label, key, numerator, reference, band in ratios:
-        wanted = {part.strip() for part in numerator.split(",")}
-        matches = [v for v in labels if wanted <= set(v.split(", "))]
-        if len(matches) != 1:
-            sys.exit(f"--ratio {label!r}: {numerator!r} names {len(matches)} variants of {labels}, expected one")
-        a, a_error, a_n = mean_and_error(column(variants[matches[0]], key))
+        over = variant_matcher(numerator, labels, f"--ratio {label!r}")
+        a, a_error, a_n = mean_and_error(column(variants[over], key))
         cells = []
         for v in labels:
             b, b_error, b_n = mean_and_error(column(variants[v], key))
-            if v == matches[0] or a_n == 0 or b_n == 0 or not b:
+            if v == over or a_n == 0 or b_n == 0 or not b:
                 cells.append("-")
                 continue
             ratio = a / b
             error = (ratio * math.hypot(a_error / a, b_error / b)
                      if a_error is not None and b_error is not None else None)
-            cells.append(cell(ratio, error, min(a_n, b_n), reference, band))
-        lines.append(f"| {label} ({matches[0]} over the column's) | {reference_text(reference, band)} | "
+            marked = banded(label, v, band_only, labels)
+            cells.append(cell(ratio, error, min(a_n, b_n), *((reference, band) if marked else (None, None))))
+        lines.append(f"| {label} ({over} over the column's) | {reference_text(reference, band)} | "
                      + " | ".join(cells) + " |")
     walls = [mean_and_error(column(variants[v], "wall_time_s")) for v in labels]
     lines.append("| wall time of a run [min] | | " + " | ".join(
         "-" if n == 0 else f"{mean / 60:.1f}" for mean, _, n in walls) + " |")
+    sources = [f"- {metric['name']}: {metric['reference_source']}" for metric in study["metrics"]
+               if metric.get("reference_source")]
+    if sources:
+        lines += ["", "References:", ""] + sources
     return "\n".join(lines)
 
 
@@ -156,6 +184,8 @@ def main():
     parser.add_argument("folder", help="the study's folder of runs, holding study.csv")
     parser.add_argument("--ratio", nargs="+", action="append", metavar="WORD",
                         help="LABEL SUMMARY_KEY AXIS=VALUE [REFERENCE BAND]: a metric of one variant over each column's")
+    parser.add_argument("--band-only", nargs=2, action="append", default=[], metavar=("ROW", "AXIS=VALUE"),
+                        help="the row's band marks only that variant (a reference the paper gives for one gas)")
     parser.add_argument("--into", metavar="FILE", help="replace the table between the folder's markers in FILE")
     args = parser.parse_args()
     with open(args.study) as f:
@@ -163,7 +193,7 @@ def main():
     csv_path = os.path.join(args.folder, "study.csv")
     if not os.path.exists(csv_path):
         sys.exit(f"{csv_path}: not found (run `grainflow study {args.study} --report` first)")
-    text = table(study, read_variants(study, csv_path), parse_ratios(args.ratio))
+    text = table(study, read_variants(study, csv_path), parse_ratios(args.ratio), dict(args.band_only))
     if args.into:
         replace_between_markers(args.into, os.path.splitext(os.path.basename(args.study))[0], text)
     else:
