@@ -3,7 +3,8 @@
 
     PYTHONPATH=python tools/validation_table.py LABEL=OUTPUT_DIR [LABEL=OUTPUT_DIR ...]
 
-Prints a Markdown table, one row per target and one column per run, for docs/validation.md.
+Prints a Markdown table, one row per target and one column per run (the single-run tables of
+docs/notes/; a study's replicates go through tools/study_table.py).
 A value the run did not reach (a run stopped early, a measurement not taken) prints as "-".
 """
 
