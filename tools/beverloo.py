@@ -16,9 +16,17 @@ b0 = k d the empty annulus, L the slot's length (the slab's depth), rho_b the be
 density. Q^(2/3) is linear in b, so a straight line through (b, Q^(2/3)) gives b0 (where it
 crosses zero) and C (from its slope); a free exponent n of Q = A (b - b0)^n is fitted too.
 The steadiness check: the rates over the window's first and second halves.
+
+    PYTHONPATH=python python3 tools/beverloo.py --study output/studies/slit_width_vacuum_2d
+
+fits each seed of a slit-width study (cases/studies/slit_width_vacuum_2d.json: runs
+slit_mm-<b>_seed<k>) on its own and gives C, b0 and n as mean +- standard error over the seeds.
 """
 import json
 import math
+import pathlib
+import re
+import statistics
 import sys
 
 import numpy as np
@@ -125,6 +133,30 @@ def table(out, laws, spacings, widths_m, dimensions, grain_diameter_m):
     return "\n".join(lines) + "\n\n" + "\n".join(fits) + "\n"
 
 
+def study_fits(study_folder):
+    """C, b0 and n fitted per seed over a slit-width study's finished runs, as mean +- standard error."""
+    runs = {}
+    for target in sorted(study_folder.glob("slit_mm-*_seed*")):
+        match = re.fullmatch(r"slit_mm-(.+)_seed(\d+)", target.name)
+        if match and (target / "summary.json").exists():
+            b, q, _, length_m, rho_b, summary = measured(target)
+            if summary["status"] == "done":
+                runs.setdefault(int(match.group(2)), []).append((b, q, length_m, rho_b))
+    fits = {seed: fit([(b, q) for b, q, _, _ in points], points[0][2], points[0][3])
+            for seed, points in sorted(runs.items()) if len(points) >= 3}
+    if not fits:
+        sys.exit(f"{study_folder}: no seed with three finished widths (slit_mm-<b>_seed<k>/summary.json)")
+    lines = [f"{study_folder}: Beverloo's slot fitted per seed over its finished widths", "",
+             "| seed | widths | C | b0 mm | free exponent n (its b0 mm) |", "|---|---|---|---|---|"]
+    for seed, (C, b0, n, b0_n) in fits.items():
+        lines.append(f"| {seed} | {len(runs[seed])} | {C:.3f} | {b0 * 1e3:.2f} | {n:.2f} ({b0_n * 1e3:.2f}) |")
+    for name, index, scale in (("C", 0, 1.0), ("b0 [mm]", 1, 1e3), ("n", 2, 1.0)):
+        values = [scale * f[index] for f in fits.values()]
+        error = statistics.stdev(values) / math.sqrt(len(values)) if len(values) > 1 else math.nan
+        lines.append(f"\n{name}: {statistics.fmean(values):.3f} +- {error:.3f} (mean +- standard error, {len(values)} seeds)")
+    return "\n".join(lines) + "\n"
+
+
 def main():
     parser = parser_with_common_options(__doc__, ["almansi", "infinitesimal", "mu_i", "drucker_prager"], [2.5e-3],
                                         "beverloo")
@@ -132,7 +164,12 @@ def main():
                         help="slit widths [mm]; the first one's run settles the bed")
     add_dimensions_option(parser)
     parser.add_argument("--grain-diameter", type=float, default=200e-6, help="d of b0 = k d [m] (the paper's beads)")
+    parser.add_argument("--study", type=pathlib.Path, metavar="FOLDER",
+                        help="fit each seed of a slit-width study's folder instead of running anything")
     args = parser.parse_args()
+    if args.study:
+        sys.stdout.write(study_fits(args.study))
+        return
     widths_m = [w * 1e-3 for w in args.widths_mm]
     if not args.report:
         # one task per law and spacing: its widths run one after the other from its settled bed
