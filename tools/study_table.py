@@ -126,6 +126,10 @@ def banded(name, label, band_only, labels):
 
 def table(study, variants, ratios, band_only):
     labels = list(variants)
+    rows = [metric["name"] for metric in study["metrics"]] + [ratio[0] for ratio in ratios]
+    for name in band_only:
+        if name not in rows:
+            sys.exit(f"--band-only {name!r}: expected a metric's name or a ratio's label, one of {rows}")
     lines = ["| metric | paper | " + " | ".join(labels) + " |", "|---" * (len(labels) + 2) + "|"]
     for metric in study["metrics"]:
         unit, scale = display_unit(metric.get("unit", ""))
