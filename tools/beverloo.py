@@ -26,12 +26,12 @@ import json
 import math
 import pathlib
 import re
-import statistics
 import sys
 
 import numpy as np
 
 from case_runs import ROOT, add_dimensions_option, layers_across_depth, parser_with_common_options, run_all, run_case
+from study_table import mean_and_error
 
 CASE = ROOT / "cases" / "validation" / "beverloo_slot_2d.json"
 GRAVITY_M_PER_S2 = 9.81
@@ -151,9 +151,9 @@ def study_fits(study_folder):
     for seed, (C, b0, n, b0_n) in fits.items():
         lines.append(f"| {seed} | {len(runs[seed])} | {C:.3f} | {b0 * 1e3:.2f} | {n:.2f} ({b0_n * 1e3:.2f}) |")
     for name, index, scale in (("C", 0, 1.0), ("b0 [mm]", 1, 1e3), ("n", 2, 1.0)):
-        values = [scale * f[index] for f in fits.values()]
-        error = statistics.stdev(values) / math.sqrt(len(values)) if len(values) > 1 else math.nan
-        lines.append(f"\n{name}: {statistics.fmean(values):.3f} +- {error:.3f} (mean +- standard error, {len(values)} seeds)")
+        mean, error, n = mean_and_error([scale * f[index] for f in fits.values()])
+        lines.append(f"\n{name}: {mean:.3f} +- {math.nan if error is None else error:.3f} "
+                     f"(mean +- standard error, {n} seeds)")
     return "\n".join(lines) + "\n"
 
 
