@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 
@@ -111,6 +112,20 @@ TEST_CASE("study: runs, a shared stage, study.csv and study.md; a rerun keeps wh
   const auto locked = study(file, "--out '" + out.string() + "'");
   CHECK(locked.exit_code == 2);
   CHECK(locked.output.find("expected no other grainflow study running into this folder") != std::string::npos);
+}
+
+TEST_CASE("study: runs are launched seed by seed, so that a study stopped partway holds replicates of every variant") {
+  grainflow::test::TempDir dir("grainflow-study-order");
+  std::ofstream(dir.path() / "order.json") << small_study("sph.courant_number=0.7").dump(2);
+  const auto result = study(dir.path() / "order.json", "--dry-run --out '" + (dir.path() / "out").string() + "'");
+  INFO(result.output);
+  REQUIRE(result.exit_code == 0);
+  std::vector<std::size_t> at;
+  for (const char* run : {"\nlaw-almansi_seed1 ", "\nlaw-mu_i_seed1 ", "\nlaw-almansi_seed2 ", "\nlaw-mu_i_seed2 "})
+    at.push_back(result.output.find(run));
+  CHECK(at[0] != std::string::npos);
+  CHECK(at[3] != std::string::npos);
+  CHECK(std::is_sorted(at.begin(), at.end()));
 }
 
 TEST_CASE("study: every study under cases/studies/ resolves every run (grainflow study --dry-run)") {

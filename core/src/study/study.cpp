@@ -253,9 +253,13 @@ Study load_study(const fs::path& file, const std::optional<fs::path>& output_dir
     return name;
   };
 
-  // The runs: every variant times the seeds.
+  // The runs: every variant times the seeds, listed (and so launched) seed by seed, so that a
+  // study stopped partway has as many replicates of every variant as it got to, not all of some
+  // variants and none of the others.
   const std::uint32_t first_seed = document["first_seed"], replicates = document["replicates"];
+  std::vector<std::vector<StudyRun>> runs_of_variant;
   for (const auto& variant : variants) {
+    std::vector<StudyRun>& runs = runs_of_variant.emplace_back();
     std::vector<std::string> overrides = common;
     std::vector<std::pair<std::string, std::string>> values;
     for (const AxisValue& v : variant) {
@@ -283,9 +287,11 @@ Study load_study(const fs::path& file, const std::optional<fs::path>& output_dir
                 source, described(variant), key, stage_name));
         }
       }
-      study.runs.push_back(run);
+      runs.push_back(run);
     }
   }
+  for (std::uint32_t k = 0; k < replicates; ++k)
+    for (auto& runs : runs_of_variant) study.runs.push_back(std::move(runs[k]));
 
   for (std::size_t m = 0; m < document["metrics"].size(); ++m) {
     const json& metric = document["metrics"][m];
