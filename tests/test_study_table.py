@@ -33,22 +33,47 @@ RUNS = [
 RATIO = ["--ratio", "peak ratio", "hopper.peak", "gas=vacuum", "1.5", "0.3"]
 
 
-def run_tool(*options):
-    """The report's lines after the tool has replaced its table, and the table's rows by their first cell."""
+# A second study, all in air: the ratio takes its numerator from the first (--ratio-from).
+AIR_STUDY = {
+    "case": "case.json",
+    "axes": [{"name": "bin", "values": [{"name": "sealed", "set": []}, {"name": "open", "set": []}]}],
+    "replicates": 2,
+    "metrics": [{"name": "peak flow rate", "summary_key": "hopper.peak", "unit": "kg/s"}],
+}
+AIR_RUNS = [("sealed", 1, "done", 1200, 0.07), ("sealed", 2, "done", 1260, 0.09),
+            ("open", 1, "done", 1300, 0.10), ("open", 2, "done", 1320, 0.12)]
+
+
+def write_study(folder, study, axis, runs):
+    """The study file and its folder's study.csv; returns the study file's path."""
+    os.makedirs(folder, exist_ok=True)
+    study_path = os.path.join(folder, "study.json")
+    with open(study_path, "w") as f:
+        json.dump(study, f)
+    keys = [metric["summary_key"] for metric in study["metrics"]]
+    with open(os.path.join(folder, "study.csv"), "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["run", axis, "seed", "status", "wall_time_s", *keys])
+        for value, seed, *values in runs:
+            writer.writerow([f"{axis}-{value}_seed{seed}", value, seed, *values])
+    return study_path
+
+
+def run_tool(*options, air=False):
+    """The report's lines after the tool has replaced its table, and the table's rows by their
+    first cell: the paper study's table, or with `air` the air study's with the paper's as the
+    ratios' numerators."""
     with tempfile.TemporaryDirectory() as folder:
-        study_path = os.path.join(folder, "paper.json")
-        with open(study_path, "w") as f:
-            json.dump(STUDY, f)
-        with open(os.path.join(folder, "study.csv"), "w", newline="") as f:
-            writer = csv.writer(f)
-            writer.writerow(["run", "gas", "seed", "status", "wall_time_s", "hopper.peak", "hopper.discharged",
-                             "hopper.width_m"])
-            for gas, seed, *values in RUNS:
-                writer.writerow([f"gas-{gas}_seed{seed}", gas, seed, *values])
+        paper_folder, air_folder = os.path.join(folder, "paper"), os.path.join(folder, "air")
+        paper = write_study(paper_folder, STUDY, "gas", RUNS)
+        study_path, study_folder = (write_study(air_folder, AIR_STUDY, "bin", AIR_RUNS), air_folder) if air \
+            else (paper, paper_folder)
         report = os.path.join(folder, "report.md")
         with open(report, "w") as f:
-            f.write("before\n<!-- study_table: paper -->\nold\n<!-- end study_table -->\nafter\n")
-        subprocess.run([sys.executable, TOOL, study_path, folder, "--into", report, *options], check=True)
+            f.write("before\n<!-- study_table: study -->\nold\n<!-- end study_table -->\nafter\n")
+        ratio_from = ["--ratio-from", paper, paper_folder] if air else []
+        subprocess.run([sys.executable, TOOL, study_path, study_folder, "--into", report, *ratio_from, *options],
+                       check=True)
         with open(report) as f:
             lines = f.read().split("\n")
     return lines, {line.split(" | ")[0].lstrip("| "): line for line in lines if line.startswith("| ")}
@@ -75,6 +100,14 @@ class StudyTable(unittest.TestCase):
         _, rows = run_tool(*RATIO, "--band-only", "discharged", "gas=vacuum", "--band-only", "peak ratio", "gas=vacuum")
         self.assertIn("| 0.7700 +- 0.0058 (3) | 0.3500 +- 0.0058 (3) |", rows["discharged"])
         self.assertIn("| - | 2.00 +- 0.16 (3) |", rows["peak ratio (gas=vacuum over the column's)"])
+
+    def test_ratio_from_another_study(self):
+        _, rows = run_tool(*RATIO, air=True)
+        # the paper's vacuum 0.16 +- 0.00577 over sealed 0.07, 0.09 (mean 0.08, SE 0.01): 2.00,
+        # SE 2 sqrt((0.00577 / 0.16)^2 + (0.01 / 0.08)^2) = 0.260, n = min(3, 2), outside 1.5 +- 0.3;
+        # over open 0.10, 0.12 (0.11 +- 0.01): 1.4545, SE 0.142, inside.
+        self.assertIn("| **2.00 +- 0.26 (2)** | 1.45 +- 0.14 (2) |",
+                      rows["peak ratio (gas=vacuum of study over the column's)"])
 
 
 if __name__ == "__main__":

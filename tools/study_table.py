@@ -2,7 +2,8 @@
 """A study's results as one table: a row per metric, a column per variant (docs/validation.md).
 
     PYTHONPATH=python tools/study_table.py STUDY.json STUDY_FOLDER \
-        [--ratio LABEL SUMMARY_KEY AXIS=VALUE [REFERENCE BAND]] [--into FILE]
+        [--ratio LABEL SUMMARY_KEY AXIS=VALUE [REFERENCE BAND]] [--ratio-from STUDY.json FOLDER]
+        [--band-only ROW AXIS=VALUE] [--into FILE]
 
 Reads the study file (its axes and metrics, with the references and bands it gives) and the
 folder's study.csv (`grainflow study STUDY.json` or `--report` writes it). Every cell is the
@@ -12,7 +13,10 @@ standard deviation over sqrt(n)) and n; a mean outside the reference's band is i
 `--ratio` adds a row of a metric over two variants: the mean of SUMMARY_KEY in the variant
 AXIS=VALUE over its mean in each column's variant, with the standard error of the ratio to
 first order, (r SE)^2 = r^2 ((SE_a / a)^2 + (SE_b / b)^2). The paper's peak ratio Q*/Q is
-`--ratio "peak ratio Q*/Q" hopper.peak_flow_rate_kg_per_s gas=vacuum 1.5 0.3`.
+`--ratio "peak ratio Q*/Q" hopper.peak_flow_rate_kg_per_s gas=vacuum 1.5 0.3`. With
+`--ratio-from STUDY.json FOLDER` the ratios' AXIS=VALUE names a variant of that other study,
+read from its folder: the air ablation's columns are all in air and take the vacuum's peak from
+the paper study.
 
 AXIS=VALUE may name several axes, comma-separated (`floor=mu0.3,recompaction=off`); it must
 name one variant. `--band-only ROW AXIS=VALUE` lets a row's band (a metric's name, or a ratio's
@@ -124,8 +128,11 @@ def banded(name, label, band_only, labels):
     return label == variant_matcher(band_only[name], labels, f"--band-only {name!r}")
 
 
-def table(study, variants, ratios, band_only):
+def table(study, variants, ratios, band_only, numerators=None):
+    """The Markdown table; the ratios' numerators are variants of `numerators` (another study's
+    (name, variants)) where given, else of this study."""
     labels = list(variants)
+    numerator_study, numerator_variants = numerators or ("", variants)
     rows = [metric["name"] for metric in study["metrics"]] + [ratio[0] for ratio in ratios]
     for name in band_only:
         if name not in rows:
@@ -143,12 +150,12 @@ def table(study, variants, ratios, band_only):
         lines.append(f"| {name} | {reference_text(reference, band)} | "
                      + " | ".join(cells) + " |")
     for label, key, numerator, reference, band in ratios:
-        over = variant_matcher(numerator, labels, f"--ratio {label!r}")
-        a, a_error, a_n = mean_and_error(column(variants[over], key))
+        over = variant_matcher(numerator, list(numerator_variants), f"--ratio {label!r}")
+        a, a_error, a_n = mean_and_error(column(numerator_variants[over], key))
         cells = []
         for v in labels:
             b, b_error, b_n = mean_and_error(column(variants[v], key))
-            if v == over or a_n == 0 or b_n == 0 or not b:
+            if (v == over and not numerators) or a_n == 0 or b_n == 0 or not b:
                 cells.append("-")
                 continue
             ratio = a / b
@@ -156,7 +163,8 @@ def table(study, variants, ratios, band_only):
                      if a_error is not None and b_error is not None else None)
             marked = banded(label, v, band_only, labels)
             cells.append(cell(ratio, error, min(a_n, b_n), *((reference, band) if marked else (None, None))))
-        lines.append(f"| {label} ({over} over the column's) | {reference_text(reference, band)} | "
+        source = f" of {numerator_study}" if numerators else ""
+        lines.append(f"| {label} ({over}{source} over the column's) | {reference_text(reference, band)} | "
                      + " | ".join(cells) + " |")
     walls = [mean_and_error(column(variants[v], "wall_time_s")) for v in labels]
     lines.append("| wall time of a run [min] | | " + " | ".join(
@@ -182,22 +190,34 @@ def replace_between_markers(path, marker, text):
         f.write("\n".join(lines))
 
 
+def read_study(study_path, folder):
+    """(the study file, its variants' finished runs from the folder's study.csv)."""
+    with open(study_path) as f:
+        study = json.load(f)
+    csv_path = os.path.join(folder, "study.csv")
+    if not os.path.exists(csv_path):
+        sys.exit(f"{csv_path}: not found (run `grainflow study {study_path} --report` first)")
+    return study, read_variants(study, csv_path)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("study", help="the study file (JSON)")
     parser.add_argument("folder", help="the study's folder of runs, holding study.csv")
     parser.add_argument("--ratio", nargs="+", action="append", metavar="WORD",
                         help="LABEL SUMMARY_KEY AXIS=VALUE [REFERENCE BAND]: a metric of one variant over each column's")
+    parser.add_argument("--ratio-from", nargs=2, metavar=("STUDY", "FOLDER"),
+                        help="the ratios' AXIS=VALUE names a variant of this other study, read from its folder")
     parser.add_argument("--band-only", nargs=2, action="append", default=[], metavar=("ROW", "AXIS=VALUE"),
                         help="the row's band marks only that variant (a reference the paper gives for one gas)")
     parser.add_argument("--into", metavar="FILE", help="replace the table between the folder's markers in FILE")
     args = parser.parse_args()
-    with open(args.study) as f:
-        study = json.load(f)
-    csv_path = os.path.join(args.folder, "study.csv")
-    if not os.path.exists(csv_path):
-        sys.exit(f"{csv_path}: not found (run `grainflow study {args.study} --report` first)")
-    text = table(study, read_variants(study, csv_path), parse_ratios(args.ratio), dict(args.band_only))
+    study, variants = read_study(args.study, args.folder)
+    numerators = None
+    if args.ratio_from:
+        _, other_variants = read_study(*args.ratio_from)
+        numerators = (os.path.splitext(os.path.basename(args.ratio_from[0]))[0], other_variants)
+    text = table(study, variants, parse_ratios(args.ratio), dict(args.band_only), numerators)
     if args.into:
         replace_between_markers(args.into, os.path.splitext(os.path.basename(args.study))[0], text)
     else:
