@@ -101,6 +101,14 @@ class StudyTable(unittest.TestCase):
         self.assertIn("| 0.7700 +- 0.0058 (3) | 0.3500 +- 0.0058 (3) |", rows["discharged"])
         self.assertIn("| - | 2.00 +- 0.16 (3) |", rows["peak ratio (gas=vacuum over the column's)"])
 
+    def test_variants_as_rows(self):
+        _, rows = run_tool(*RATIO, "--variants-as-rows")
+        # The same cells as test_means_errors_ratio_and_markers, turned: a row per variant.
+        self.assertIn("| peak ratio (gas=vacuum over the row's) |", rows["variant"])
+        self.assertEqual(rows["paper"], "| paper |  | 0.75 +- 0.25 |  | 1.5 +- 0.3 |  |")
+        self.assertEqual(rows["gas=air"], "| gas=air | 0.0800 +- 0.0058 (3) | **0.3500 +- 0.0058 (3)** | "
+                         "21.00 +- 0.58 (3) | **2.00 +- 0.16 (3)** | 21.0 |")
+
     def test_ratio_from_another_study(self):
         _, rows = run_tool(*RATIO, air=True)
         # the paper's vacuum 0.16 +- 0.00577 over sealed 0.07, 0.09 (mean 0.08, SE 0.01): 2.00,

@@ -3,7 +3,7 @@
 
     PYTHONPATH=python tools/study_table.py STUDY.json STUDY_FOLDER \
         [--ratio LABEL SUMMARY_KEY AXIS=VALUE [REFERENCE BAND]] [--ratio-from STUDY.json FOLDER]
-        [--band-only ROW AXIS=VALUE] [--into FILE]
+        [--band-only ROW AXIS=VALUE] [--variants-as-rows] [--into FILE]
 
 Reads the study file (its axes and metrics, with the references and bands it gives) and the
 folder's study.csv (`grainflow study STUDY.json` or `--report` writes it). Every cell is the
@@ -16,7 +16,8 @@ first order, (r SE)^2 = r^2 ((SE_a / a)^2 + (SE_b / b)^2). The paper's peak rati
 `--ratio "peak ratio Q*/Q" hopper.peak_flow_rate_kg_per_s gas=vacuum 1.5 0.3`. With
 `--ratio-from STUDY.json FOLDER` the ratios' AXIS=VALUE names a variant of that other study,
 read from its folder: the air ablation's columns are all in air and take the vacuum's peak from
-the paper study.
+the paper study. `--variants-as-rows` turns the table: a row per variant (the paper's
+references in the first), a column per metric, for a study of many variants.
 
 AXIS=VALUE may name several axes, comma-separated (`floor=mu0.3,recompaction=off`); it must
 name one variant. `--band-only ROW AXIS=VALUE` lets a row's band (a metric's name, or a ratio's
@@ -128,27 +129,27 @@ def banded(name, label, band_only, labels):
     return label == variant_matcher(band_only[name], labels, f"--band-only {name!r}")
 
 
-def table(study, variants, ratios, band_only, numerators=None):
-    """The Markdown table; the ratios' numerators are variants of `numerators` (another study's
-    (name, variants)) where given, else of this study."""
+def table(study, variants, ratios, band_only, numerators=None, variants_as_rows=False):
+    """The Markdown table, a row per metric (or with `variants_as_rows` a row per variant); the
+    ratios' numerators are variants of `numerators` (another study's (name, variants)) where
+    given, else of this study."""
     labels = list(variants)
     numerator_study, numerator_variants = numerators or ("", variants)
-    rows = [metric["name"] for metric in study["metrics"]] + [ratio[0] for ratio in ratios]
+    names = [metric["name"] for metric in study["metrics"]] + [ratio[0] for ratio in ratios]
     for name in band_only:
-        if name not in rows:
-            sys.exit(f"--band-only {name!r}: expected a metric's name or a ratio's label, one of {rows}")
-    lines = ["| metric | paper | " + " | ".join(labels) + " |", "|---" * (len(labels) + 2) + "|"]
+        if name not in names:
+            sys.exit(f"--band-only {name!r}: expected a metric's name or a ratio's label, one of {names}")
+    rows = []  # (title, the paper's reference, a cell per variant)
     for metric in study["metrics"]:
         unit, scale = display_unit(metric.get("unit", ""))
-        name = metric["name"] + (f" [{unit}]" if unit and unit != "1" else "")
+        title = metric["name"] + (f" [{unit}]" if unit and unit != "1" else "")
         reference, band = metric.get("reference"), metric.get("band")
         if reference is not None:
             reference, band = scale * reference, None if band is None else scale * band
         cells = [cell(*mean_and_error(column(variants[v], metric["summary_key"], scale)),
                       *((reference, band) if banded(metric["name"], v, band_only, labels) else (None, None)))
                  for v in labels]
-        lines.append(f"| {name} | {reference_text(reference, band)} | "
-                     + " | ".join(cells) + " |")
+        rows.append((title, reference_text(reference, band), cells))
     for label, key, numerator, reference, band in ratios:
         over = variant_matcher(numerator, list(numerator_variants), f"--ratio {label!r}")
         a, a_error, a_n = mean_and_error(column(numerator_variants[over], key))
@@ -164,11 +165,17 @@ def table(study, variants, ratios, band_only, numerators=None):
             marked = banded(label, v, band_only, labels)
             cells.append(cell(ratio, error, min(a_n, b_n), *((reference, band) if marked else (None, None))))
         source = f" of {numerator_study}" if numerators else ""
-        lines.append(f"| {label} ({over}{source} over the column's) | {reference_text(reference, band)} | "
-                     + " | ".join(cells) + " |")
+        over_whom = "row's" if variants_as_rows else "column's"
+        rows.append((f"{label} ({over}{source} over the {over_whom})", reference_text(reference, band), cells))
     walls = [mean_and_error(column(variants[v], "wall_time_s")) for v in labels]
-    lines.append("| wall time of a run [min] | | " + " | ".join(
-        "-" if n == 0 else f"{mean / 60:.1f}" for mean, _, n in walls) + " |")
+    rows.append(("wall time of a run [min]", "", ["-" if n == 0 else f"{mean / 60:.1f}" for mean, _, n in walls]))
+    if variants_as_rows:
+        lines = ["| variant | " + " | ".join(title for title, _, _ in rows) + " |", "|---" * (len(rows) + 1) + "|",
+                 "| paper | " + " | ".join(reference for _, reference, _ in rows) + " |"]
+        lines += [f"| {v} | " + " | ".join(cells[k] for _, _, cells in rows) + " |" for k, v in enumerate(labels)]
+    else:
+        lines = ["| metric | paper | " + " | ".join(labels) + " |", "|---" * (len(labels) + 2) + "|"]
+        lines += [f"| {title} | {reference} | " + " | ".join(cells) + " |" for title, reference, cells in rows]
     sources = [f"- {metric['name']}: {metric['reference_source']}" for metric in study["metrics"]
                if metric.get("reference_source")]
     if sources:
@@ -210,6 +217,8 @@ def main():
                         help="the ratios' AXIS=VALUE names a variant of this other study, read from its folder")
     parser.add_argument("--band-only", nargs=2, action="append", default=[], metavar=("ROW", "AXIS=VALUE"),
                         help="the row's band marks only that variant (a reference the paper gives for one gas)")
+    parser.add_argument("--variants-as-rows", action="store_true",
+                        help="a row per variant and a column per metric (for studies of many variants)")
     parser.add_argument("--into", metavar="FILE", help="replace the table between the folder's markers in FILE")
     args = parser.parse_args()
     study, variants = read_study(args.study, args.folder)
@@ -217,7 +226,7 @@ def main():
     if args.ratio_from:
         _, other_variants = read_study(*args.ratio_from)
         numerators = (os.path.splitext(os.path.basename(args.ratio_from[0]))[0], other_variants)
-    text = table(study, variants, parse_ratios(args.ratio), dict(args.band_only), numerators)
+    text = table(study, variants, parse_ratios(args.ratio), dict(args.band_only), numerators, args.variants_as_rows)
     if args.into:
         replace_between_markers(args.into, os.path.splitext(os.path.basename(args.study))[0], text)
     else:
