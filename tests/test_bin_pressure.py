@@ -60,7 +60,7 @@ class BinPressure(unittest.TestCase):
             result = subprocess.run([sys.executable, TOOL, study_path, folder, "--times-s", "0.2"],
                                     check=True, capture_output=True, text=True)
         # mean (25 + 35) / 2 = 30, sample sd 7.07, SE 7.07 / sqrt(2) = 5.0, n = 2.
-        self.assertIn("| at 0.2 s | 30.0 +- 5.0 (2) |", result.stdout)
+        self.assertIn("| bin=sealed | 30.0 +- 5.0 (2) |", result.stdout)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""The bin's air pressure in a study of the hopper in air: a row per grid time, a column per
-variant, each cell the mean +- standard error (n) over the replicates of the bin's median
+"""The bin's air pressure in a study of the hopper in air: a row per variant, a column per
+grid time, each cell the mean +- standard error (n) over the replicates of the bin's median
 gauge pressure [Pa] (docs/validation.md, "The air's treatment").
 
     PYTHONPATH=python /usr/bin/python3 tools/bin_pressure.py STUDY.json STUDY_FOLDER \
@@ -9,8 +9,8 @@ gauge pressure [Pa] (docs/validation.md, "The air's treatment").
 The bin's pressure of one run at time t: the median of `air_pressure_Pa` (the gauge pressure,
 against the open top's) over the cells of the run's output grid (grids.pvd, written at the
 case's output.grid.times_s) whose centres lie below the hopper's bottom plate
-(geometry.hopper_bottom.height_m of its run.json): the air the bin's grains and stream must
-push out through the slit and the hopper's bed. A run without a grid within 0.02 s of t is
+(geometry.hopper_bottom.height_m of its run.json): the air that a sealed bin can let out only
+up through the slit and the hopper's bed. A run without a grid within 0.02 s of t is
 left out of that cell. `--into FILE` replaces the lines between
 `<!-- study_table: STUDY_NAME bin pressure -->` and `<!-- end study_table -->` in FILE.
 """
@@ -47,14 +47,14 @@ def bin_pressure_Pa(run_folder, time_s):
 
 
 def table(variants, folder, times_s):
-    labels = list(variants)
-    lines = ["| bin's median gauge pressure [Pa] | " + " | ".join(labels) + " |", "|---" * (len(labels) + 1) + "|"]
-    for t in times_s:
+    lines = ["| variant | " + " | ".join(f"bin's median gauge pressure at {t:g} s [Pa]" for t in times_s) + " |",
+             "|---" * (len(times_s) + 1) + "|"]
+    for label, rows in variants.items():
         cells = []
-        for label in labels:
-            values = [bin_pressure_Pa(os.path.join(folder, row["run"]), t) for row in variants[label]]
+        for t in times_s:
+            values = [bin_pressure_Pa(os.path.join(folder, row["run"]), t) for row in rows]
             cells.append(cell(*mean_and_error([v for v in values if v is not None])))
-        lines.append(f"| at {t:g} s | " + " | ".join(cells) + " |")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
