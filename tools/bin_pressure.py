@@ -31,13 +31,10 @@ def bin_pressure_Pa(run_folder, time_s):
     pvd = os.path.join(run_folder, "grids.pvd")
     if not os.path.exists(pvd):
         return None
-    times, files = grainflow.read_pvd(pvd)
-    if not files:
+    grid = grainflow.grid_at(pvd, time_s)
+    if grid is None:
         return None
-    k = int(np.argmin([abs(t - time_s) for t in times]))
-    if abs(times[k] - time_s) >= 0.02:
-        return None
-    arrays, origin, spacing, cells = grainflow.read_vti(files[k])
+    _, arrays, origin, spacing, cells = grid
     if "air_pressure_Pa" not in arrays:
         return None
     with open(os.path.join(run_folder, "run.json")) as f:

@@ -107,21 +107,12 @@ def contours(grid_pvd, name, label, path, levels):
     plt.close(fig)
 
 
-def grid_at(grid_pvd, t):
-    """The grid file nearest to time t (within 0.02 s), as read_vti gives it, or None."""
-    times, files = grainflow.read_pvd(grid_pvd)
-    if not files:
-        return None
-    k = int(np.argmin([abs(s - t) for s in times]))
-    return (times[k],) + grainflow.read_vti(files[k]) if abs(times[k] - t) < 0.02 else None
-
-
 def cell_centres_mm(origin, spacing, cells, axis):
     return (origin[axis] + spacing[axis] * (np.arange(cells[axis]) + 0.5)) * 1e3
 
 
 def air_vectors(grid_pvd, path, times=(0.17, 1.0)):
-    chosen = [g for g in (grid_at(grid_pvd, t) for t in times) if g is not None and "air_velocity_m_per_s" in g[1]]
+    chosen = [g for g in (grainflow.grid_at(grid_pvd, t) for t in times) if g is not None and "air_velocity_m_per_s" in g[1]]
     if not chosen:
         return
     fig, axes = plt.subplots(1, len(chosen), figsize=(3.4 * len(chosen), 6), sharey=True)
@@ -147,7 +138,7 @@ def air_vectors(grid_pvd, path, times=(0.17, 1.0)):
 
 
 def air_pressure(grid_pvd, path, t=0.2, x_m=0.031, z_m=0.05):
-    g = grid_at(grid_pvd, t)
+    g = grainflow.grid_at(grid_pvd, t)
     if g is None or "air_pressure_Pa" not in g[1]:
         return
     t, arrays, origin, spacing, cells = g
@@ -173,7 +164,7 @@ def air_pressure(grid_pvd, path, t=0.2, x_m=0.031, z_m=0.05):
 
 
 def velocity_profiles(grid_pvd, path, vacuum_grid_pvd=None, t=0.2, above_outlet_m=0.02):
-    g = grid_at(grid_pvd, t)
+    g = grainflow.grid_at(grid_pvd, t)
     if g is None:
         return
     height_mm = (OUTLET_HEIGHT_M + above_outlet_m) * 1e3
@@ -188,7 +179,7 @@ def velocity_profiles(grid_pvd, path, vacuum_grid_pvd=None, t=0.2, above_outlet_
     fig, ax = plt.subplots(figsize=(6, 3.8))
     ax.plot(*profile(g, "velocity_m_per_s"), label="grains u_pz")
     if vacuum_grid_pvd and os.path.exists(vacuum_grid_pvd):
-        v = grid_at(vacuum_grid_pvd, t)
+        v = grainflow.grid_at(vacuum_grid_pvd, t)
         if v is not None:
             ax.plot(*profile(v, "velocity_m_per_s"), label="grains u_pz* (vacuum)")
     if "air_velocity_m_per_s" in g[1]:

@@ -119,6 +119,16 @@ def read_pvd(path):
     return [t for t, _ in entries], [f for _, f in entries]
 
 
+def grid_at(grid_pvd, t_s, tolerance_s=0.02):
+    """The grid of a collection (grids.pvd) nearest to time t_s, as (time [s],) + read_vti's
+    Grid, or None where the collection holds none within tolerance_s."""
+    times, files = read_pvd(grid_pvd)
+    if not files:
+        return None
+    k = int(np.argmin([abs(s - t_s) for s in times]))
+    return (times[k],) + tuple(read_vti(files[k])) if abs(times[k] - t_s) < tolerance_s else None
+
+
 def read_vtk(path):
     """A VTU (:func:`read_vtu`) or VTI (:func:`read_vti`) file, chosen by its extension."""
     readers = {".vtu": read_vtu, ".vti": read_vti}
