@@ -2,6 +2,7 @@
 // named by its axis, value and JSON path; runs into folders named by their axes and seed,
 // a shared settled stage, study.csv and study.md; a rerun keeps what is done and reruns
 // what changed, setting the old folder aside.
+#include "study.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
@@ -169,4 +170,43 @@ TEST_CASE("study: SIGTERM stops every run with its interrupted.chk (exit 130), a
   const json run_info = json::parse(text_of(out / "law-almansi_seed1" / "run.json"));
   CHECK(run_info["grainflow"]["from_checkpoint"].get<std::string>().find("interrupted.chk") != std::string::npos);
   CHECK(json::parse(text_of(out / "law-almansi_seed1" / "summary.json"))["status"] == "done");
+}
+
+TEST_CASE("study: a run killed without its summary continues from its newest periodic checkpoint and writes the uninterrupted run's series") {
+  // What SIGKILL (a machine going down, an out-of-memory kill, Slurm past its grace time)
+  // leaves: the rows and snapshots written after the last periodic checkpoint, but no
+  // summary.json, no final.chk and no interrupted.chk. Reference: a restart is exact with
+  // one thread (tests/test_hopper.cpp), so the continued run's series.csv must equal the
+  // uninterrupted run's character for character.
+  grainflow::test::TempDir dir("grainflow-study-killed");
+  const std::filesystem::path file = dir.path() / "collapse.json", out = dir.path() / "out";
+  json one_run = small_study("sph.courant_number=0.7");
+  one_run["set"].push_back("run.end_time_s=0.02");
+  one_run["set"].push_back("output.checkpoint_interval_s=0.005");
+  one_run["axes"][0]["values"].erase(1);
+  one_run["stage"]["enabled"] = false;
+  one_run["replicates"] = 1;
+  std::ofstream(file) << one_run.dump(2);
+  const std::filesystem::path run = out / "law-almansi_seed1";
+  REQUIRE(study(file, "--out '" + out.string() + "'").exit_code == 0);
+  const std::string uninterrupted = text_of(run / "series.csv");
+  std::filesystem::remove(run / "summary.json");
+  std::filesystem::remove(run / "final.chk");
+  const std::filesystem::path newest = grainflow::newest_periodic_checkpoint(run);
+  REQUIRE(!newest.empty());
+  CHECK(newest.filename().string().rfind("t_0.015", 0) == 0);  // of 0.005, 0.010 and 0.015 s
+
+  const auto planned = study(file, "--out '" + out.string() + "' --dry-run");
+  INFO(planned.output);
+  CHECK(planned.output.find("killed") != std::string::npos);
+  CHECK(planned.output.find(newest.string()) != std::string::npos);
+  const auto continued = study(file, "--out '" + out.string() + "'");
+  INFO(continued.output);
+  CHECK(continued.exit_code == 0);
+  CHECK(continued.output.find("1 run(s) done now, 0 kept from before") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(out / "superseded"));
+  CHECK(json::parse(text_of(run / "run.json"))["grainflow"]["from_checkpoint"] == newest.string());
+  CHECK(json::parse(text_of(run / "summary.json"))["status"] == "done");
+  CHECK(std::count(uninterrupted.begin(), uninterrupted.end(), '\n') > 4);
+  CHECK(text_of(run / "series.csv") == uninterrupted);
 }

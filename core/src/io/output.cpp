@@ -36,6 +36,8 @@ CsvSeries::CsvSeries(const fs::path& file, std::vector<std::string> columns, std
     std::string line;
     if (in && std::getline(in, line) && line == header)
       while (std::getline(in, line) && !line.empty()) {
+        // A row cut short (a run killed as it wrote) ends what is kept.
+        if (std::size_t(std::count(line.begin(), line.end(), ',')) + 1 != columns.size()) break;
         const double t = std::strtod(line.c_str(), nullptr);
         if (!not_after(t, *keep_rows_until_s)) break;
         kept.push_back(line);

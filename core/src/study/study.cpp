@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -312,10 +313,28 @@ const char* run_state_name(RunState state) {
     case RunState::done: return "done";
     case RunState::interrupted: return "interrupted";
     case RunState::failed: return "failed";
+    case RunState::killed: return "killed";
     case RunState::incomplete: return "incomplete";
     case RunState::changed: return "changed";
   }
   return "?";
+}
+
+fs::path newest_periodic_checkpoint(const fs::path& run_folder) {
+  fs::path newest;
+  double newest_time_s = -1;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(run_folder / "checkpoints", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() < 7 || name.rfind("t_", 0) != 0 || name.substr(name.size() - 4) != ".chk") continue;
+    char* end = nullptr;
+    const std::string time_text = name.substr(2, name.size() - 6);
+    const double time_s = std::strtod(time_text.c_str(), &end);
+    if (end != time_text.c_str() + time_text.size() || time_s <= newest_time_s) continue;
+    newest_time_s = time_s;
+    newest = entry.path();
+  }
+  return newest;
 }
 
 RunState run_state(const Study& study, const StudyRun& run) {
@@ -330,16 +349,21 @@ RunState run_state(const Study& study, const StudyRun& run) {
   }
   // What does not change the results is left out (a run of a refused law got past the refusal).
   if (results_relevant_case(recorded) != results_relevant_case(run.resolved_case)) return RunState::changed;
-  if (!fs::exists(folder / "summary.json")) return RunState::incomplete;
+  // The same case, stopped without a summary that says how: continued from its newest
+  // periodic checkpoint if it has one (a restart is exact, tests/test_hopper.cpp).
+  const auto killed_or_incomplete = [&] {
+    return newest_periodic_checkpoint(folder).empty() ? RunState::incomplete : RunState::killed;
+  };
+  if (!fs::exists(folder / "summary.json")) return killed_or_incomplete();
   std::string status;
   try {
     status = read_json_file(folder / "summary.json").value("status", "");
   } catch (const std::exception&) {
-    return RunState::incomplete;
+    return killed_or_incomplete();
   }
   if (status == "done") return RunState::done;
   if (status.rfind("interrupted", 0) == 0)  // "interrupted" or "interrupted while settling"
-    return fs::exists(folder / "interrupted.chk") ? RunState::interrupted : RunState::incomplete;
+    return fs::exists(folder / "interrupted.chk") ? RunState::interrupted : killed_or_incomplete();
   return RunState::failed;
 }
 

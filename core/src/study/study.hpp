@@ -63,11 +63,16 @@ enum class RunState {
   done,         ///< finished (summary.json status "done") with the same case
   interrupted,  ///< stopped with its interrupted.chk: to be continued from it
   failed,       ///< ended without finishing (unstable, not settled, bad input)
-  incomplete,   ///< started and killed before it wrote its summary: to be run again
+  killed,       ///< killed before it wrote its summary, with a periodic checkpoint: to be continued from the newest
+  incomplete,   ///< started and killed before it wrote its summary, with no checkpoint: to be run again
   changed,      ///< holds a run of another resolved case: to be set aside and run again
 };
 const char* run_state_name(RunState state);
 RunState run_state(const Study& study, const StudyRun& run);
+/// The newest of a run folder's periodic checkpoints (checkpoints/t_<time>.chk, by their
+/// time), or an empty path if it has none. Checkpoints are written atomically, so the newest
+/// is whole even in the folder of a run killed with SIGKILL.
+std::filesystem::path newest_periodic_checkpoint(const std::filesystem::path& run_folder);
 
 /// The folder of a run.
 inline std::filesystem::path run_folder(const Study& study, const StudyRun& run) {

@@ -60,7 +60,7 @@ RunResult result_of(const Study& study, const StudyRun& run, const json& record)
   r.status = run_state_name(state);
   const fs::path summary_file = run_folder(study, run) / "summary.json";
   if (state != RunState::pending && state != RunState::changed && state != RunState::incomplete &&
-      fs::exists(summary_file)) {
+      state != RunState::killed && fs::exists(summary_file)) {
     const json summary = read_json_file(summary_file);
     r.status = summary.value("status", r.status);
     std::vector<std::pair<std::string, json>> scalars;
@@ -71,7 +71,8 @@ RunResult result_of(const Study& study, const StudyRun& run, const json& record)
     }
   }
   // A run under way: its folder has no summary yet, the study's record says so.
-  if (state == RunState::incomplete && record.value("status", "") == "running") r.status = "running";
+  if ((state == RunState::incomplete || state == RunState::killed) && record.value("status", "") == "running")
+    r.status = "running";
   r.exit_code = record.value("exit_code", json());
   r.wall_time_s = record.value("wall_time_s", json());
   return r;

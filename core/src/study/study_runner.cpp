@@ -251,6 +251,10 @@ Plan plan_study(const Study& study, const StudyOptions& options, int threads, co
         task.from = run_folder(study, run) / "interrupted.chk";
         task.depends_on.clear();
         break;
+      case RunState::killed:
+        task.from = newest_periodic_checkpoint(run_folder(study, run));
+        task.depends_on.clear();
+        break;
       default:
         break;
     }
