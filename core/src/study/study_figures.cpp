@@ -18,7 +18,9 @@ namespace grainflow {
 
 namespace {
 
-constexpr double kWidth = 720, kHeight = 420, kLeft = 80, kRight = 20, kTop = 40, kBottom = 90;
+/// The frame's place: the plotting area is kWidth - kLeft - kRight by kFrameHeight; below it
+/// each figure takes what its labels, legend and caption need.
+constexpr double kWidth = 720, kLeft = 80, kRight = 20, kTop = 40, kFrameHeight = 290;
 const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
 
 std::string escaped(const std::string& text) {
@@ -44,27 +46,35 @@ Scale scale_of(double lo, double hi) {
     lo -= pad;
     hi += pad;
   }
+  // A value within a ten-thousandth of a step of a tick counts as on it: a run that ends at
+  // t = 1.000002 s gets an axis to 1, not to the next step.
+  constexpr double kSlack = 1e-4;
   const double raw = (hi - lo) / 5;
   const double power = std::pow(10, std::floor(std::log10(raw)));
   double step = power;
   for (double m : {1.0, 2.0, 5.0, 10.0})
-    if (m * power >= raw) {
+    if (m * power >= raw * (1 - kSlack)) {
       step = m * power;
       break;
     }
   Scale s;
-  s.lo = std::floor(lo / step) * step;
-  s.hi = std::ceil(hi / step) * step;
+  s.lo = std::floor(lo / step + kSlack) * step;
+  s.hi = std::ceil(hi / step - kSlack) * step;
   for (double t = s.lo; t <= s.hi + 1e-9 * step; t += step) s.ticks.push_back(std::abs(t) < 1e-12 * step ? 0 : t);
   return s;
 }
 
-/// One plot: a frame, a y axis with its ticks and label, and what the caller draws in it.
+/// About how wide a line of `characters` is at font-size 12 (sans-serif averages 6-7 px).
+double text_width_px(std::size_t characters) { return 6.5 * double(characters); }
+
+/// One plot: a frame, a y axis with its ticks and label, and what the caller draws in it,
+/// with `bottom_px` below the frame for the x axis, a legend and captions.
 class Plot {
  public:
-  Plot(const std::string& title, const std::string& y_label, Scale y_scale) : y_(std::move(y_scale)) {
-    svg_ << fmt::format(R"svg(<svg xmlns="http://www.w3.org/2000/svg" width="{}" height="{}" font-family="sans-serif" font-size="12">)svg",
-                        kWidth, kHeight)
+  Plot(const std::string& title, const std::string& y_label, Scale y_scale, double bottom_px)
+      : y_(std::move(y_scale)), height_(kTop + kFrameHeight + bottom_px) {
+    svg_ << fmt::format(R"svg(<svg xmlns="http://www.w3.org/2000/svg" width="{}" height="{:.0f}" font-family="sans-serif" font-size="12">)svg",
+                        kWidth, height_)
          << "\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
          << fmt::format(R"svg(<text x="{}" y="22" font-size="14">{}</text>)svg", kLeft, escaped(title)) << "\n";
     for (double t : y_.ticks) {
@@ -74,13 +84,15 @@ class Plot {
            << fmt::format(R"svg(<text x="{}" y="{:.1f}" text-anchor="end">{:.4g}</text>)svg", kLeft - 6, py + 4, t) << "\n";
     }
     svg_ << fmt::format(R"svg(<text transform="translate(18,{:.0f}) rotate(-90)" text-anchor="middle">{}</text>)svg",
-                        kTop + (kHeight - kTop - kBottom) / 2, escaped(y_label))
+                        kTop + kFrameHeight / 2, escaped(y_label))
          << "\n"
          << fmt::format(R"svg(<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="black"/>)svg", kLeft, kTop,
-                        kWidth - kLeft - kRight, kHeight - kTop - kBottom)
+                        kWidth - kLeft - kRight, kFrameHeight)
          << "\n";
   }
-  double y(double v) const { return kTop + (y_.hi - v) / (y_.hi - y_.lo) * (kHeight - kTop - kBottom); }
+  double y(double v) const { return kTop + (y_.hi - v) / (y_.hi - y_.lo) * kFrameHeight; }
+  /// The bottom of the figure, where its last caption line sits.
+  double height() const { return height_; }
   std::ostringstream& out() { return svg_; }
   void write(const std::filesystem::path& file) {
     svg_ << "</svg>\n";
@@ -89,8 +101,16 @@ class Plot {
 
  private:
   Scale y_;
+  double height_;
   std::ostringstream svg_;
 };
+
+/// A grey caption line at the figure's foot, `line_from_bottom` lines up (0: the last).
+std::string caption(const Plot& plot, int line_from_bottom, const std::string& text) {
+  return fmt::format(R"svg(<text x="{}" y="{:.0f}" fill="#555">{}</text>)svg", kLeft, plot.height() - 8 - 16 * line_from_bottom,
+                     escaped(text)) +
+         "\n";
+}
 
 double mean_of(const std::vector<double>& v) {
   double m = 0;
@@ -108,8 +128,8 @@ double deviation_of(const std::vector<double>& v) {
 
 }  // namespace
 
-void write_metric_figure(const std::filesystem::path& file, const StudyMetric& metric,
-                         const std::vector<std::string>& variants, const std::vector<std::vector<double>>& values) {
+void write_metric_figure(const std::filesystem::path& file, const StudyMetric& metric, const FigureVariants& variants,
+                         const std::vector<std::vector<double>>& values) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto& list : values)
     for (double v : list) {
@@ -122,10 +142,14 @@ void write_metric_figure(const std::filesystem::path& file, const StudyMetric& m
     hi = std::max(hi, *metric.reference + band);
   }
   if (!std::isfinite(lo)) return;  // nothing finished
+  // The variants' names slant down to the left of their place (30 degrees): the longest sets
+  // how much room they take below the frame; two caption lines follow.
+  std::size_t longest = 0;
+  for (const std::string& name : variants.names) longest = std::max(longest, name.size());
   Plot plot(metric.name + " (" + metric.summary_key + ")", metric.unit.empty() ? metric.name : metric.name + " [" + metric.unit + "]",
-            scale_of(lo, hi));
+            scale_of(lo, hi), 24 + 0.5 * text_width_px(longest) + 2 * 16 + 8);
   auto& svg = plot.out();
-  const double slot = (kWidth - kLeft - kRight) / double(variants.size());
+  const double slot = (kWidth - kLeft - kRight) / double(variants.names.size());
   if (metric.reference) {
     const double band = metric.band.value_or(0);
     svg << fmt::format(R"svg(<rect x="{}" y="{:.1f}" width="{}" height="{:.1f}" fill="#2ca02c" fill-opacity="0.15"/>)svg", kLeft,
@@ -135,10 +159,10 @@ void write_metric_figure(const std::filesystem::path& file, const StudyMetric& m
                        plot.y(*metric.reference), kWidth - kRight, plot.y(*metric.reference))
         << "\n";
   }
-  for (std::size_t k = 0; k < variants.size(); ++k) {
+  for (std::size_t k = 0; k < variants.names.size(); ++k) {
     const double x = kLeft + (double(k) + 0.5) * slot;
-    svg << fmt::format(R"svg(<text transform="translate({:.1f},{}) rotate(30)">{}</text>)svg", x - 10, kHeight - kBottom + 16,
-                       escaped(variants[k]))
+    svg << fmt::format(R"svg(<text transform="translate({:.1f},{}) rotate(-30)" text-anchor="end">{}</text>)svg", x + 4,
+                       kTop + kFrameHeight + 16, escaped(variants.names[k]))
         << "\n";
     const auto& list = values[k];
     for (std::size_t r = 0; r < list.size(); ++r)
@@ -153,23 +177,23 @@ void write_metric_figure(const std::filesystem::path& file, const StudyMetric& m
                        kColours[k % 8])
         << "\n";
   }
-  svg << fmt::format(R"svg(<text x="{}" y="{}" fill="#555">grey: replicates; square: their mean, bar: its standard error{}</text>)svg",
-                     kLeft, kHeight - 8, metric.reference ? "; green: the reference and its band" : "")
-      << "\n";
+  svg << caption(plot, 1, "variants: " + variants.axes)
+      << caption(plot, 0, std::string("grey: replicates; square: their mean, bar: its standard error") +
+                              (metric.reference ? "; green: the reference and its band" : ""));
   plot.write(file);
 }
 
 void write_series_band_figure(const std::filesystem::path& file, const std::string& column, const std::string& unit,
-                              const std::vector<std::string>& variants,
+                              const FigureVariants& variants,
                               const std::vector<std::vector<std::vector<std::pair<double, double>>>>& series) {
   // Each variant on the time grid of its first replicate (the rows of one case fall on the
   // same output times); the band is mean +- one standard deviation over the replicates.
   struct Band {
     std::vector<double> t, mean, deviation;
   };
-  std::vector<Band> bands(variants.size());
+  std::vector<Band> bands(variants.names.size());
   double t_hi = 0, lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (std::size_t k = 0; k < variants.size(); ++k) {
+  for (std::size_t k = 0; k < variants.names.size(); ++k) {
     if (series[k].empty()) continue;
     const auto& grid = series[k].front();
     for (std::size_t i = 0; i < grid.size(); ++i) {
@@ -187,15 +211,25 @@ void write_series_band_figure(const std::filesystem::path& file, const std::stri
     }
   }
   if (!std::isfinite(lo) || t_hi <= 0) return;
-  Plot plot(column + " against time, per variant", unit.empty() ? column : column + " [" + unit + "]", scale_of(lo, hi));
+  // The legend: as many columns as its longest entry allows, then the caption.
+  const auto legend_entry = [&](std::size_t k) {
+    return fmt::format("{} (n = {})", variants.names[k], series[k].size());
+  };
+  std::size_t longest = 0;
+  for (std::size_t k = 0; k < bands.size(); ++k) longest = std::max(longest, legend_entry(k).size());
+  const double column_width = text_width_px(longest) + 16;
+  const std::size_t columns = std::max<std::size_t>(1, std::size_t((kWidth - kLeft - kRight) / column_width));
+  const std::size_t rows = (bands.size() + columns - 1) / columns;
+  Plot plot(column + " per variant", unit.empty() ? column : column + " [" + unit + "]", scale_of(lo, hi),
+            44 + 16 * double(rows) + 2 * 16 + 8);
   auto& svg = plot.out();
   const Scale t_scale = scale_of(0, t_hi);
   const auto x_of = [&](double t) { return kLeft + t / t_scale.hi * (kWidth - kLeft - kRight); };
   for (double t : t_scale.ticks)
-    svg << fmt::format(R"svg(<text x="{:.1f}" y="{}" text-anchor="middle">{:.4g}</text>)svg", x_of(t), kHeight - kBottom + 16, t)
+    svg << fmt::format(R"svg(<text x="{:.1f}" y="{}" text-anchor="middle">{:.4g}</text>)svg", x_of(t), kTop + kFrameHeight + 16, t)
         << "\n";
   svg << fmt::format(R"svg(<text x="{:.0f}" y="{}" text-anchor="middle">t [s]</text>)svg", (kLeft + kWidth - kRight) / 2,
-                     kHeight - kBottom + 34)
+                     kTop + kFrameHeight + 34)
       << "\n";
   for (std::size_t k = 0; k < bands.size(); ++k) {
     const Band& b = bands[k];
@@ -211,11 +245,12 @@ void write_series_band_figure(const std::filesystem::path& file, const std::stri
         << "\n"
         << fmt::format(R"svg(<polyline points="{}" fill="none" stroke="{}" stroke-width="1.2"/>)svg", middle, kColours[k % 8])
         << "\n"
-        << fmt::format(R"svg(<text x="{}" y="{}" fill="{}">{} (n = {})</text>)svg", kLeft + 10 + 150 * double(k % 4),
-                       kHeight - kBottom + 52 + 16 * double(k / 4), kColours[k % 8], escaped(variants[k]),
-                       series[k].size())
+        << fmt::format(R"svg(<text x="{:.0f}" y="{}" fill="{}">{}</text>)svg", kLeft + column_width * double(k % columns),
+                       kTop + kFrameHeight + 56 + 16 * double(k / columns), kColours[k % 8], escaped(legend_entry(k)))
         << "\n";
   }
+  svg << caption(plot, 1, "variants: " + variants.axes)
+      << caption(plot, 0, "line: the mean over the replicates; band: one standard deviation either side");
   plot.write(file);
 }
 

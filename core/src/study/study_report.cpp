@@ -185,11 +185,12 @@ void write_study_report(const Study& study) {
   }();
   const fs::path figures = study.output_directory / "figures";
   fs::create_directories(figures);
-  std::vector<std::string> variant_names;
+  FigureVariants variant_names;
+  for (const std::string& axis : study.axes) variant_names.axes += (variant_names.axes.empty() ? "" : ", ") + axis;
   for (const auto& variant : variants) {
     std::string name;
     for (const auto& [axis, value] : variant) name += (name.empty() ? "" : ", ") + value;
-    variant_names.push_back(name.empty() ? "all" : name);
+    variant_names.names.push_back(name.empty() ? "all" : name);
   }
   for (std::size_t m = 0; m < study.metrics.size(); ++m) {
     const StudyMetric& metric = study.metrics[m];
