@@ -210,3 +210,49 @@ TEST_CASE("study: a run killed without its summary continues from its newest per
   CHECK(std::count(uninterrupted.begin(), uninterrupted.end(), '\n') > 4);
   CHECK(text_of(run / "series.csv") == uninterrupted);
 }
+
+TEST_CASE("study: --reuse-from takes another study's finished runs of the same case and settled bed, and nothing else") {
+  // A study of almansi alone is run; a study of almansi and mu_i then takes its stage and two
+  // runs whole and runs only mu_i's. A third, whose stage settles for another time (stage.set),
+  // has runs of the same cases but another settled bed: it takes nothing.
+  grainflow::test::TempDir dir("grainflow-study-reuse");
+  json almansi_only = small_study("sph.courant_number=0.7");
+  almansi_only["axes"][0]["values"].erase(1);
+  std::ofstream(dir.path() / "almansi.json") << almansi_only.dump(2);
+  std::ofstream(dir.path() / "both.json") << small_study("sph.courant_number=0.7").dump(2);
+  json other_bed = small_study("sph.courant_number=0.7");
+  other_bed["stage"]["set"] = {"run.settle.max_time_s=0.004"};
+  std::ofstream(dir.path() / "other_bed.json") << other_bed.dump(2);
+  const std::filesystem::path first = dir.path() / "first", second = dir.path() / "second";
+  REQUIRE(study(dir.path() / "almansi.json", "--out '" + first.string() + "'").exit_code == 0);
+
+  const auto both = study(dir.path() / "both.json", "--out '" + second.string() + "' --reuse-from '" + first.string() + "'");
+  INFO(both.output);
+  CHECK(both.exit_code == 0);
+  CHECK(both.output.find("study: law-almansi_seed2 taken from " + (first / "law-almansi_seed2").string()) != std::string::npos);
+  CHECK(both.output.find("2 run(s) done now, 3 kept from before") != std::string::npos);
+  CHECK(text_of(second / "law-almansi_seed1" / "series.csv") == text_of(first / "law-almansi_seed1" / "series.csv"));
+  const json record = json::parse(text_of(second / "study_runs.json"))["runs"]["law-almansi_seed1"];
+  CHECK(record["taken_from"] == (first / "law-almansi_seed1").string());
+  CHECK(record["wall_time_s"].is_number());
+  CHECK(json::parse(text_of(second / "study_runs.json"))["runs"]["law-mu_i_seed1"]["status"] == "done");
+
+  // The third study's runs are of the same cases as the first's; its stage is not.
+  const grainflow::Study first_study = grainflow::load_study(dir.path() / "almansi.json", first),
+                         other_study = grainflow::load_study(dir.path() / "other_bed.json", first);
+  CHECK(grainflow::results_relevant_case(first_study.runs[0].resolved_case) ==
+        grainflow::results_relevant_case(other_study.runs[0].resolved_case));
+  CHECK(grainflow::results_relevant_case(first_study.stages[0].resolved_case) !=
+        grainflow::results_relevant_case(other_study.stages[0].resolved_case));
+  const auto other = study(dir.path() / "other_bed.json",
+                           "--out '" + (dir.path() / "third").string() + "' --reuse-from '" + first.string() + "' --dry-run");
+  INFO(other.output);
+  CHECK(other.exit_code == 0);
+  CHECK(other.output.find("taken") == std::string::npos);
+
+  const auto missing = study(dir.path() / "both.json", "--out '" + (dir.path() / "fourth").string() + "' --reuse-from '" +
+                                                           (dir.path() / "nowhere").string() + "'");
+  CHECK(missing.exit_code == 2);
+  CHECK(missing.output.find("--reuse-from: expected a study's folder, found") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir.path() / "fourth"));
+}

@@ -2,7 +2,7 @@
 //   grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT] [--overwrite]
 //   grainflow check CASE [--set path=value]...
 //   grainflow study STUDY [--out DIR] [--jobs N] [--threads T] [--executor local|slurm] [--dry-run] [--report]
-//                   [--rerun-failed]
+//                   [--rerun-failed] [--reuse-from DIR]...
 //   grainflow plugins
 //   grainflow schema [--markdown]
 //   grainflow --version
@@ -48,7 +48,7 @@ const Command kCommands[] = {
     {"run", "CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT] [--overwrite]",
      "run a case (or repeat a run from its run.json)"},
     {"check", "CASE [--set path=value]...", "validate a case and the plugins it chooses; write nothing"},
-    {"study", "STUDY [--out DIR] [--jobs N] [--threads T] [--executor local|slurm] [--dry-run] [--report] [--rerun-failed]",
+    {"study", "STUDY [--out DIR] [--jobs N] [--threads T] [--executor local|slurm] [--dry-run] [--report] [--rerun-failed] [--reuse-from DIR]...",
      "run a study's variants and replicates (docs/studies.md), or rebuild its tables"},
     {"plugins", "", "list every plugin found, with its parameters, units and defaults"},
     {"schema", "[--markdown]", "print the case-file reference (every key, type, unit, default, range)"},
@@ -87,6 +87,7 @@ struct Arguments {
   std::string study_file;
   std::optional<int> jobs, threads;
   bool dry_run = false, report = false, rerun_failed = false;
+  std::vector<std::string> reuse_from;
   std::string executor = "local";
 };
 
@@ -138,6 +139,11 @@ void add_study_options(CLI::App& study, Arguments& a) {
   study.add_flag("--dry-run", a.dry_run, "list every run, its state and its command; run nothing");
   study.add_flag("--report", a.report, "rebuild study.csv and study.md from the runs' folders; run nothing");
   study.add_flag("--rerun-failed", a.rerun_failed, "run the failed runs again (their folders set aside first)");
+  study.add_option("--reuse-from", a.reuse_from,
+                   "another study's folder: its finished runs of the same case (and settled bed) are copied in "
+                   "instead of run again (repeatable)")
+      ->type_name("DIR")
+      ->allow_extra_args(false);
 }
 
 void add_commands(CLI::App& app, Arguments& a) {
@@ -319,6 +325,7 @@ int study(const Arguments& args) {
   options.dry_run = args.dry_run;
   options.report_only = args.report;
   options.rerun_failed = args.rerun_failed;
+  for (const std::string& folder : args.reuse_from) options.reuse_from.emplace_back(folder);
   options.executor = args.executor;
   options.executable = this_executable();
   return run_study(study, options);

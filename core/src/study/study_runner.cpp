@@ -17,10 +17,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <optional>
 #include <set>
@@ -212,7 +214,100 @@ bool slurm_holds(const std::string& job) {
   return !output_of("squeue -h -j '" + job + "' 2>/dev/null").second.empty();
 }
 
-Plan plan_study(const Study& study, const StudyOptions& options, int threads, const RunRecords& records) {
+/// A finished run in another study's folder: what it ran, and the checkpoint it began from.
+struct FinishedRun {
+  fs::path folder;
+  json relevant_case;      ///< results_relevant_case() of its run.json's case
+  fs::path began_from;     ///< its run.json's from_checkpoint (empty: it began from the case)
+  json record;             ///< that study's record of it (wall time, exit code), if any
+};
+
+std::vector<FinishedRun> finished_runs_in(const fs::path& source) {
+  std::error_code ec;
+  if (!fs::is_directory(source, ec))
+    throw InputError(fmt::format("--reuse-from: expected a study's folder, found \"{}\" ({})", source.string(),
+                                 fs::exists(source, ec) ? "not a folder" : "no such folder"));
+  json records = json::object();
+  try {
+    if (fs::exists(source / "study_runs.json")) records = read_json_file(source / "study_runs.json").value("runs", json::object());
+  } catch (const std::exception&) {  // the record is only for the wall times
+  }
+  std::vector<FinishedRun> finished;
+  for (const auto& entry : fs::directory_iterator(source)) {
+    const fs::path folder = entry.path();
+    if (!entry.is_directory() || !fs::exists(folder / "run.json") || !fs::exists(folder / "summary.json")) continue;
+    try {
+      if (read_json_file(folder / "summary.json").value("status", "") != "done") continue;
+      const json run_info = read_json_file(folder / "run.json");
+      const json& began_from = run_info.at("grainflow").at("from_checkpoint");  // null: from the case
+      finished.push_back({folder, results_relevant_case(run_info.at("case")),
+                          began_from.is_string() ? fs::path(began_from.get<std::string>()) : fs::path(),
+                          records.value(folder.filename().string(), json::object())});
+    } catch (const std::exception&) {  // a folder that is not a finished run's
+    }
+  }
+  std::sort(finished.begin(), finished.end(), [](const auto& a, const auto& b) { return a.folder < b.folder; });
+  return finished;
+}
+
+bool same_bytes(const fs::path& a, const fs::path& b) {
+  std::error_code ec;
+  if (fs::file_size(a, ec) != fs::file_size(b, ec) || ec) return false;
+  std::ifstream in_a(a, std::ios::binary), in_b(b, std::ios::binary);
+  return std::equal(std::istreambuf_iterator<char>(in_a), {}, std::istreambuf_iterator<char>(in_b), {});
+}
+
+/// --reuse-from: each stage and run of this study that has nothing in its folder yet takes a
+/// finished run of another study whose resolved case is the same (what does not change the
+/// results aside, as for keeping a run), by copying its folder. A run that branches from a
+/// stage is taken only if the checkpoint it began from holds the same bytes as this study's
+/// stage's settled.chk (its own, or the one it takes): the same case on another settled bed
+/// is another run. A run that was continued from a checkpoint of its own is not taken, since
+/// where it first began can no longer be checked.
+std::map<std::string, fs::path> reuse_finished_runs(const Study& study, const std::vector<FinishedRun>& finished,
+                                                    bool dry_run, RunRecords& records) {
+  std::map<std::string, fs::path> taken;  // a run's name -> the folder it was taken from
+  if (finished.empty()) return taken;
+  std::map<std::string, fs::path> settled_bed;  // a stage's name -> the settled.chk its runs begin from
+  const auto match = [&](const StudyRun& run) -> const FinishedRun* {
+    const json wanted = results_relevant_case(run.resolved_case);
+    for (const FinishedRun& f : finished) {
+      if (f.relevant_case != wanted) continue;
+      if (run.stage.empty() ? f.began_from.empty()
+                            : settled_bed.count(run.stage) && !f.began_from.empty() && fs::exists(f.began_from) &&
+                                  same_bytes(f.began_from, settled_bed[run.stage]))
+        return &f;
+    }
+    return nullptr;
+  };
+  const auto take = [&](const StudyRun& run, const FinishedRun& from) {
+    taken[run.name] = from.folder;
+    if (dry_run) return;  // the plan lists it
+    std::cout << fmt::format("study: {} taken from {}\n", run.name, from.folder.string());
+    fs::copy(from.folder, run_folder(study, run), fs::copy_options::recursive);
+    json record = from.record;
+    record["status"] = "done";
+    record["taken_from"] = from.folder.string();
+    records.set(run.name, record);
+  };
+  for (const StudyRun& stage : study.stages) {
+    const RunState state = run_state(study, stage);
+    if (state == RunState::done) settled_bed[stage.name] = run_folder(study, stage) / "settled.chk";
+    if (state != RunState::pending) continue;
+    if (const FinishedRun* from = match(stage)) {
+      take(stage, *from);
+      settled_bed[stage.name] = from->folder / "settled.chk";
+    }
+  }
+  for (const StudyRun& run : study.runs)
+    if (run_state(study, run) == RunState::pending)
+      if (const FinishedRun* from = match(run)) take(run, *from);
+  return taken;
+}
+
+/// `taken`: the runs that --reuse-from copies in (in a dry run, would copy in).
+Plan plan_study(const Study& study, const StudyOptions& options, int threads, const RunRecords& records,
+                const std::map<std::string, fs::path>& taken) {
   Plan plan;
   std::set<std::string> stages_to_run;
   const auto plan_one = [&](const StudyRun& run, bool is_stage) {
@@ -227,6 +322,13 @@ Plan plan_study(const Study& study, const StudyOptions& options, int threads, co
       if (options.dry_run)
         std::cout << fmt::format("{:<40} {:<12} {}\n", run.name, run_state_name(state), what);
     };
+    if (const auto from = taken.find(run.name); from != taken.end()) {
+      if (is_stage) plan.stage_ready[run.name] = true;
+      ++plan.kept;
+      if (options.dry_run)
+        std::cout << fmt::format("{:<40} {:<12} from {}\n", run.name, "taken", from->second.string());
+      return;
+    }
     // A run that a Slurm job of this study still holds is left to it.
     const json record = records.all().value(run.name, json::object());
     if (record.value("status", "") == "submitted" && slurm_holds(record.value("slurm_job", ""))) {
@@ -457,6 +559,9 @@ int run_study(const Study& study, const StudyOptions& options) {
     write_study_report(study);
     return exit_ok;
   }
+  std::vector<FinishedRun> finished;  // read (and a bad --reuse-from refused) before anything is written
+  for (const fs::path& source : options.reuse_from)
+    for (FinishedRun& run : finished_runs_in(source)) finished.push_back(std::move(run));
   if (options.dry_run)
     std::cout << fmt::format("study {}: {} stage(s), {} run(s) into {}, {} at once with {} thread(s) each{}\n",
                              study.file.string(), study.stages.size(), study.runs.size(),
@@ -468,7 +573,8 @@ int run_study(const Study& study, const StudyOptions& options) {
     lock.emplace(study.output_directory / "study.lock");
   }
   RunRecords records(study.output_directory / "study_runs.json", !options.dry_run);
-  Plan plan = plan_study(study, options, threads, records);
+  const std::map<std::string, fs::path> taken = reuse_finished_runs(study, finished, options.dry_run, records);
+  Plan plan = plan_study(study, options, threads, records, taken);
   if (options.dry_run) return exit_ok;
   if (options.executor == "slurm") return submit_slurm(study, plan, options, threads, jobs, records);
   return run_local(study, plan, options, threads, jobs, records);

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <vector>
 
 namespace grainflow {
 
@@ -14,6 +15,9 @@ struct StudyOptions {
   bool dry_run = false;              ///< list the runs, their state and command; run nothing
   bool report_only = false;          ///< rebuild study.csv and study.md from the folders
   bool rerun_failed = false;         ///< run failed runs again (their folders set aside first)
+  /// --reuse-from: other studies' folders whose finished runs of the same resolved case (and,
+  /// for a run that branches from a stage, the same settled bed) are copied in before planning.
+  std::vector<std::filesystem::path> reuse_from;
   std::string executor = "local";    ///< "local" or "slurm" (sbatch array jobs)
   std::filesystem::path executable;  ///< the grainflow program the runs use
 };
