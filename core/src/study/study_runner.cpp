@@ -382,21 +382,28 @@ int run_local(const Study& study, Plan& plan, const StudyOptions& options, int t
   install_interrupt_handler();
   std::map<pid_t, Running> running;
   std::size_t done = 0, failed = 0;
-  std::vector<double> wall_times;
-  const std::size_t total = tasks.size();
+  // The ETA's wall times: the variants' runs (not the stages) of this call, and until one of
+  // them ends, those of the runs that the study's record says were done before.
+  std::vector<double> wall_times, earlier_wall_times;
+  for (const auto& [name, record] : records.all().items())
+    if (!stage_ready.count(name) && record.value("status", "") == "done" && record.contains("wall_time_s") &&
+        record["wall_time_s"].is_number())
+      earlier_wall_times.push_back(record["wall_time_s"].get<double>());
+  const std::size_t total = tasks.size(), before = plan.kept + plan.failed_before;
   Clock::time_point last_progress = Clock::now();
   const auto progress = [&](bool now) {
     if (!now && Clock::now() - last_progress < std::chrono::seconds(10)) return;
     last_progress = Clock::now();
     const std::size_t waiting = total - done - failed - running.size();
     std::string eta;
-    if (!wall_times.empty()) {
+    if (const auto& times = wall_times.empty() ? earlier_wall_times : wall_times; !times.empty()) {
       double mean = 0;
-      for (double w : wall_times) mean += w / double(wall_times.size());
+      for (double w : times) mean += w / double(times.size());
       eta = fmt::format("; ETA {}", duration_text(mean * double(waiting + running.size()) / double(jobs)));
     }
-    std::cout << fmt::format("study: {} of {} done, {} running, {} failed, {} waiting{}\n", done, total, running.size(),
-                             failed, waiting, eta)
+    std::cout << fmt::format("study: {} of {} done ({} by this call), {} running, {} failed, {} waiting{}\n",
+                             plan.kept + done, before + total, done, running.size(), plan.failed_before + failed, waiting,
+                             eta)
               << std::flush;
   };
 
