@@ -82,9 +82,7 @@ class FolderLock {
         if (written) return;
         break;
       }
-      long holder = 0;
-      std::ifstream(file_) >> holder;
-      if (holder > 0 && kill(pid_t(holder), 0) == 0)
+      if (const long holder = live_holder(file_))
         throw InputError(fmt::format("{}: expected no other grainflow study running into this folder, found process {} "
                                      "(wait for it, or stop it with Ctrl-C)",
                                      file_.parent_path().string(), holder));
@@ -95,6 +93,12 @@ class FolderLock {
   ~FolderLock() {
     std::error_code ignored;
     fs::remove(file_, ignored);
+  }
+  /// The process that holds the lock `file`, if it still runs (else 0).
+  static long live_holder(const fs::path& file) {
+    long holder = 0;
+    std::ifstream(file) >> holder;
+    return holder > 0 && kill(pid_t(holder), 0) == 0 ? holder : 0;
   }
   FolderLock(const FolderLock&) = delete;
   FolderLock& operator=(const FolderLock&) = delete;
@@ -575,7 +579,12 @@ int run_study(const Study& study, const StudyOptions& options) {
                              study.output_directory.string(), jobs, threads,
                              options.executor == "slurm" ? ", as Slurm array jobs" : "");
   std::optional<FolderLock> lock;
-  if (!options.dry_run) {
+  if (options.dry_run) {
+    if (const long holder = FolderLock::live_holder(study.output_directory / "study.lock"))
+      std::cout << fmt::format("study: process {} is running this folder's study: the runs it has under way show as "
+                               "killed or incomplete\n",
+                               holder);
+  } else {
     fs::create_directories(study.output_directory / "logs");
     lock.emplace(study.output_directory / "study.lock");
   }
