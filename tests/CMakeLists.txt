@@ -72,9 +72,9 @@ set_tests_properties(python_tests PROPERTIES FIXTURES_REQUIRED python_run TIMEOU
 # tools/study_table.py, the report's table of a study, on a synthetic study.csv.
 add_test(NAME study_table COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_study_table.py)
 set_tests_properties(study_table PROPERTIES TIMEOUT 60 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
-# tools/bin_pressure.py, the bin's air pressure over a study, on synthetic grids.
-add_test(NAME bin_pressure COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bin_pressure.py)
-set_tests_properties(bin_pressure PROPERTIES TIMEOUT 60
+# tools/outlet_air.py, the air at the outlet over a study (bin pressure, S_pz layer), on synthetic grids.
+add_test(NAME outlet_air COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_outlet_air.py)
+set_tests_properties(outlet_air PROPERTIES TIMEOUT 60
   ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 
 # grainflow study --executor slurm against a real Slurm; skipped where none answers.
