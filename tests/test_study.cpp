@@ -163,6 +163,7 @@ TEST_CASE("study: SIGTERM stops every run with its interrupted.chk (exit 130), a
     CHECK_MESSAGE(std::filesystem::exists(out / run / "interrupted.chk"), run);
     CHECK(json::parse(text_of(out / "study_runs.json"))["runs"][run]["status"] == "interrupted");
   }
+  const double stopped_wall_s = json::parse(text_of(out / "study_runs.json"))["runs"]["law-almansi_seed1"]["wall_time_s"];
   const auto continued = study(file, "--out '" + out.string() + "' --jobs 2");
   INFO(continued.output);
   CHECK(continued.exit_code == 0);
@@ -170,6 +171,10 @@ TEST_CASE("study: SIGTERM stops every run with its interrupted.chk (exit 130), a
   const json run_info = json::parse(text_of(out / "law-almansi_seed1" / "run.json"));
   CHECK(run_info["grainflow"]["from_checkpoint"].get<std::string>().find("interrupted.chk") != std::string::npos);
   CHECK(json::parse(text_of(out / "law-almansi_seed1" / "summary.json"))["status"] == "done");
+  // The record's wall time is the whole run's: the part before the stop and the part after.
+  const json record = json::parse(text_of(out / "study_runs.json"))["runs"]["law-almansi_seed1"];
+  CHECK(record["wall_time_s"].get<double>() ==
+        doctest::Approx(stopped_wall_s + record["wall_time_of_this_part_s"].get<double>()));
 }
 
 TEST_CASE("study: a run killed without its summary continues from its newest periodic checkpoint and writes the uninterrupted run's series") {
@@ -208,6 +213,20 @@ TEST_CASE("study: a run killed without its summary continues from its newest per
   CHECK(json::parse(text_of(run / "run.json"))["grainflow"]["from_checkpoint"] == newest.string());
   CHECK(json::parse(text_of(run / "summary.json"))["status"] == "done");
   CHECK(std::count(uninterrupted.begin(), uninterrupted.end(), '\n') > 4);
+  CHECK(text_of(run / "series.csv") == uninterrupted);
+  // Its wall time: from its start (run.json) to the checkpoint's writing, then this part.
+  const json record = json::parse(text_of(out / "study_runs.json"))["runs"]["law-almansi_seed1"];
+  CHECK(record["continued_from"] == newest.string());
+  REQUIRE(record["wall_time_s"].is_number());
+  CHECK(record["wall_time_s"].get<double>() >= record["wall_time_of_this_part_s"].get<double>());
+
+  // Killed again, now in a part that itself continued the run, with no record of what its
+  // earlier part took: the run goes on, and its wall time is left blank, not understated.
+  std::filesystem::remove(run / "summary.json");
+  std::filesystem::remove(run / "final.chk");
+  REQUIRE(study(file, "--out '" + out.string() + "'").exit_code == 0);
+  CHECK(json::parse(text_of(out / "study_runs.json"))["runs"]["law-almansi_seed1"]["wall_time_s"].is_null());
+  CHECK(text_of(out / "study.csv").find("\nlaw-almansi_seed1,almansi,1,done,0,,") != std::string::npos);
   CHECK(text_of(run / "series.csv") == uninterrupted);
 }
 

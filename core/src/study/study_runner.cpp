@@ -14,18 +14,22 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <ctime>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <iterator>
 #include <map>
 #include <optional>
 #include <set>
+#include <sstream>
 #include <thread>
 #include <utility>
 
@@ -125,7 +129,47 @@ struct Task {
   const StudyRun* run = nullptr;
   fs::path from;            ///< the checkpoint it starts from (empty: settle from the lattice)
   std::string depends_on;   ///< the stage that must be done first ("" none)
+  /// A run continued in its own folder: the wall time its earlier parts took to reach `from`
+  /// (wall_time_before()), so that its record gives the whole run's; nullopt where unknown.
+  bool continues = false;
+  std::optional<double> wall_time_before_s;
 };
+
+/// The seconds since 1970 of a time as run.json writes it (2026-12-22T13:22:59Z), if it is one.
+std::optional<double> unix_time_of(const std::string& utc) {
+  std::tm parts{};
+  std::istringstream in(utc);
+  in >> std::get_time(&parts, "%Y-%m-%dT%H:%M:%SZ");
+  if (in.fail()) return std::nullopt;
+  return double(timegm(&parts));
+}
+
+/// What a run continued in place from `from` has already cost: an interrupted run, its record's
+/// wall time (which is the whole of it so far); a killed one, from the start its run.json gives
+/// to the time `from` was written, plus, if that part itself continued the run, the earlier
+/// parts its running record carries. Work after the checkpoint was lost and is not counted.
+std::optional<double> wall_time_before(const fs::path& folder, RunState state, const json& record, const fs::path& from) {
+  if (state == RunState::interrupted) {
+    if (record.value("status", "") == "interrupted" && record.contains("wall_time_s") && record["wall_time_s"].is_number())
+      return record["wall_time_s"].get<double>();
+    return std::nullopt;
+  }
+  try {
+    const json run_info = read_json_file(folder / "run.json").at("grainflow");
+    const std::optional<double> started = unix_time_of(run_info.at("started_utc").get<std::string>());
+    struct stat written {};
+    if (!started || ::stat(from.c_str(), &written) != 0 || double(written.st_mtime) < *started) return std::nullopt;
+    const double part = double(written.st_mtime) - *started;
+    const json& began_from = run_info.at("from_checkpoint");
+    const bool was_continued = began_from.is_string() &&
+                               fs::path(began_from.get<std::string>()).string().rfind(folder.string(), 0) == 0;
+    if (!was_continued) return part;
+    if (record.contains("earlier_wall_time_s") && record["earlier_wall_time_s"].is_number())
+      return part + record["earlier_wall_time_s"].get<double>();
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
 
 struct Running {
   Task task;
@@ -319,7 +363,9 @@ Plan plan_study(const Study& study, const StudyOptions& options, int threads, co
     // A stage run again makes every run that branches from it stale.
     const bool stage_rerun = !run.stage.empty() && stages_to_run.count(run.stage) > 0;
     if (stage_rerun && state != RunState::pending) state = RunState::changed;
-    Task task{&run, {}, run.stage};
+    Task task;
+    task.run = &run;
+    task.depends_on = run.stage;
     if (is_stage) plan.stage_ready[run.name] = false;
     if (!run.stage.empty()) task.from = study.output_directory / run.stage / "settled.chk";
     const auto line = [&](const std::string& what) {
@@ -354,12 +400,12 @@ Plan plan_study(const Study& study, const StudyOptions& options, int threads, co
         }
         break;
       case RunState::interrupted:
-        task.from = run_folder(study, run) / "interrupted.chk";
-        task.depends_on.clear();
-        break;
       case RunState::killed:
-        task.from = newest_periodic_checkpoint(run_folder(study, run));
+        task.from = state == RunState::interrupted ? run_folder(study, run) / "interrupted.chk"
+                                                   : newest_periodic_checkpoint(run_folder(study, run));
         task.depends_on.clear();
+        task.continues = true;
+        task.wall_time_before_s = wall_time_before(run_folder(study, run), state, record, task.from);
         break;
       default:
         break;
@@ -428,7 +474,9 @@ int run_local(const Study& study, Plan& plan, const StudyOptions& options, int t
       const auto args = command_of(study, task, threads, options.executable);
       const pid_t pid = spawn(args, study.output_directory / "logs" / (task.run->name + ".log"));
       running[pid] = Running{task, shell_text(args), Clock::now()};
-      records.set(task.run->name, {{"status", "running"}, {"command", running[pid].command}});
+      json record = {{"status", "running"}, {"command", running[pid].command}};
+      if (task.wall_time_before_s) record["earlier_wall_time_s"] = *task.wall_time_before_s;  // if this part is killed too
+      records.set(task.run->name, record);
     }
     progress(ended_one);
     ended_one = false;
@@ -447,11 +495,21 @@ int run_local(const Study& study, Plan& plan, const StudyOptions& options, int t
     const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     const StudyRun& run = *r.task.run;
     const fs::path log = study.output_directory / "logs" / (run.name + ".log");
-    json record = {{"exit_code", code}, {"wall_time_s", wall}, {"command", r.command}};
+    // A continued run's record gives the whole run's wall time, or none where its earlier
+    // parts' are unknown (this part's then apart).
+    json record = {{"exit_code", code}, {"command", r.command}};
+    double whole = wall;
+    const bool whole_known = !r.task.continues || r.task.wall_time_before_s.has_value();
+    if (r.task.continues && whole_known) whole += *r.task.wall_time_before_s;
+    record["wall_time_s"] = whole_known ? json(whole) : json();
+    if (r.task.continues) {
+      record["continued_from"] = r.task.from.string();
+      record["wall_time_of_this_part_s"] = wall;
+    }
     if (code == exit_ok) {
       record["status"] = "done";
       ++done;
-      if (!stage_ready.count(run.name)) wall_times.push_back(wall);  // the ETA's: the variants' runs
+      if (!stage_ready.count(run.name) && whole_known) wall_times.push_back(whole);  // the ETA's: the variants' runs
       if (stage_ready.count(run.name)) stage_ready[run.name] = true;
     } else {
       record["status"] = code == exit_interrupted ? "interrupted" : code == exit_input ? "bad input" : "failed";
@@ -540,7 +598,12 @@ int submit_slurm(const Study& study, const Plan& plan, const StudyOptions& optio
   const auto record_submitted = [&](const std::vector<const Task*>& tasks, const std::string& job) {
     for (std::size_t k = 0; k < tasks.size(); ++k) {
       fs::remove(folder / "records" / (tasks[k]->run->name + ".json"));
-      records.set(tasks[k]->run->name, {{"status", "submitted"}, {"slurm_job", fmt::format("{}_{}", job, k)}});
+      json record = {{"status", "submitted"}, {"slurm_job", fmt::format("{}_{}", job, k)}};
+      if (tasks[k]->continues) {  // the report adds what its earlier parts took (write_study_report())
+        record["continued_from"] = tasks[k]->from.string();
+        record["earlier_wall_time_s"] = tasks[k]->wall_time_before_s ? json(*tasks[k]->wall_time_before_s) : json();
+      }
+      records.set(tasks[k]->run->name, record);
     }
   };
   if (!stages.empty()) {
