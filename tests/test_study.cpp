@@ -2,6 +2,7 @@
 // named by its axis, value and JSON path; runs into folders named by their axes and seed,
 // a shared settled stage, study.csv and study.md; a rerun keeps what is done and reruns
 // what changed, setting the old folder aside.
+#include "run.hpp"
 #include "study.hpp"
 #include "test_support.hpp"
 
@@ -228,6 +229,22 @@ TEST_CASE("study: a run killed without its summary continues from its newest per
   CHECK(json::parse(text_of(out / "study_runs.json"))["runs"]["law-almansi_seed1"]["wall_time_s"].is_null());
   CHECK(text_of(out / "study.csv").find("\nlaw-almansi_seed1,almansi,1,done,0,,") != std::string::npos);
   CHECK(text_of(run / "series.csv") == uninterrupted);
+}
+
+TEST_CASE("study: a checkpoint is a run folder's own only in that folder or its checkpoints/, not in a folder whose name extends it") {
+  // What decides whether a killed part was itself a continuation (the study's wall time of
+  // a continued run) and whether `grainflow run --from` continues a folder's run: seed1 must
+  // not claim seed10's checkpoints, which a comparison of path prefixes did.
+  grainflow::test::TempDir dir("grainflow-study-own-checkpoint");
+  const std::filesystem::path seed1 = dir.path() / "law-almansi_seed1", seed10 = dir.path() / "law-almansi_seed10";
+  std::filesystem::create_directories(seed1 / "checkpoints");
+  std::filesystem::create_directories(seed10 / "checkpoints");
+  CHECK(grainflow::checkpoint_of_run_folder(seed1 / "checkpoints" / "t_0.500000.chk", seed1));
+  CHECK(grainflow::checkpoint_of_run_folder(seed1 / "interrupted.chk", seed1));
+  CHECK(grainflow::checkpoint_of_run_folder(seed1 / "." / "checkpoints" / "t_0.5.chk", seed1));
+  CHECK_FALSE(grainflow::checkpoint_of_run_folder(seed10 / "checkpoints" / "t_0.500000.chk", seed1));
+  CHECK_FALSE(grainflow::checkpoint_of_run_folder(seed10 / "interrupted.chk", seed1));
+  CHECK_FALSE(grainflow::checkpoint_of_run_folder(dir.path() / "stage" / "settled.chk", seed1));
 }
 
 TEST_CASE("study: --reuse-from takes another study's finished runs of the same case and settled bed, and nothing else") {

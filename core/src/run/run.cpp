@@ -599,14 +599,19 @@ fs::path run_output_folder(const ResolvedCase& resolved, const RunOptions& optio
                                           : options.output_directory;
 }
 
+bool checkpoint_of_run_folder(const fs::path& checkpoint, const fs::path& run_folder) {
+  std::error_code checkpoint_error, folder_error;
+  const fs::path holder = fs::weakly_canonical(checkpoint, checkpoint_error).parent_path();
+  const fs::path folder = fs::weakly_canonical(run_folder, folder_error);
+  if (checkpoint_error || folder_error) return false;
+  return holder == folder || (holder.filename() == "checkpoints" && holder.parent_path() == folder);
+}
+
 void refuse_another_runs_folder(const ResolvedCase& resolved, const RunOptions& options) {
   const fs::path out_dir = run_output_folder(resolved, options);
   const std::vector<fs::path> present = earlier_run_outputs(out_dir);
   if (present.empty() || options.overwrite) return;
-  std::error_code ec;
-  const fs::path from = options.from_checkpoint.empty() ? fs::path() : fs::weakly_canonical(options.from_checkpoint, ec);
-  const fs::path folder = fs::weakly_canonical(out_dir, ec);
-  const bool from_this_folder = !from.empty() && (from.parent_path() == folder || from.parent_path().parent_path() == folder);
+  const bool from_this_folder = !options.from_checkpoint.empty() && checkpoint_of_run_folder(options.from_checkpoint, out_dir);
   std::string recorded_case = "no run.json";
   if (fs::exists(out_dir / "run.json")) {
     try {

@@ -36,6 +36,11 @@ enum ExitCode : int { exit_ok = 0, exit_failed = 1, exit_input = 2, exit_output 
 /// The folder the run writes into: --out, else the case's output.directory.
 std::filesystem::path run_output_folder(const ResolvedCase& resolved, const RunOptions& options);
 
+/// Whether `checkpoint` is one of `run_folder`'s own: in the folder (interrupted.chk,
+/// settled.chk) or its checkpoints/ (t_<time>.chk). Compares the folders themselves, so a
+/// folder named seed1 does not claim seed10's checkpoints.
+bool checkpoint_of_run_folder(const std::filesystem::path& checkpoint, const std::filesystem::path& run_folder);
+
 /// Throws InputError when the run's folder holds another run's outputs, unless --overwrite
 /// is given (run() clears them, once the checkpoint has been read) or the run continues
 /// that run (the same resolved case, from a checkpoint in that folder). Needs no particles:

@@ -161,8 +161,7 @@ std::optional<double> wall_time_before(const fs::path& folder, RunState state, c
     if (!started || ::stat(from.c_str(), &written) != 0 || double(written.st_mtime) < *started) return std::nullopt;
     const double part = double(written.st_mtime) - *started;
     const json& began_from = run_info.at("from_checkpoint");
-    const bool was_continued = began_from.is_string() &&
-                               fs::path(began_from.get<std::string>()).string().rfind(folder.string(), 0) == 0;
+    const bool was_continued = began_from.is_string() && checkpoint_of_run_folder(began_from.get<std::string>(), folder);
     if (!was_continued) return part;
     if (record.contains("earlier_wall_time_s") && record["earlier_wall_time_s"].is_number())
       return part + record["earlier_wall_time_s"].get<double>();
