@@ -337,6 +337,18 @@ fs::path newest_periodic_checkpoint(const fs::path& run_folder) {
   return newest;
 }
 
+void set_wall_time(json& record, const json& this_part_s, const std::string& continued_from, const json& earlier_wall_time_s) {
+  if (continued_from.empty()) {
+    record["wall_time_s"] = this_part_s;
+    return;
+  }
+  record["continued_from"] = continued_from;
+  record["wall_time_of_this_part_s"] = this_part_s;
+  record["wall_time_s"] = this_part_s.is_number() && earlier_wall_time_s.is_number()
+                              ? json(this_part_s.get<double>() + earlier_wall_time_s.get<double>())
+                              : json();
+}
+
 RunState run_state(const Study& study, const StudyRun& run) {
   const fs::path folder = run_folder(study, run);
   if (!fs::exists(folder / "run.json")) return fs::exists(folder) && !fs::is_empty(folder) ? RunState::incomplete

@@ -74,6 +74,13 @@ RunState run_state(const Study& study, const StudyRun& run);
 /// is whole even in the folder of a run killed with SIGKILL.
 std::filesystem::path newest_periodic_checkpoint(const std::filesystem::path& run_folder);
 
+/// Sets a run's record's wall time from the part that just ended (`this_part_s`, seconds or
+/// null). A run continued in place (`continued_from`, the checkpoint; empty: not continued)
+/// records the whole run's, this part's plus `earlier_wall_time_s` (null where either is
+/// unknown), beside `continued_from` and `wall_time_of_this_part_s`.
+void set_wall_time(nlohmann::json& record, const nlohmann::json& this_part_s, const std::string& continued_from,
+                   const nlohmann::json& earlier_wall_time_s);
+
 /// The folder of a run.
 inline std::filesystem::path run_folder(const Study& study, const StudyRun& run) {
   return study.output_directory / run.name;

@@ -130,14 +130,10 @@ void write_study_report(const Study& study) {
     const fs::path slurm_record = study.output_directory / "slurm" / "records" / (run.name + ".json");
     if (record.value("status", "") == "submitted" && fs::exists(slurm_record)) {
       json ended = read_json_file(slurm_record);
-      if (record.contains("continued_from")) {  // the whole run's wall time, or none where unknown
-        const json& earlier = record["earlier_wall_time_s"];
-        ended["continued_from"] = record["continued_from"];
-        ended["wall_time_of_this_part_s"] = ended.value("wall_time_s", json());
-        ended["wall_time_s"] = earlier.is_number() && ended["wall_time_s"].is_number()
-                                   ? json(earlier.get<double>() + ended["wall_time_s"].get<double>())
-                                   : json();
-      }
+      // A continued run: the whole run's wall time, or none where its earlier parts' are unknown.
+      if (record.contains("continued_from") && record["continued_from"].is_string())
+        set_wall_time(ended, ended.value("wall_time_s", json()), record["continued_from"].get<std::string>(),
+                      record.value("earlier_wall_time_s", json()));
       record = ended;
     }
     results.push_back(result_of(study, run, record));

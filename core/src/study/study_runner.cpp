@@ -497,18 +497,13 @@ int run_local(const Study& study, Plan& plan, const StudyOptions& options, int t
     // A continued run's record gives the whole run's wall time, or none where its earlier
     // parts' are unknown (this part's then apart).
     json record = {{"exit_code", code}, {"command", r.command}};
-    double whole = wall;
-    const bool whole_known = !r.task.continues || r.task.wall_time_before_s.has_value();
-    if (r.task.continues && whole_known) whole += *r.task.wall_time_before_s;
-    record["wall_time_s"] = whole_known ? json(whole) : json();
-    if (r.task.continues) {
-      record["continued_from"] = r.task.from.string();
-      record["wall_time_of_this_part_s"] = wall;
-    }
+    set_wall_time(record, wall, r.task.continues ? r.task.from.string() : std::string(),
+                  r.task.wall_time_before_s ? json(*r.task.wall_time_before_s) : json());
     if (code == exit_ok) {
       record["status"] = "done";
       ++done;
-      if (!stage_ready.count(run.name) && whole_known) wall_times.push_back(whole);  // the ETA's: the variants' runs
+      if (!stage_ready.count(run.name) && record["wall_time_s"].is_number())  // the ETA's: the variants' runs
+        wall_times.push_back(record["wall_time_s"].get<double>());
       if (stage_ready.count(run.name)) stage_ready[run.name] = true;
     } else {
       record["status"] = code == exit_interrupted ? "interrupted" : code == exit_input ? "bad input" : "failed";
