@@ -26,7 +26,6 @@ without a grid within 0.02 s of a time is left out of that cell):
 """
 
 import argparse
-import json
 import os
 import sys
 
@@ -39,36 +38,33 @@ LAYER_COLUMNS = ["grains' vertical velocity [m/s]", "air's vertical velocity [m/
                  "S_pz over the slip [s/m]"]
 
 
-def run_case(run_folder):
-    with open(os.path.join(run_folder, "run.json")) as f:
-        return json.load(f)["case"]
+def grid_of(run, time_s):
+    return grainflow.grid_at(run.path("grids.pvd"), time_s) if run.has("grids.pvd") else None
 
 
-def grid_of(run_folder, time_s):
-    pvd = os.path.join(run_folder, "grids.pvd")
-    return grainflow.grid_at(pvd, time_s) if os.path.exists(pvd) else None
+def hopper_parameters(run):
+    """The parameters of the run's hopper observer (where and when S_pz is taken)."""
+    return next(o for o in run.case["observers"] if o["model"] == "hopper")["parameters"]
 
 
-def bin_pressure_Pa(run_folder, time_s):
+def bin_pressure_Pa(run, time_s):
     """The median gauge pressure of the air below the hopper's plate at time_s, or None."""
-    grid = grid_of(run_folder, time_s)
+    grid = grid_of(run, time_s)
     if grid is None or "air_pressure_Pa" not in grid[1]:
         return None
     _, arrays, origin, spacing, cells = grid
-    plate_m = run_case(run_folder)["geometry"]["hopper_bottom"]["height_m"]
+    plate_m = run.case["geometry"]["hopper_bottom"]["height_m"]
     z_m = origin[2] + spacing[2] * (np.arange(cells[2]) + 0.5)
     return float(np.median(arrays["air_pressure_Pa"][z_m < plate_m]))  # arrays are (z, y, x)
 
 
-def interaction_layer(run_folder):
-    """(the S_pz time [s], [grains' w, air's w, slip, S_pz / slip]) in S_pz's layer, or (time, None)."""
-    case = run_case(run_folder)
-    hopper = next(o for o in case["observers"] if o["model"] == "hopper")["parameters"]
-    time_s = hopper["interaction_time_s"]
-    grid = grid_of(run_folder, time_s)
+def interaction_layer(run):
+    """[grains' w, air's w, slip, S_pz / slip] in S_pz's layer at its time, or None."""
+    case, hopper = run.case, hopper_parameters(run)
+    grid = grid_of(run, hopper["interaction_time_s"])
     needed = ("deposited_solid_fraction", "velocity_m_per_s", "air_velocity_m_per_s", "drag_on_grains_N_per_m3")
     if grid is None or any(name not in grid[1] for name in needed):
-        return time_s, None
+        return None
     _, arrays, origin, spacing, cells = grid
     plate_m = case["geometry"]["hopper_bottom"]["height_m"]
     k = int(np.floor((plate_m + hopper["interaction_height_above_outlet_m"] - origin[2]) / spacing[2]))
@@ -77,7 +73,7 @@ def interaction_layer(run_folder):
     across = (x_m >= low_m) & (x_m <= high_m)
     solid = arrays["deposited_solid_fraction"][k][:, across]
     if solid.sum() <= 0:
-        return time_s, None
+        return None
     weight = solid / solid.sum()
     grains = float((weight * arrays["velocity_m_per_s"][k][:, across, 2]).sum())
     air = float((weight * arrays["air_velocity_m_per_s"][k][:, across, 2]).sum())
@@ -85,22 +81,23 @@ def interaction_layer(run_folder):
     s_pz = arrays["drag_on_grains_N_per_m3"][k][:, across, 2].sum() / (
         solid.sum() * case["material"]["particle_density_kg_per_m3"] * g)
     slip = air - grains
-    return time_s, [grains, air, slip, float(s_pz / slip) if slip else None]
+    return [grains, air, slip, float(s_pz / slip) if slip else None]
 
 
 def table(variants, folder, times_s):
     first = next((rows[0] for rows in variants.values() if rows), None)
-    layer_time_s = interaction_layer(os.path.join(folder, first["run"]))[0] if first else None
+    first_run = grainflow.Run(os.path.join(folder, first["run"])) if first else None
+    layer_time_s = hopper_parameters(first_run)["interaction_time_s"] if first_run else None
     lines = ["| variant | " + " | ".join(f"bin's median gauge pressure at {t:g} s [Pa]" for t in times_s) + " | " +
              " | ".join(f"S_pz's layer at {layer_time_s:g} s: {c}" for c in LAYER_COLUMNS) + " |",
              "|---" * (len(times_s) + len(LAYER_COLUMNS) + 1) + "|"]
     for label, rows in variants.items():
-        runs = [os.path.join(folder, row["run"]) for row in rows]
+        runs = [grainflow.Run(os.path.join(folder, row["run"])) for row in rows]
         cells = []
         for t in times_s:
             values = [bin_pressure_Pa(run, t) for run in runs]
             cells.append(cell(*mean_and_error([v for v in values if v is not None])))
-        layers = [values for _, values in map(interaction_layer, runs) if values is not None]
+        layers = [values for values in map(interaction_layer, runs) if values is not None]
         for c in range(len(LAYER_COLUMNS)):
             cells.append(cell(*mean_and_error([v[c] for v in layers if v[c] is not None])))
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
