@@ -55,6 +55,7 @@ add_library(grainflow_core STATIC
   src/sph/sampler.cpp
   src/sph/sph_settings.cpp
   src/sph/sph_solver.cpp
+  src/sph/viscosity_estimate.cpp
   src/study/study.cpp
   src/study/study_figures.cpp
   src/study/study_report.cpp

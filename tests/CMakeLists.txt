@@ -30,9 +30,11 @@ add_executable(grainflow_tests
   test_bed.cpp
   test_replicates.cpp
   test_settings.cpp
+  test_stabilisation.cpp
   test_study.cpp
   test_hopper.cpp
   test_hopper_regression.cpp
+  test_incline.cpp
   test_surface.cpp)
 target_link_libraries(grainflow_tests PRIVATE grainflow_core grainflow_observer_common grainflow_elastoplastic doctest::doctest)
 target_compile_definitions(grainflow_tests PRIVATE
@@ -42,7 +44,7 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_BENCH="$<TARGET_FILE:grainflow-bench>"
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mu_i drucker_prager mirror_walls projection schiller_naumann
-                 stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose deposit test_stale_abi test_wrong_fingerprint)
+                 stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose deposit layer_flow test_stale_abi test_wrong_fingerprint)
 # tools/sanitize.sh raises it: the sanitized build runs 6 to 10 times slower.
 set(GRAINFLOW_TEST_TIMEOUT_S 1200 CACHE STRING "Timeout of each doctest case [s]")
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} ENVIRONMENT OMP_NUM_THREADS=1)

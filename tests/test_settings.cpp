@@ -31,13 +31,20 @@ TEST_CASE("the solver's settings are the schema's \"sph\" section, key for key, 
     "geometry": {"domain": {"min_m": [0, 0, 0], "max_m": [0.02, 0.005, 0.02]}},
     "bed": {"min_m": [0, 0, 0], "counts": [8, 2, 4], "spacing_m": 2.5e-3}})"));
   const Geometry geometry = build_geometry(resolved.config["geometry"], 3, "test");
-  const SphSettings s = sph_settings(resolved.config, geometry);
+  const SphSettings s = sph_settings(resolved.config, geometry, Stabilisation::balsara);
   const auto& defaults = case_schema()["properties"]["sph"]["properties"];
   CHECK(s.courant_number == defaults["courant_number"]["default"].get<double>());
   CHECK(s.neighbour_skin_factor == defaults["neighbour_skin_factor"]["default"].get<double>());
   CHECK((s.deformation_gradient == DeformationGradientMethod::rate_integration) ==
         (defaults["deformation_gradient"]["default"] == "rate_integration"));
   CHECK((s.integrator == Integrator::leapfrog) == (defaults["integrator"]["default"] == "leapfrog"));
+  // The stabilisation has no schema default: the law's, unless the case names one.
+  CHECK(!defaults["stabilisation"].contains("default"));
+  CHECK(s.stabilisation == Stabilisation::balsara);
+  CHECK(sph_settings(resolved.config, geometry, Stabilisation::monaghan).stabilisation == Stabilisation::monaghan);
+  json named = resolved.config;
+  named["sph"]["stabilisation"] = "monaghan";
+  CHECK(sph_settings(named, geometry, Stabilisation::balsara).stabilisation == Stabilisation::monaghan);
   // What follows from the rest of the case: m0 = packing rho_p h0^3 (bed and material defaults).
   CHECK(s.particle_mass_kg == doctest::Approx(0.6 * 2500 * std::pow(2.5e-3, 3)).epsilon(1e-12));
 }

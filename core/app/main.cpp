@@ -352,6 +352,9 @@ int main(int argc, char** argv) {
       // particles all start at rest, like the whole bed's); run evaluates it on the whole bed.
       Simulation sample(resolved, kCheckSampleParticles);
       sample.refuse_unrunnable_start();
+      const ArtificialViscosityEstimate viscosity = sample.artificial_viscosity_estimate();
+      std::cout << fmt::format("{}: {}{}\n", resolved.source, viscosity.dominates_dense_flow ? "warning: " : "",
+                               viscosity.text);
       std::cout << fmt::format("{}: valid ({} particles, constitutive {}, boundary {}, {})\n", resolved.source,
                                sample.bed_particle_count(), resolved.constitutive.plugin->manifest->name,
                                resolved.boundary.plugin->manifest->name,

@@ -120,6 +120,9 @@ class Law final : public ConstitutiveLaw {
     else
       return std::nullopt;
   }
+  /// The paper's method: "the same formula as Monaghan" for the artificial viscosity, on
+  /// every approaching pair (docs/model.md section 1, "Stabilisation").
+  Stabilisation default_stabilisation() const override { return Stabilisation::monaghan; }
 
  private:
   Relations relations_;

@@ -52,6 +52,19 @@ struct SolverChoices {
   std::string deformation_gradient;  ///< "rate_integration" or "half_sphere"
 };
 
+/// How the SPH method damps its noise and its impacts (case: sph.stabilisation; docs/model.md
+/// section 1, "Stabilisation").
+enum class Stabilisation {
+  /// Monaghan's artificial viscosity on every approaching pair, as the paper uses it. In a
+  /// slow dense shear flow it acts as a shear viscosity of about alpha h c / 8, which can
+  /// outweigh the law's own (docs/model.md gives the ratio).
+  monaghan,
+  /// Monaghan's term times Balsara's switch (J. Comput. Phys. 121, 1995): the pair's mean of
+  /// f = |div u| / (|div u| + |curl u| + 1e-4 c / h), 1 in compression, 0 in pure shear,
+  /// so that the law, not the method, sets how fast the grains shear.
+  balsara,
+};
+
 /// A choice of SolverChoices that a law cannot give sound results with.
 struct Refusal {
   std::string sph_key;   ///< the refused key of the case's "sph" section ("integrator", ...)
@@ -78,6 +91,11 @@ class ConstitutiveLaw {
   /// any. The core then stops with a bad-input error that names the case's key, what the
   /// law expects and the reason.
   virtual std::optional<Refusal> refuse(const SolverChoices& /*solver*/) const { return std::nullopt; }
+
+  /// The stabilisation a case gets when its "sph" section names none. The default leaves
+  /// shear to the law; a law whose validation was done with Monaghan's term on every pair
+  /// (the paper's) returns Stabilisation::monaghan.
+  virtual Stabilisation default_stabilisation() const { return Stabilisation::balsara; }
 };
 
 }  // namespace grainflow

@@ -90,6 +90,8 @@ const nlohmann::ordered_json& case_schema() {
         "description": "Linear coefficient of Monaghan's artificial viscosity."},
       "artificial_viscosity_beta": {"type": "number", "unit": "1", "default": 0.2, "minimum": 0,
         "description": "Quadratic coefficient of Monaghan's artificial viscosity."},
+      "stabilisation": {"type": "string", "enum": ["monaghan", "balsara"],
+        "description": "How the method damps its noise and impacts, with the coefficients artificial_viscosity_alpha and _beta: monaghan, Monaghan's artificial viscosity on every approaching pair (the paper's); balsara, the same term times Balsara's switch |div u| / (|div u| + |curl u|), which takes it off smooth shear (docs/model.md section 1, Stabilisation). Absent: the constitutive law's own default (almansi and infinitesimal: monaghan; mu_i, drucker_prager and any law that does not say: balsara)."},
       "integrator": {"type": "string", "enum": ["midpoint_rk2", "leapfrog"], "default": "midpoint_rk2",
         "description": "Time integration: the paper's midpoint Runge-Kutta (two evaluations of the rates per step) or a symplectic leapfrog (one; docs/model.md section 1, time integration)."},
       "deformation_gradient": {"type": "string", "enum": ["half_sphere", "rate_integration"], "default": "rate_integration",

@@ -8,6 +8,7 @@
 #include "progress.hpp"
 #include "replicate.hpp"
 #include "sampler.hpp"
+#include "sph_settings.hpp"
 #include "summary.hpp"
 
 #include <fmt/format.h>
@@ -166,8 +167,14 @@ int Run::execute() {
                  options_.from_checkpoint.string(), info.clock.time_s, info.clock.steps);
   } else {
     sim_.refuse_unrunnable_start();
+    const ArtificialViscosityEstimate viscosity = sim_.artificial_viscosity_estimate();
+    if (viscosity.dominates_dense_flow)
+      spdlog::warn("{}", viscosity.text);
+    else
+      spdlog::info("{}", viscosity.text);
   }
   prepare_output();
+  summary_["stabilisation"] = stabilisation_name(solver_.settings().stabilisation);
   summary_["particles"] = solver_.store().size();
   summary_["mass_kg"] = solver_.total_mass_kg();
   summary_["weight_N"] = weight_N_;

@@ -31,7 +31,9 @@ Simulation::Simulation(const ResolvedCase& resolved, std::size_t bed_particles_a
   geometry_ = build_geometry(c["geometry"], c["dimensions"].get<int>(), resolved_.source);
   check_plane_case();
   create_models();
-  const SphSettings settings = sph_settings(c, geometry_);
+  const SphSettings settings = sph_settings(c, geometry_, law_->default_stabilisation());
+  spdlog::info("stabilisation: {} ({})", stabilisation_name(settings.stabilisation),
+               c["sph"].contains("stabilisation") ? "the case's" : "the law's default");
   try {
     solver_ = std::make_unique<SphSolver>(settings, *law_, *boundary_, store_);
   } catch (const std::invalid_argument& e) {
@@ -193,6 +195,12 @@ void Simulation::refuse_unrunnable_start() {
     throw InputError(fmt::format("{}: /sph/min_time_step_s: expected a first time step of at least {:.3g} s, found {:.3g} "
                                  "s; {} (the case's spacing, densities, gravity or the law's moduli make it so)",
                                  resolved_.source, floor, dt, why));
+}
+
+ArtificialViscosityEstimate Simulation::artificial_viscosity_estimate() const {
+  const json& bed = resolved_.config["bed"];
+  const double bed_height_m = bed["counts"][2].get<double>() * bed["spacing_m"].get<double>();
+  return estimate_artificial_viscosity(*solver_, bed_height_m, context_.particle_diameter_m);
 }
 
 CheckpointInfo Simulation::checkpoint_info() const {

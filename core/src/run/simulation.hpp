@@ -10,6 +10,7 @@
 #include "particle_store.hpp"
 #include "sampler.hpp"
 #include "sph_solver.hpp"
+#include "viscosity_estimate.hpp"
 
 #include <grainflow/air.hpp>
 #include <grainflow/boundary.hpp>
@@ -49,6 +50,10 @@ class Simulation {
   /// sph.min_time_step_s (a spacing of 1e-300 m, a particle density of 1e308 kg/m^3, a
   /// gravity of 1e308 m/s^2). Called before anything is written.
   void refuse_unrunnable_start();
+  /// How much of a dense flow's shear stress the artificial viscosity would carry in this
+  /// case, from the wave speeds of the last evaluation of the rates (after
+  /// refuse_unrunnable_start(), the bed at rest).
+  ArtificialViscosityEstimate artificial_viscosity_estimate() const;
   /// What a checkpoint of the present state holds besides the particles.
   CheckpointInfo checkpoint_info() const;
 

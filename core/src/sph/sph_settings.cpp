@@ -27,10 +27,13 @@ constexpr NumberKey kNumbers[] = {
 
 }  // namespace
 
-SphSettings sph_settings(const json& c, const Geometry& geometry) {
+SphSettings sph_settings(const json& c, const Geometry& geometry, Stabilisation law_default) {
   const json& sph = c.at("sph");
   SphSettings s;
   for (const NumberKey& k : kNumbers) s.*(k.member) = sph.at(k.key).get<double>();
+  s.stabilisation = law_default;
+  for (Stabilisation named : {Stabilisation::monaghan, Stabilisation::balsara})
+    if (sph.contains("stabilisation") && sph["stabilisation"] == stabilisation_name(named)) s.stabilisation = named;
   s.deformation_gradient = sph.at("deformation_gradient") == "half_sphere" ? DeformationGradientMethod::half_sphere
                                                                            : DeformationGradientMethod::rate_integration;
   s.integrator = sph.at("integrator") == "leapfrog" ? Integrator::leapfrog : Integrator::midpoint_rk2;
@@ -49,10 +52,18 @@ SphSettings sph_settings(const json& c, const Geometry& geometry) {
   return s;
 }
 
+const char* stabilisation_name(Stabilisation s) {
+  switch (s) {
+    case Stabilisation::monaghan: return "monaghan";
+    case Stabilisation::balsara: return "balsara";
+  }
+  return "?";
+}
+
 std::vector<std::string> sph_settings_keys() {
   std::vector<std::string> keys;
   for (const NumberKey& k : kNumbers) keys.emplace_back(k.key);
-  for (const char* k : {"deformation_gradient", "integrator", "velocity_gradient_correction"}) keys.emplace_back(k);
+  for (const char* k : {"deformation_gradient", "integrator", "velocity_gradient_correction", "stabilisation"}) keys.emplace_back(k);
   return keys;
 }
 

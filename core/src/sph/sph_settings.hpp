@@ -14,8 +14,12 @@
 
 namespace grainflow {
 
-/// `config` is the whole validated case (defaults filled in).
-SphSettings sph_settings(const nlohmann::json& config, const Geometry& geometry);
+/// `config` is the whole validated case (defaults filled in); `law_default` is the
+/// stabilisation taken where the case names none (the law's default_stabilisation()).
+SphSettings sph_settings(const nlohmann::json& config, const Geometry& geometry, Stabilisation law_default);
+
+/// The case's word for a stabilisation ("monaghan" or "balsara").
+const char* stabilisation_name(Stabilisation s);
 
 /// The keys of the "sph" section that sph_settings() reads.
 std::vector<std::string> sph_settings_keys();

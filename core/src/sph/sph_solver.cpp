@@ -90,9 +90,10 @@ struct PairForceConstants {
 
 /// Eq 17's pair term over m0: m0 times it is the acceleration of particle i due to
 /// neighbour j, where a holds j's x y z h vx vy vz volume, b its rho c s0..s5 (the two
-/// lines of PairPoint) and f the kernel gradient factor of the pair.
+/// lines of PairPoint), f the kernel gradient factor of the pair, and viscosity_factor what
+/// the stabilisation keeps of Monaghan's term (1, or the pair's mean of balsara_switch()).
 template <class T>
-inline std::array<T, 3> pair_acceleration(const ForceSide<T>& i, const T* a, const T* b, T f,
+inline std::array<T, 3> pair_acceleration(const ForceSide<T>& i, const T* a, const T* b, T f, T viscosity_factor,
                                           PairForceConstants constants) {
   const T dx = i.x - a[0], dy = i.y - a[1], dz = i.z - a[2];
   // Monaghan's artificial viscosity between approaching particles (vdotx < 0):
@@ -102,14 +103,27 @@ inline std::array<T, 3> pair_acceleration(const ForceSide<T>& i, const T* a, con
   const T hij = 0.5 * (i.h + a[3]);
   const T approach = vdotx < 0 ? hij * vdotx : T{};  // h_ij vdotx, or 0
   const T denominator = dx * dx + dy * dy + dz * dz + 0.01 * hij * hij;
-  const T viscous = approach * (constants.minus_half_alpha * (i.c + b[1]) * denominator + constants.beta * approach) /
-                    (denominator * denominator * 0.5 * (i.rho + b[0]));
+  const T viscous = viscosity_factor *
+                    (approach * (constants.minus_half_alpha * (i.c + b[1]) * denominator + constants.beta * approach) /
+                     (denominator * denominator * 0.5 * (i.rho + b[0])));
   // Eq 17: m0 (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I) . grad_i W_ij, grad_i W_ij = f dx
   // (m0 applied to the sums).
   const T sxx = i.s[0] + b[2] - viscous, syy = i.s[1] + b[3] - viscous, szz = i.s[2] + b[4] - viscous;
   const T sxy = i.s[3] + b[5], syz = i.s[4] + b[6], szx = i.s[5] + b[7];
   return {f * (sxx * dx + sxy * dy + szx * dz), f * (sxy * dx + syy * dy + syz * dz),
           f * (szx * dx + syz * dy + szz * dz)};
+}
+
+/// Balsara's switch (J. Comput. Phys. 121, 1995; Monaghan, Rep. Prog. Phys. 68, 2005, Eq 4.7
+/// there): f = |div u| / (|div u| + |curl u| + 1e-4 c / h), from the velocity gradient L
+/// (row major, L_ab = du_a/dx_b), the wave speed c and the smoothing length h. 1 in pure
+/// compression, 0 in pure shear or rotation; 0 where nothing moves and c is 0.
+double balsara_switch(const double* L, double c, double h) {
+  const double divergence = std::abs(L[0] + L[4] + L[8]);
+  const double curl_x = L[7] - L[5], curl_y = L[2] - L[6], curl_z = L[3] - L[1];
+  const double curl = std::sqrt(curl_x * curl_x + curl_y * curl_y + curl_z * curl_z);
+  const double denominator = divergence + curl + 1e-4 * c / h;
+  return denominator > 0 ? divergence / denominator : 0.0;
 }
 
 /// Adds a block's boundary report to the step's.
@@ -295,6 +309,8 @@ void SphSolver::rebuild() {
   wall_weight_.assign(all + 1, 0.0);
   for (std::size_t g = 0; g < ghosts_.size(); ++g)
     wall_weight_[n + g] = images_[ghosts_[g].image].exerts_wall_force ? 1.0 : 0.0;
+  // Balsara's switch per record, the sentinel's 0 (its pairs have no kernel gradient).
+  viscosity_switch_.assign(settings_.stabilisation == Stabilisation::balsara ? all + 1 : 0, 0.0);
   resize_work_arrays();
   pack_kinematics();
 
@@ -469,6 +485,8 @@ void SphSolver::pack_ghost_stress() {
       for (int c = 0; c < 6; ++c) p.s[c] = mirrored(first_axis[c], second_axis[c]);
     }
     p.c = src.c;
+    // |div u| and |curl u| are the same in a mirror image.
+    if (!viscosity_switch_.empty()) viscosity_switch_[n + g] = viscosity_switch_[ghosts_[g].source];
     p.rho = src.rho;  // as packed with the kinematics, or advanced since (leapfrog)
     p.volume = src.volume;
   }
@@ -665,6 +683,7 @@ void SphSolver::constitutive_pass(bool commit) {
   double* wave = store_.component(fields_.wave_speed, 0);
   const double* rho = store_.component(fields_.bulk_density, 0);
   const std::size_t hs = history_size_;
+  const bool switched = settings_.stabilisation == Stabilisation::balsara;
 
   // Each particle's result does not depend on which thread made it.
 #pragma omp parallel for schedule(static)
@@ -703,6 +722,7 @@ void SphSolver::constitutive_pass(bool commit) {
     const double inv_rho2 = 1.0 / (rho[i] * rho[i]);
     for (int c = 0; c < 6; ++c) packed.s[c] = stress[c][i] * inv_rho2;
     packed.c = wave[i];
+    if (switched) viscosity_switch_[i] = balsara_switch(&velocity_gradient_[9 * i], wave[i], packed.h);
     if (commit) {
       std::copy_n(next, hs, history);
       if (response.reset_reference) reset_reference(i, estimated, F);
@@ -744,6 +764,7 @@ void SphSolver::acceleration_pass() {
   const Eigen::Vector3d gravity = settings_.gravity_m_per_s2;
   const PairPoint* pts = points_.data();
   const double* wall = wall_weight_.data();
+  const double* viscosity_switch = viscosity_switch_.empty() ? nullptr : viscosity_switch_.data();
   const std::uint32_t* offsets = neighbours_.offsets.data();
   const std::uint32_t* index = neighbours_.indices.data();
   const simd::v8d* pair_f = pair_gradient_factor_.data();  // from this stage's kinematics pass
@@ -767,9 +788,11 @@ void SphSolver::acceleration_pass() {
         simd::transpose8(rows, a);
         for (int l = 0; l < 8; ++l) rows[l] = *reinterpret_cast<const v8d*>(&pts[index[k + l]].rho);
         simd::transpose8(rows, b);
-        v8d w;
+        v8d w, viscosity_factor = simd::broadcast(1.0);
         for (int l = 0; l < 8; ++l) w[l] = wall[index[k + l]];
-        const std::array<v8d, 3> f = pair_acceleration(pi, a, b, pair_f[k / 8], constants);
+        if (viscosity_switch)
+          for (int l = 0; l < 8; ++l) viscosity_factor[l] = 0.5 * (viscosity_switch[i] + viscosity_switch[index[k + l]]);
+        const std::array<v8d, 3> f = pair_acceleration(pi, a, b, pair_f[k / 8], viscosity_factor, constants);
         axv += f[0];
         ayv += f[1];
         azv += f[2];
@@ -822,8 +845,10 @@ void SphSolver::attribute_wall_forces_to_images() {
       for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
         const std::uint32_t j = index[k];
         if (j < n || wall_weight_[j] == 0) continue;  // a real particle, a periodic copy or the sentinel
+        const double viscosity_factor =
+            viscosity_switch_.empty() ? 1.0 : 0.5 * (viscosity_switch_[i] + viscosity_switch_[j]);
         const std::array<double, 3> f = pair_acceleration(pi, &points_[j].x, &points_[j].rho,
-                                                          pair_gradient_factor_[k / 8][k % 8], constants);
+                                                          pair_gradient_factor_[k / 8][k % 8], viscosity_factor, constants);
         partial[b * images + ghosts_[j - n].image] += force_per_pair * Eigen::Vector3d(f[0], f[1], f[2]);
       }
     }

@@ -49,6 +49,7 @@ struct SphSettings {
   double min_time_step_s{};
   double artificial_viscosity_alpha{};
   double artificial_viscosity_beta{};
+  Stabilisation stabilisation{};  ///< the case's, or the law's default_stabilisation()
   DeformationGradientMethod deformation_gradient{};
   Integrator integrator{};
   double half_sphere_radius_factor{};
@@ -182,6 +183,8 @@ class SphSolver {
 
   /// Evaluates the rates at the current state without advancing (for tests and output).
   void evaluate_current_state();
+  /// du/dt of Eq 17 of the last evaluation of the rates, three per real particle [m/s^2].
+  std::span<const double> acceleration_m_per_s2() const { return acceleration_; }
 
   /// Real particles then ghosts, as the last stage of the last step left them (positions
   /// at the midpoint of that step): for interpolation onto grids and probes.
@@ -257,6 +260,9 @@ class SphSolver {
   std::vector<PairPoint> points_;              ///< real particles, then ghosts
   std::vector<ReferencePoint> reference_points_;
   std::vector<double> wall_weight_;            ///< 1 for ghosts whose force is a wall force, else 0
+  /// Balsara's switch of each record (real particles, ghosts, the sentinel), written by the
+  /// constitutive pass; empty with Monaghan's term alone.
+  std::vector<double> viscosity_switch_;
   /// f of grad_i W_ij = f (x_i - x_j) for the list entries of this stage, eight at a time.
   std::vector<simd::v8d> pair_gradient_factor_;
   std::array<std::vector<double>, 3> position_at_build_;

@@ -1,0 +1,72 @@
+// The incline of cases/validation/incline_2d.json made short: a mu_i layer 5 mm thick (32 x 8
+// particles at 0.625 mm, the lattice perturbed by seed 1) on the rough base at 23 degrees,
+// to 2 s, the layer_flow observer averaging from 1.2 s.
+//
+// Reference: mu(I)'s steady Bagnold profile (GDR MiDi, Eur. Phys. J. E 14, 2004; Jop,
+// Forterre & Pouliquen, J. Fluid Mech. 541, 2005), with the layer's measured thickness H and
+// packing phi: I_theta = I_0 (tan theta - mu_s) / (mu_2 - tan theta) = 0.0576 and the depth
+// average u = 0.4 (I_theta / d) sqrt(phi g cos theta) H^1.5, 0.095 m/s for H = 5 mm.
+// What the method gives (docs/validation.md, "Incline"): with Balsara's switch, mu_i's
+// default, the 10 mm layer flows at about 0.6 of it, with Monaghan's term on every pair at
+// 0.2-0.3; on this thinner layer (2026-12-23) 0.82 and 0.17. The test holds bands around
+// those: balsara within 0.6-0.95 (below 1: without any term the noise runs the layer past
+// its law's speed), monaghan below 0.4, so that a change that brings back the term's shear
+// viscosity, or lets the noise run away, fails; and the profile rises from the base to the
+// surface in every bin.
+#include "test_support.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <fstream>
+
+using namespace grainflow;
+using nlohmann::json;
+
+namespace {
+
+/// The short incline with `stabilisation`; returns its summary.json.
+json short_incline(const std::string& stabilisation) {
+  const ResolvedCase resolved = resolve_case(
+      read_case(test::source_dir() / "cases" / "validation" / "incline_2d.json",
+                {"bed.counts=[32,1,8]", "run.seed=1", "run.end_time_s=2.0", "output.snapshot_interval_s=0",
+                 "observers.0.parameters.average_from_s=1.2", "sph.stabilisation=" + stabilisation}),
+      test::registry());
+  Simulation simulation(resolved);
+  test::TempDir out("grainflow-incline");
+  RunOptions options;
+  options.output_directory = out.path();
+  REQUIRE(run(simulation, options) == exit_ok);
+  json summary;
+  std::ifstream(out.path() / "summary.json") >> summary;
+  return summary;
+}
+
+/// mu(I)'s depth-averaged speed for the case's slope and mu_i's defaults [m/s].
+double analytic_speed(double thickness_m, double packing) {
+  const double theta = std::atan2(3.833072, 9.030153), tan_theta = std::tan(theta);
+  const double mu_s = 0.38, mu_2 = 0.64, I_0 = 0.279, d = 2e-4;
+  const double inertial = I_0 * (tan_theta - mu_s) / (mu_2 - tan_theta);
+  return 0.4 * (inertial / d) * std::sqrt(packing * 9.81 * std::cos(theta)) * std::pow(thickness_m, 1.5);
+}
+
+double speed_over_analytic(const json& layer) {
+  return layer["mean_velocity_m_per_s"].get<double>() /
+         analytic_speed(layer["thickness_m"].get<double>(), layer["packing_fraction"].get<double>());
+}
+
+}  // namespace
+
+TEST_CASE("incline: mu_i with Balsara's switch flows at most of its law's speed, with Monaghan's term far below") {
+  const json balsara = short_incline("balsara")["layer"];
+  const json monaghan = short_incline("monaghan")["layer"];
+  CHECK(balsara["thickness_m"].get<double>() == doctest::Approx(0.005).epsilon(0.05));
+  const double balsara_ratio = speed_over_analytic(balsara), monaghan_ratio = speed_over_analytic(monaghan);
+  MESSAGE("speed over mu(I)'s: balsara ", balsara_ratio, ", monaghan ", monaghan_ratio);
+  CHECK(balsara_ratio > 0.6);
+  CHECK(balsara_ratio < 0.95);
+  CHECK(monaghan_ratio < 0.4);
+  const json& profile = balsara["profile"];
+  for (std::size_t k = 1; k < profile.size(); ++k)
+    CHECK(profile[k]["velocity_m_per_s"].get<double>() > profile[k - 1]["velocity_m_per_s"].get<double>());
+}

@@ -1,0 +1,140 @@
+#!/usr/bin/python3
+"""The incline's table (cases/validation/incline_2d.json, docs/validation.md "Incline"): each
+run's steady depth-averaged speed and velocity profile against mu(I)'s closed-form solution.
+
+    PYTHONPATH=python tools/incline_table.py RUN_FOLDER... [--into FILE]
+
+Every number measured comes from the run's `layer_flow` observer (summary.json, entry "layer":
+the means over the rows from its average_from_s on; series.csv for the drift). What this tool
+adds is the reference, computed from the run's resolved case (run.json): the slope theta from
+gravity, mu_s, mu_2, I_0 of the case's mu_i parameters (for another law, the glass beads'
+defaults of mu_i, as a scale only), d the particle diameter, and the layer's measured
+thickness H and packing phi (GDR MiDi, Eur. Phys. J. E 14, 2004; Jop, Forterre & Pouliquen,
+J. Fluid Mech. 541, 2005):
+
+    I_theta = I_0 (tan theta - mu_s) / (mu_2 - tan theta)                 (0 below atan mu_s)
+    u(z)    = (2/3) (I_theta / d) sqrt(phi g cos theta) (H^1.5 - (H - z)^1.5)
+    u_mean  = 0.4 (I_theta / d) sqrt(phi g cos theta) H^1.5
+
+The profile is compared bin by bin with the analytic speed averaged over the same bin of
+z / H, both over their depth averages (the shape): `shape` is the largest
+|u_k / u_mean - u_an,k / u_an,mean| / (u_an,k / u_an,mean) over the bins. `drift` is the
+change of the depth-averaged speed across the averaging window: the mean of its second half
+over the mean of its first, minus one (0 for a steady flow). Runs whose folder names differ
+only by _seed<k> are one variant: the cells give the mean (and the standard error for n > 1).
+"""
+
+import argparse
+import math
+import pathlib
+import re
+import sys
+
+import grainflow
+
+from study_table import mean_and_error, replace_between_markers
+
+MU_I_DEFAULTS = {"mu_s": 0.38, "mu_2": 0.64, "I_0": 0.279}
+
+
+def slope_rad(case):
+    g = case["gravity_m_per_s2"]
+    return math.atan2(g[0], -g[2]), math.hypot(g[0], g[2])
+
+
+def analytic(case, thickness_m, packing):
+    """(I_theta, the analytic depth-averaged speed [m/s], the profile's shape function of z/H)."""
+    law = case["constitutive"]
+    p = law["parameters"] if law["model"] == "mu_i" else MU_I_DEFAULTS
+    theta, g = slope_rad(case)
+    tan = math.tan(theta)
+    d = case["material"]["particle_diameter_m"]
+    inertial = 0.0 if tan <= p["mu_s"] else (p["I_0"] * (tan - p["mu_s"]) / (p["mu_2"] - tan) if tan < p["mu_2"]
+                                              else math.inf)
+    scale = (inertial / d) * math.sqrt(packing * g * math.cos(theta)) * thickness_m ** 1.5
+    return inertial, 0.4 * scale, lambda a, b: (1 - ((1 - a) ** 2.5 - (1 - b) ** 2.5) / (2.5 * (b - a))) / 0.6
+
+
+def drift(run, start_s):
+    series = run.series
+    t, u = series["t_s"], series["layer_mean_velocity_m_per_s"]
+    window = [(ti, ui) for ti, ui in zip(t, u) if ti >= start_s - 1e-9]
+    if len(window) < 4:
+        return math.nan
+    half = len(window) // 2
+    first = sum(ui for _, ui in window[:half]) / half
+    second = sum(ui for _, ui in window[half:]) / (len(window) - half)
+    return second / first - 1 if first != 0 else math.nan
+
+
+def measure(folder):
+    run = grainflow.Run(folder)
+    case, layer = run.case, run.summary["layer"]
+    theta, _ = slope_rad(case)
+    inertial, u_an, shape = analytic(case, layer["thickness_m"], layer["packing_fraction"])
+    u = layer["mean_velocity_m_per_s"]
+    bins = layer["profile"]
+    n = len(bins)
+    shape_error = math.nan
+    if u_an > 0 and u != 0 and math.isfinite(u_an):
+        shape_error = max(abs(b["velocity_m_per_s"] / u - shape(k / n, (k + 1) / n)) / shape(k / n, (k + 1) / n)
+                          for k, b in enumerate(bins))
+    return {
+        "law": case["constitutive"]["model"],
+        "stabilisation": case["sph"].get("stabilisation", run.summary.get("stabilisation", "law's default")),
+        "slope_deg": math.degrees(theta),
+        "spacing_mm": case["bed"]["spacing_m"] * 1e3,
+        "speed": u,
+        "analytic": u_an,
+        "ratio": u / u_an if u_an > 0 and math.isfinite(u_an) else math.nan,
+        "shape": shape_error,
+        "drift": drift(run, layer["average_from_s"]),
+        "packing": layer["packing_fraction"],
+        "status": run.summary["status"],
+    }
+
+
+def fmt(values, digits):
+    finite = [v for v in values if math.isfinite(v)]
+    if not finite:
+        return "-"
+    mean, error, n = mean_and_error(finite)
+    return f"{mean:.{digits}f}" + (f" +- {error:.{digits}f}" if error is not None else "")
+
+
+def table(folders):
+    variants = {}
+    for folder in folders:
+        key = re.sub(r"_seed\d+$", "", pathlib.Path(folder).name)
+        variants.setdefault(key, []).append(measure(folder))
+    lines = ["| law | stabilisation | slope [deg] | spacing [mm] | n | speed [m/s] | mu(I) [m/s] | ratio | shape | drift | packing |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for key in sorted(variants, key=lambda k: (variants[k][0]["law"], variants[k][0]["stabilisation"],
+                                               variants[k][0]["slope_deg"], variants[k][0]["spacing_mm"])):
+        rows = variants[key]
+        first = rows[0]
+        column = lambda name: [r[name] for r in rows]
+        lines.append(f"| {first['law']} | {first['stabilisation']} | {first['slope_deg']:.1f} | {first['spacing_mm']:g} | "
+                     f"{len(rows)} | {fmt(column('speed'), 3)} | {fmt(column('analytic'), 3)} | {fmt(column('ratio'), 2)} | "
+                     f"{fmt(column('shape'), 2)} | {fmt(column('drift'), 3)} | {fmt(column('packing'), 3)} |")
+    return "\n".join(lines)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("folders", nargs="+", help="run folders with summary.json (a study's runs/*)")
+    parser.add_argument("--into", help="replace the lines between <!-- study_table: incline_2d --> and "
+                                       "<!-- end study_table --> of this file by the table")
+    args = parser.parse_args()
+    done = [f for f in args.folders if (pathlib.Path(f) / "summary.json").exists()]
+    if not done:
+        sys.exit("incline_table.py: none of the folders holds a summary.json")
+    text = table(done)
+    if args.into:
+        replace_between_markers(args.into, "incline_2d", text)
+    else:
+        print(text)
+
+
+if __name__ == "__main__":
+    main()
