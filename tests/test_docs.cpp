@@ -22,3 +22,11 @@ TEST_CASE("docs/cases.md holds the current case-file reference") {
   REQUIRE(generated.exit_code == 0);
   CHECK(doc.substr(b + begin.size(), e - b - begin.size()) == generated.output);
 }
+
+TEST_CASE("the Python package carries the project's one version number") {
+  // CMakeLists.txt's project(VERSION) is the version; python/grainflow/__init__.py repeats it.
+  std::ifstream in(grainflow::test::source_dir() / "python" / "grainflow" / "__init__.py");
+  std::stringstream text;
+  text << in.rdbuf();
+  CHECK(text.str().find(std::string("__version__ = \"") + GRAINFLOW_VERSION + "\"") != std::string::npos);
+}

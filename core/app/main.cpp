@@ -55,7 +55,7 @@ const Command kCommands[] = {
 };
 
 const char* const kSetSyntax = R"(--set takes a dotted path or a JSON pointer and a JSON value (or a bare string):
-  --set sph.courant_number=0.2  --set domain.max_m.2=0.3  --set constitutive.model=infinitesimal)";
+  --set sph.courant_number=0.2  --set geometry.domain.max_m.2=0.3  --set constitutive.model=infinitesimal)";
 const char* const kExitCodes =
     "exit codes: 0 done, 1 the run failed (unstable, not settled), 2 bad input, 3 an output could not be written\n"
     "(a full disk), 130 interrupted";

@@ -19,7 +19,7 @@ from .run import Run
 from .tables import read_csv, read_json
 from .vtk import Grid, grid_at, iter_series, read_pvd, read_vti, read_vtk, read_vtu
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = ["Checkpoint", "CheckpointError", "Grid", "Run", "grid_at", "iter_series", "read_checkpoint", "read_csv",
            "read_json", "read_pvd", "read_vti", "read_vtk", "read_vtu"]

@@ -20,5 +20,5 @@ for size in "60 3" "120 12" "240 24" "240 84"; do
   # Fewer steps for the larger sizes: each repeat should take a few seconds.
   steps=$((200 * 9000 / particles)); steps=$((steps < 10 ? 10 : steps))
   build/bin/grainflow-bench cases/column.json --set "bed.counts=[$nx,$ny,50]" \
-    --set "domain.max_m=[$x_m,$y_m,0.12]" --steps "$steps" --repeats 5 --warmup 5 --csv "$csv" "$@"
+    --set "geometry.domain.max_m=[$x_m,$y_m,0.12]" --steps "$steps" --repeats 5 --warmup 5 --csv "$csv" "$@"
 done
