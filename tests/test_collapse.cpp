@@ -33,8 +33,10 @@ TEST_CASE("the column collapse of each law deposits where its stored reference s
         test::run_to_summary(test::source_dir() / "cases" / "validation" / "column_collapse_2d.json", overrides, out.path());
     const json& deposit = summary["deposit"];
     const double runout = deposit["front_m"].get<double>() - gate_m;
-    CHECK(runout == doctest::Approx(expected["front_m"].get<double>() - gate_m).epsilon(0.05));
-    CHECK(deposit["height_m"].get<double>() == doctest::Approx(expected["height_m"].get<double>()).epsilon(0.03));
+    // scale(0): doctest's Approx adds 1 to the scale by default, which makes epsilon an
+    // absolute tolerance for numbers below 1 (0.05 m on a run-out of 0.05 m).
+    CHECK(runout == doctest::Approx(expected["front_m"].get<double>() - gate_m).epsilon(0.05).scale(0));
+    CHECK(deposit["height_m"].get<double>() == doctest::Approx(expected["height_m"].get<double>()).epsilon(0.03).scale(0));
     CHECK(std::abs(deposit["packing"].get<double>() - expected["packing"].get<double>()) < 0.01);
   }
 }

@@ -60,7 +60,7 @@ double speed_over_analytic(const json& layer) {
 TEST_CASE("incline: mu_i with Balsara's switch flows at most of its law's speed, with Monaghan's term far below") {
   const json balsara = short_incline("balsara")["layer"];
   const json monaghan = short_incline("monaghan")["layer"];
-  CHECK(balsara["thickness_m"].get<double>() == doctest::Approx(0.005).epsilon(0.05));
+  CHECK(balsara["thickness_m"].get<double>() == doctest::Approx(0.005).epsilon(0.05).scale(0));
   const double balsara_ratio = speed_over_analytic(balsara), monaghan_ratio = speed_over_analytic(monaghan);
   MESSAGE("speed over mu(I)'s: balsara ", balsara_ratio, ", monaghan ", monaghan_ratio);
   CHECK(balsara_ratio > 0.6);

@@ -79,11 +79,11 @@ TEST_CASE("Balsara's switch: no dissipation in pure shear, Monaghan's in pure co
     const double compression_monaghan = viscous_power(law, "monaghan", x);
     const double compression_balsara = viscous_power(law, "balsara", x);
     CHECK(compression_monaghan < 0);
-    CHECK(compression_balsara / compression_monaghan == doctest::Approx(1.0).epsilon(0.1));
+    CHECK(compression_balsara / compression_monaghan == doctest::Approx(1.0).epsilon(0.1).scale(0));
 
     // A front (two blocks colliding at 2 U): Balsara's switch is 1 there, up to the noise floor.
     CHECK(viscous_power(law, "balsara", x, true) / viscous_power(law, "monaghan", x, true) ==
-          doctest::Approx(1.0).epsilon(0.1));
+          doctest::Approx(1.0).epsilon(0.1).scale(0));
   }
 }
 
