@@ -268,3 +268,26 @@ TEST_CASE("the rate-dependent stress is below 5 % of the rate-independent stress
   const Eigen::Matrix3d D = 0.5 * (L + L.transpose());
   CHECK((tau_pd.array() * D.array()).sum() > 0);
 }
+
+TEST_CASE("almansi's static strength in simple shear: tau_zx / sigma_zz saturates at 0.86 (40.7 deg), not tan 30") {
+  // Issue 32: on a chute almansi's layer holds slopes up to about 40 degrees, though its heaps
+  // stand at the paper's 30. The material point says why: under a vertical pre-compression
+  // eps, simple shear (x = X + gamma Z) to gamma = 0.1 takes tau_zx / -sigma_zz to a plateau
+  // of 0.860 (40.7 degrees) whatever eps (1e-4 to 2e-3: 0.8604 to 0.8599), with
+  // sigma_xx / sigma_zz 0.67 (A2/A1). That is the slope a layer of it holds at rest; the
+  // paper's angle of repose, 30 degrees, is tan 30 = 0.577. Reference: this law's own plateau
+  // as measured (2026-12-23), tolerance 0.005; the comparison with 30 degrees is
+  // docs/validation.md's ("Incline").
+  for (const double eps : {1e-4, 2e-3}) {
+    CAPTURE(eps);
+    MaterialPointDriver point("almansi");
+    for (int k = 1; k <= 40; ++k) point.at(sheared(0, eps * k / 40));
+    double ratio = 0;
+    for (double gamma = 2.5e-5; gamma <= 0.1; gamma += 2.5e-5) {
+      const Eigen::Matrix3d s = point.at(sheared(gamma, eps));
+      ratio = std::max(ratio, std::abs(s(2, 0) / s(2, 2)));
+    }
+    CHECK(ratio == doctest::Approx(0.860).epsilon(0.005).scale(0));
+    CHECK(ratio > std::tan(M_PI / 6) + 0.2);
+  }
+}
