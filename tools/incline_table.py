@@ -5,12 +5,12 @@ run's steady depth-averaged speed and velocity profile against mu(I)'s closed-fo
     PYTHONPATH=python tools/incline_table.py RUN_FOLDER... [--into FILE]
 
 Every number measured comes from the run's `layer_flow` observer (summary.json, entry "layer":
-the means over the rows from its average_from_s on; series.csv for the drift). What this tool
-adds is the reference, computed from the run's resolved case (run.json): the slope theta from
-gravity, mu_s, mu_2, I_0 of the case's mu_i parameters (for another law, the glass beads'
-defaults of mu_i, as a scale only), d the particle diameter, and the layer's measured
+the means over the rows from its average_from_s on; series.csv for the drift; the run's
+stabilisation, which summary.json records). What this tool adds is mu_i's reference,
+computed from the run's resolved case (run.json): the slope theta from gravity, mu_s, mu_2,
+I_0 of the case's mu_i parameters, d the particle diameter, and the layer's measured
 thickness H and packing phi (GDR MiDi, Eur. Phys. J. E 14, 2004; Jop, Forterre & Pouliquen,
-J. Fluid Mech. 541, 2005):
+J. Fluid Mech. 541, 2005); other laws get no reference column:
 
     I_theta = I_0 (tan theta - mu_s) / (mu_2 - tan theta)                 (0 below atan mu_s)
     u(z)    = (2/3) (I_theta / d) sqrt(phi g cos theta) (H^1.5 - (H - z)^1.5)
@@ -20,7 +20,8 @@ The profile is compared bin by bin with the analytic speed averaged over the sam
 z / H, both over their depth averages (the shape): `shape` is the largest
 |u_k / u_mean - u_an,k / u_an,mean| / (u_an,k / u_an,mean) over the bins. `drift` is the
 change of the depth-averaged speed across the averaging window: the mean of its second half
-over the mean of its first, minus one (0 for a steady flow). Runs whose folder names differ
+over the mean of its first, minus one (0 for a steady flow; none for a layer at rest, below
+0.1 mm/s). Runs whose folder names differ
 only by _seed<k> are one variant: the cells give the mean (and the standard error for n > 1).
 """
 
@@ -34,8 +35,6 @@ import grainflow
 
 from study_table import mean_and_error, replace_between_markers
 
-MU_I_DEFAULTS = {"mu_s": 0.38, "mu_2": 0.64, "I_0": 0.279}
-
 
 def slope_rad(case):
     g = case["gravity_m_per_s2"]
@@ -44,8 +43,7 @@ def slope_rad(case):
 
 def analytic(case, thickness_m, packing):
     """(I_theta, the analytic depth-averaged speed [m/s], the profile's shape function of z/H)."""
-    law = case["constitutive"]
-    p = law["parameters"] if law["model"] == "mu_i" else MU_I_DEFAULTS
+    p = case["constitutive"]["parameters"]
     theta, g = slope_rad(case)
     tan = math.tan(theta)
     d = case["material"]["particle_diameter_m"]
@@ -53,6 +51,14 @@ def analytic(case, thickness_m, packing):
                                               else math.inf)
     scale = (inertial / d) * math.sqrt(packing * g * math.cos(theta)) * thickness_m ** 1.5
     return inertial, 0.4 * scale, lambda a, b: (1 - ((1 - a) ** 2.5 - (1 - b) ** 2.5) / (2.5 * (b - a))) / 0.6
+
+
+def stabilisation(case, summary):
+    """The run's stabilisation as summary.json records it; "none" where alpha = beta = 0."""
+    sph = case["sph"]
+    if sph["artificial_viscosity_alpha"] == 0 and sph["artificial_viscosity_beta"] == 0:
+        return "none (alpha = beta = 0)"
+    return summary.get("stabilisation", sph.get("stabilisation", "-"))
 
 
 def drift(run, start_s):
@@ -64,24 +70,26 @@ def drift(run, start_s):
     half = len(window) // 2
     first = sum(ui for _, ui in window[:half]) / half
     second = sum(ui for _, ui in window[half:]) / (len(window) - half)
-    return second / first - 1 if first != 0 else math.nan
+    return second / first - 1 if abs(first) > 1e-4 else math.nan  # a layer at rest has no drift
 
 
 def measure(folder):
     run = grainflow.Run(folder)
     case, layer = run.case, run.summary["layer"]
     theta, _ = slope_rad(case)
-    inertial, u_an, shape = analytic(case, layer["thickness_m"], layer["packing_fraction"])
+    u_an, shape = math.nan, None
+    if case["constitutive"]["model"] == "mu_i":
+        _, u_an, shape = analytic(case, layer["thickness_m"], layer["packing_fraction"])
     u = layer["mean_velocity_m_per_s"]
     bins = layer["profile"]
     n = len(bins)
     shape_error = math.nan
-    if u_an > 0 and u != 0 and math.isfinite(u_an):
+    if shape and u_an > 0 and u != 0 and math.isfinite(u_an):
         shape_error = max(abs(b["velocity_m_per_s"] / u - shape(k / n, (k + 1) / n)) / shape(k / n, (k + 1) / n)
                           for k, b in enumerate(bins))
     return {
         "law": case["constitutive"]["model"],
-        "stabilisation": case["sph"].get("stabilisation", run.summary.get("stabilisation", "law's default")),
+        "stabilisation": stabilisation(case, run.summary),
         "slope_deg": math.degrees(theta),
         "spacing_mm": case["bed"]["spacing_m"] * 1e3,
         "speed": u,
