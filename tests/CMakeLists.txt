@@ -57,7 +57,7 @@ add_test(NAME external_plugin
           -P ${CMAKE_CURRENT_SOURCE_DIR}/external_plugin.cmake)
 set_tests_properties(external_plugin PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
 
-# The air solver's reference tests (plugins/projection).
+# The air solver's reference tests (plugins/air/projection).
 add_subdirectory(air)
 
 # The Python package python/grainflow: its unittest suite reads the outputs of a short run.

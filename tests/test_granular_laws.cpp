@@ -1,5 +1,5 @@
 // The conventional granular laws "mu_i" and "drucker_prager" at one material point, driven
-// by prescribed motions (the kinematics of plugins/elastoplastic, docs/model.md).
+// by prescribed motions (the kinematics of plugins/common/elastoplastic, docs/model.md).
 #include "elastoplastic.hpp"
 #include "material_point_driver.hpp"
 

@@ -1,4 +1,4 @@
-// The angle-of-repose fit (plugins/observer_common/surface.cpp) on synthetic piles of known slope.
+// The angle-of-repose fit (plugins/common/observer_common/surface.cpp) on synthetic piles of known slope.
 // Reference: the angle the pile was built with; tolerance 1 degree. The synthetic particles
 // sit on a 0.5 mm lattice, finer than the 2.5 mm columns: on the 1.67 mm lattice of the bed
 // the column tops form a staircase of the line, which alone can shift a 35 degree slope to

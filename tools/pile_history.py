@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """How the piles of a hopper run grow: for each particle snapshot, the bin's fill, its top and
-wall heights, the flank angles of the bin and of the hopper (the fit of plugins/observer_common/surface.cpp:
+wall heights, the flank angles of the bin and of the hopper (the fit of plugins/common/observer_common/surface.cpp:
 the highest particle per 2.5 mm column, a straight line through the columns in the middle
 20-80 % of each flank's heights), the median packing in the bin, and the ratio of the sums of
 the horizontal and vertical normal stresses (tau_xx / tau_zz) in the bin, in the hopper and over
@@ -32,7 +32,7 @@ def profile(x_m, z_m, z_lo_m, z_hi_m, width_m, column_m=2.5e-3):
 
 
 def flank_deg(xs, zs):
-    """Angle of one flank [deg], as plugins/observer_common/surface.cpp fits it; NaN if too few columns."""
+    """Angle of one flank [deg], as plugins/common/observer_common/surface.cpp fits it; NaN if too few columns."""
     if len(xs) < 3:
         return float("nan")
     lo, hi = zs.min(), zs.max()

@@ -1,4 +1,4 @@
-# Reference tests of the air solver "projection" (plugins/projection): each test names its
+# Reference tests of the air solver "projection" (plugins/air/projection): each test names its
 # reference and tolerance. The physics tests link the solver's library directly; one test
 # loads the built plugin through the core's registry.
 include(doctest)

@@ -1,6 +1,6 @@
 // Plugin "mu_i": the elasto-viscoplastic mu(I) rheology (Jop, Forterre & Pouliquen, Nature
 // 441, 2006; as a continuum with a disconnected state, Dunatunga & Kamrin, J. Fluid Mech.
-// 779, 2015), on the finite-strain kinematics of plugins/elastoplastic.
+// 779, 2015), on the finite-strain kinematics of plugins/common/elastoplastic.
 //
 // Yield: q <= mu(I) p, with q = sqrt(J2) (= |tau| in simple shear),
 //   mu(I) = mu_s + (mu_2 - mu_s) / (1 + I_0 / I),   I = gamma_dot d / sqrt(p / rho_p),

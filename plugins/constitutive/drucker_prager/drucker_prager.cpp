@@ -1,6 +1,6 @@
 // Plugin "drucker_prager": elastic-perfectly plastic with the Drucker-Prager cone, as the SPH
 // granular flows of Bui, Fukagawa, Sako & Ohno (Int. J. Numer. Anal. Meth. Geomech. 32,
-// 2008), on the finite-strain kinematics of plugins/elastoplastic.
+// 2008), on the finite-strain kinematics of plugins/common/elastoplastic.
 //
 // Yield:  f = q - A p - B <= 0  (q = sqrt(J2), p compression positive), the cone matched to
 // the Mohr-Coulomb friction angle phi and cohesion c in plane strain (Bui et al. 2008, Eq 24:

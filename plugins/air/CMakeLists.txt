@@ -1,0 +1,2 @@
+# Air solvers (plugin kind "air", core/include/grainflow/air.hpp).
+add_subdirectory(projection)
