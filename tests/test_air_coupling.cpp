@@ -89,7 +89,7 @@ TEST_CASE("packed bed: the air forced through it drops the pressure the drag law
     double solid = 0;
     for (int k = k_lo; k <= k_hi; ++k) solid += layer_mean(grid, exchange.solid_fraction(), k) / (k_hi - k_lo + 1);
     const double phi = 1 - solid;
-    CHECK(phi == doctest::Approx(0.4).epsilon(0.01));
+    CHECK(phi == doctest::Approx(0.4).epsilon(0.01).scale(0));
     DragState state;
     state.void_fraction = phi;
     state.slip_speed_m_per_s = V / phi;
@@ -99,8 +99,8 @@ TEST_CASE("packed bed: the air forced through it drops the pressure the drag law
     const double expected_gradient = -law->exchange_coefficient_kg_per_m3_s(state) * V / (phi * phi);
     const double measured_gradient =
         (layer_mean(grid, pressure, k_hi) - layer_mean(grid, pressure, k_lo)) / ((k_hi - k_lo) * cell);
-    CHECK(measured_gradient == doctest::Approx(expected_gradient).epsilon(0.02));
-    CHECK(layer_mean(grid, air_w, (k_lo + k_hi) / 2) == doctest::Approx((1 - phi) * V / phi).epsilon(0.02));
+    CHECK(measured_gradient == doctest::Approx(expected_gradient).epsilon(0.02).scale(0));
+    CHECK(layer_mean(grid, air_w, (k_lo + k_hi) / 2) == doctest::Approx((1 - phi) * V / phi).epsilon(0.02).scale(0));
   }
 }
 
@@ -143,10 +143,10 @@ TEST_CASE("a dilute cloud settling in still air reaches the Schiller-Naumann ter
       },
       0.0, 2.0);
   MESSAGE("terminal slip ", terminal, " m/s, measured ", w_air - w_grains, " m/s at Phi ", phi);
-  CHECK(phi == doctest::Approx(0.99).epsilon(0.002));
-  CHECK(w_air - w_grains == doctest::Approx(terminal).epsilon(0.02));
+  CHECK(phi == doctest::Approx(0.99).epsilon(0.002).scale(0));
+  CHECK(w_air - w_grains == doctest::Approx(terminal).epsilon(0.02).scale(0));
   // The air displaced by the falling grains rises through the cloud (Eq 19 with a closed floor).
-  CHECK(w_air == doctest::Approx(-(1 - phi) * w_grains / phi).epsilon(0.05));
+  CHECK(w_air == doctest::Approx(-(1 - phi) * w_grains / phi).epsilon(0.05).scale(0));
 }
 
 TEST_CASE("coarse hopper in air: outputs, the air fields, and momentum exchanged summing to zero") {

@@ -36,7 +36,7 @@ TEST_CASE("bed: a sample holds the whole bed's first particles and counts all of
   const double dt_whole = whole.solver().startable_time_step().first;
   const double dt_sample = sample.solver().startable_time_step().first;
   MESSAGE("first step: whole bed ", dt_whole, " s, sample of 500 ", dt_sample, " s");
-  CHECK(dt_sample == doctest::Approx(dt_whole).epsilon(0.01));
+  CHECK(dt_sample == doctest::Approx(dt_whole).epsilon(0.01).scale(0));
 
   Simulation larger_than_bed(resolved, 100000);
   CHECK(larger_than_bed.solver().store().size() == 7206);

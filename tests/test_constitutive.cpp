@@ -62,7 +62,7 @@ TEST_CASE("almansi: tau_zx follows the shape of Fig. 2 along loading, unloading 
   const double Ea_zz = 0.5 * (1 / ((1 - eps) * (1 - eps)) - 1);
   const double slope_A = s1(2, 0) / dg;
   const double initial_slope = A4 * tau / (2 * (1 - eps));  // of the undecayed A4_0, as unloading uses
-  CHECK(slope_A == doctest::Approx(initial_slope / (1 + Ea_zz / s_s)).epsilon(0.02));
+  CHECK(slope_A == doctest::Approx(initial_slope / (1 + Ea_zz / s_s)).epsilon(0.02).scale(0));
   CHECK(point.loading_state() == 0);
 
   // A' and B: the slope falls as the shear strain grows, and the stress saturates (yield).
@@ -84,7 +84,7 @@ TEST_CASE("almansi: tau_zx follows the shape of Fig. 2 along loading, unloading 
   const Eigen::Matrix3d turn = last;
   const double u1 = shear_step(gamma, -dg), u2 = shear_step(gamma, -dg);
   const double unloading_slope = (u1 - u2) / dg;
-  CHECK(unloading_slope == doctest::Approx(path_slope(R_u, turn)).epsilon(0.02));
+  CHECK(unloading_slope == doctest::Approx(path_slope(R_u, turn)).epsilon(0.02).scale(0));
   CHECK(unloading_slope > slope_A);
   for (int k = 0; k < 3; ++k) shear_step(gamma, -dg);
 
@@ -92,7 +92,7 @@ TEST_CASE("almansi: tau_zx follows the shape of Fig. 2 along loading, unloading 
   const double r0 = shear_step(gamma, dg);
   CHECK(point.loading_state() == 2);
   const double r1 = shear_step(gamma, dg);
-  CHECK((r1 - r0) / dg == doctest::Approx(unloading_slope).epsilon(0.02));
+  CHECK((r1 - r0) / dg == doctest::Approx(unloading_slope).epsilon(0.02).scale(0));
 
   // F: at the turning point it is on the loading envelope again and yields there: beyond
   // it the stress is that of a point loaded monotonically to the same strain.
@@ -100,7 +100,7 @@ TEST_CASE("almansi: tau_zx follows the shape of Fig. 2 along loading, unloading 
   CHECK(point.loading_state() == 0);
   for (double g = dg; g <= gamma + 1e-15; g += dg) virgin.at(sheared(g, eps));
   const double on_envelope = virgin.at(sheared(gamma, eps))(2, 0);
-  CHECK(previous == doctest::Approx(on_envelope).epsilon(1e-6));
+  CHECK(previous == doctest::Approx(on_envelope).epsilon(1e-6).scale(0));
   CHECK(point.resets() == 0);
 }
 
@@ -128,7 +128,7 @@ TEST_CASE("almansi: unloading to zero stress resets the reference, and reloading
   const double s1 = point.at(compressed(eps += de))(2, 2);
   const double s2 = point.at(compressed(eps += de))(2, 2);
   CHECK(point.loading_state() == 0);
-  CHECK((s2 - s1) / de == doctest::Approx(R_r * slope_A).epsilon(0.03));
+  CHECK((s2 - s1) / de == doctest::Approx(R_r * slope_A).epsilon(0.03).scale(0));
 }
 
 TEST_CASE("almansi: a separated grain carries no rate-independent stress until compacted back to recompaction_packing") {
@@ -195,8 +195,8 @@ TEST_CASE("confined compression gives horizontal over vertical normal stress nea
       CAPTURE(law);
       CAPTURE(eps);
       CHECK(s(2, 2) < 0);
-      CHECK(s(0, 0) / s(2, 2) == doctest::Approx(2.0 / 3.0).epsilon(0.02));
-      CHECK(s(1, 1) / s(2, 2) == doctest::Approx(2.0 / 3.0).epsilon(0.02));
+      CHECK(s(0, 0) / s(2, 2) == doctest::Approx(2.0 / 3.0).epsilon(0.02).scale(0));
+      CHECK(s(1, 1) / s(2, 2) == doctest::Approx(2.0 / 3.0).epsilon(0.02).scale(0));
     }
   }
 }
@@ -216,9 +216,9 @@ TEST_CASE("normal_deviator_cap holds the normal stress differences at the cap, m
   const Eigen::Matrix3d free_deviator = free + p * Eigen::Matrix3d::Identity();
   REQUIRE(free_deviator.norm() < 1.6 * p);                        // the friction cap is not active
   REQUIRE(free_deviator.diagonal().cwiseAbs().maxCoeff() > cap * p);  // the normal cap is
-  CHECK(-capped.trace() / 3 == doctest::Approx(p).epsilon(1e-12));
+  CHECK(-capped.trace() / 3 == doctest::Approx(p).epsilon(1e-12).scale(0));
   CHECK((capped + p * Eigen::Matrix3d::Identity()).diagonal().cwiseAbs().maxCoeff() ==
-        doctest::Approx(cap * p).epsilon(1e-12));
+        doctest::Approx(cap * p).epsilon(1e-12).scale(0));
   CHECK(capped(0, 2) == free(0, 2));
   CHECK(capped(0, 0) / capped(2, 2) > (2 - cap) / (2 + 2 * cap) - 0.1);  // the ratio is lifted toward 0.61
   CHECK(free(0, 0) / free(2, 2) < 0.3);
@@ -230,7 +230,7 @@ TEST_CASE("the wave speed gives the paper's Courant step of 2e-6 s at h = 1.67 m
   MaterialPointDriver point("almansi");
   point.at(Eigen::Matrix3d::Identity());
   const double dt = 0.3 * 1.6667e-3 / point.wave_speed();
-  CHECK(dt == doctest::Approx(2e-6).epsilon(0.05));
+  CHECK(dt == doctest::Approx(2e-6).epsilon(0.05).scale(0));
 }
 
 TEST_CASE("the rate-dependent stress is below 5 % of the rate-independent stress at the paper's thresholds") {

@@ -55,8 +55,8 @@ TEST_CASE("Cunningham slip factor: about 1.0008 at 1 atm and 11.7 at 10 Pa for 2
       const DragState s = state(0.99, 0.01, pressure);
       return without->exchange_coefficient_kg_per_m3_s(s) / with->exchange_coefficient_kg_per_m3_s(s);
     };
-    CHECK(cc(101325) == doctest::Approx(1.00083).epsilon(1e-4));
-    CHECK(cc(10) == doctest::Approx(11.7).epsilon(0.1 / 11.7));
+    CHECK(cc(101325) == doctest::Approx(1.00083).epsilon(1e-4).scale(0));
+    CHECK(cc(10) == doctest::Approx(11.7).epsilon(0.1 / 11.7).scale(0));
   }
 }
 
@@ -64,17 +64,17 @@ TEST_CASE("Schiller-Naumann: Stokes' law at small Re_p, the (1 + 0.15 Re^0.687) 
   const auto plain = drag_law("schiller_naumann", {{"voidage_correction", false}, {"slip_correction", false}});
   // Reference: Eq 20 at Re_p -> 0 is Stokes' law; at Re_p = 1.3e-8 the inertial term
   // 0.15 Re^0.687 is 6e-7: tolerance 1e-6.
-  CHECK(plain->exchange_coefficient_kg_per_m3_s(state(0.9, 1e-9)) == doctest::Approx(stokes_beta(0.9)).epsilon(1e-6));
+  CHECK(plain->exchange_coefficient_kg_per_m3_s(state(0.9, 1e-9)) == doctest::Approx(stokes_beta(0.9)).epsilon(1e-6).scale(0));
   // Reference: Schiller and Naumann (1933), Cd Re / 24 = 1 + 0.15 Re^0.687; at Re_p = 10, 1.7294.
   const double slip_re10 = 10 * mu / (rho_air * Dp);
   CHECK(plain->exchange_coefficient_kg_per_m3_s(state(0.9, slip_re10)) / stokes_beta(0.9) ==
-        doctest::Approx(1 + 0.15 * std::pow(10.0, 0.687)).epsilon(1e-12));
+        doctest::Approx(1 + 0.15 * std::pow(10.0, 0.687)).epsilon(1e-12).scale(0));
   // Reference: Eq 21, xi = 3.8 - 5.4/Phi + 2.6/Phi^2: 1 in the dilute limit, 6.55 at Phi = 0.4.
   const auto voidage = drag_law("schiller_naumann", {{"slip_correction", false}});
   for (auto [phi, xi] : {std::pair{1.0 - 1e-9, 1.0}, std::pair{0.4, 6.55}})
     CHECK(voidage->exchange_coefficient_kg_per_m3_s(state(phi, 1e-6)) /
               plain->exchange_coefficient_kg_per_m3_s(state(phi, 1e-6)) ==
-          doctest::Approx(xi).epsilon(1e-6));
+          doctest::Approx(xi).epsilon(1e-6).scale(0));
 }
 
 TEST_CASE("Gidaspow: Ergun's pressure drop in a packed bed, Wen-Yu's single grain when dilute") {
@@ -86,13 +86,13 @@ TEST_CASE("Gidaspow: Ergun's pressure drop in a packed bed, Wen-Yu's single grai
   const double ergun = 150 * mu * superficial * std::pow(1 - e, 2) / (std::pow(e, 3) * Dp * Dp) +
                        1.75 * rho_air * superficial * superficial * (1 - e) / (std::pow(e, 3) * Dp);
   const double beta = gidaspow->exchange_coefficient_kg_per_m3_s(state(e, superficial / e));
-  CHECK(beta * (superficial / e) / e == doctest::Approx(ergun).epsilon(1e-12));
+  CHECK(beta * (superficial / e) / e == doctest::Approx(ergun).epsilon(1e-12).scale(0));
   // Reference: in the dilute limit Wen-Yu is the Schiller-Naumann drag on lone grains; at
   // Phi = 0.999 the two differ by Phi^-2.65 and Re's factor Phi: tolerance 0.5 %.
   const auto lone = drag_law("schiller_naumann", {{"voidage_correction", false}, {"slip_correction", false}});
   const DragState dilute = state(0.999, 0.5);
   CHECK(gidaspow->exchange_coefficient_kg_per_m3_s(dilute) ==
-        doctest::Approx(lone->exchange_coefficient_kg_per_m3_s(dilute)).epsilon(5e-3));
+        doctest::Approx(lone->exchange_coefficient_kg_per_m3_s(dilute)).epsilon(5e-3).scale(0));
 }
 
 TEST_CASE("the drag laws warn once when a run leaves their range of validity") {

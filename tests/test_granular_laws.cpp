@@ -54,8 +54,8 @@ TEST_CASE("mu_i: simple shear at a constant inertial number gives tau/p = mu(I)"
       sigma = point.at(F, L, rho);
     }
     const double p = pressure(sigma);
-    CHECK(p * test::rho_b / rho == doctest::Approx(1000.0).epsilon(1e-9));  // Cauchy = Kirchhoff / J_e
-    CHECK(std::abs(sigma(0, 2)) / p == doctest::Approx(jop_friction(I)).epsilon(0.01));
+    CHECK(p * test::rho_b / rho == doctest::Approx(1000.0).epsilon(1e-9).scale(0));  // Cauchy = Kirchhoff / J_e
+    CHECK(std::abs(sigma(0, 2)) / p == doctest::Approx(jop_friction(I)).epsilon(0.01).scale(0));
   }
 }
 
@@ -68,7 +68,7 @@ TEST_CASE("mu_i and drucker_prager: isotropic compression is elastic with the bu
     MaterialPointDriver point(law);
     const double eps = 1e-4, J = std::pow(1 - eps, 3);
     const Eigen::Matrix3d s = point.at(compressed(eps), Eigen::Matrix3d::Zero(), test::rho_b / J);
-    CHECK(pressure(s) == doctest::Approx(-kBulk * std::log(J) / J).epsilon(1e-9));
+    CHECK(pressure(s) == doctest::Approx(-kBulk * std::log(J) / J).epsilon(1e-9).scale(0));
     CHECK(shear_stress(s) < 1e-9 * pressure(s));
     CHECK(point.wave_speed() == doctest::Approx(std::sqrt((kBulk + 4 * kShear / 3) / (test::rho_b / J))));
     const Eigen::Matrix3d back = point.at(Eigen::Matrix3d::Identity());
@@ -88,8 +88,8 @@ TEST_CASE("mu_i and drucker_prager: a rigid rotation turns the stress and leaves
     REQUIRE(shear_stress(before) > 0);
     const Eigen::Matrix3d R = Eigen::AngleAxisd(0.6, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
     const Eigen::Matrix3d after = point.at(R * F, Eigen::Matrix3d::Zero(), rho);
-    CHECK(pressure(after) == doctest::Approx(pressure(before)).epsilon(1e-9));
-    CHECK(shear_stress(after) == doctest::Approx(shear_stress(before)).epsilon(1e-9));
+    CHECK(pressure(after) == doctest::Approx(pressure(before)).epsilon(1e-9).scale(0));
+    CHECK(shear_stress(after) == doctest::Approx(shear_stress(before)).epsilon(1e-9).scale(0));
     CHECK((after - R * before * R.transpose()).norm() < 1e-9 * before.norm());
   }
 }
@@ -105,14 +105,14 @@ TEST_CASE("below the critical packing the stress is zero, it returns on recompac
     Eigen::Matrix3d F = compressed(1e-5);
     F(0, 2) = 2e-5;  // some elastic shear too
     const Eigen::Matrix3d full = point.at(F, Eigen::Matrix3d::Zero(), density_at(1000.0));
-    CHECK(pressure(full) * std::exp(-1000.0 / kBulk) == doctest::Approx(1000.0).epsilon(1e-9));
+    CHECK(pressure(full) * std::exp(-1000.0 / kBulk) == doctest::Approx(1000.0).epsilon(1e-9).scale(0));
     // Dilated below the critical packing: no stress, and the elastic strain is forgotten.
     const Eigen::Matrix3d dilute = point.at(F, Eigen::Matrix3d::Zero(), 0.55 * test::rho_p);
     CHECK(dilute.norm() == 0.0);
     for (const double b : point.history()) CHECK(std::abs(b) < 1e-15);
     // Compacted back: the pressure of the packing, no memory of the shear before.
     const Eigen::Matrix3d again = point.at(F, Eigen::Matrix3d::Zero(), density_at(1000.0));
-    CHECK(pressure(again) * std::exp(-1000.0 / kBulk) == doctest::Approx(1000.0).epsilon(1e-9));
+    CHECK(pressure(again) * std::exp(-1000.0 / kBulk) == doctest::Approx(1000.0).epsilon(1e-9).scale(0));
     CHECK(shear_stress(again) < 1e-6 * pressure(again));
     // Across phi_c, nothing committed: continuous, no step larger than K dphi / phi_c.
     const double step = 1e-6;
@@ -160,7 +160,7 @@ TEST_CASE("drucker_prager: the return puts the stress on the cone and follows th
     const double J_e = test::rho_b / rho;
     const double p = J_e * pressure(s), q = J_e * shear_stress(s);
     CHECK(trial.shear_stress_Pa > A * trial.pressure_Pa + B);
-    CHECK(q == doctest::Approx(A * p + B).epsilon(1e-9));
+    CHECK(q == doctest::Approx(A * p + B).epsilon(1e-9).scale(0));
     const double ratio = (p - trial.pressure_Pa) / (trial.shear_stress_Pa - q);
     CHECK(ratio == doctest::Approx(kBulk * A_psi / kShear).epsilon(1e-9).scale(1.0));
   }

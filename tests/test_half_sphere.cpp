@@ -39,7 +39,7 @@ TEST_CASE("the half-sphere estimator is exact for homogeneous stretches, surface
   for (std::size_t i = 0; i < store.size(); ++i) {
     for (int c = 0; c < 9; ++c) {
       const double expected = (c % 4 == 0 ? 1.0 : 0.0) + G(c / 3, c % 3);
-      REQUIRE(store.column(f.deformation_gradient, c)[i] == doctest::Approx(expected).epsilon(1e-9));
+      REQUIRE(store.column(f.deformation_gradient, c)[i] == doctest::Approx(expected).epsilon(1e-9).scale(1.0));
     }
   }
 }
@@ -57,7 +57,7 @@ TEST_CASE("the half-sphere estimator approximates a small simple shear on the la
     store.component(f.position, 0)[i] += gamma * store.component(f.reference_position, 2)[i];
   solver.evaluate_current_state();
   for (std::size_t i = 0; i < store.size(); ++i) {
-    CHECK(store.column(f.deformation_gradient, 2)[i] == doctest::Approx(gamma).epsilon(0.2));
+    CHECK(store.column(f.deformation_gradient, 2)[i] == doctest::Approx(gamma).epsilon(0.2).scale(0));
     for (int c : {0, 1, 3, 4, 5, 6, 7, 8})
       CHECK(std::abs(store.column(f.deformation_gradient, c)[i] - (c % 4 == 0 ? 1.0 : 0.0)) <= 4 * gamma);
   }

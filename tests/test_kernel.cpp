@@ -22,7 +22,7 @@ TEST_CASE("cubic spline integrates to one in 1, 2 and 3 dimensions") {
       const double shell = d == 1 ? 2.0 : d == 2 ? 2 * std::numbers::pi * r : 4 * std::numbers::pi * r * r;
       integral += w.value(r, h) * shell * dr;
     }
-    CHECK(integral == doctest::Approx(1.0).epsilon(1e-6));
+    CHECK(integral == doctest::Approx(1.0).epsilon(1e-6).scale(0));
   }
 }
 
@@ -33,7 +33,7 @@ TEST_CASE("cubic spline gradient matches the derivative of its value, and vanish
   for (double q : {0.05, 0.3, 0.7, 0.99, 1.01, 1.4, 1.9}) {
     const double e = 1e-6;
     const double dwdr = (w.value(q + e, h) - w.value(q - e, h)) / (2 * e);
-    CHECK(w.gradient_factor(q, h) * q == doctest::Approx(dwdr).epsilon(1e-6));
+    CHECK(w.gradient_factor(q, h) * q == doctest::Approx(dwdr).epsilon(1e-6).scale(0));
   }
   CHECK(w.value(2.0, h) == 0.0);
   CHECK(w.gradient_factor(2.0, h) == 0.0);

@@ -162,11 +162,11 @@ TEST_CASE("Coulomb wall friction: the wall-parallel velocity loses mu_w times th
   view.time_step_s = 1e-4;
   const BoundaryStepReport report = b->after_step(view);
   CHECK(report.damped == 2);
-  CHECK(p.v[0][0] == doctest::Approx(0.01 - 0.5 * 9.81 * 1e-4).epsilon(1e-12));
+  CHECK(p.v[0][0] == doctest::Approx(0.01 - 0.5 * 9.81 * 1e-4).epsilon(1e-12).scale(0));
   CHECK(p.v[0][1] == 0.0);
   CHECK(p.v[0][2] == 0.01);
   REQUIRE(report.friction_velocity_loss_m_per_s.size() == 6);  // the box's six faces
-  CHECK(report.friction_velocity_loss_m_per_s[4][0] == doctest::Approx(0.5 * 9.81 * 1e-4 + 0.0002).epsilon(1e-12));
+  CHECK(report.friction_velocity_loss_m_per_s[4][0] == doctest::Approx(0.5 * 9.81 * 1e-4 + 0.0002).epsilon(1e-12).scale(0));
   // A particle that fell through the floor in the step: the reflection is a normal impulse too.
   Particles fell;
   fell.add({0.05, 0.0025, -0.0001}, {0.05, 0.0025, 0.0001}, {0.01, 0.0, -0.002}, stress, 1.6e-3);
@@ -174,7 +174,7 @@ TEST_CASE("Coulomb wall friction: the wall-parallel velocity loses mu_w times th
   fell_view.time_step_s = 1e-4;
   b->after_step(fell_view);
   CHECK(fell.v[2][0] == 0.0);
-  CHECK(fell.v[0][0] == doctest::Approx(0.01 - 0.5 * 0.002).epsilon(1e-12));
+  CHECK(fell.v[0][0] == doctest::Approx(0.01 - 0.5 * 0.002).epsilon(1e-12).scale(0));
   std::vector<GhostImage> images;
   std::vector<Ghost> ghosts;
   b->make_ghosts(p.view(), 3e-3, images, ghosts);
@@ -245,10 +245,10 @@ TEST_CASE("an inclined wall: its ghosts are the mirror images, the normal veloci
     const Eigen::Vector3d ghost = im.position_map * x + im.position_offset_m;
     if (std::abs(ghost[1] - x[1]) > 1e-12) continue;  // composed with a front or rear image
     ++across;
-    CHECK(above_incline(ghost) == doctest::Approx(-above_incline(x)).epsilon(1e-9));
+    CHECK(above_incline(ghost) == doctest::Approx(-above_incline(x)).epsilon(1e-9).scale(0));
     CHECK((ghost - x).cross(kUp).norm() < 1e-12);  // along the normal
     const Eigen::Vector3d v = im.velocity_map * u;
-    CHECK(v.dot(kUp) == doctest::Approx(-u.dot(kUp)).epsilon(1e-12));
+    CHECK(v.dot(kUp) == doctest::Approx(-u.dot(kUp)).epsilon(1e-12).scale(0));
     CHECK((v - v.dot(kUp) * kUp - (u - u.dot(kUp) * kUp)).norm() < 1e-12);  // tangential part copied
     CHECK(im.exerts_wall_force);
     CHECK(b->ghost_visible(im, x, x + 0.002 * kUp));        // a particle above, on the source's side
@@ -275,12 +275,12 @@ TEST_CASE("an inclined wall keeps every particle on its side and damps only the 
   const BoundaryStepReport report = b->after_step(view);
   CHECK(report.reflected == 1);
   const Eigen::Vector3d back(p.x[0][0], p.x[1][0], p.x[2][0]);
-  CHECK(above_incline(back) == doctest::Approx(0.0004).epsilon(1e-9));
+  CHECK(above_incline(back) == doctest::Approx(0.0004).epsilon(1e-9).scale(0));
   CHECK(std::abs(Eigen::Vector3d(p.v[0][0], p.v[1][0], p.v[2][0]).dot(kUp)) < 1e-12);
   CHECK(report.damped == 1);
   const Eigen::Vector3d v(p.v[0][1], p.v[1][1], p.v[2][1]);
-  CHECK(v.dot(along) == doctest::Approx(-0.0095).epsilon(1e-9));
-  CHECK(v.dot(kUp) == doctest::Approx(0.002).epsilon(1e-9));  // the normal component is left alone
+  CHECK(v.dot(along) == doctest::Approx(-0.0095).epsilon(1e-9).scale(0));
+  CHECK(v.dot(kUp) == doctest::Approx(0.002).epsilon(1e-9).scale(0));  // the normal component is left alone
 }
 
 TEST_CASE("a bed in the wedge hopper stays inside its inclined walls, and the walls and the gate carry its weight") {

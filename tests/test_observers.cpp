@@ -99,8 +99,8 @@ TEST_CASE("a block at rest on an incline: the incline carries its weight, its fr
   const double theta = 10 * kDegree;
   const Eigen::Vector3d downhill(std::cos(theta), 0, -std::sin(theta));
   INFO("mean force on the incline " << force.transpose() << " N, weight " << weight << " N");
-  CHECK(load["mean_load_over_weight"].get<double>() == doctest::Approx(1.0).epsilon(0.02));
-  CHECK(force.dot(downhill) == doctest::Approx(weight * std::sin(theta)).epsilon(0.1));
+  CHECK(load["mean_load_over_weight"].get<double>() == doctest::Approx(1.0).epsilon(0.02).scale(0));
+  CHECK(force.dot(downhill) == doctest::Approx(weight * std::sin(theta)).epsilon(0.1).scale(0));
   // The floor below the plane holds nothing.
   CHECK(summary["wall_forces"]["z_min"]["mean_load_over_weight"].get<double>() == 0.0);
 }
@@ -171,9 +171,9 @@ TEST_CASE("angle_of_repose recovers a heap's slope from its particles and from t
     CAPTURE(from);
     ModelPtr<Observer> observer = angle_observer(geometry, {{"surface_from", from}});
     const json s = observer->summary(view);
-    CHECK(s["left_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30));
-    CHECK(s["right_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30));
-    CHECK(s["split_m"].get<double>() == doctest::Approx(0.05).epsilon(0.05));
+    CHECK(s["left_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30).scale(0));
+    CHECK(s["right_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30).scale(0));
+    CHECK(s["split_m"].get<double>() == doctest::Approx(0.05).epsilon(0.05).scale(0));
     std::vector<double> row;
     observer->row(view, row);
     CHECK(row.size() == observer->columns().size());
@@ -181,7 +181,7 @@ TEST_CASE("angle_of_repose recovers a heap's slope from its particles and from t
   // A region that leaves out the right flank measures the left one only.
   ModelPtr<Observer> left = angle_observer(geometry, {{"region_max_m", {0.05, 0.001, 0.1}}, {"split_m", 0.05}});
   const json s = left->summary(view);
-  CHECK(s["left_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30));
+  CHECK(s["left_deg"].get<double>() == doctest::Approx(30).epsilon(1.0 / 30).scale(0));
   CHECK(s["right_deg"].is_null());
 }
 
@@ -206,5 +206,5 @@ TEST_CASE("the core's force balance counts the walls' friction: a column held by
   INFO("side walls " << side_share << " W, floor " << walls["z_min"]["mean_load_over_weight"] << " W, balance "
                      << summary["force_balance"]);
   CHECK(side_share > 0.1);
-  CHECK(summary["force_balance"]["vertical_force_over_weight"].get<double>() == doctest::Approx(1.0).epsilon(0.03));
+  CHECK(summary["force_balance"]["vertical_force_over_weight"].get<double>() == doctest::Approx(1.0).epsilon(0.03).scale(0));
 }

@@ -46,5 +46,5 @@ TEST_CASE("the solver's settings are the schema's \"sph\" section, key for key, 
   named["sph"]["stabilisation"] = "monaghan";
   CHECK(sph_settings(named, geometry, Stabilisation::balsara).stabilisation == Stabilisation::monaghan);
   // What follows from the rest of the case: m0 = packing rho_p h0^3 (bed and material defaults).
-  CHECK(s.particle_mass_kg == doctest::Approx(0.6 * 2500 * std::pow(2.5e-3, 3)).epsilon(1e-12));
+  CHECK(s.particle_mass_kg == doctest::Approx(0.6 * 2500 * std::pow(2.5e-3, 3)).epsilon(1e-12).scale(0));
 }

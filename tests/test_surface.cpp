@@ -40,8 +40,8 @@ TEST_CASE("the flank fit recovers the slope of synthetic piles and craters") {
       const auto profile = surface_profile(x, z, 0.0, 0.1, 0.0, 1.0, 2.5e-3);
       const auto angles = flank_angles(profile, 0.05);
       CAPTURE(degrees);
-      CHECK(angles.left_deg == doctest::Approx(degrees).epsilon(1.0 / degrees));
-      CHECK(angles.right_deg == doctest::Approx(degrees).epsilon(1.0 / degrees));
+      CHECK(angles.left_deg == doctest::Approx(degrees).epsilon(1.0 / degrees).scale(0));
+      CHECK(angles.right_deg == doctest::Approx(degrees).epsilon(1.0 / degrees).scale(0));
     }
   }
 }

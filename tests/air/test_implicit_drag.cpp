@@ -64,7 +64,7 @@ TEST_CASE("implicit drag: beta dt / (rho Phi) = 1e3 stays stable and the air tak
   CHECK(run.relative_velocity <= 1e-12);
   CHECK(run.max_pressure_Pa <= 1e-12);
   // The next step is the Courant limit of the air at 0.1 m/s: 0.25 x 1.25 mm / 0.1 m/s.
-  CHECK(run.next_step_s == doctest::Approx(0.25 * 1.25e-3 / 0.1).epsilon(1e-9));
+  CHECK(run.next_step_s == doctest::Approx(0.25 * 1.25e-3 / 0.1).epsilon(1e-9).scale(0));
 }
 
 TEST_CASE("implicit drag: a mild coupling follows exp(-beta t / (rho Phi))") {
@@ -73,5 +73,5 @@ TEST_CASE("implicit drag: a mild coupling follows exp(-beta t / (rho Phi))") {
   const RelaxationRun run = relax(stiffness, 1e-4, steps);
   const double exact = std::exp(-stiffness * steps);
   MESSAGE("mild drag: |u - u_p| / |u_p| = " << run.relative_velocity << ", exp(-beta t / (rho Phi)) = " << exact);
-  CHECK(run.relative_velocity == doctest::Approx(exact).epsilon(0.01));
+  CHECK(run.relative_velocity == doctest::Approx(exact).epsilon(0.01).scale(0));
 }

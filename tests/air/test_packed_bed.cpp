@@ -54,7 +54,7 @@ TEST_CASE("packed bed: the pressure gradient balances the drag, dP/dz = -beta m 
   for (int k = bed_begin + 2; k < bed_end - 2; ++k) {
     const std::size_t c = air_test::cell_index(grid, 1, 1, k);
     worst = std::max(worst, std::abs(gradient[c] / expected - 1));
-    CHECK(w[c] == doctest::Approx(superficial / phi).epsilon(1e-9));
+    CHECK(w[c] == doctest::Approx(superficial / phi).epsilon(1e-9).scale(0));
   }
   const int first = bed_begin + 2, last = bed_end - 3;
   const double drop = p[air_test::cell_index(grid, 1, 1, first)] - p[air_test::cell_index(grid, 1, 1, last)];
@@ -65,5 +65,5 @@ TEST_CASE("packed bed: the pressure gradient balances the drag, dP/dz = -beta m 
           << p[air_test::cell_index(grid, 1, 1, bed_begin - 1)] - p[air_test::cell_index(grid, 1, 1, bed_end)]
           << " Pa (beta m L / Phi^2 = " << -expected * (bed_end - bed_begin) * h << " Pa)");
   CHECK(worst <= 0.01);
-  CHECK(drop == doctest::Approx(expected_drop).epsilon(0.01));
+  CHECK(drop == doctest::Approx(expected_drop).epsilon(0.01).scale(0));
 }
