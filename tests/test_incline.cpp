@@ -6,13 +6,13 @@
 // Forterre & Pouliquen, J. Fluid Mech. 541, 2005), with the layer's measured thickness H and
 // packing phi: I_theta = I_0 (tan theta - mu_s) / (mu_2 - tan theta) = 0.0576 and the depth
 // average u = 0.4 (I_theta / d) sqrt(phi g cos theta) H^1.5, 0.095 m/s for H = 5 mm.
-// What the method gives (docs/validation.md, "Incline"): with Balsara's switch, mu_i's
-// default, the 10 mm layer flows at about 0.6 of it, with Monaghan's term on every pair at
-// 0.2-0.3; on this thinner layer (2026-12-23) 0.82 and 0.17. The test holds bands around
-// those: balsara within 0.6-0.95 (below 1: without any term the noise runs the layer past
-// its law's speed), monaghan below 0.4, so that a change that brings back the term's shear
-// viscosity, or lets the noise run away, fails; and the profile rises from the base to the
-// surface in every bin.
+// What the method gives (docs/validation.md, "Incline"): with Balsara's switch, mu_i's default,
+// the 10 mm layer flows at 0.59 of it, with Monaghan's term on every pair at 0.14 (over 4-6 s
+// of a 6 s run); this thinner layer, to 2 s, at 0.82 and 0.17 (2026-12-23). The test holds
+// bands around those: balsara within 0.6-0.95 (below 1: without any term the noise runs the
+// layer past its law's speed), monaghan below 0.4, so that a change that brings back the term's
+// shear viscosity, or lets the noise run away, fails; and the profile rises from the base to
+// the surface in every bin.
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>

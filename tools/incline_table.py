@@ -130,13 +130,14 @@ def table(folders):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("folders", nargs="+", help="run folders with summary.json (a study's runs/*)")
+    parser.add_argument("folders", nargs="+", help="run folders (a study's runs); those not finished are left out")
     parser.add_argument("--into", help="replace the lines between <!-- study_table: incline_2d --> and "
                                        "<!-- end study_table --> of this file by the table")
     args = parser.parse_args()
-    done = [f for f in args.folders if (pathlib.Path(f) / "summary.json").exists()]
+    done = [f for f in args.folders if (pathlib.Path(f) / "summary.json").exists()
+            and grainflow.Run(f).summary.get("status") == "done"]
     if not done:
-        sys.exit("incline_table.py: none of the folders holds a summary.json")
+        sys.exit("incline_table.py: none of the folders holds a finished run (summary.json with status done)")
     text = table(done)
     if args.into:
         replace_between_markers(args.into, "incline_2d", text)
