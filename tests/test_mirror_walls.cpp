@@ -323,3 +323,48 @@ TEST_CASE("a bed in the wedge hopper stays inside its inclined walls, and the wa
   INFO("vertical wall force over weight: " << summary["force_balance"]["vertical_force_over_weight"]);
   CHECK(summary["force_balance"]["error"].get<double>() < 0.12);
 }
+
+TEST_CASE("a no-slip wall: its ghosts reverse the whole velocity and copy the stress, and nothing damps the grains") {
+  // Reference: the no-slip mirror of SPH (Morris, Fox & Zhu, J. Comput. Phys. 136, 1997, with
+  // the wall's velocity zero): the image of a particle at distance d moves at -u, so the
+  // velocity interpolated across the wall vanishes on it and its gradient is the grains' own
+  // shear; the stress is copied, so the shear traction tau_xz passes into the wall. At the
+  // floor's edge with a symmetry face (x_min, its normal velocity reversed) the two maps
+  // compose. Tolerance: exact (sign flips).
+  const json walled = json::parse(R"({"domain": {"min_m": [0, 0, 0], "max_m": [0.1, 0.005, 0.25]},
+    "faces": {"x_min": "symmetry", "x_max": "symmetry", "y_min": "symmetry", "y_max": "symmetry",
+              "z_min": "wall", "z_max": "open"}})");
+  auto b = make_boundary(walled, {{"friction_law", "no_slip"}});
+  Particles p;
+  Eigen::Matrix3d stress = -1000 * Eigen::Matrix3d::Identity();
+  stress(0, 2) = stress(2, 0) = 400;
+  const Eigen::Vector3d u(0.3, 0.1, -0.2);
+  p.add({0.001, 0.0025, 0.001}, {0.001, 0.0025, 0.001}, u, stress, 1.6e-3);
+  std::vector<GhostImage> images;
+  std::vector<Ghost> ghosts;
+  b->make_ghosts(p.view(), 3e-3, images, ghosts);
+  int floor_images = 0, edge_images = 0;
+  for (const Ghost& g : ghosts) {
+    const GhostImage& im = images[g.image];
+    const bool across_floor = im.position_map(2, 2) == -1, across_side = im.position_map(0, 0) == -1;
+    if (!across_floor || im.position_map(1, 1) == -1) continue;  // the y faces' images are not this test's
+    const Eigen::Vector3d v = im.velocity_map * u;
+    if (across_side) {
+      ++edge_images;
+      CHECK(v == Eigen::Vector3d(u[0], -u[1], -u[2]));  // the floor's -u, then the side's x reversed
+    } else {
+      ++floor_images;
+      CHECK(v == Eigen::Vector3d(-u));
+      CHECK_FALSE(im.mirror_stress);
+    }
+  }
+  CHECK(floor_images == 1);
+  CHECK(edge_images == 1);
+  std::array<std::vector<double>, 3> wall_acceleration = {std::vector<double>(1, 0.0), std::vector<double>(1, 0.0),
+                                                          std::vector<double>(1, 9.81)};
+  ParticleView view = p.view();
+  for (int a = 0; a < 3; ++a) view.wall_acceleration_m_per_s2[a] = wall_acceleration[a].data();
+  view.time_step_s = 1e-4;
+  CHECK(b->after_step(view).damped == 0);
+  CHECK(p.v[0][0] == u[0]);
+}

@@ -17,7 +17,11 @@
 //            the mirrored stress (no shear of their own) and, within h of the wall, every step
 //            the wall-parallel velocity loses up to wall_friction times the normal impulse the
 //            wall gave the particle in that step (its ghosts' push, a_wall . n dt, and the
-//            reflection of a particle that crossed it): sticking below that, sliding at it.
+//            reflection of a particle that crossed it): sticking below that, sliding at it;
+//   no_slip  a rough wall that holds the grains at rest on it through their own stress: its
+//            ghosts reverse the whole velocity (the wall's velocity is zero, so the velocity
+//            gradient across it is the grains' shear) and copy the stress (the shear traction
+//            passes), and nothing damps the velocity; wall_friction plays no part.
 // No particle passes through a wall or a
 // plane of symmetry: one that crossed in a step is put back at its mirror point with no
 // normal velocity. In 2-D (the plane x-z) the front and rear faces are left out.
@@ -51,11 +55,11 @@ const char* const kSchema = R"json({
           "description": "wall: mirror ghosts and wall friction (section 3); symmetry: mirror ghosts carrying the mirrored stress, no friction; open: nothing. Default: the patch's type."},
         "wall_friction": {"type": "number", "unit": "1", "minimum": 0,
           "description": "mu_w of this patch; default: wall_friction."},
-        "friction_law": {"type": "string", "enum": ["paper", "coulomb"],
+        "friction_law": {"type": "string", "enum": ["paper", "coulomb", "no_slip"],
           "description": "This patch's friction; default: friction_law."}
       }}},
-    "friction_law": {"type": "string", "enum": ["paper", "coulomb"], "default": "paper",
-      "description": "paper: section 3's damping of the wall-parallel velocity while |tau_tn/tau_nn| < mu_w, with the ghosts' stress as ghost_stress says; coulomb: the wall's shear traction is Coulomb friction, up to mu_w times the wall's normal impulse, sticking below it (the ghosts carry the mirrored stress)."},
+    "friction_law": {"type": "string", "enum": ["paper", "coulomb", "no_slip"], "default": "paper",
+      "description": "paper: section 3's damping of the wall-parallel velocity while |tau_tn/tau_nn| < mu_w, with the ghosts' stress as ghost_stress says; coulomb: the wall's shear traction is Coulomb friction, up to mu_w times the wall's normal impulse, sticking below it (the ghosts carry the mirrored stress); no_slip: a rough wall, the grains at rest on it and the shear traction their own stress (the ghosts reverse the whole velocity and copy the stress; mu_w unused)."},
     "wall_friction": {"type": "number", "unit": "1", "default": 0.3, "minimum": 0,
       "description": "mu_w: grains stick while |tau_tn/tau_nn| < mu_w within h of a wall (section 3)."},
     "friction_velocity_factor": {"type": "number", "unit": "1", "default": 0.95, "minimum": 0, "maximum": 1,
@@ -66,6 +70,13 @@ const char* const kSchema = R"json({
 })json";
 
 enum class Treatment { wall, symmetry, open, periodic };
+enum class Friction { paper, coulomb, no_slip };
+
+Friction friction_law(const std::string& name) {
+  if (name == "coulomb") return Friction::coulomb;
+  if (name == "no_slip") return Friction::no_slip;
+  return Friction::paper;
+}
 
 /// How one patch is treated, and the patch.
 struct Treated {
@@ -73,7 +84,10 @@ struct Treated {
   const Patch* patch = nullptr;
   Treatment treatment = Treatment::wall;
   double wall_friction = 0.3;
-  bool coulomb = false;  ///< Coulomb friction, else the paper's
+  Friction friction = Friction::paper;
+  /// Whether the ghosts carry the mirrored stress whatever ghost_stress says.
+  bool mirrors_stress() const { return treatment == Treatment::symmetry || friction == Friction::coulomb; }
+  bool no_slip() const { return treatment == Treatment::wall && friction == Friction::no_slip; }
 };
 
 /// One way of imaging a particle along one axis.
@@ -82,6 +96,7 @@ struct AxisImage {
   bool wall = false;      ///< a wall or plane of symmetry (force counted), not a periodic copy
   int patch = -1;         ///< index in the geometry of the interior patch it mirrors across
   bool symmetry = false;  ///< the image carries the mirrored stress
+  bool no_slip = false;   ///< the image reverses the whole velocity, not only its normal component
   int wall_patch = -1;    ///< index in the geometry of the patch (face or interior) that takes its force
 };
 
@@ -97,7 +112,7 @@ class MirrorWalls final : public grainflow::Boundary {
                                                              geometry_.names(), name));
     for (std::size_t k = 0; k < geometry_.patches.size(); ++k) {
       const Patch& patch = geometry_.patches[k];
-      Treated t{k, &patch, implied_treatment(patch.type), default_friction, p.at("friction_law") == "coulomb"};
+      Treated t{k, &patch, implied_treatment(patch.type), default_friction, friction_law(p.at("friction_law"))};
       if (chosen.contains(patch.name)) {
         const nlohmann::json& c = chosen[patch.name];
         if (c.contains("treatment")) {
@@ -109,7 +124,7 @@ class MirrorWalls final : public grainflow::Boundary {
           t.treatment = treatment(c["treatment"].get<std::string>());
         }
         t.wall_friction = c.value("wall_friction", default_friction);
-        if (c.contains("friction_law")) t.coulomb = c["friction_law"] == "coulomb";
+        if (c.contains("friction_law")) t.friction = friction_law(c["friction_law"]);
       }
       if (patch.face >= 0) {
         faces_[std::size_t(patch.face)] = t;
@@ -159,8 +174,8 @@ class MirrorWalls final : public grainflow::Boundary {
           const Patch& pl = *t.patch;
           if (!geometry_.active(t.index) || pl.axis != a || std::abs(pl.signed_distance_m(x)) >= layer || !pl.covers(x))
             continue;
-          options[a].push_back(AxisImage{-1, 2 * pl.plane_coordinate_m(), true, int(t.index),
-                                         t.treatment == Treatment::symmetry || t.coulomb, int(t.index)});
+          options[a].push_back(AxisImage{-1, 2 * pl.plane_coordinate_m(), true, int(t.index), t.mirrors_stress(),
+                                         t.no_slip(), int(t.index)});
         }
       }
       // Axis-aligned images: one option per axis, every combination.
@@ -179,9 +194,9 @@ class MirrorWalls final : public grainflow::Boundary {
         for_each_combination(options, perpendicular, [&](grainflow::GhostImage im, bool) {
           im.position_offset_m = mirror * im.position_offset_m + 2 * pl.offset_m * pl.normal;
           im.position_map = mirror * im.position_map;
-          im.velocity_map = mirror * im.velocity_map;
+          im.velocity_map = t.no_slip() ? Matrix3d(-im.velocity_map) : Matrix3d(mirror * im.velocity_map);
           im.exerts_wall_force = true;
-          im.mirror_stress = im.mirror_stress || t.treatment == Treatment::symmetry || t.coulomb;
+          im.mirror_stress = im.mirror_stress || t.mirrors_stress();
           im.tag = int(t.index);
           add_wall_patch(im, int(t.index));
           add(i, im);
@@ -281,7 +296,9 @@ class MirrorWalls final : public grainflow::Boundary {
           int patch = -1;
           for (int a = 0; a < 3; ++a) {
             im.position_map(a, a) = parts[a]->sign;
-            im.velocity_map(a, a) = parts[a]->sign;  // reversed across a mirror, copied by a translation
+            // The velocity: reversed across a mirror (wholly at a no-slip wall), copied by a translation.
+            if (parts[a]->no_slip) im.velocity_map = -im.velocity_map;
+            else im.velocity_map(a, a) *= parts[a]->sign;
             im.position_offset_m[a] = parts[a]->offset;
             wall = wall || parts[a]->wall;
             symmetry = symmetry || parts[a]->symmetry;
@@ -312,8 +329,9 @@ class MirrorWalls final : public grainflow::Boundary {
       const Treatment type = treated.treatment;
       if (std::abs(x[a] - face) >= layer) continue;
       const int patch = int(treated.index);
-      if (type == Treatment::wall) out.push_back(AxisImage{-1, 2 * face, true, -1, treated.coulomb, patch});
-      else if (type == Treatment::symmetry) out.push_back(AxisImage{-1, 2 * face, true, -1, true, patch});
+      if (type == Treatment::wall)
+        out.push_back(AxisImage{-1, 2 * face, true, -1, treated.mirrors_stress(), treated.no_slip(), patch});
+      else if (type == Treatment::symmetry) out.push_back(AxisImage{-1, 2 * face, true, -1, true, false, patch});
       else if (type == Treatment::periodic) out.push_back(AxisImage{1, side == 0 ? length : -length, false, -1});
     }
   }
@@ -389,7 +407,8 @@ class MirrorWalls final : public grainflow::Boundary {
     bool damped = false;
     // n: the wall's normal into the grains.
     const auto stick = [&](const Vector3d& n, int axis, const Treated& wall) {
-      if (wall.coulomb) {
+      if (wall.friction == Friction::no_slip) return;  // the ghosts' stress holds the grains
+      if (wall.friction == Friction::coulomb) {
         const Vector3d taken = coulomb_friction(v, i, n, start, wall.wall_friction);
         if (taken.isZero()) return;
         if (loss.empty()) loss.assign(geometry_.patches.size(), Vector3d::Zero());
@@ -438,7 +457,7 @@ class MirrorWalls final : public grainflow::Boundary {
 
 }  // namespace
 
-GRAINFLOW_PLUGIN(MirrorWalls, "mirror_walls", "2.0.0",
+GRAINFLOW_PLUGIN(MirrorWalls, "mirror_walls", "2.1.0",
                  "Mirror ghost particles at the geometry's walls and planes of symmetry (any orientation), periodic "
                  "faces, wall friction (section 3)",
                  kSchema)
