@@ -110,6 +110,12 @@ TEST_CASE("below the critical packing the stress is zero, it returns on recompac
     const Eigen::Matrix3d dilute = point.at(F, Eigen::Matrix3d::Zero(), 0.55 * test::rho_p);
     CHECK(dilute.norm() == 0.0);
     for (const double b : point.history()) CHECK(std::abs(b) < 1e-15);
+    // Its wave speed, however dilute, is the connected grains' at phi_c (the time step and the
+    // artificial viscosity use it): sqrt((K + 4G/3) / (phi_c rho_p)), tolerance 1e-12.
+    const double connected_speed = std::sqrt((kBulk + 4 * kShear / 3) / (0.6 * test::rho_p));
+    CHECK(point.wave_speed() == doctest::Approx(connected_speed).epsilon(1e-12).scale(0));
+    point.at(F, Eigen::Matrix3d::Zero(), 1e-7 * test::rho_p);
+    CHECK(point.wave_speed() == doctest::Approx(connected_speed).epsilon(1e-12).scale(0));
     // Compacted back: the pressure of the packing, no memory of the shear before.
     const Eigen::Matrix3d again = point.at(F, Eigen::Matrix3d::Zero(), density_at(1000.0));
     CHECK(pressure(again) * std::exp(-1000.0 / kBulk) == doctest::Approx(1000.0).epsilon(1e-9).scale(0));

@@ -66,8 +66,14 @@ Trial predict(const ElasticParameters& p, const MaterialPoint& point, std::span<
 
 void finish(const ElasticParameters& p, const MaterialPoint& point, const Trial& trial, const Returned& returned,
             std::span<double> next, MaterialResponse& response) {
+  // The P-wave speed sqrt((K + 4G/3) / rho_b) of the connected grains; a particle below the
+  // critical packing carries no stress, and its speed is the one it has when it reconnects
+  // (at phi_c): from rho_b it would grow without bound as the particle dilutes (1.8e5 m/s
+  // at a packing of 2e-7, its time step then 1e-9 s, and its artificial viscosity with it).
+  const double connected_density_kg_per_m3 =
+      std::max(point.bulk_density_kg_per_m3, p.critical_packing_fraction * p.particle_density_kg_per_m3);
   response.wave_speed_m_per_s =
-      std::sqrt((p.bulk_modulus_Pa + 4.0 / 3.0 * p.shear_modulus_Pa) / point.bulk_density_kg_per_m3);
+      std::sqrt((p.bulk_modulus_Pa + 4.0 / 3.0 * p.shear_modulus_Pa) / connected_density_kg_per_m3);
   response.reset_reference = true;  // the next f is the deformation over the next step
   const double volumetric = trial.volumetric_log_strain;
   const double scale = trial.shear_stress_Pa > 0 ? returned.shear_stress_Pa / trial.shear_stress_Pa : 0.0;
