@@ -105,206 +105,243 @@ std::string joined(const std::vector<std::pair<std::string, std::string>>& value
   return name;
 }
 
-}  // namespace
-
-Study load_study(const fs::path& file, const std::optional<fs::path>& output_directory) {
-  const std::string source = file.string();
-  const json document =
-      validate_json(study_schema(), read_json_file(file), "", ValidationContext{source, nullptr});
-  const auto fail = [&](const std::string& path, const std::string& what) {
-    throw InputError(fmt::format("{}: {}: {}", source, path, what));
-  };
-
-  Study study;
-  study.file = file;
-  study.description = document["description"];
-  study.case_file = fs::path(document["case"].get<std::string>());
-  if (study.case_file.is_relative()) study.case_file = (fs::absolute(file).parent_path() / study.case_file).lexically_normal();
-  if (!fs::is_regular_file(study.case_file))
-    fail("/case", fmt::format("expected a case file, found \"{}\" missing", study.case_file.string()));
-  const std::string own = document["output_directory"];
-  // Absolute, so that the runs (and Slurm's tasks, wherever they start) find it.
-  study.output_directory = fs::absolute(output_directory ? *output_directory
-                                        : own.empty()    ? fs::path("output") / "studies" / file.stem()
-                                                         : fs::path(own))
-                               .lexically_normal();
-  study.series_figure_column = document["series_figure"]["column"];
-  study.series_figure_unit = document["series_figure"]["unit"];
-  study.slurm_partition = document["slurm"]["partition"];
-  study.slurm_time_limit = document["slurm"]["time_limit"];
-  study.slurm_arguments = document["slurm"]["arguments"].get<std::vector<std::string>>();
-  study.threads_per_run = document["threads_per_run"];
-  study.jobs = document["jobs"];
-
-  // The axes and their values.
-  std::vector<std::vector<AxisValue>> axes;
-  for (std::size_t a = 0; a < document["axes"].size(); ++a) {
-    const json& axis = document["axes"][a];
-    const std::string name = axis["name"];
-    const std::string path = fmt::format("/axes/{}", a);
-    if (!plain_name(name)) fail(path + "/name", fmt::format("expected letters, digits, '.', '-' or '_', found \"{}\"", name));
-    if (std::find(study.axes.begin(), study.axes.end(), name) != study.axes.end())
-      fail(path + "/name", fmt::format("expected a name no other axis has, found \"{}\" again", name));
-    study.axes.push_back(name);
-    std::vector<AxisValue> values;
-    std::set<std::string> seen;
-    for (std::size_t v = 0; v < axis["values"].size(); ++v) {
-      const json& value = axis["values"][v];
-      const std::string value_name = value["name"];
-      const std::string value_path = fmt::format("{}/values/{}/name", path, v);
-      if (!plain_name(value_name))
-        fail(value_path, fmt::format("expected letters, digits, '.', '-' or '_', found \"{}\"", value_name));
-      if (!seen.insert(value_name).second)
-        fail(value_path, fmt::format("expected a name no other value of axis \"{}\" has, found \"{}\" again", name,
-                                     value_name));
-      values.push_back(AxisValue{a, v, value_name, value["set"].get<std::vector<std::string>>()});
-    }
-    axes.push_back(values);
-  }
-  const std::string combine = document["combine"];
-  if (combine == "zip")
-    for (std::size_t a = 1; a < axes.size(); ++a)
-      if (axes[a].size() != axes[0].size())
-        fail(fmt::format("/axes/{}/values", a),
-             fmt::format("expected {} values to zip with axis \"{}\", found {}", axes[0].size(), study.axes[0],
-                         axes[a].size()));
-
-  // The variants: each a list of one value per axis.
-  std::vector<std::vector<AxisValue>> variants;
-  if (axes.empty()) {
-    variants.push_back({});
-  } else if (combine == "zip") {
-    for (std::size_t k = 0; k < axes[0].size(); ++k) {
-      std::vector<AxisValue> variant;
-      for (const auto& axis : axes) variant.push_back(axis[k]);
-      variants.push_back(variant);
-    }
-  } else {
-    variants.push_back({});
-    for (const auto& axis : axes) {
-      std::vector<std::vector<AxisValue>> longer;
-      for (const auto& partial : variants)
-        for (const AxisValue& value : axis) {
-          longer.push_back(partial);
-          longer.back().push_back(value);
-        }
-      variants = longer;
-    }
+/// Reads a validated study document into a Study, one part at a time; an error names the
+/// study file and the JSON path (or the axes' values) at fault.
+class StudyLoader {
+ public:
+  StudyLoader(const fs::path& file, const std::optional<fs::path>& output_directory)
+      : source_(file.string()),
+        document_(validate_json(study_schema(), read_json_file(file), "", ValidationContext{source_, nullptr})),
+        common_(document_["set"].get<std::vector<std::string>>()) {
+    load_default_plugins(registry_);
+    read_settings(file, output_directory);
+    read_axes();
+    for (const auto& axis : axes_)  // each value alone first, so that a bad one is named by itself
+      for (const AxisValue& value : axis) resolve({value}, overrides_of({value}));
+    read_stage_axes();
+    make_runs();
+    read_metrics();
   }
 
-  const std::vector<std::string> common = document["set"].get<std::vector<std::string>>();
-  const auto described = [&](const std::vector<AxisValue>& variant) {
+  Study take() { return std::move(study_); }
+
+ private:
+  [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+    throw InputError(fmt::format("{}: {}: {}", source_, path, what));
+  }
+
+  void read_settings(const fs::path& file, const std::optional<fs::path>& output_directory) {
+    study_.file = file;
+    study_.description = document_["description"];
+    study_.case_file = fs::path(document_["case"].get<std::string>());
+    if (study_.case_file.is_relative())
+      study_.case_file = (fs::absolute(file).parent_path() / study_.case_file).lexically_normal();
+    if (!fs::is_regular_file(study_.case_file))
+      fail("/case", fmt::format("expected a case file, found \"{}\" missing", study_.case_file.string()));
+    const std::string own = document_["output_directory"];
+    // Absolute, so that the runs (and Slurm's tasks, wherever they start) find it.
+    study_.output_directory = fs::absolute(output_directory ? *output_directory
+                                           : own.empty()    ? fs::path("output") / "studies" / file.stem()
+                                                            : fs::path(own))
+                                  .lexically_normal();
+    study_.series_figure_column = document_["series_figure"]["column"];
+    study_.series_figure_unit = document_["series_figure"]["unit"];
+    study_.slurm_partition = document_["slurm"]["partition"];
+    study_.slurm_time_limit = document_["slurm"]["time_limit"];
+    study_.slurm_arguments = document_["slurm"]["arguments"].get<std::vector<std::string>>();
+    study_.threads_per_run = document_["threads_per_run"];
+    study_.jobs = document_["jobs"];
+  }
+
+  void read_axes() {
+    for (std::size_t a = 0; a < document_["axes"].size(); ++a) {
+      const json& axis = document_["axes"][a];
+      const std::string name = axis["name"];
+      const std::string path = fmt::format("/axes/{}", a);
+      if (!plain_name(name))
+        fail(path + "/name", fmt::format("expected letters, digits, '.', '-' or '_', found \"{}\"", name));
+      if (std::find(study_.axes.begin(), study_.axes.end(), name) != study_.axes.end())
+        fail(path + "/name", fmt::format("expected a name no other axis has, found \"{}\" again", name));
+      study_.axes.push_back(name);
+      std::vector<AxisValue> values;
+      std::set<std::string> seen;
+      for (std::size_t v = 0; v < axis["values"].size(); ++v) {
+        const json& value = axis["values"][v];
+        const std::string value_name = value["name"];
+        const std::string value_path = fmt::format("{}/values/{}/name", path, v);
+        if (!plain_name(value_name))
+          fail(value_path, fmt::format("expected letters, digits, '.', '-' or '_', found \"{}\"", value_name));
+        if (!seen.insert(value_name).second)
+          fail(value_path, fmt::format("expected a name no other value of axis \"{}\" has, found \"{}\" again", name,
+                                       value_name));
+        values.push_back(AxisValue{a, v, value_name, value["set"].get<std::vector<std::string>>()});
+      }
+      axes_.push_back(values);
+    }
+    if (document_["combine"] == "zip")
+      for (std::size_t a = 1; a < axes_.size(); ++a)
+        if (axes_[a].size() != axes_[0].size())
+          fail(fmt::format("/axes/{}/values", a),
+               fmt::format("expected {} values to zip with axis \"{}\", found {}", axes_[0].size(), study_.axes[0],
+                           axes_[a].size()));
+  }
+
+  /// The variants: each a list of one value per axis, zipped or every combination.
+  std::vector<std::vector<AxisValue>> variants() const {
+    std::vector<std::vector<AxisValue>> variants;
+    if (axes_.empty()) {
+      variants.push_back({});
+    } else if (document_["combine"] == "zip") {
+      for (std::size_t k = 0; k < axes_[0].size(); ++k) {
+        std::vector<AxisValue> variant;
+        for (const auto& axis : axes_) variant.push_back(axis[k]);
+        variants.push_back(variant);
+      }
+    } else {
+      variants.push_back({});
+      for (const auto& axis : axes_) {
+        std::vector<std::vector<AxisValue>> longer;
+        for (const auto& partial : variants)
+          for (const AxisValue& value : axis) {
+            longer.push_back(partial);
+            longer.back().push_back(value);
+          }
+        variants = longer;
+      }
+    }
+    return variants;
+  }
+
+  /// The study's own settings, then each value's.
+  std::vector<std::string> overrides_of(const std::vector<AxisValue>& variant) const {
+    std::vector<std::string> overrides = common_;
+    for (const AxisValue& v : variant) overrides.insert(overrides.end(), v.set.begin(), v.set.end());
+    return overrides;
+  }
+
+  std::vector<std::pair<std::string, std::string>> named(const std::vector<AxisValue>& variant) const {
+    std::vector<std::pair<std::string, std::string>> values;
+    for (const AxisValue& v : variant) values.emplace_back(study_.axes[v.axis], v.name);
+    return values;
+  }
+
+  std::string described(const std::vector<AxisValue>& variant) const {
     std::string text;
     for (const AxisValue& v : variant)
       text += fmt::format("{}axis \"{}\" value \"{}\" (/axes/{}/values/{})", text.empty() ? "" : ", ",
-                          study.axes[v.axis], v.name, v.axis, v.index);
+                          study_.axes[v.axis], v.name, v.axis, v.index);
     return text.empty() ? std::string("the base case") : text;
-  };
-  // Resolves a run's case as its run.json will record it; an error names the study, the
-  // axes' values and the case's message.
-  PluginRegistry registry;
-  load_default_plugins(registry);
-  const auto resolve = [&](const std::vector<AxisValue>& variant, const std::vector<std::string>& overrides) {
-    try {
-      return resolve_case(read_case(study.case_file, overrides), registry).config;
-    } catch (const InputError& e) {
-      throw InputError(fmt::format("{}: {}: {}", source, described(variant), e.what()));
-    }
-  };
-  // Each value alone first, so that a bad one is named by itself.
-  for (const auto& axis : axes)
-    for (const AxisValue& value : axis) {
-      std::vector<std::string> overrides = common;
-      overrides.insert(overrides.end(), value.set.begin(), value.set.end());
-      resolve({value}, overrides);
-    }
-
-  // The stages.
-  const json& stage = document["stage"];
-  std::vector<std::size_t> stage_axes;
-  for (std::size_t k = 0; k < stage["per_axes"].size(); ++k) {
-    const std::string name = stage["per_axes"][k];
-    const auto at = std::find(study.axes.begin(), study.axes.end(), name);
-    if (at == study.axes.end())
-      fail(fmt::format("/stage/per_axes/{}", k), fmt::format("expected the name of an axis, found \"{}\"", name));
-    stage_axes.push_back(std::size_t(at - study.axes.begin()));
   }
-  std::map<std::string, std::size_t> stage_of_key;
-  const auto stage_for = [&](const std::vector<AxisValue>& variant) -> std::string {
+
+  /// A run's case as its run.json will record it; an error names the study, the axes' values
+  /// and the case's message.
+  json resolve(const std::vector<AxisValue>& variant, const std::vector<std::string>& overrides) {
+    try {
+      return resolve_case(read_case(study_.case_file, overrides), registry_).config;
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}: {}: {}", source_, described(variant), e.what()));
+    }
+  }
+
+  void read_stage_axes() {
+    const json& per_axes = document_["stage"]["per_axes"];
+    for (std::size_t k = 0; k < per_axes.size(); ++k) {
+      const std::string name = per_axes[k];
+      const auto at = std::find(study_.axes.begin(), study_.axes.end(), name);
+      if (at == study_.axes.end())
+        fail(fmt::format("/stage/per_axes/{}", k), fmt::format("expected the name of an axis, found \"{}\"", name));
+      stage_axes_.push_back(std::size_t(at - study_.axes.begin()));
+    }
+  }
+
+  /// The name of the stage a variant branches from ("" for none), the stage made on first use.
+  std::string stage_for(const std::vector<AxisValue>& variant) {
+    const json& stage = document_["stage"];
     if (!stage["enabled"].get<bool>()) return "";
-    std::vector<std::pair<std::string, std::string>> values;
     std::vector<AxisValue> chosen;
     for (const AxisValue& v : variant)
-      if (std::find(stage_axes.begin(), stage_axes.end(), v.axis) != stage_axes.end()) {
-        values.emplace_back(study.axes[v.axis], v.name);
-        chosen.push_back(v);
-      }
-    const std::string name = joined(values, "stage");
-    if (stage_of_key.count(name)) return name;
+      if (std::find(stage_axes_.begin(), stage_axes_.end(), v.axis) != stage_axes_.end()) chosen.push_back(v);
+    const std::string name = joined(named(chosen), "stage");
+    if (stage_of_name_.count(name)) return name;
     StudyRun run;
     run.name = name;
-    run.axis_values = values;
-    run.overrides = common;
-    for (const AxisValue& v : chosen) run.overrides.insert(run.overrides.end(), v.set.begin(), v.set.end());
+    run.axis_values = named(chosen);
+    run.overrides = overrides_of(chosen);
     for (const auto& s : stage["set"]) run.overrides.push_back(s);
     run.overrides.push_back("run.end_time_s=0");
     run.resolved_case = resolve(chosen, run.overrides);
-    stage_of_key[name] = study.stages.size();
-    study.stages.push_back(run);
+    stage_of_name_[name] = study_.stages.size();
+    study_.stages.push_back(run);
     return name;
-  };
+  }
 
-  // The runs: every variant times the seeds, listed (and so launched) seed by seed, so that a
-  // study stopped partway has as many replicates of every variant as it got to, not all of some
-  // variants and none of the others.
-  const std::uint32_t first_seed = document["first_seed"], replicates = document["replicates"];
-  std::vector<std::vector<StudyRun>> runs_of_variant;
-  for (const auto& variant : variants) {
-    std::vector<StudyRun>& runs = runs_of_variant.emplace_back();
-    std::vector<std::string> overrides = common;
-    std::vector<std::pair<std::string, std::string>> values;
-    for (const AxisValue& v : variant) {
-      overrides.insert(overrides.end(), v.set.begin(), v.set.end());
-      values.emplace_back(study.axes[v.axis], v.name);
+  /// A run branching from a stage must agree with the stage's settled bed.
+  void check_against_stage(const StudyRun& run, const std::vector<AxisValue>& variant) const {
+    const json& settled = study_.stages[stage_of_name_.at(run.stage)].resolved_case;
+    for (const char* key : kSettledKeys) {
+      const json::json_pointer pointer(key);
+      if (run.resolved_case[pointer] != settled[pointer])
+        throw InputError(fmt::format(
+            "{}: {}: expected {} as the shared stage \"{}\" settles it, found it changed: add the axis that "
+            "changes it to /stage/per_axes",
+            source_, described(variant), key, run.stage));
     }
-    const std::string stage_name = stage_for(variant);
-    for (std::uint32_t k = 0; k < replicates; ++k) {
-      StudyRun run;
-      run.seed = first_seed + k;
-      run.name = joined(values, "") + (values.empty() ? "" : "_") + fmt::format("seed{}", run.seed);
-      run.axis_values = values;
-      run.overrides = overrides;
-      run.overrides.push_back(fmt::format("run.seed={}", run.seed));
-      run.stage = stage_name;
-      run.resolved_case = resolve(variant, run.overrides);
-      if (!stage_name.empty()) {
-        const json& settled = study.stages[stage_of_key.at(stage_name)].resolved_case;
-        for (const char* key : kSettledKeys) {
-          const json::json_pointer pointer(key);
-          if (run.resolved_case[pointer] != settled[pointer])
-            throw InputError(fmt::format(
-                "{}: {}: expected {} as the shared stage \"{}\" settles it, found it changed: add the axis that "
-                "changes it to /stage/per_axes",
-                source, described(variant), key, stage_name));
-        }
+  }
+
+  /// Every variant times the seeds, listed (and so launched) seed by seed, so that a study
+  /// stopped partway has as many replicates of every variant as it got to, not all of some
+  /// variants and none of the others.
+  void make_runs() {
+    const std::uint32_t first_seed = document_["first_seed"], replicates = document_["replicates"];
+    std::vector<std::vector<StudyRun>> runs_of_variant;
+    for (const auto& variant : variants()) {
+      std::vector<StudyRun>& runs = runs_of_variant.emplace_back();
+      const auto values = named(variant);
+      const std::string stage_name = stage_for(variant);
+      for (std::uint32_t k = 0; k < replicates; ++k) {
+        StudyRun run;
+        run.seed = first_seed + k;
+        run.name = joined(values, "") + (values.empty() ? "" : "_") + fmt::format("seed{}", run.seed);
+        run.axis_values = values;
+        run.overrides = overrides_of(variant);
+        run.overrides.push_back(fmt::format("run.seed={}", run.seed));
+        run.stage = stage_name;
+        run.resolved_case = resolve(variant, run.overrides);
+        if (!stage_name.empty()) check_against_stage(run, variant);
+        runs.push_back(run);
       }
-      runs.push_back(run);
+    }
+    for (std::uint32_t k = 0; k < replicates; ++k)
+      for (auto& runs : runs_of_variant) study_.runs.push_back(std::move(runs[k]));
+  }
+
+  void read_metrics() {
+    for (std::size_t m = 0; m < document_["metrics"].size(); ++m) {
+      const json& metric = document_["metrics"][m];
+      StudyMetric parsed{metric["name"], metric["summary_key"], metric["unit"], std::nullopt, std::nullopt,
+                         metric["reference_source"]};
+      if (metric.contains("reference")) parsed.reference = metric["reference"].get<double>();
+      if (metric.contains("band")) parsed.band = metric["band"].get<double>();
+      if (parsed.band && !parsed.reference)
+        fail(fmt::format("/metrics/{}/band", m), "expected a reference beside the band, found none");
+      study_.metrics.push_back(parsed);
     }
   }
-  for (std::uint32_t k = 0; k < replicates; ++k)
-    for (auto& runs : runs_of_variant) study.runs.push_back(std::move(runs[k]));
 
-  for (std::size_t m = 0; m < document["metrics"].size(); ++m) {
-    const json& metric = document["metrics"][m];
-    StudyMetric parsed{metric["name"], metric["summary_key"], metric["unit"], std::nullopt, std::nullopt,
-                       metric["reference_source"]};
-    if (metric.contains("reference")) parsed.reference = metric["reference"].get<double>();
-    if (metric.contains("band")) parsed.band = metric["band"].get<double>();
-    if (parsed.band && !parsed.reference)
-      fail(fmt::format("/metrics/{}/band", m), "expected a reference beside the band, found none");
-    study.metrics.push_back(parsed);
-  }
-  return study;
+  std::string source_;
+  json document_;
+  std::vector<std::string> common_;  ///< the study's "set", applied to every run
+  PluginRegistry registry_;
+  Study study_;
+  std::vector<std::vector<AxisValue>> axes_;
+  std::vector<std::size_t> stage_axes_;
+  std::map<std::string, std::size_t> stage_of_name_;
+};
+
+}  // namespace
+
+Study load_study(const fs::path& file, const std::optional<fs::path>& output_directory) {
+  return StudyLoader(file, output_directory).take();
 }
 
 const char* run_state_name(RunState state) {
