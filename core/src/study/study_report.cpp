@@ -115,14 +115,12 @@ std::vector<std::pair<double, double>> series_column(const fs::path& file, const
   return rows;
 }
 
-}  // namespace
-
-void write_study_report(const Study& study) {
+/// Every run's result in the study's order, and the summary scalars' names in the order first met.
+std::vector<RunResult> collect_results(const Study& study, std::vector<std::string>& columns) {
   json records = json::object();
   if (fs::exists(study.output_directory / "study_runs.json"))
     records = read_json_file(study.output_directory / "study_runs.json").value("runs", json::object());
   std::vector<RunResult> results;
-  std::vector<std::string> columns;  // summary scalars, in the order first met
   std::map<std::string, bool> known;
   for (const StudyRun& run : study.runs) {
     // A run submitted to Slurm: its array task's record, once the task has ended.
@@ -143,37 +141,47 @@ void write_study_report(const Study& study) {
         columns.push_back(k);
       }
   }
-  fs::create_directories(study.output_directory);
+  return results;
+}
 
-  // study.csv
-  {
-    std::ostringstream csv;
-    csv << "run";
-    for (const auto& axis : study.axes) csv << "," << axis;
-    csv << ",seed,status,exit_code,wall_time_s";
-    for (const auto& c : columns) csv << "," << c;
-    csv << "\n";
-    for (std::size_t k = 0; k < study.runs.size(); ++k) {
-      const StudyRun& run = study.runs[k];
-      const RunResult& r = results[k];
-      csv << run.name;
-      for (const auto& [axis, value] : run.axis_values) csv << "," << value;
-      csv << "," << run.seed << "," << csv_cell(r.status) << "," << csv_cell(r.exit_code) << ","
-          << csv_cell(r.wall_time_s);
-      for (const auto& c : columns) csv << "," << (r.scalars.count(c) ? csv_cell(r.scalars.at(c)) : "");
-      csv << "\n";
-    }
-    write_file_atomically(study.output_directory / "study.csv", csv.str());
-  }
-
-  // study.md: the variants in the order of the runs.
-  std::vector<std::vector<std::pair<std::string, std::string>>> variants;
-  std::map<std::vector<std::pair<std::string, std::string>>, std::vector<std::size_t>> runs_of;
+void write_study_csv(const Study& study, const std::vector<RunResult>& results, const std::vector<std::string>& columns) {
+  std::ostringstream csv;
+  csv << "run";
+  for (const auto& axis : study.axes) csv << "," << axis;
+  csv << ",seed,status,exit_code,wall_time_s";
+  for (const auto& c : columns) csv << "," << c;
+  csv << "\n";
   for (std::size_t k = 0; k < study.runs.size(); ++k) {
-    auto& list = runs_of[study.runs[k].axis_values];
-    if (list.empty()) variants.push_back(study.runs[k].axis_values);
-    list.push_back(k);
+    const StudyRun& run = study.runs[k];
+    const RunResult& r = results[k];
+    csv << run.name;
+    for (const auto& [axis, value] : run.axis_values) csv << "," << value;
+    csv << "," << run.seed << "," << csv_cell(r.status) << "," << csv_cell(r.exit_code) << ","
+        << csv_cell(r.wall_time_s);
+    for (const auto& c : columns) csv << "," << (r.scalars.count(c) ? csv_cell(r.scalars.at(c)) : "");
+    csv << "\n";
   }
+  write_file_atomically(study.output_directory / "study.csv", csv.str());
+}
+
+using AxisValues = std::vector<std::pair<std::string, std::string>>;
+
+/// The variants in the order of their first runs, each with its runs' indices.
+struct Variants {
+  std::vector<AxisValues> list;
+  std::map<AxisValues, std::vector<std::size_t>> runs_of;
+
+  explicit Variants(const Study& study) {
+    for (std::size_t k = 0; k < study.runs.size(); ++k) {
+      auto& runs = runs_of[study.runs[k].axis_values];
+      if (runs.empty()) list.push_back(study.runs[k].axis_values);
+      runs.push_back(k);
+    }
+  }
+};
+
+/// study.md's title and the line that counts the runs by status.
+std::string report_header(const Study& study, const std::vector<RunResult>& results) {
   std::ostringstream md;
   md << "# Study " << study.file.filename().string() << "\n\n";
   if (!study.description.empty()) md << study.description << "\n\n";
@@ -185,84 +193,105 @@ void write_study_report(const Study& study) {
   md << " Means over the finished replicates (status done), with the standard error of the mean "
         "(sample standard deviation over sqrt(n)); rebuilt by `grainflow study "
      << study.file.filename().string() << " --report`.\n";
-  const std::string header_axes = [&] {
-    std::string h;
-    for (const auto& axis : study.axes) h += "| " + axis + " ";
-    return h;
-  }();
+  return md.str();
+}
+
+/// One variant's row of a metric's table: n, mean, standard error, min, max (and the band).
+std::string metric_row(const StudyMetric& metric, const AxisValues& variant, std::size_t runs,
+                       const std::vector<double>& values) {
+  std::string row;
+  for (const auto& [axis, value] : variant) row += "| " + value + " ";
+  row += fmt::format("| {} ({}) ", values.size(), runs);
+  if (values.empty()) return row + "| | | | |" + (metric.band ? " |" : "") + "\n";
+  double mean = 0, lo = values[0], hi = values[0];
+  for (double v : values) {
+    mean += v / double(values.size());
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  double square_sum = 0;
+  for (double v : values) square_sum += (v - mean) * (v - mean);
+  const std::string error =
+      values.size() > 1 ? number_text(std::sqrt(square_sum / double(values.size() - 1) / double(values.size()))) : "";
+  row += fmt::format("| {} | {} | {} | {} |", number_text(mean), error, number_text(lo), number_text(hi));
+  if (metric.band) row += std::abs(mean - *metric.reference) <= *metric.band ? " yes |" : " no |";
+  return row + "\n";
+}
+
+/// A metric's section of study.md: its reference, its table over the variants, its figure.
+std::string metric_section(const Study& study, std::size_t m, const Variants& variants,
+                           const std::vector<RunResult>& results, const FigureVariants& names,
+                           const fs::path& figures) {
+  const StudyMetric& metric = study.metrics[m];
+  std::ostringstream md;
+  md << fmt::format("\n## {}{}\n\n`{}`", metric.name, metric.unit.empty() ? "" : " [" + metric.unit + "]",
+                    metric.summary_key);
+  if (metric.reference)
+    md << fmt::format("; reference {}{}{}", number_text(*metric.reference),
+                      metric.band ? " +- " + number_text(*metric.band) : "",
+                      metric.reference_source.empty() ? "" : " (" + metric.reference_source + ")");
+  md << "\n\n";
+  for (const auto& axis : study.axes) md << "| " << axis << " ";
+  md << "| n (of runs) | mean | standard error | min | max |" << (metric.band ? " within the band |" : "") << "\n";
+  for (std::size_t a = 0; a < study.axes.size(); ++a) md << "|---";
+  md << "|---|---|---|---|---|" << (metric.band ? "---|" : "") << "\n";
+  std::vector<std::vector<double>> figure_values;
+  for (const auto& variant : variants.list) {
+    std::vector<double> values;
+    for (std::size_t k : variants.runs_of.at(variant)) {
+      const RunResult& r = results[k];
+      if (r.status == "done" && r.scalars.count(metric.summary_key) && r.scalars.at(metric.summary_key).is_number())
+        values.push_back(r.scalars.at(metric.summary_key).get<double>());
+    }
+    md << metric_row(metric, variant, variants.runs_of.at(variant).size(), values);
+    figure_values.push_back(std::move(values));
+  }
+  const std::string figure = fmt::format("metric_{}_{}.svg", m + 1, slug(metric.name));
+  write_metric_figure(figures / figure, metric, names, figure_values);
+  md << fmt::format("\n![{}](figures/{})\n", metric.name, figure);
+  return md.str();
+}
+
+/// One column of series.csv over time, a band per variant.
+std::string series_section(const Study& study, const Variants& variants, const std::vector<RunResult>& results,
+                           const FigureVariants& names, const fs::path& figures) {
+  std::vector<std::vector<std::vector<std::pair<double, double>>>> series;
+  for (const auto& variant : variants.list) {
+    series.emplace_back();
+    for (std::size_t k : variants.runs_of.at(variant))
+      if (results[k].status == "done") {
+        auto rows = series_column(run_folder(study, study.runs[k]) / "series.csv", study.series_figure_column);
+        if (!rows.empty()) series.back().push_back(std::move(rows));
+      }
+  }
+  const std::string figure = "series_" + slug(study.series_figure_column) + ".svg";
+  write_series_band_figure(figures / figure, study.series_figure_column, study.series_figure_unit, names, series);
+  return fmt::format("\n## {} against time\n\n![{}](figures/{})\n", study.series_figure_column,
+                     study.series_figure_column, figure);
+}
+
+}  // namespace
+
+void write_study_report(const Study& study) {
+  std::vector<std::string> columns;
+  const std::vector<RunResult> results = collect_results(study, columns);
+  fs::create_directories(study.output_directory);
+  write_study_csv(study, results, columns);
+
+  const Variants variants(study);
   const fs::path figures = study.output_directory / "figures";
   fs::create_directories(figures);
-  FigureVariants variant_names;
-  for (const std::string& axis : study.axes) variant_names.axes += (variant_names.axes.empty() ? "" : ", ") + axis;
-  for (const auto& variant : variants) {
+  FigureVariants names;
+  for (const std::string& axis : study.axes) names.axes += (names.axes.empty() ? "" : ", ") + axis;
+  for (const auto& variant : variants.list) {
     std::string name;
     for (const auto& [axis, value] : variant) name += (name.empty() ? "" : ", ") + value;
-    variant_names.names.push_back(name.empty() ? "all" : name);
+    names.names.push_back(name.empty() ? "all" : name);
   }
-  for (std::size_t m = 0; m < study.metrics.size(); ++m) {
-    const StudyMetric& metric = study.metrics[m];
-    std::vector<std::vector<double>> figure_values;
-    md << fmt::format("\n## {}{}\n\n`{}`", metric.name, metric.unit.empty() ? "" : " [" + metric.unit + "]",
-                      metric.summary_key);
-    if (metric.reference)
-      md << fmt::format("; reference {}{}{}", number_text(*metric.reference),
-                        metric.band ? " +- " + number_text(*metric.band) : "",
-                        metric.reference_source.empty() ? "" : " (" + metric.reference_source + ")");
-    md << "\n\n" << header_axes << "| n (of runs) | mean | standard error | min | max |"
-       << (metric.band ? " within the band |" : "") << "\n";
-    for (std::size_t a = 0; a < study.axes.size(); ++a) md << "|---";
-    md << "|---|---|---|---|---|" << (metric.band ? "---|" : "") << "\n";
-    for (const auto& variant : variants) {
-      std::vector<double> values;
-      for (std::size_t k : runs_of[variant]) {
-        const RunResult& r = results[k];
-        if (r.status == "done" && r.scalars.count(metric.summary_key) && r.scalars.at(metric.summary_key).is_number())
-          values.push_back(r.scalars.at(metric.summary_key).get<double>());
-      }
-      figure_values.push_back(values);
-      for (const auto& [axis, value] : variant) md << "| " << value << " ";
-      md << fmt::format("| {} ({}) ", values.size(), runs_of[variant].size());
-      if (values.empty()) {
-        md << "| | | | |" << (metric.band ? " |" : "") << "\n";
-        continue;
-      }
-      double mean = 0, lo = values[0], hi = values[0];
-      for (double v : values) {
-        mean += v / double(values.size());
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-      }
-      double square_sum = 0;
-      for (double v : values) square_sum += (v - mean) * (v - mean);
-      const std::string error =
-          values.size() > 1 ? number_text(std::sqrt(square_sum / double(values.size() - 1) / double(values.size()))) : "";
-      md << fmt::format("| {} | {} | {} | {} |", number_text(mean), error, number_text(lo), number_text(hi));
-      if (metric.band) md << (std::abs(mean - *metric.reference) <= *metric.band ? " yes |" : " no |");
-      md << "\n";
-    }
-    const std::string figure = fmt::format("metric_{}_{}.svg", m + 1, slug(metric.name));
-    write_metric_figure(figures / figure, metric, variant_names, figure_values);
-    md << fmt::format("\n![{}](figures/{})\n", metric.name, figure);
-  }
-
-  // One column of series.csv over time, a band per variant.
-  if (!study.series_figure_column.empty()) {
-    std::vector<std::vector<std::vector<std::pair<double, double>>>> series;
-    for (const auto& variant : variants) {
-      series.emplace_back();
-      for (std::size_t k : runs_of[variant])
-        if (results[k].status == "done") {
-          auto rows = series_column(run_folder(study, study.runs[k]) / "series.csv", study.series_figure_column);
-          if (!rows.empty()) series.back().push_back(std::move(rows));
-        }
-    }
-    const std::string figure = "series_" + slug(study.series_figure_column) + ".svg";
-    write_series_band_figure(figures / figure, study.series_figure_column, study.series_figure_unit, variant_names,
-                             series);
-    md << fmt::format("\n## {} against time\n\n![{}](figures/{})\n", study.series_figure_column,
-                      study.series_figure_column, figure);
-  }
-  write_file_atomically(study.output_directory / "study.md", md.str());
+  std::string md = report_header(study, results);
+  for (std::size_t m = 0; m < study.metrics.size(); ++m) md += metric_section(study, m, variants, results, names, figures);
+  if (!study.series_figure_column.empty()) md += series_section(study, variants, results, names, figures);
+  write_file_atomically(study.output_directory / "study.md", md);
 }
 
 }  // namespace grainflow
