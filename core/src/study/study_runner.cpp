@@ -1,5 +1,5 @@
 // Running a study: plan_study() looks at every run's folder and decides what to run, keep,
-// continue or set aside; run_local() runs the plan on this machine as child processes of
+// continue or set aside; LocalExecutor runs the plan on this machine as child processes of
 // `grainflow run`; submit_slurm() hands it to Slurm as two array jobs. Both keep the record
 // study_runs.json; write_study_report() (study_report.cpp) turns the folders into tables.
 #include "study_runner.hpp"
@@ -424,110 +424,141 @@ Plan plan_study(const Study& study, const StudyOptions& options, int threads, co
   return plan;
 }
 
-/// The local executor: `jobs` runs at once, stages first.
-int run_local(const Study& study, Plan& plan, const StudyOptions& options, int threads, int jobs, RunRecords& records) {
-  const std::vector<Task>& tasks = plan.tasks;
-  auto& stage_ready = plan.stage_ready;
-  install_interrupt_handler();
-  std::map<pid_t, Running> running;
-  std::size_t done = 0, failed = 0;
-  // The ETA's wall times: the variants' runs (not the stages) of this call, and until one of
-  // them ends, those of the runs that the study's record says were done before.
-  std::vector<double> wall_times, earlier_wall_times;
-  for (const auto& [name, record] : records.all().items())
-    if (!stage_ready.count(name) && record.value("status", "") == "done" && record.contains("wall_time_s") &&
-        record["wall_time_s"].is_number())
-      earlier_wall_times.push_back(record["wall_time_s"].get<double>());
-  const std::size_t total = tasks.size(), before = plan.kept + plan.failed_before;
-  Clock::time_point last_progress = Clock::now();
-  const auto progress = [&](bool now) {
-    if (!now && Clock::now() - last_progress < std::chrono::seconds(10)) return;
-    last_progress = Clock::now();
-    const std::size_t waiting = total - done - failed - running.size();
+/// The local executor: `jobs` runs at once, stages first, as child processes of this one.
+class LocalExecutor {
+ public:
+  LocalExecutor(const Study& study, Plan& plan, const StudyOptions& options, int threads, int jobs,
+                RunRecords& records)
+      : study_(study), plan_(plan), options_(options), threads_(threads), jobs_(jobs), records_(records),
+        launched_(plan.tasks.size(), false) {
+    // The ETA's wall times: the variants' runs (not the stages) of this call, and until one of
+    // them ends, those of the runs that the study's record says were done before.
+    for (const auto& [name, record] : records.all().items())
+      if (!plan.stage_ready.count(name) && record.value("status", "") == "done" && record.contains("wall_time_s") &&
+          record["wall_time_s"].is_number())
+        earlier_wall_times_.push_back(record["wall_time_s"].get<double>());
+  }
+
+  int run() {
+    install_interrupt_handler();
+    bool ended_one = false;
+    while (true) {
+      if (interrupt_requested() && !stopping_) {
+        stopping_ = true;
+        std::cout << "study: interrupted; stopping every run (each writes its interrupted.chk)\n";
+        for (const auto& [pid, r] : running_) kill(pid, SIGINT);
+      }
+      launch_ready();
+      progress(ended_one);
+      ended_one = false;
+      if (running_.empty()) break;
+      int status = 0;
+      const pid_t pid = waitpid(-1, &status, WNOHANG);
+      if (pid <= 0) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        continue;
+      }
+      ended_one = finish(pid, status);
+    }
+    write_study_report(study_);
+    return stopping_ ? exit_interrupted : conclude();
+  }
+
+ private:
+  /// Launches what is ready, in order, up to the number of jobs.
+  void launch_ready() {
+    for (std::size_t k = 0; !stopping_ && k < plan_.tasks.size() && int(running_.size()) < jobs_; ++k) {
+      if (launched_[k]) continue;
+      const Task& task = plan_.tasks[k];
+      if (!task.depends_on.empty() && !plan_.stage_ready[task.depends_on]) continue;
+      launched_[k] = true;
+      const auto args = command_of(study_, task, threads_, options_.executable);
+      const pid_t pid = spawn(args, study_.output_directory / "logs" / (task.run->name + ".log"));
+      running_[pid] = Running{task, shell_text(args), Clock::now()};
+      json record = {{"status", "running"}, {"command", running_[pid].command}};
+      if (task.wall_time_before_s) record["earlier_wall_time_s"] = *task.wall_time_before_s;  // if this part is killed too
+      records_.set(task.run->name, record);
+    }
+  }
+
+  /// Says where the study stands: at once where `now`, else at most every 10 s.
+  void progress(bool now) {
+    if (!now && Clock::now() - last_progress_ < std::chrono::seconds(10)) return;
+    last_progress_ = Clock::now();
+    const std::size_t total = plan_.tasks.size(), before = plan_.kept + plan_.failed_before;
+    const std::size_t waiting = total - done_ - failed_ - running_.size();
     std::string eta;
-    if (const auto& times = wall_times.empty() ? earlier_wall_times : wall_times; !times.empty()) {
+    if (const auto& times = wall_times_.empty() ? earlier_wall_times_ : wall_times_; !times.empty()) {
       double mean = 0;
       for (double w : times) mean += w / double(times.size());
-      eta = fmt::format("; ETA {}", duration_text(mean * double(waiting + running.size()) / double(jobs)));
+      eta = fmt::format("; ETA {}", duration_text(mean * double(waiting + running_.size()) / double(jobs_)));
     }
     std::cout << fmt::format("study: {} of {} done ({} by this call), {} running, {} failed, {} waiting{}\n",
-                             plan.kept + done, before + total, done, running.size(), plan.failed_before + failed, waiting,
-                             eta)
+                             plan_.kept + done_, before + total, done_, running_.size(),
+                             plan_.failed_before + failed_, waiting, eta)
               << std::flush;
-  };
+  }
 
-  std::vector<bool> launched(tasks.size(), false);
-  bool stopping = false, ended_one = false;
-  while (true) {
-    if (interrupt_requested() && !stopping) {
-      stopping = true;
-      std::cout << "study: interrupted; stopping every run (each writes its interrupted.chk)\n";
-      for (const auto& [pid, r] : running) kill(pid, SIGINT);
-    }
-    // Launch what is ready, in order, up to the number of jobs; then say where it stands.
-    for (std::size_t k = 0; !stopping && k < tasks.size() && int(running.size()) < jobs; ++k) {
-      if (launched[k]) continue;
-      const Task& task = tasks[k];
-      if (!task.depends_on.empty() && !stage_ready[task.depends_on]) continue;
-      launched[k] = true;
-      const auto args = command_of(study, task, threads, options.executable);
-      const pid_t pid = spawn(args, study.output_directory / "logs" / (task.run->name + ".log"));
-      running[pid] = Running{task, shell_text(args), Clock::now()};
-      json record = {{"status", "running"}, {"command", running[pid].command}};
-      if (task.wall_time_before_s) record["earlier_wall_time_s"] = *task.wall_time_before_s;  // if this part is killed too
-      records.set(task.run->name, record);
-    }
-    progress(ended_one);
-    ended_one = false;
-    if (running.empty()) break;
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid <= 0) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-      continue;
-    }
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
+  /// Records the run that process `pid` ran, ended with `status`; false if it was not ours.
+  bool finish(pid_t pid, int status) {
+    const auto it = running_.find(pid);
+    if (it == running_.end()) return false;
     const Running r = it->second;
-    running.erase(it);
+    running_.erase(it);
     const double wall = std::chrono::duration<double>(Clock::now() - r.started).count();
     const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     const StudyRun& run = *r.task.run;
-    const fs::path log = study.output_directory / "logs" / (run.name + ".log");
+    const fs::path log = study_.output_directory / "logs" / (run.name + ".log");
     // A continued run's record gives the whole run's wall time, or none where its earlier
     // parts' are unknown (this part's then apart).
     json record = {{"exit_code", code}, {"command", r.command}};
     set_wall_time(record, wall, r.task.continues ? r.task.from.string() : std::string(),
                   r.task.wall_time_before_s ? json(*r.task.wall_time_before_s) : json());
+    const bool stage = plan_.stage_ready.count(run.name) > 0;
     if (code == exit_ok) {
       record["status"] = "done";
-      ++done;
-      if (!stage_ready.count(run.name) && record["wall_time_s"].is_number())  // the ETA's: the variants' runs
-        wall_times.push_back(record["wall_time_s"].get<double>());
-      if (stage_ready.count(run.name)) stage_ready[run.name] = true;
+      ++done_;
+      if (!stage && record["wall_time_s"].is_number())  // the ETA's: the variants' runs
+        wall_times_.push_back(record["wall_time_s"].get<double>());
+      if (stage) plan_.stage_ready[run.name] = true;
     } else {
       record["status"] = code == exit_interrupted ? "interrupted" : code == exit_input ? "bad input" : "failed";
       record["log_tail"] = tail_of(log, 12);
       if (code != exit_interrupted) {
-        ++failed;
+        ++failed_;
         std::cout << fmt::format("study: {} {} (exit {}); its log: {}\n", run.name, record["status"].get<std::string>(),
                                  code, log.string());
       }
     }
-    records.set(run.name, record);
-    ended_one = true;
+    records_.set(run.name, record);
+    return true;
   }
-  write_study_report(study);
-  if (stopping) return exit_interrupted;
-  // A stage that failed leaves its runs unlaunched: they count as failed.
-  std::size_t blocked = 0;
-  for (std::size_t k = 0; k < tasks.size(); ++k) blocked += !launched[k];
-  if (blocked > 0) std::cout << fmt::format("study: {} run(s) not started: their stage failed\n", blocked);
-  std::cout << fmt::format("study: {} run(s) done now, {} kept from before, {} failed; {} and {}\n", done, plan.kept,
-                           failed + plan.failed_before + blocked, (study.output_directory / "study.csv").string(),
-                           (study.output_directory / "study.md").string());
-  return failed + plan.failed_before + blocked > 0 ? exit_failed : exit_ok;
-}
+
+  /// The closing lines and the exit code once every run has ended.
+  int conclude() const {
+    // A stage that failed leaves its runs unlaunched: they count as failed.
+    std::size_t blocked = 0;
+    for (bool launched : launched_) blocked += !launched;
+    if (blocked > 0) std::cout << fmt::format("study: {} run(s) not started: their stage failed\n", blocked);
+    const std::size_t failed = failed_ + plan_.failed_before + blocked;
+    std::cout << fmt::format("study: {} run(s) done now, {} kept from before, {} failed; {} and {}\n", done_, plan_.kept,
+                             failed, (study_.output_directory / "study.csv").string(),
+                             (study_.output_directory / "study.md").string());
+    return failed > 0 ? exit_failed : exit_ok;
+  }
+
+  const Study& study_;
+  Plan& plan_;
+  const StudyOptions& options_;
+  const int threads_, jobs_;
+  RunRecords& records_;
+  std::map<pid_t, Running> running_;
+  std::vector<bool> launched_;
+  std::size_t done_ = 0, failed_ = 0;
+  std::vector<double> wall_times_, earlier_wall_times_;
+  Clock::time_point last_progress_ = Clock::now();
+  bool stopping_ = false;
+};
 
 /// The script of every array task: it runs line SLURM_ARRAY_TASK_ID + 1 of its task list
 /// ("NAME<tab>COMMAND") and records the run's exit code and wall time in
@@ -650,7 +681,7 @@ int run_study(const Study& study, const StudyOptions& options) {
   Plan plan = plan_study(study, options, threads, records, taken);
   if (options.dry_run) return exit_ok;
   if (options.executor == "slurm") return submit_slurm(study, plan, options, threads, jobs, records);
-  return run_local(study, plan, options, threads, jobs, records);
+  return LocalExecutor(study, plan, options, threads, jobs, records).run();
 }
 
 }  // namespace grainflow
