@@ -134,117 +134,143 @@ std::string describe_schema_expectation(const ordered_json& schema) {
   return "a value";
 }
 
+namespace {
+
+/// Fails with the schema's expectation and the value found unless `ok`.
+void expect(bool ok, const ordered_json& schema, const json& value, const std::string& path,
+            const ValidationContext& context) {
+  if (!ok) fail(context, path, describe_schema_expectation(schema), describe_json_value(value));
+}
+
+json validate_number(const ordered_json& schema, const json& value, const std::string& path,
+                     const ValidationContext& context) {
+  const bool integer = schema["type"] == "integer";
+  const auto check = [&](bool ok) { expect(ok, schema, value, path, context); };
+  check(integer ? is_integral(value) : is_number(value));
+  const double v = value.get<double>();
+  check(std::isfinite(v));
+  if (schema.contains("minimum")) check(v >= schema["minimum"].get<double>());
+  if (schema.contains("maximum")) check(v <= schema["maximum"].get<double>());
+  if (schema.contains("exclusiveMinimum")) check(v > schema["exclusiveMinimum"].get<double>());
+  if (schema.contains("exclusiveMaximum")) check(v < schema["exclusiveMaximum"].get<double>());
+  if (!integer) return value;
+  // Beyond 2^53 a double no longer holds every integer, and a count would overflow.
+  if (std::abs(v) > 9007199254740992.0)
+    fail(context, path, describe_schema_expectation(schema) + " of magnitude at most 2^53", describe_json_value(value));
+  return json(std::int64_t(v));
+}
+
+json validate_string(const ordered_json& schema, const json& value, const std::string& path,
+                     const ValidationContext& context) {
+  expect(value.is_string(), schema, value, path, context);
+  if (value.get_ref<const std::string&>().find('\0') != std::string::npos)
+    fail(context, path, describe_schema_expectation(schema) + " without NUL characters", "a NUL (\\u0000) in it");
+  if (schema.contains("enum")) {
+    bool found = false;
+    for (const auto& e : schema["enum"]) found = found || e.get<std::string>() == value.get<std::string>();
+    expect(found, schema, value, path, context);
+  }
+  return value;
+}
+
+json validate_array(const ordered_json& schema, const json& value, const std::string& path,
+                    const ValidationContext& context) {
+  expect(value.is_array(), schema, value, path, context);
+  if (schema.contains("minItems")) expect(value.size() >= schema["minItems"].get<std::size_t>(), schema, value, path, context);
+  if (schema.contains("maxItems")) expect(value.size() <= schema["maxItems"].get<std::size_t>(), schema, value, path, context);
+  json result = json::array();
+  for (std::size_t i = 0; i < value.size(); ++i)
+    result.push_back(schema.contains("items")
+                         ? validate_json(schema["items"], value[i], child_path(path, std::to_string(i)), context)
+                         : value[i]);
+  return result;
+}
+
+/// A model selection {"model": NAME, "parameters": {...}} (and "name" where named), handed to
+/// the context's resolver, which validates the parameters against the model's own schema.
+json validate_model(const ordered_json& schema, const json& value, const std::string& path,
+                    const ValidationContext& context) {
+  if (!value.is_object() || !value.contains("model") || !value["model"].is_string())
+    fail(context, path, describe_schema_expectation(schema), describe_json_value(value));
+  const bool named = schema.value("named", false);
+  for (const auto& [key, _] : value.items()) {
+    if (key != "model" && key != "parameters" && !(named && key == "name"))
+      fail(context, child_path(path, key),
+           named ? "one of the keys \"model\", \"name\", \"parameters\"" : "one of the keys \"model\", \"parameters\"",
+           "unknown key \"" + key + "\"");
+  }
+  if (named && value.contains("name") && (!value["name"].is_string() || value["name"].get<std::string>().empty()))
+    fail(context, child_path(path, "name"), "a non-empty string", describe_json_value(value["name"]));
+  if (value.contains("parameters") && !value["parameters"].is_object())
+    fail(context, child_path(path, "parameters"), "an object", describe_json_value(value["parameters"]));
+  if (!context.resolve_model) return value;
+  return context.resolve_model(schema.at("kind").get<std::string>(), value, path);
+}
+
+/// An object's keys against the schema's properties: an unknown key fails unless the schema
+/// admits other keys ("additionalProperties": true, or a schema for each such key's value).
+void check_keys(const ordered_json& properties, bool open, const json& value, const std::string& path,
+                const ValidationContext& context) {
+  if (open) return;
+  for (const auto& [key, _] : value.items()) {
+    if (properties.contains(key)) continue;
+    std::string known;
+    for (const auto& [name, __] : properties.items()) known += (known.empty() ? "" : ", ") + name;
+    fail(context, child_path(path, key), known.empty() ? "no keys here" : "one of the keys: " + known,
+         "unknown key \"" + key + "\"");
+  }
+}
+
+json validate_object(const ordered_json& schema, const json& value, const std::string& path,
+                     const ValidationContext& context) {
+  expect(value.is_object(), schema, value, path, context);
+  // "additionalProperties": true admits any other key as it is; a schema validates every
+  // other key's value against it (a map keyed by names, such as patch names).
+  const ordered_json& extra = schema.contains("additionalProperties") ? schema["additionalProperties"] : ordered_json(false);
+  const bool map = extra.is_object();
+  const bool open = map || (extra.is_boolean() && extra.get<bool>());
+  const ordered_json properties = schema.value("properties", ordered_json::object());
+  check_keys(properties, open, value, path, context);
+  std::set<std::string> required;
+  for (const auto& r : schema.value("required", ordered_json::array())) required.insert(r.get<std::string>());
+  json result = open ? value : json::object();
+  if (map)
+    for (const auto& [key, item] : value.items())
+      if (!properties.contains(key)) result[key] = validate_json(extra, item, child_path(path, key), context);
+  for (const auto& [key, sub] : properties.items()) {
+    const std::string sub_path = child_path(path, key);
+    // null for an optional key without a default is the key left out (--set air=null).
+    if (value.contains(key) && value[key].is_null() && !sub.contains("default") && !required.count(key)) {
+      if (open) result.erase(key);
+      continue;
+    }
+    if (value.contains(key)) {
+      result[key] = validate_json(sub, value[key], sub_path, context);
+    } else if (sub.contains("default")) {
+      result[key] = validate_json(sub, json(sub["default"]), sub_path, context);
+    } else if (required.count(key)) {
+      fail(context, sub_path, describe_schema_expectation(sub) + " (required)", "nothing");
+    } else if (sub.value("type", "") == "object") {
+      result[key] = validate_json(sub, json::object(), sub_path, context);
+    }
+  }
+  return result;
+}
+
+}  // namespace
+
 json validate_json(const ordered_json& schema, const json& value, const std::string& path,
                    const ValidationContext& context) {
   const std::string type = schema.value("type", "");
-  const auto expect = [&](bool ok) {
-    if (!ok) fail(context, path, describe_schema_expectation(schema), describe_json_value(value));
-  };
-
-  if (type == "number" || type == "integer") {
-    expect(type == "number" ? is_number(value) : is_integral(value));
-    const double v = value.get<double>();
-    expect(std::isfinite(v));
-    if (schema.contains("minimum")) expect(v >= schema["minimum"].get<double>());
-    if (schema.contains("maximum")) expect(v <= schema["maximum"].get<double>());
-    if (schema.contains("exclusiveMinimum")) expect(v > schema["exclusiveMinimum"].get<double>());
-    if (schema.contains("exclusiveMaximum")) expect(v < schema["exclusiveMaximum"].get<double>());
-    if (type == "integer") {
-      // Beyond 2^53 a double no longer holds every integer, and a count would overflow.
-      if (std::abs(v) > 9007199254740992.0)
-        fail(context, path, describe_schema_expectation(schema) + " of magnitude at most 2^53",
-             describe_json_value(value));
-      return json(std::int64_t(v));
-    }
-    return value;
-  }
-  if (type == "string") {
-    expect(value.is_string());
-    if (value.get_ref<const std::string&>().find('\0') != std::string::npos)
-      fail(context, path, describe_schema_expectation(schema) + " without NUL characters", "a NUL (\\u0000) in it");
-    if (schema.contains("enum")) {
-      bool found = false;
-      for (const auto& e : schema["enum"]) found = found || e.get<std::string>() == value.get<std::string>();
-      expect(found);
-    }
-    return value;
-  }
+  if (type == "number" || type == "integer") return validate_number(schema, value, path, context);
+  if (type == "string") return validate_string(schema, value, path, context);
   if (type == "boolean") {
-    expect(value.is_boolean());
+    expect(value.is_boolean(), schema, value, path, context);
     return value;
   }
-  if (type == "array") {
-    expect(value.is_array());
-    if (schema.contains("minItems")) expect(value.size() >= schema["minItems"].get<std::size_t>());
-    if (schema.contains("maxItems")) expect(value.size() <= schema["maxItems"].get<std::size_t>());
-    json result = json::array();
-    for (std::size_t i = 0; i < value.size(); ++i) {
-      result.push_back(schema.contains("items")
-                           ? validate_json(schema["items"], value[i], child_path(path, std::to_string(i)), context)
-                           : value[i]);
-    }
-    return result;
-  }
-  if (type == "model") {
-    if (!value.is_object() || !value.contains("model") || !value["model"].is_string())
-      fail(context, path, describe_schema_expectation(schema), describe_json_value(value));
-    const bool named = schema.value("named", false);
-    for (const auto& [key, _] : value.items()) {
-      if (key != "model" && key != "parameters" && !(named && key == "name"))
-        fail(context, child_path(path, key),
-             named ? "one of the keys \"model\", \"name\", \"parameters\"" : "one of the keys \"model\", \"parameters\"",
-             "unknown key \"" + key + "\"");
-    }
-    if (named && value.contains("name") && (!value["name"].is_string() || value["name"].get<std::string>().empty()))
-      fail(context, child_path(path, "name"), "a non-empty string", describe_json_value(value["name"]));
-    if (value.contains("parameters") && !value["parameters"].is_object())
-      fail(context, child_path(path, "parameters"), "an object", describe_json_value(value["parameters"]));
-    if (!context.resolve_model) return value;
-    return context.resolve_model(schema.at("kind").get<std::string>(), value, path);
-  }
-  if (type == "object") {
-    expect(value.is_object());
-    // "additionalProperties": true admits any other key as it is; a schema validates every
-    // other key's value against it (a map keyed by names, such as patch names).
-    const ordered_json& extra = schema.contains("additionalProperties") ? schema["additionalProperties"] : ordered_json(false);
-    const bool map = extra.is_object();
-    const bool open = map || (extra.is_boolean() && extra.get<bool>());
-    const ordered_json properties = schema.value("properties", ordered_json::object());
-    if (!open) {
-      for (const auto& [key, _] : value.items()) {
-        if (!properties.contains(key)) {
-          std::string known;
-          for (const auto& [name, __] : properties.items()) known += (known.empty() ? "" : ", ") + name;
-          fail(context, child_path(path, key), known.empty() ? "no keys here" : "one of the keys: " + known,
-               "unknown key \"" + key + "\"");
-        }
-      }
-    }
-    std::set<std::string> required;
-    for (const auto& r : schema.value("required", ordered_json::array())) required.insert(r.get<std::string>());
-    json result = open ? value : json::object();
-    if (map)
-      for (const auto& [key, item] : value.items())
-        if (!properties.contains(key)) result[key] = validate_json(extra, item, child_path(path, key), context);
-    for (const auto& [key, sub] : properties.items()) {
-      const std::string sub_path = child_path(path, key);
-      // null for an optional key without a default is the key left out (--set air=null).
-      if (value.contains(key) && value[key].is_null() && !sub.contains("default") && !required.count(key)) {
-        if (open) result.erase(key);
-        continue;
-      }
-      if (value.contains(key)) {
-        result[key] = validate_json(sub, value[key], sub_path, context);
-      } else if (sub.contains("default")) {
-        result[key] = validate_json(sub, json(sub["default"]), sub_path, context);
-      } else if (required.count(key)) {
-        fail(context, sub_path, describe_schema_expectation(sub) + " (required)", "nothing");
-      } else if (sub.value("type", "") == "object") {
-        result[key] = validate_json(sub, json::object(), sub_path, context);
-      }
-    }
-    return result;
-  }
+  if (type == "array") return validate_array(schema, value, path, context);
+  if (type == "model") return validate_model(schema, value, path, context);
+  if (type == "object") return validate_object(schema, value, path, context);
   return value;
 }
 
