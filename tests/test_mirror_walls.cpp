@@ -368,3 +368,42 @@ TEST_CASE("a no-slip wall: its ghosts reverse the whole velocity and copy the st
   CHECK(b->after_step(view).damped == 0);
   CHECK(p.v[0][0] == u[0]);
 }
+
+TEST_CASE("over a no-slip floor, a block sliding as one does not change its density (Eq 16 sees the image's velocity)") {
+  // Reference: a rigid translation u = (U, 0, 0) parallel to an impermeable wall has
+  // div u = 0, so Eq 16's d rho/dt is 0 for every particle, whatever the wall's friction.
+  // The no-slip ghosts move at -U for the stress; were Eq 16 to see that velocity, the jump
+  // of 2U across the wall would, on a disordered row, give the floor's particles a density
+  // rate of order rho U / h. Disordered lattice (positions moved by up to 0.2 of the spacing,
+  // a fixed pseudo-random sequence), U = 0.1 m/s; tolerance 1e-9 of rho_b U / h (round-off).
+  const json c = {
+      {"dimensions", 2},
+      {"gravity_m_per_s2", {0, 0, 0}},
+      {"geometry",
+       {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.016, 0.005, 0.02}}}},
+        {"faces", {{"x_min", "periodic"}, {"x_max", "periodic"}, {"z_min", "wall"}, {"z_max", "open"}}}}},
+      {"bed", {{"min_m", {0, 0, 0}}, {"counts", {16, 1, 6}}, {"spacing_m", 1e-3}}},
+      {"constitutive", {{"model", "mu_i"}}},
+      {"boundary", {{"model", "mirror_walls"}, {"parameters", {{"friction_law", "no_slip"}}}}}};
+  Simulation simulation(test::resolve(c));
+  SphSolver& solver = simulation.solver();
+  ParticleStore& store = solver.store();
+  const auto& f = solver.fields();
+  std::uint32_t state = 12345;
+  const auto jitter = [&] {
+    state = state * 1664525u + 1013904223u;  // Numerical Recipes' linear congruential generator
+    return 0.2e-3 * (double(state) / 4294967296.0 - 0.5) * 2;
+  };
+  const double U = 0.1;
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    store.component(f.position, 0)[i] += jitter();
+    store.component(f.position, 2)[i] = std::max(0.05e-3, store.component(f.position, 2)[i] + jitter());
+    store.component(f.velocity, 0)[i] = U;
+  }
+  solver.refresh_pair_points();
+  solver.evaluate_current_state();
+  const double scale = 1500 * U / 1e-3;
+  double largest = 0;
+  for (const double rate : solver.density_rate_kg_per_m3_s()) largest = std::max(largest, std::abs(rate));
+  CHECK(largest < 1e-9 * scale);
+}

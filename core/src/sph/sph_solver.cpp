@@ -299,6 +299,10 @@ void SphSolver::rebuild() {
   boundary_.make_ghosts(particle_view(), range, images_, ghosts_);
   image_axis_aligned_.resize(images_.size());
   for (std::size_t k = 0; k < images_.size(); ++k) image_axis_aligned_[k] = images_[k].axis_aligned();
+  continuity_velocity_offset_.clear();
+  for (const GhostImage& im : images_) continuity_velocity_offset_.push_back(im.velocity_map - im.position_map);
+  any_continuity_offset_ = std::any_of(continuity_velocity_offset_.begin(), continuity_velocity_offset_.end(),
+                                       [](const Eigen::Matrix3d& d) { return !d.isZero(0.0); });
   const std::size_t all = n + ghosts_.size();
   // One more record after the ghosts: a sentinel far away, with no volume, which pads the
   // neighbour lists to whole groups of eight for the vectorised pair loops.
@@ -609,6 +613,38 @@ void SphSolver::kinematics_pass() {
       }
       for (int c = 0; c < 9; ++c) velocity_gradient_[9 * i + c] = L(c / 3, c % 3);
     }
+  }
+  if (any_continuity_offset_) correct_continuity_at_images();
+}
+
+void SphSolver::correct_continuity_at_images() {
+  // Eq 16 sees a ghost moving with the image of its source's velocity, P u_s (P the position
+  // map's linear part: the normal component reversed across a mirror, all of it copied by a
+  // translation), whatever velocity the boundary gives it for the stress (velocity_map V):
+  // a no-slip wall's -u_s makes the velocity jump by twice the slip across the wall, and
+  // that jump's tangential derivative, in a disordered row, fed Eq 16 a divergence that is
+  // not there (the incline's floor particles diluted to negative densities within 3 s).
+  // Only pairs with an image whose V differs from P change: d rho_i += m0 f ((V - P) u_s) . dx.
+  const std::size_t n = store_.size(), ghost_count = ghosts_.size();
+  const double m0 = settings_.pair_mass();
+  const PairPoint* pts = points_.data();
+  const std::uint32_t* offsets = neighbours_.offsets.data();
+  const std::uint32_t* index = neighbours_.indices.data();
+  const simd::v8d* pair_f = pair_gradient_factor_.data();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    double correction = 0;
+    for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+      const std::size_t j = index[k];
+      if (j < n || j >= n + ghost_count) continue;  // a real neighbour or the padding
+      const Eigen::Matrix3d& offset = continuity_velocity_offset_[ghosts_[j - n].image];
+      if (offset.isZero(0.0)) continue;
+      const PairPoint& source = pts[ghosts_[j - n].source];
+      const Eigen::Vector3d du = offset * Eigen::Vector3d(source.vx, source.vy, source.vz);
+      const Eigen::Vector3d dx(pts[i].x - pts[j].x, pts[i].y - pts[j].y, pts[i].z - pts[j].z);
+      correction += pair_f[k / 8][k % 8] * du.dot(dx);
+    }
+    density_rate_[i] += m0 * correction;
   }
 }
 

@@ -185,6 +185,8 @@ class SphSolver {
   void evaluate_current_state();
   /// du/dt of Eq 17 of the last evaluation of the rates, three per real particle [m/s^2].
   std::span<const double> acceleration_m_per_s2() const { return acceleration_; }
+  /// d rho_b / dt of each real particle (Eq 16) in the last evaluation [kg/(m^3 s)].
+  std::span<const double> density_rate_kg_per_m3_s() const { return {density_rate_.data(), store_.size()}; }
 
   /// Real particles then ghosts, as the last stage of the last step left them (positions
   /// at the midpoint of that step): for interpolation onto grids and probes.
@@ -222,6 +224,8 @@ class SphSolver {
   void pack_ghost_kinematics();
   void pack_ghost_stress();
   void kinematics_pass();
+  /// Eq 16 at the ghosts whose velocity for the stress is not the image of their source's.
+  void correct_continuity_at_images();
   void half_sphere_pass();
   void constitutive_pass(bool commit);
   /// Particle i's present configuration becomes its reference (the law asked for it).
@@ -256,6 +260,10 @@ class SphSolver {
   NeighbourList neighbours_;  ///< every neighbour (real or ghost) of every real particle
   std::vector<GhostImage> images_;
   std::vector<char> image_axis_aligned_;       ///< per image: its maps are diagonal (signs per axis)
+  /// Per image: velocity_map - position_map, nonzero where the ghost's velocity for the stress
+  /// is not the image of its source's (a no-slip wall); Eq 16 takes the image's.
+  std::vector<Eigen::Matrix3d> continuity_velocity_offset_;
+  bool any_continuity_offset_ = false;
   std::vector<Ghost> ghosts_;
   std::vector<PairPoint> points_;              ///< real particles, then ghosts
   std::vector<ReferencePoint> reference_points_;
