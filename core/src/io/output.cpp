@@ -56,58 +56,58 @@ void CsvSeries::add_row(const std::vector<double>& values) {
   out_->append(row + '\n');  // a row at a time, so that a running or interrupted run can be read
 }
 
-void write_particles_vtu(const fs::path& file, const ParticleStore& store, ParticleStore::FieldId position_field,
-                         const std::vector<ExtraArray>& extras) {
-  const std::size_t n = store.size();
-  std::ostringstream out(std::ios::binary);
+namespace {
 
-  // Each data array is appended as a UInt64 byte count followed by the values.
+/// The XML of a particle file: every field but the position as point data, the position as
+/// the points, each point a vertex cell; the arrays appended raw in that order, each as a
+/// UInt64 byte count followed by its values.
+std::string vtu_header(std::size_t n, const ParticleStore& store, ParticleStore::FieldId position_field,
+                       const std::vector<ExtraArray>& extras) {
   std::uint64_t offset = 0;
-  std::string header;
-  const auto array_xml = [&](const std::string& name, int components) {
-    const std::uint64_t bytes = std::uint64_t(n) * std::uint64_t(components) * sizeof(double);
-    std::string xml = fmt::format(
-        "        <DataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"appended\" offset=\"{}\"/>\n",
-        name, components, offset);
-    offset += sizeof(std::uint64_t) + bytes;
+  const auto array_xml = [&](const std::string& type, const std::string& name, int components,
+                             std::size_t value_bytes) {
+    std::string xml = fmt::format("        <DataArray type=\"{}\" Name=\"{}\"{} format=\"appended\" offset=\"{}\"/>\n",
+                                  type, name,
+                                  components ? fmt::format(" NumberOfComponents=\"{}\"", components) : std::string(),
+                                  offset);
+    offset += sizeof(std::uint64_t) + std::uint64_t(n) * std::uint64_t(components ? components : 1) * value_bytes;
     return xml;
   };
-  header += "<?xml version=\"1.0\"?>\n";
+  std::string header = "<?xml version=\"1.0\"?>\n";
   header += "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
   header += "  <UnstructuredGrid>\n";
   header += fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", n, n);
   header += "      <PointData>\n";
-  for (std::size_t f = 0; f < store.field_count(); ++f) {
-    if (f == position_field) continue;
-    header += array_xml(store.field(f).spec.name, store.field(f).spec.components);
-  }
-  for (const auto& e : extras) header += array_xml(e.name, e.components);
+  for (std::size_t f = 0; f < store.field_count(); ++f)
+    if (f != position_field)
+      header += array_xml("Float64", store.field(f).spec.name, store.field(f).spec.components, sizeof(double));
+  for (const auto& e : extras) header += array_xml("Float64", e.name, e.components, sizeof(double));
   header += "      </PointData>\n      <Points>\n";
-  header += array_xml("position_m", 3);
+  header += array_xml("Float64", "position_m", 3, sizeof(double));
   header += "      </Points>\n      <Cells>\n";
   // Cells are vertices: connectivity i, offsets i+1, type 1 (VTK_VERTEX), written as Int64/UInt8.
-  const std::uint64_t connectivity_offset = offset;
-  offset += sizeof(std::uint64_t) + n * sizeof(std::int64_t);
-  const std::uint64_t offsets_offset = offset;
-  offset += sizeof(std::uint64_t) + n * sizeof(std::int64_t);
-  const std::uint64_t types_offset = offset;
-  header += fmt::format("        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"{}\"/>\n",
-                        connectivity_offset);
-  header += fmt::format("        <DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"{}\"/>\n",
-                        offsets_offset);
-  header += fmt::format("        <DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"{}\"/>\n",
-                        types_offset);
+  header += array_xml("Int64", "connectivity", 0, sizeof(std::int64_t));
+  header += array_xml("Int64", "offsets", 0, sizeof(std::int64_t));
+  header += array_xml("UInt8", "types", 0, sizeof(std::uint8_t));
   header += "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _";
-  out << header;
+  return header;
+}
 
+/// One appended array: its byte count, then its bytes.
+void append_array(std::ostream& out, const void* data, std::uint64_t bytes) {
+  out.write(reinterpret_cast<const char*>(&bytes), sizeof(bytes));
+  out.write(static_cast<const char*>(data), std::streamsize(bytes));
+}
+
+/// The appended arrays in vtu_header's order.
+void append_vtu_data(std::ostream& out, std::size_t n, const ParticleStore& store,
+                     ParticleStore::FieldId position_field, const std::vector<ExtraArray>& extras) {
   std::vector<double> interleaved;
   const auto write_block = [&](const std::vector<ParticleStore::ConstColumn>& components) {
     interleaved.resize(n * components.size());
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t c = 0; c < components.size(); ++c) interleaved[i * components.size() + c] = components[c][i];
-    const std::uint64_t bytes = interleaved.size() * sizeof(double);
-    out.write(reinterpret_cast<const char*>(&bytes), sizeof(bytes));
-    out.write(reinterpret_cast<const char*>(interleaved.data()), std::streamsize(bytes));
+    append_array(out, interleaved.data(), interleaved.size() * sizeof(double));
   };
   const auto field_block = [&](std::size_t f) {
     std::vector<ParticleStore::ConstColumn> comps;
@@ -123,18 +123,22 @@ void write_particles_vtu(const fs::path& file, const ParticleStore& store, Parti
   }
   field_block(position_field);
   std::vector<std::int64_t> ints(n);
-  const auto write_ints = [&](auto fill) {
-    for (std::size_t i = 0; i < n; ++i) ints[i] = fill(i);
-    const std::uint64_t bytes = n * sizeof(std::int64_t);
-    out.write(reinterpret_cast<const char*>(&bytes), sizeof(bytes));
-    out.write(reinterpret_cast<const char*>(ints.data()), std::streamsize(bytes));
-  };
-  write_ints([](std::size_t i) { return std::int64_t(i); });
-  write_ints([](std::size_t i) { return std::int64_t(i + 1); });
+  for (std::size_t i = 0; i < n; ++i) ints[i] = std::int64_t(i);
+  append_array(out, ints.data(), n * sizeof(std::int64_t));  // connectivity
+  for (std::size_t i = 0; i < n; ++i) ints[i] = std::int64_t(i + 1);
+  append_array(out, ints.data(), n * sizeof(std::int64_t));  // offsets
   const std::vector<std::uint8_t> types(n, 1);
-  const std::uint64_t type_bytes = n;
-  out.write(reinterpret_cast<const char*>(&type_bytes), sizeof(type_bytes));
-  out.write(reinterpret_cast<const char*>(types.data()), std::streamsize(n));
+  append_array(out, types.data(), n);
+}
+
+}  // namespace
+
+void write_particles_vtu(const fs::path& file, const ParticleStore& store, ParticleStore::FieldId position_field,
+                         const std::vector<ExtraArray>& extras) {
+  const std::size_t n = store.size();
+  std::ostringstream out(std::ios::binary);
+  out << vtu_header(n, store, position_field, extras);
+  append_vtu_data(out, n, store, position_field, extras);
   out << "\n  </AppendedData>\n</VTKFile>\n";
   write_file_atomically(file, out.view());
 }
