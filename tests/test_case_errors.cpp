@@ -203,7 +203,7 @@ TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there 
   CHECK(output.find("build fingerprint") != std::string::npos);
 }
 
-TEST_CASE("every case file under cases/ passes grainflow check with each constitutive law, or the law refuses its SPH method, or the case refuses the law") {
+TEST_CASE("every case file under cases/ passes grainflow check with each constitutive law, or the law refuses its SPH method, the case refuses the law, or the law refuses the case's parameters of another") {
   int checked = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(test::source_dir() / "cases")) {
     if (entry.path().extension() != ".json" || entry.path().parent_path().filename() == "studies") continue;
@@ -220,10 +220,14 @@ TEST_CASE("every case file under cases/ passes grainflow check with each constit
       const bool refused_by_case =
           result.exit_code == 2 && result.output.find(": /constitutive/model: expected a law this case does not refuse") !=
                                        std::string::npos;
-      CHECK((result.exit_code == 0 || refused || refused_by_case));
-      if (refused || refused_by_case) {
+      // A case may give its own law parameters (the incline's softened moduli): another law
+      // refuses them by name, and passes without them.
+      const bool others_parameters = result.exit_code == 2 && *law &&
+                                     result.output.find(": /constitutive/parameters/") != std::string::npos;
+      CHECK((result.exit_code == 0 || refused || refused_by_case || others_parameters));
+      if (refused || refused_by_case || others_parameters) {
         const auto complying = test::run_cli("check '" + entry.path().string() + "'" + set +
-                                             " --set refused_constitutive_laws={}"
+                                             " --set constitutive.parameters={} --set refused_constitutive_laws={}"
                                              " --set sph.courant_number=0.35 --set sph.deformation_gradient=rate_integration");
         INFO(complying.output);
         CHECK(complying.exit_code == 0);
