@@ -35,11 +35,11 @@ add_library(grainflow_core STATIC
   src/case/case_schema.cpp
   src/case/json_reader.cpp
   src/case/json_schema.cpp
+  src/common/output_file.cpp
   src/geometry/bed.cpp
   src/geometry/geometry_builder.cpp
   src/io/checkpoint.cpp
   src/io/output.cpp
-  src/io/output_file.cpp
   src/particles/neighbour_list.cpp
   src/particles/particle_store.cpp
   src/plugins/plugin_registry.cpp
@@ -63,7 +63,7 @@ add_library(grainflow_core STATIC
   ${GIT_REVISION_FILE})
 add_dependencies(grainflow_core grainflow_git_revision)
 target_include_directories(grainflow_core PUBLIC
-  src/case src/geometry src/io src/particles src/plugins src/run src/sph src/study)
+  src/case src/common src/geometry src/io src/particles src/plugins src/run src/sph src/study)
 target_link_libraries(grainflow_core PUBLIC grainflow_sdk spdlog::spdlog fmt::fmt OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
                       PRIVATE OpenSSL::Crypto)
 target_compile_options(grainflow_core PRIVATE -Wall -Wextra)
