@@ -56,18 +56,26 @@ add_library(grainflow_core STATIC
   src/sph/sph_settings.cpp
   src/sph/sph_solver.cpp
   src/sph/viscosity_estimate.cpp
-  src/study/study.cpp
-  src/study/study_figures.cpp
-  src/study/study_report.cpp
-  src/study/study_runner.cpp
   ${GIT_REVISION_FILE})
 add_dependencies(grainflow_core grainflow_git_revision)
 target_include_directories(grainflow_core PUBLIC
-  src/case src/common src/geometry src/io src/particles src/plugins src/run src/sph src/study)
+  src/case src/common src/geometry src/io src/particles src/plugins src/run src/sph)
 target_link_libraries(grainflow_core PUBLIC grainflow_sdk spdlog::spdlog fmt::fmt OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
                       PRIVATE OpenSSL::Crypto)
 target_compile_options(grainflow_core PRIVATE -Wall -Wextra)
 
+# The study runner (`grainflow study`, docs/studies.md): plans, local and Slurm executors,
+# tables and figures. A library of its own on top of the core, linked by the program and the
+# tests, not part of the core that runs one case.
+add_library(grainflow_study STATIC
+  src/study/study.cpp
+  src/study/study_figures.cpp
+  src/study/study_report.cpp
+  src/study/study_runner.cpp)
+target_include_directories(grainflow_study PUBLIC src/study)
+target_link_libraries(grainflow_study PUBLIC grainflow_core)
+target_compile_options(grainflow_study PRIVATE -Wall -Wextra)
+
 add_executable(grainflow app/main.cpp)
-target_link_libraries(grainflow PRIVATE grainflow_core CLI11::CLI11)
+target_link_libraries(grainflow PRIVATE grainflow_study CLI11::CLI11)
 install(TARGETS grainflow RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")

@@ -36,7 +36,7 @@ add_executable(grainflow_tests
   test_hopper_regression.cpp
   test_incline.cpp
   test_surface.cpp)
-target_link_libraries(grainflow_tests PRIVATE grainflow_core grainflow_observer_common grainflow_elastoplastic doctest::doctest)
+target_link_libraries(grainflow_tests PRIVATE grainflow_study grainflow_observer_common grainflow_elastoplastic doctest::doctest)
 target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_PLUGIN_DIR="${GRAINFLOW_PLUGIN_BUILD_DIR}"
   GRAINFLOW_TEST_STALE_DIR="${CMAKE_CURRENT_BINARY_DIR}/stale_plugins"
