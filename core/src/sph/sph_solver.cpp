@@ -297,12 +297,7 @@ void SphSolver::rebuild() {
   images_.clear();
   ghosts_.clear();
   boundary_.make_ghosts(particle_view(), range, images_, ghosts_);
-  image_axis_aligned_.resize(images_.size());
-  for (std::size_t k = 0; k < images_.size(); ++k) image_axis_aligned_[k] = images_[k].axis_aligned();
-  continuity_velocity_offset_.clear();
-  for (const GhostImage& im : images_) continuity_velocity_offset_.push_back(im.velocity_map - im.position_map);
-  any_continuity_offset_ = std::any_of(continuity_velocity_offset_.begin(), continuity_velocity_offset_.end(),
-                                       [](const Eigen::Matrix3d& d) { return !d.isZero(0.0); });
+  classify_images();
   const std::size_t all = n + ghosts_.size();
   // One more record after the ghosts: a sentinel far away, with no volume, which pads the
   // neighbour lists to whole groups of eight for the vectorised pair loops.
@@ -405,6 +400,15 @@ void SphSolver::pack_kinematics() {
       }
   }
   pack_ghost_kinematics();
+}
+
+void SphSolver::classify_images() {
+  image_axis_aligned_.resize(images_.size());
+  for (std::size_t k = 0; k < images_.size(); ++k) image_axis_aligned_[k] = images_[k].axis_aligned();
+  continuity_velocity_offset_.clear();
+  for (const GhostImage& im : images_) continuity_velocity_offset_.push_back(im.velocity_map - im.position_map);
+  any_continuity_offset_ = std::any_of(continuity_velocity_offset_.begin(), continuity_velocity_offset_.end(),
+                                       [](const Eigen::Matrix3d& d) { return !d.isZero(0.0); });
 }
 
 void SphSolver::pack_ghost_kinematics() {

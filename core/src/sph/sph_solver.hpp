@@ -221,6 +221,9 @@ class SphSolver {
   /// Pads every neighbour list to a multiple of eight entries with `sentinel`.
   void pad_neighbour_lists(std::uint32_t sentinel);
   void pack_kinematics();
+  /// What the core needs to know of each image: whether its maps are diagonal, and where its
+  /// velocity for the stress is not the image of its source's (Eq 16 takes the image's).
+  void classify_images();
   void pack_ghost_kinematics();
   void pack_ghost_stress();
   void kinematics_pass();

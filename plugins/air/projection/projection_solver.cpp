@@ -99,25 +99,7 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
     context.log_warning(fmt::format("air (projection): mu / rho = {:.3g} m^2/s bounds the explicit viscous step to "
                                     "{:.3g} s on {} m cells; \"viscous_diffusion\": \"implicit\" lifts that bound",
                                     kinematic_viscosity_m2_per_s_, viscous_bound_s, cell_size_m_));
-  for (int L = 0; L < 3; ++L)
-    for (int a = 0; a < 3; ++a) {
-      const int n = lattices_[L].n[a];
-      auto& table = offsets_[std::size_t(L)][std::size_t(a)];
-      table.assign(std::size_t(7 * n), 0);
-      for (int s = -3; s <= 3; ++s)
-        for (int x = 0; x < n; ++x) {
-          const int y = shifted(x, s, n, grid_.periodic[a]);
-          if (y >= 0) table[std::size_t((s + 3) * n + x)] = (y - x) * lattices_[L].stride(a);
-        }
-    }
-  for (int a = 0; a < 3; ++a) {
-    const int n = grid_.cells[a];
-    cell_below_[a].assign(std::size_t(n), 0);
-    for (int x = 0; x < n; ++x) {
-      const int y = shifted(x, -1, n, grid_.periodic[a]);
-      if (y >= 0) cell_below_[a][std::size_t(x)] = (y - x) * cells_.stride(a);
-    }
-  }
+  build_offset_tables();
   classify_faces();
 
   for (FaceField* field : {&m_, &void_fraction_, &relaxation_, &drag_source_, &conductance_, &velocity_,
@@ -146,6 +128,28 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
                                compressible_ ? "compressible (isothermal)" : "incompressible", density_kg_per_m3_,
                                viscosity_Pa_s_, implicit_viscosity_ ? "implicit" : "explicit", faces,
                                interior_blocked_faces(), pressure_solver_->describe()));
+}
+
+void ProjectionSolver::build_offset_tables() {
+  for (int L = 0; L < 3; ++L)
+    for (int a = 0; a < 3; ++a) {
+      const int n = lattices_[L].n[a];
+      auto& table = offsets_[std::size_t(L)][std::size_t(a)];
+      table.assign(std::size_t(7 * n), 0);
+      for (int s = -3; s <= 3; ++s)
+        for (int x = 0; x < n; ++x) {
+          const int y = shifted(x, s, n, grid_.periodic[a]);
+          if (y >= 0) table[std::size_t((s + 3) * n + x)] = (y - x) * lattices_[L].stride(a);
+        }
+    }
+  for (int a = 0; a < 3; ++a) {
+    const int n = grid_.cells[a];
+    cell_below_[a].assign(std::size_t(n), 0);
+    for (int x = 0; x < n; ++x) {
+      const int y = shifted(x, -1, n, grid_.periodic[a]);
+      if (y >= 0) cell_below_[a][std::size_t(x)] = (y - x) * cells_.stride(a);
+    }
+  }
 }
 
 const char* ProjectionSolver::kind_name(FaceKind kind) {

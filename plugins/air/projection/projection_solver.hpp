@@ -126,6 +126,9 @@ class ProjectionSolver final : public AirSolver {
   static const char* kind_name(FaceKind kind);
   /// Each patch's treatment (from its type or the parameters) and the grid's periodicity.
   void read_treatments(const nlohmann::json& parameters);
+  /// The index offsets of the shifts -3..3 along each axis of each face lattice (offsets_),
+  /// and of the cell below along each axis (cell_below_); 0 where a shift leaves the grid.
+  void build_offset_tables();
   /// The kind of every cell face from the geometry as it is now (removed patches left
   /// out), the stencils and the pressure solver that follow from them.
   void classify_faces();

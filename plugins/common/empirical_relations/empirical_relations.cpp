@@ -301,16 +301,19 @@ void Relations::evaluate(const Eigen::Matrix3d& E, bool strain_is_degenerate, co
 
   response.stress_Pa = sigma;
   if (p_.rate_dependent_stress) response.stress_Pa += cutoff * rate_dependent_stress(point.velocity_gradient_per_s);
+  response.wave_speed_m_per_s = wave_speed(sigma, rho, cutoff);
+}
 
+double Relations::wave_speed(const Eigen::Matrix3d& sigma, double rho, double cutoff) const {
   // Largest longitudinal and shear moduli this point can show on any of its paths.
   // f(rho_b)/rho_b = eos_coefficient/rho_p, so the normal wave speed does not depend on rho_b
   // above the cut-off; the square root is taken only when the cut-off or the shear modulus
   // decides.
   const double shear_modulus_per_density = path_ratio_ * p_.A4_0 * mean_normal_stress(sigma) / rho;
   const double normal_modulus_per_density = normal_modulus_per_density_ * cutoff;
-  response.wave_speed_m_per_s = cutoff == 1.0 && shear_modulus_per_density <= normal_modulus_per_density
-                                    ? normal_wave_speed_
-                                    : std::sqrt(std::max(normal_modulus_per_density, shear_modulus_per_density));
+  return cutoff == 1.0 && shear_modulus_per_density <= normal_modulus_per_density
+             ? normal_wave_speed_
+             : std::sqrt(std::max(normal_modulus_per_density, shear_modulus_per_density));
 }
 
 }  // namespace grainflow::empirical

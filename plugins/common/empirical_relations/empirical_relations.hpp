@@ -78,6 +78,9 @@ class Relations {
   const Parameters& parameters() const { return p_; }
 
  private:
+  /// The largest wave speed of a point with rate-independent stress sigma at bulk density rho
+  /// and density cut-off factor `cutoff` [m/s].
+  double wave_speed(const Eigen::Matrix3d& sigma, double rho, double cutoff) const;
   double density_cutoff(double bulk_density) const;
   /// The friction cap and the normal-deviator cap on the rate-independent stress.
   void cap_deviator(Eigen::Matrix3d& sigma) const;
