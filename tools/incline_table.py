@@ -61,6 +61,16 @@ def stabilisation(case, summary):
     return summary.get("stabilisation", sph.get("stabilisation", "-"))
 
 
+def wave_speed(case):
+    """The elastoplastic laws' P-wave speed at the critical packing, sqrt((K + 4G/3) / (phi_c rho_p))
+    [m/s]; nan for the paper's laws, whose speed depends on their state."""
+    p = case["constitutive"].get("parameters", {})
+    if "bulk_modulus_Pa" not in p:
+        return math.nan
+    density = p["critical_packing_fraction"] * case["material"]["particle_density_kg_per_m3"]
+    return math.sqrt((p["bulk_modulus_Pa"] + 4 * p["shear_modulus_Pa"] / 3) / density)
+
+
 def drift(run, start_s):
     series = run.series
     t, u = series["t_s"], series["layer_mean_velocity_m_per_s"]
@@ -92,6 +102,7 @@ def measure(folder):
         "stabilisation": stabilisation(case, run.summary),
         "slope_deg": math.degrees(theta),
         "spacing_mm": case["bed"]["spacing_m"] * 1e3,
+        "wave_speed": wave_speed(case),
         "speed": u,
         "analytic": u_an,
         "ratio": u / u_an if u_an > 0 and math.isfinite(u_an) else math.nan,
@@ -115,14 +126,18 @@ def table(folders):
     for folder in folders:
         key = re.sub(r"_seed\d+$", "", pathlib.Path(folder).name)
         variants.setdefault(key, []).append(measure(folder))
-    lines = ["| law | stabilisation | slope [deg] | spacing [mm] | n | speed [m/s] | mu(I) [m/s] | ratio | shape | drift | packing |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for key in sorted(variants, key=lambda k: (variants[k][0]["law"], variants[k][0]["stabilisation"],
-                                               variants[k][0]["slope_deg"], variants[k][0]["spacing_mm"])):
+    lines = ["| law | stabilisation | wave speed [m/s] | slope [deg] | spacing [mm] | n | speed [m/s] | mu(I) [m/s] | ratio "
+             "| shape | drift | packing |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    order = lambda k: (variants[k][0]["law"], variants[k][0]["stabilisation"], variants[k][0]["wave_speed"],
+                       variants[k][0]["slope_deg"], variants[k][0]["spacing_mm"])
+    for key in sorted(variants, key=order):
         rows = variants[key]
         first = rows[0]
         column = lambda name: [r[name] for r in rows]
-        lines.append(f"| {first['law']} | {first['stabilisation']} | {first['slope_deg']:.1f} | {first['spacing_mm']:g} | "
+        c = first["wave_speed"]
+        lines.append(f"| {first['law']} | {first['stabilisation']} | {'-' if math.isnan(c) else f'{c:.0f}'} | "
+                     f"{first['slope_deg']:.1f} | {first['spacing_mm']:g} | "
                      f"{len(rows)} | {fmt(column('speed'), 3)} | {fmt(column('analytic'), 3)} | {fmt(column('ratio'), 2)} | "
                      f"{fmt(column('shape'), 2)} | {fmt(column('drift'), 3)} | {fmt(column('packing'), 3)} |")
     return "\n".join(lines)
