@@ -21,6 +21,7 @@ struct Particles {
   std::array<std::vector<double>, 3> x, v, X, previous;
   std::array<std::vector<double>, 6> stress;
   std::vector<double> h;
+  std::array<std::vector<double>, 3> wall_acceleration;
   void add(const Eigen::Vector3d& position, const Eigen::Vector3d& before, const Eigen::Vector3d& velocity,
            const Eigen::Matrix3d& s, double smoothing) {
     for (int a = 0; a < 3; ++a) {
@@ -32,6 +33,15 @@ struct Particles {
     const double comps[6] = {s(0, 0), s(1, 1), s(2, 2), s(0, 1), s(1, 2), s(2, 0)};
     for (int c = 0; c < 6; ++c) stress[c].push_back(comps[c]);
     h.push_back(smoothing);
+  }
+  /// The view of one step of `dt_s` in which the wall ghosts push every particle up (+z) at
+  /// `push_m_per_s2`, as the core hands a boundary its ghosts' acceleration.
+  ParticleView view_pushed_up(double push_m_per_s2, double dt_s) {
+    for (int a = 0; a < 3; ++a) wall_acceleration[a].assign(h.size(), a == 2 ? push_m_per_s2 : 0.0);
+    ParticleView p = view();
+    for (int a = 0; a < 3; ++a) p.wall_acceleration_m_per_s2[a] = wall_acceleration[a].data();
+    p.time_step_s = dt_s;
+    return p;
   }
   ParticleView view() {
     ParticleView p;
@@ -155,11 +165,7 @@ TEST_CASE("Coulomb wall friction: the wall-parallel velocity loses mu_w times th
   p.add({0.05, 0.0025, 0.001}, {0.05, 0.0025, 0.001}, {0.01, 0.0, 0.0}, stress, 1.6e-3);    // sliding
   p.add({0.05, 0.0025, 0.001}, {0.05, 0.0025, 0.001}, {0.0002, 0.0, 0.0}, stress, 1.6e-3);  // sticks
   p.add({0.05, 0.0025, 0.01}, {0.05, 0.0025, 0.01}, {0.01, 0.0, 0.0}, stress, 1.6e-3);      // beyond h
-  std::array<std::vector<double>, 3> wall_acceleration = {std::vector<double>(3, 0.0), std::vector<double>(3, 0.0),
-                                                          std::vector<double>(3, 9.81)};
-  ParticleView view = p.view();
-  for (int a = 0; a < 3; ++a) view.wall_acceleration_m_per_s2[a] = wall_acceleration[a].data();
-  view.time_step_s = 1e-4;
+  ParticleView view = p.view_pushed_up(9.81, 1e-4);
   const BoundaryStepReport report = b->after_step(view);
   CHECK(report.damped == 2);
   CHECK(p.v[0][0] == doctest::Approx(0.01 - 0.5 * 9.81 * 1e-4).epsilon(1e-12).scale(0));
@@ -360,11 +366,7 @@ TEST_CASE("a no-slip wall: its ghosts reverse the whole velocity and copy the st
   }
   CHECK(floor_images == 1);
   CHECK(edge_images == 1);
-  std::array<std::vector<double>, 3> wall_acceleration = {std::vector<double>(1, 0.0), std::vector<double>(1, 0.0),
-                                                          std::vector<double>(1, 9.81)};
-  ParticleView view = p.view();
-  for (int a = 0; a < 3; ++a) view.wall_acceleration_m_per_s2[a] = wall_acceleration[a].data();
-  view.time_step_s = 1e-4;
+  ParticleView view = p.view_pushed_up(9.81, 1e-4);
   CHECK(b->after_step(view).damped == 0);
   CHECK(p.v[0][0] == u[0]);
 }
