@@ -21,14 +21,14 @@ z / H, both over their depth averages (the shape): `shape` is the largest
 |u_k / u_mean - u_an,k / u_an,mean| / (u_an,k / u_an,mean) over the bins. `drift` is the
 change of the depth-averaged speed across the averaging window: the mean of its second half
 over the mean of its first, minus one (0 for a steady flow; none for a layer at rest, below
-0.1 mm/s). Runs whose folder names differ
-only by _seed<k> are one variant: the cells give the mean (and the standard error for n > 1).
+0.1 mm/s). Runs of the same law, stabilisation, wave speed, slope and spacing are one variant,
+whichever study ran them, and a seed run twice counts once: the cells give the mean over the
+seeds (and the standard error for n > 1).
 """
 
 import argparse
 import math
 import pathlib
-import re
 import sys
 
 import grainflow
@@ -110,6 +110,7 @@ def measure(folder):
         "drift": drift(run, layer["average_from_s"]),
         "packing": layer["packing_fraction"],
         "status": run.summary["status"],
+        "seed": case["run"]["seed"],
     }
 
 
@@ -122,16 +123,21 @@ def fmt(values, digits):
 
 
 def table(folders):
-    variants = {}
+    # A variant: the same law, stabilisation, wave speed, slope and spacing, whichever study
+    # ran it; a seed run twice (the same case in two studies: the same bits) counts once.
+    variants, seeds = {}, {}
     for folder in folders:
-        key = re.sub(r"_seed\d+$", "", pathlib.Path(folder).name)
-        variants.setdefault(key, []).append(measure(folder))
+        row = measure(folder)
+        key = (row["law"], row["stabilisation"], round(row["wave_speed"], 6) if math.isfinite(row["wave_speed"]) else -1,
+               round(row["slope_deg"], 6), round(row["spacing_mm"], 6))
+        if row["seed"] in seeds.setdefault(key, set()):
+            continue
+        seeds[key].add(row["seed"])
+        variants.setdefault(key, []).append(row)
     lines = ["| law | stabilisation | wave speed [m/s] | slope [deg] | spacing [mm] | n | speed [m/s] | mu(I) [m/s] | ratio "
              "| shape | drift | packing |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    order = lambda k: (variants[k][0]["law"], variants[k][0]["stabilisation"], variants[k][0]["wave_speed"],
-                       variants[k][0]["slope_deg"], variants[k][0]["spacing_mm"])
-    for key in sorted(variants, key=order):
+    for key in sorted(variants):
         rows = variants[key]
         first = rows[0]
         column = lambda name: [r[name] for r in rows]
