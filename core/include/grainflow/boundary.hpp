@@ -72,7 +72,10 @@ struct GhostImage {
   Eigen::Matrix3d position_map = Eigen::Matrix3d::Identity();
   Eigen::Vector3d position_offset_m = Eigen::Vector3d::Zero();
   /// u_ghost = velocity_map u_source: at a wall the mirror (the normal component reversed,
-  /// the tangential ones copied), at a periodic image the identity.
+  /// the tangential ones copied), at a no-slip wall -I, at a periodic image the identity.
+  /// The velocity gradient (and so the stress) sees this velocity; the continuity equation
+  /// (Eq 16) sees the image of the source's, position_map u_source, so that a wall is
+  /// impermeable whatever its friction.
   Eigen::Matrix3d velocity_map = Eigen::Matrix3d::Identity();
   /// true: the ghost carries the mirror image of the source's stress (R sigma R^T with R
   /// the position map's linear part); false: the stress is copied unchanged, as in the
