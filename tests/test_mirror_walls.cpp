@@ -366,6 +366,9 @@ TEST_CASE("a no-slip wall: its ghosts reverse the whole velocity and copy the st
   }
   CHECK(floor_images == 1);
   CHECK(edge_images == 1);
+  // Mirrored ghost stress would carry no shear into the wall: refused, naming the key.
+  CHECK_THROWS_WITH(make_boundary(walled, {{"friction_law", "no_slip"}, {"ghost_stress", "mirror"}}),
+                    doctest::Contains("no_slip"));
   ParticleView view = p.view_pushed_up(9.81, 1e-4);
   CHECK(b->after_step(view).damped == 0);
   CHECK(p.v[0][0] == u[0]);

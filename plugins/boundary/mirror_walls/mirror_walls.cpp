@@ -32,6 +32,7 @@
 #include <Eigen/Core>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -142,6 +143,11 @@ class MirrorWalls final : public grainflow::Boundary {
     }
     friction_factor_ = p.at("friction_velocity_factor");
     mirror_stress_ = p.at("ghost_stress") == "mirror";
+    const auto no_slip = [](const Treated& t) { return t.no_slip(); };
+    if (mirror_stress_ && (std::any_of(faces_.begin(), faces_.end(), no_slip) ||
+                           std::any_of(interior_.begin(), interior_.end(), no_slip)))
+      throw ParameterError("/ghost_stress", "expected \"copy\" beside a no_slip wall (its ghosts carry the grains' "
+                                            "shear into the wall; mirrored, they would carry none), found \"mirror\"");
   }
 
   void make_ghosts(const grainflow::ParticleView& particles, double layer, std::vector<grainflow::GhostImage>& images,
