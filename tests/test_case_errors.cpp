@@ -226,8 +226,9 @@ TEST_CASE("every case file under cases/ passes grainflow check with each constit
                                      result.output.find(": /constitutive/parameters/") != std::string::npos;
       CHECK((result.exit_code == 0 || refused || refused_by_case || others_parameters));
       if (refused || refused_by_case || others_parameters) {
-        const auto complying = test::run_cli("check '" + entry.path().string() + "'" + set +
-                                             " --set constitutive.parameters={} --set refused_constitutive_laws={}"
+        const std::string without_others_parameters = others_parameters ? " --set constitutive.parameters={}" : "";
+        const auto complying = test::run_cli("check '" + entry.path().string() + "'" + set + without_others_parameters +
+                                             " --set refused_constitutive_laws={}"
                                              " --set sph.courant_number=0.35 --set sph.deformation_gradient=rate_integration");
         INFO(complying.output);
         CHECK(complying.exit_code == 0);
