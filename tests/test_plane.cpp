@@ -149,3 +149,33 @@ TEST_CASE("2-D coarse hopper in air: the air sees a slab uniform along y, and mo
   REQUIRE(on_grains.norm() > 0);
   CHECK((on_grains + on_air).norm() <= 1e-12 * on_grains.norm());
 }
+
+TEST_CASE("2-D lattice: h = eta (m0/rho_b)^(1/2), and the neighbours are the lattice's points within 2h") {
+  // Reference: docs/model.md section 1, "Kernel": on the bed's square lattice of spacing h0,
+  // m0 / rho_b = h0^2, so h = eta h0, and an interior particle's neighbours are the other lattice
+  // points at a distance below 2 eta h0, counted here independently. The
+  // lattice is unjittered and no eta puts a lattice point on the support's edge (at eta = 1
+  // four lie on it: a count of 9 or 13 would be round-off's choice).
+  for (const double eta : {1.1, 1.3, 1.45}) {
+    CAPTURE(eta);
+    Simulation simulation(plane_case("column.json", {"bed.counts=[20, 1, 20]", "run.perturbation.lattice_jitter_fraction=0",
+                                                     "sph.smoothing_length_factor=" + std::to_string(eta)}));
+    SphSolver& solver = simulation.solver();
+    solver.evaluate_current_state();
+    int lattice_points = 0;
+    for (int i = -4; i <= 4; ++i)
+      for (int j = -4; j <= 4; ++j) lattice_points += (i * i + j * j < 4 * eta * eta && (i != 0 || j != 0)) ? 1 : 0;
+    const ParticleStore& store = solver.store();
+    const auto& f = solver.fields();
+    const double h0 = 1.6666667e-3;
+    int checked = 0;
+    for (std::size_t i = 0; i < store.size(); ++i) {
+      const double x = store.component(f.position, 0)[i], z = store.component(f.position, 2)[i];
+      if (x < 8 * h0 || x > 12 * h0 || z < 8 * h0 || z > 12 * h0) continue;  // 4 spacings from walls and surface
+      CHECK(store.component(f.smoothing_length, 0)[i] == doctest::Approx(eta * h0).epsilon(1e-9));
+      CHECK(store.component(f.neighbour_count, 0)[i] == lattice_points);
+      ++checked;
+    }
+    CHECK(checked > 10);
+  }
+}

@@ -54,9 +54,11 @@ MemoryEstimate estimate_memory(const json& config) {
   e.particles = 1;
   for (const auto& n : config["bed"]["counts"]) e.particles *= n.get<double>();
   e.particle_bytes = e.particles * (plane ? kBytesPerParticle2d : kBytesPerParticle3d);
-  // The search's cells are at least the kernel's support, 2 h >= 2 h_min.
-  const double spacing = config["bed"]["spacing_m"];
-  e.search_cells = cells_over_domain(config, 2 * config["sph"]["smoothing_length_min_factor"].get<double>() * spacing);
+  // The search's cells are at least the kernel's support, 2 h >= 2 h_min = 2 min_factor eta spacing.
+  const json& sph = config["sph"];
+  const double h_min_m = sph["smoothing_length_min_factor"].get<double>() * sph["smoothing_length_factor"].get<double>() *
+                         config["bed"]["spacing_m"].get<double>();
+  e.search_cells = cells_over_domain(config, 2 * h_min_m);
   e.grid_cells = cells_over_domain(config, config["output"]["grid"]["cell_size_m"].get<double>());
   if (config.contains("air") && config["air"]["parameters"].contains("cell_size_m"))
     e.air_cells = cells_over_domain(config, config["air"]["parameters"]["cell_size_m"].get<double>());

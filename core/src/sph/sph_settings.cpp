@@ -19,6 +19,7 @@ constexpr NumberKey kNumbers[] = {
     {"artificial_viscosity_alpha", &SphSettings::artificial_viscosity_alpha},
     {"artificial_viscosity_beta", &SphSettings::artificial_viscosity_beta},
     {"half_sphere_radius_factor", &SphSettings::half_sphere_radius_factor},
+    {"smoothing_length_factor", &SphSettings::smoothing_length_factor},
     {"smoothing_length_min_factor", &SphSettings::smoothing_length_min_factor},
     {"smoothing_length_max_factor", &SphSettings::smoothing_length_max_factor},
     {"neighbour_skin_factor", &SphSettings::neighbour_skin_factor},

@@ -157,7 +157,7 @@ SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Bo
   fields_.stress = store_.add_field(
       spec("stress_Pa", 6, "Pa", 0, "Cauchy stress tau_ps + tau_pd, tension positive: xx yy zz xy yz zx"));
   fields_.smoothing_length = store_.add_field(
-      spec("smoothing_length_m", 1, "m", settings.lattice_spacing_m, "h = (m0/rho_b)^(1/d), d = 2 or 3"));
+      spec("smoothing_length_m", 1, "m", settings.bed_smoothing_length_m(), "h = eta (m0/rho_b)^(1/d), d = 2 or 3"));
   fields_.wave_speed = store_.add_field(spec("wave_speed_m_per_s", 1, "m/s", 0, "longitudinal wave speed from the law"));
   fields_.air_acceleration = store_.add_interleaved_fields({spec(
       "air_acceleration_m_per_s2", 3, "m/s^2", 0,
@@ -243,13 +243,13 @@ void SphSolver::update_smoothing_lengths() {
   const std::size_t n = store_.size();
   const double* rho = store_.component(fields_.bulk_density, 0);
   double* h = store_.component(fields_.smoothing_length, 0);
-  const double lo = settings_.smoothing_length_min_factor * settings_.lattice_spacing_m;
-  const double hi = settings_.smoothing_length_max_factor * settings_.lattice_spacing_m;
-  const double m0 = settings_.pair_mass();
-  const bool plane = settings_.dimensions == 2;  // h = (m0/rho_b)^(1/d)
+  const double lo = settings_.smoothing_length_min_factor * settings_.bed_smoothing_length_m();
+  const double hi = settings_.smoothing_length_max_factor * settings_.bed_smoothing_length_m();
+  const double m0 = settings_.pair_mass(), eta = settings_.smoothing_length_factor;
+  const bool plane = settings_.dimensions == 2;  // h = eta (m0/rho_b)^(1/d)
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i)
-    h[i] = std::clamp(plane ? std::sqrt(m0 / rho[i]) : std::cbrt(m0 / rho[i]), lo, hi);
+    h[i] = std::clamp(eta * (plane ? std::sqrt(m0 / rho[i]) : std::cbrt(m0 / rho[i])), lo, hi);
 }
 
 bool SphSolver::neighbour_lists_valid() const {
@@ -302,7 +302,7 @@ void SphSolver::rebuild() {
   // One more record after the ghosts: a sentinel far away, with no volume, which pads the
   // neighbour lists to whole groups of eight for the vectorised pair loops.
   points_.resize(all + 1);
-  points_[all] = PairPoint{1e30, 1e30, 1e30, settings_.lattice_spacing_m, 0, 0, 0, 0, 1, 0, {0, 0, 0, 0, 0, 0}};
+  points_[all] = PairPoint{1e30, 1e30, 1e30, settings_.bed_smoothing_length_m(), 0, 0, 0, 0, 1, 0, {0, 0, 0, 0, 0, 0}};
   reference_points_.assign(settings_.deformation_gradient == DeformationGradientMethod::half_sphere ? all + 1 : 0,
                            ReferencePoint{});
   wall_weight_.assign(all + 1, 0.0);

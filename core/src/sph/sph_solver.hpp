@@ -54,6 +54,7 @@ struct SphSettings {
   Integrator integrator{};
   double half_sphere_radius_factor{};
   bool velocity_gradient_correction{};
+  double smoothing_length_factor{};  ///< eta in h = eta (m0/rho_b)^(1/d)
   double smoothing_length_min_factor{};
   double smoothing_length_max_factor{};
   double neighbour_skin_factor{};
@@ -64,7 +65,7 @@ struct SphSettings {
   int dimensions = 3;
   double slab_depth_m = 0;                ///< 2-D only: the y extent one particle stands for
   double particle_mass_kg = 0;            ///< m0, equal for all particles (in 2-D: over the slab's depth)
-  double lattice_spacing_m = 0;           ///< h0
+  double lattice_spacing_m = 0;           ///< the bed's lattice spacing
   double particle_density_kg_per_m3 = 0;  ///< rho_p
   Eigen::Vector3d gravity_m_per_s2 = Eigen::Vector3d::Zero();
   Eigen::Vector3d domain_min_m = Eigen::Vector3d::Zero();
@@ -73,6 +74,9 @@ struct SphSettings {
   /// The mass in the SPH sums (Eq 15-17): m0 in 3-D [kg]; m0 per unit depth in 2-D [kg/m],
   /// so that sum m W_2d is still a bulk density in kg/m^3.
   double pair_mass() const { return dimensions == 2 ? particle_mass_kg / slab_depth_m : particle_mass_kg; }
+  /// h in the bed as laid out, h0 = eta times the lattice spacing [m]; the clamps of h are
+  /// factors of it.
+  double bed_smoothing_length_m() const { return smoothing_length_factor * lattice_spacing_m; }
 };
 
 /// Wall-clock seconds spent in each stage of the step, accumulated.

@@ -23,8 +23,8 @@ ArtificialViscosityEstimate estimate_artificial_viscosity(const SphSolver& solve
   }
   ArtificialViscosityEstimate e;
   // Monaghan's term is a shear viscosity of about alpha h c / 8 (Monaghan, Rep. Prog. Phys.
-  // 68, 2005, section 4; 1/10 in place of 1/8 in 3-D), with h about the lattice spacing.
-  e.kinematic_viscosity_m2_per_s = s.artificial_viscosity_alpha * s.lattice_spacing_m * median_c / 8;
+  // 68, 2005, section 4; 1/10 in place of 1/8 in 3-D), with h the bed's.
+  e.kinematic_viscosity_m2_per_s = s.artificial_viscosity_alpha * s.bed_smoothing_length_m() * median_c / 8;
   const double rho_b = solver.store().size() > 0 ? store.component(solver.fields().bulk_density, 0)[0] : 0;
   e.pressure_Pa = rho_b * s.gravity_m_per_s2.norm() * bed_height_m / 2;
   const double friction_stress_Pa = 0.5 * e.pressure_Pa;
@@ -40,7 +40,7 @@ ArtificialViscosityEstimate estimate_artificial_viscosity(const SphSolver& solve
       "(alpha {}, h {:.3g} m, median wave speed {:.3g} m/s); at half the bed's height (p = {:.3g} Pa) its shear "
       "stress is a tenth of a friction of 0.5 p at a strain rate of {:.3g} /s, inertial number {:.2g}",
       stabilisation_name(s.stabilisation), e.kinematic_viscosity_m2_per_s, s.artificial_viscosity_alpha,
-      s.lattice_spacing_m, median_c, e.pressure_Pa, e.strain_rate_per_s, e.inertial_number);
+      s.bed_smoothing_length_m(), median_c, e.pressure_Pa, e.strain_rate_per_s, e.inertial_number);
   if (e.dominates_dense_flow)
     e.text += fmt::format(
         ". Dense flows shear at inertial numbers up to 0.1: wherever this case's grains shear faster than {:.3g} /s "
