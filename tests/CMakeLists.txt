@@ -82,6 +82,18 @@ add_test(NAME outlet_air COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/te
 set_tests_properties(outlet_air PROPERTIES TIMEOUT 60
   ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 
+# Every command README.md, docs/*.md and grainflow --help show still runs, or is checked with
+# check / study --dry-run (issue 33, item 7; tests/doc_commands.py says what each kind gets).
+add_test(NAME doc_commands
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:grainflow>)
+set_tests_properties(doc_commands PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+# The scaling benchmark (tools/bench/scaling.sh) runs: its smallest size, one step.
+add_test(NAME scaling_benchmark
+  COMMAND bash -c "rm -f ${CMAKE_CURRENT_BINARY_DIR}/scaling.csv && GRAINFLOW_SCALING_SMOKE=1 GRAINFLOW_BIN=$<TARGET_FILE_DIR:grainflow> \
+                   ${PROJECT_SOURCE_DIR}/tools/bench/scaling.sh ${CMAKE_CURRENT_BINARY_DIR}/scaling.csv && \
+                   test $(wc -l < ${CMAKE_CURRENT_BINARY_DIR}/scaling.csv) -eq 2")
+set_tests_properties(scaling_benchmark PROPERTIES TIMEOUT 120 ENVIRONMENT OMP_NUM_THREADS=1)
+
 # grainflow study --executor slurm against a real Slurm; skipped where none answers.
 add_test(NAME study_slurm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_slurm.sh $<TARGET_FILE:grainflow> ${PROJECT_SOURCE_DIR})
