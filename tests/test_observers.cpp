@@ -208,3 +208,66 @@ TEST_CASE("the core's force balance counts the walls' friction: a column held by
   CHECK(side_share > 0.1);
   CHECK(summary["force_balance"]["vertical_force_over_weight"].get<double>() == doctest::Approx(1.0).epsilon(0.03).scale(0));
 }
+
+TEST_CASE("hopper's flow pattern: a funnel's still sides against mass flow, from the grains above the outlet") {
+  // Reference: the definition (plugins/observers/hopper/hopper.cpp, FlowPattern) on a
+  // synthetic hopper: a block of grains on a 1 mm lattice above the outlet plane z = 0.1 m,
+  // x in (0, 0.1) m, and a pile below it at rest, which does not count. In funnel flow only
+  // the middle half (|x - 0.05| < 0.025 m) falls, at 0.1 m/s: the still fraction is the outer
+  // half's share, and the outer grains' median speed over the middle's is zero; in mass flow
+  // all fall: none at rest, a ratio of one. Exact: no tolerance beyond round-off.
+  const Geometry geometry = geometry_from_json(
+      {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.1, 0.001, 0.2}}}},
+       {"patches",
+        {{{"name", "slit"},
+          {"vertices_m", {{0.045, 0, 0.1}, {0.055, 0, 0.1}, {0.055, 0.001, 0.1}, {0.045, 0.001, 0.1}}}}}}},
+      2);
+  std::array<std::vector<double>, 3> x, u;
+  std::size_t outer_above = 0, above = 0;
+  for (double px = 0.5e-3; px < 0.1; px += 1e-3)
+    for (double pz = 0.0505; pz < 0.15; pz += 1e-3) {
+      x[0].push_back(px);
+      x[1].push_back(0.0005);
+      x[2].push_back(pz);
+      if (pz > 0.1) {
+        ++above;
+        outer_above += std::abs(px - 0.05) >= 0.025 ? 1 : 0;
+      }
+    }
+  for (auto& c : u) c.assign(x[0].size(), 0.0);
+  ModelContext context;
+  context.dimensions = 2;
+  context.geometry = &geometry;
+  context.gravity_m_per_s2 = {0, 0, -9.81};
+  context.particle_density_kg_per_m3 = 2500;
+  context.initial_spacing_m = 1e-3;
+  context.name = "hopper";
+  ObserverView view;
+  view.particles.count = x[0].size();
+  for (int a = 0; a < 3; ++a) {
+    view.particles.position_m[a] = x[a].data();
+    view.particles.velocity_m_per_s[a] = u[a].data();
+  }
+  view.geometry = &geometry;
+  view.sample = [](const Eigen::Vector3d&) { return FieldSample{}; };
+  const auto pattern = [&](bool funnel) {
+    for (std::size_t i = 0; i < x[0].size(); ++i)
+      u[2][i] = x[2][i] > 0.1 && (!funnel || std::abs(x[0][i] - 0.05) < 0.025) ? -0.1 : 0.0;
+    ModelPtr<Observer> observer = test::make_model<Observer>(PluginKind::observer, "hopper", json::object(), context);
+    observer->start(view);
+    const auto names = observer->columns();
+    std::vector<double> row;
+    observer->row(view, row);
+    REQUIRE(row.size() == names.size());
+    const auto at = [&](const char* name) {
+      return row[std::size_t(std::find(names.begin(), names.end(), name) - names.begin())];
+    };
+    return std::pair{at("hopper_still_fraction"), at("hopper_outer_over_middle_speed")};
+  };
+  const auto [funnel_still, funnel_ratio] = pattern(true);
+  CHECK(funnel_still == doctest::Approx(double(outer_above) / double(above)));
+  CHECK(funnel_ratio == 0.0);
+  const auto [mass_still, mass_ratio] = pattern(false);
+  CHECK(mass_still == 0.0);
+  CHECK(mass_ratio == doctest::Approx(1.0));
+}

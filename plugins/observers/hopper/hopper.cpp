@@ -2,8 +2,9 @@
 // the mass discharged through the outlet, the flow rate Q as the load cell sees it, the
 // masses in the hopper and the bin, the grain velocity at the outlet's centre (Fig. 7), the
 // free surface's angle in the hopper (Fig. 5), the width of the falling stream, in air the
-// interaction term S_pz over the gravity term, and at the end the angles of repose, the
-// stress ratio in the quasi-static zones and the speeds left in the interior.
+// interaction term S_pz over the gravity term, the flow pattern (the share of the hopper's
+// grains at rest, and how fast its sides move against its middle), and at the end the angles
+// of repose, the stress ratio in the quasi-static zones and the speeds left in the interior.
 //
 // "Vertical" is against gravity (the case's gravity_m_per_s2, any direction); "horizontal"
 // is profile_axis, along which the free surface's profile and the stream's width are
@@ -19,11 +20,13 @@
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <optional>
+#include <vector>
 
 namespace {
 
@@ -49,7 +52,7 @@ const char* const kSchema = R"json({
     "surface_column_width_m": {"type": "number", "unit": "m", "default": 2.5e-3, "exclusiveMinimum": 0,
       "description": "Width of the columns whose tops trace a free surface."},
     "quasi_static_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 1.0e-3, "exclusiveMinimum": 0,
-      "description": "Hopper particles slower than this (beside the outlet) form the quasi-static zones of the stress ratio."},
+      "description": "Hopper particles slower than this are at rest: the quasi-static zones of the stress ratio (beside the outlet), and the flow pattern's still fraction."},
     "settled_speed_m_per_s": {"type": "number", "unit": "m/s", "default": 4.0e-4, "exclusiveMinimum": 0,
       "description": "Section 5.1: speeds away from free surfaces at the end below 400 um/s."},
     "stress_ratio_time_s": {"type": "number", "unit": "s", "default": 0.2, "minimum": 0,
@@ -159,7 +162,8 @@ class Hopper final : public grainflow::Observer {
 
   std::vector<std::string> columns() const override {
     std::vector<std::string> names = {"discharged_mass_kg", "flow_rate_kg_per_s", "mass_hopper_kg", "mass_bin_kg",
-                                      "outlet_centre_velocity_z_m_per_s", "hopper_surface_angle_deg"};
+                                      "outlet_centre_velocity_z_m_per_s", "hopper_surface_angle_deg",
+                                      "hopper_still_fraction", "hopper_outer_over_middle_speed"};
     if (air_) names.emplace_back("interaction_over_gravity");
     return names;
   }
@@ -208,8 +212,11 @@ class Hopper final : public grainflow::Observer {
                                  0.5 * (outlet_depth_[0] + outlet_depth_[1]), plane_ + 0.5 * probe_cell_m_);
     const auto s = view.sample(probe);
     const double probe_velocity = s.weight > 0 ? s.velocity_m_per_s.dot(up_) : 0.0;
+    const FlowPattern pattern = flow_pattern(view);
+    if (t >= mean_from_s_ && t <= mean_to_s_) pattern_sums_.add(pattern);
     for (double value : {discharged, flow, above, view.total_mass_kg - above, probe_velocity,
-                         flank_angles(surface(view, true), outlet_centre()).mean_deg()})
+                         flank_angles(surface(view, true), outlet_centre()).mean_deg(), pattern.still_fraction,
+                         pattern.outer_over_middle_speed})
       values.push_back(value);
     if (air_) {
       const double interaction = interaction_over_gravity(*view.air);
@@ -251,6 +258,9 @@ class Hopper final : public grainflow::Observer {
       widths.push_back({{"depth_below_outlet_m", stream_depths_m_[d]},
                         {"width_m", stream_samples_ > 0 ? json(stream_width_sums_m_[d] / stream_samples_) : json()}});
     s["stream_width"] = {{"from_s", mean_from_s_}, {"to_s", mean_to_s_}, {"samples", stream_samples_}, {"at", widths}};
+    s["flow_pattern"] = {{"from_s", mean_from_s_}, {"to_s", mean_to_s_}, {"samples", pattern_sums_.still_samples},
+                         {"still_fraction", pattern_sums_.mean_still()},
+                         {"outer_over_middle_speed", pattern_sums_.mean_ratio()}};
     if (interaction_at_time_)
       s["interaction_over_gravity"] = {{"time_s", interaction_time_s_}, {"value", number_or_null(*interaction_at_time_)}};
     if (!vacuum_reference_.empty()) s["vacuum_reference"] = vacuum_comparison();
@@ -268,7 +278,8 @@ class Hopper final : public grainflow::Observer {
               {"stream_width_sums_m", stream_width_sums_m_},
               {"stream_samples", stream_samples_},
               {"initial_hopper_mass_kg", initial_hopper_mass_kg_},
-              {"stress_ratio_at_time", stress_ratio_at_time_}};
+              {"stress_ratio_at_time", stress_ratio_at_time_},
+              {"flow_pattern_sums", pattern_sums_.state()}};
     s.update(flow_.state());
     if (discharged_at_fraction_time_) s["discharged_at_fraction_time"] = *discharged_at_fraction_time_;
     if (discharged_at_mean_from_) s["discharged_at_mean_from"] = *discharged_at_mean_from_;
@@ -284,6 +295,7 @@ class Hopper final : public grainflow::Observer {
     initial_hopper_mass_kg_ = s.at("initial_hopper_mass_kg");
     flow_.restore(s);
     stress_ratio_at_time_ = s.at("stress_ratio_at_time");
+    if (s.contains("flow_pattern_sums")) pattern_sums_.restore(s["flow_pattern_sums"]);
     if (s.contains("discharged_at_fraction_time")) discharged_at_fraction_time_ = s["discharged_at_fraction_time"].get<double>();
     if (s.contains("discharged_at_mean_from")) discharged_at_mean_from_ = s["discharged_at_mean_from"].get<double>();
     if (s.contains("discharged_at_mean_to")) discharged_at_mean_to_ = s["discharged_at_mean_to"].get<double>();
@@ -291,6 +303,63 @@ class Hopper final : public grainflow::Observer {
   }
 
  private:
+  /// The flow pattern of one instant (section 5.1: mass flow or funnel flow). Of the grains
+  /// above the outlet plane: the share slower than quasi_static_speed, and the median speed of
+  /// those in the outer quarters of their extent along the profile axis over that of those in
+  /// the middle half. In funnel flow a stagnant zone stays beside the outlet while a core
+  /// drains above it (a share at rest, a ratio well below one); in mass flow every grain in
+  /// the hopper moves. NaN where the hopper is empty (the ratio also where its middle is still).
+  struct FlowPattern {
+    double still_fraction, outer_over_middle_speed;
+  };
+
+  /// The means of FlowPattern over the rows of the mean flow rate's window.
+  struct FlowPatternSums {
+    double still = 0, ratio = 0;
+    int still_samples = 0, ratio_samples = 0;
+    void add(const FlowPattern& p) {
+      if (std::isfinite(p.still_fraction)) still += p.still_fraction, ++still_samples;
+      if (std::isfinite(p.outer_over_middle_speed)) ratio += p.outer_over_middle_speed, ++ratio_samples;
+    }
+    json mean_still() const { return still_samples > 0 ? json(still / still_samples) : json(); }
+    json mean_ratio() const { return ratio_samples > 0 ? json(ratio / ratio_samples) : json(); }
+    json state() const { return {still, ratio, still_samples, ratio_samples}; }
+    void restore(const json& s) {
+      still = s.at(0), ratio = s.at(1);
+      still_samples = s.at(2), ratio_samples = s.at(3);
+    }
+  };
+
+  static double median(std::vector<double>& values) {
+    const auto middle = values.begin() + std::ptrdiff_t(values.size() / 2);
+    std::nth_element(values.begin(), middle, values.end());
+    return *middle;
+  }
+
+  FlowPattern flow_pattern(const ObserverView& view) const {
+    const grainflow::ParticleView& v = view.particles;
+    std::array<double, 2> extent = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+    std::size_t above = 0, still = 0;
+    for (std::size_t i = 0; i < v.count; ++i) {
+      if (component(v, i, up_) <= plane_) continue;
+      extend(extent, component(v, i, across_));
+      ++above;
+      still += speed_squared(v, i) < quasi_static_speed_ * quasi_static_speed_ ? 1 : 0;
+    }
+    if (above == 0) return {kNaN, kNaN};
+    const double quarter = 0.25 * (extent[1] - extent[0]);
+    std::vector<double> outer, middle;
+    for (std::size_t i = 0; i < v.count; ++i) {
+      if (component(v, i, up_) <= plane_) continue;
+      const double a = component(v, i, across_);
+      (a < extent[0] + quarter || a > extent[1] - quarter ? outer : middle).push_back(std::sqrt(speed_squared(v, i)));
+    }
+    double ratio = kNaN;
+    if (!outer.empty() && !middle.empty())
+      if (const double m = median(middle); m > 0) ratio = median(outer) / m;
+    return {double(still) / double(above), ratio};
+  }
+
   static void extend(std::array<double, 2>& range, double v) {
     range[0] = std::min(range[0], v);
     range[1] = std::max(range[1], v);
@@ -443,6 +512,7 @@ class Hopper final : public grainflow::Observer {
   int stream_samples_ = 0;
   double interaction_from_m_, interaction_to_m_, interaction_height_m_, interaction_time_s_;
   std::optional<double> interaction_at_time_;
+  FlowPatternSums pattern_sums_;
   std::string vacuum_reference_;
 };
 
