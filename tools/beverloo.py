@@ -1,27 +1,22 @@
 #!/usr/bin/env python3
 """Beverloo's law for a slot in a vacuum (cases/validation/beverloo_slot_2d.json): the mean
-mass flow rate against the slit width for several laws, and the fit of Beverloo's slot form.
+mass flow rate against the slit width, and the fit of Beverloo's slot form, from a study's runs.
 
-    PYTHONPATH=python python3 tools/beverloo.py --laws mu_i almansi \
-        --widths-mm 10 20 30 40 50 --jobs 2 --out output/beverloo
+    build/bin/grainflow study cases/studies/beverloo_laws_2d.json --jobs 2 --threads 1
+    PYTHONPATH=python /usr/bin/python3 tools/beverloo.py output/studies/beverloo_laws_2d
 
-Per law, the first width's run settles the bed (slit closed) and saves settled.chk; the
-other widths branch from it (the closed slit makes the settled bed the same for every
-width). Each run goes to OUT/<law>_s<spacing mm>_b<width mm>[_3d]; a run whose summary.json
-exists is not run again (--report alone rebuilds the table). --dimensions 3 runs the slab in
-3-D: the case's 5 mm depth between its symmetry planes filled with layers of particles.
+reads every finished run of the study folders given (a run's law, spacing and dimensions are
+its own case's, so the laws', the resolution's and the slab's studies read the same way),
+and writes per law, spacing, dimensions and width the mean rate over the seeds, then the fit
+of each seed's widths (three or more) as mean +- standard error over the seeds.
 
 The slot form (Nedderman 1992, after Beverloo et al. 1961): W = C rho_b sqrt(g) L (b - b0)^(3/2),
 b0 = k d the empty annulus, L the slot's length (the slab's depth), rho_b the bed's bulk
 density. Q^(2/3) is linear in b, so a straight line through (b, Q^(2/3)) gives b0 (where it
 crosses zero) and C (from its slope); a free exponent n of Q = A (b - b0)^n is fitted too.
 The steadiness check: the rates over the window's first and second halves.
-
-    PYTHONPATH=python python3 tools/beverloo.py --study output/studies/slit_width_vacuum_2d
-
-fits each seed of a slit-width study (cases/studies/slit_width_vacuum_2d.json: runs
-slit_mm-<b>_seed<k>) on its own and gives C, b0 and n as mean +- standard error over the seeds.
 """
+import argparse
 import json
 import math
 import pathlib
@@ -30,38 +25,9 @@ import sys
 
 import numpy as np
 
-from case_runs import ROOT, add_dimensions_option, layers_across_depth, parser_with_common_options, run_all, run_case
 from study_table import mean_and_error
 
-CASE = ROOT / "cases" / "validation" / "beverloo_slot_2d.json"
 GRAVITY_M_PER_S2 = 9.81
-
-
-def folder(out, law, spacing_m, width_m, dimensions):
-    return out / (f"{law}_s{spacing_m * 1e3:g}mm_b{width_m * 1e3:g}mm" + ("_3d" if dimensions == 3 else ""))
-
-
-def resolution(spacing_m, dimensions):
-    """The case's bed (300 x 150 mm) at another lattice spacing, in the plane or as the slab in 3-D."""
-    case = json.loads(CASE.read_text())
-    base = case["bed"]
-    nx, nz = (round(base["counts"][axis] * base["spacing_m"] / spacing_m) for axis in (0, 2))
-    ny = layers_across_depth(case, spacing_m, dimensions)
-    return [f"dimensions={dimensions}", f"bed.spacing_m={spacing_m}", f"bed.counts=[{nx},{ny},{nz}]"]
-
-
-def runs_of_law(binary, out, law, spacing_m, widths_m, dimensions, extra):
-    """The first width settles and runs; then the others from its settled bed."""
-    assignments = [f"constitutive.model={law}"] + resolution(spacing_m, dimensions) + extra
-    first = folder(out, law, spacing_m, widths_m[0], dimensions)
-    results = [run_case(binary, CASE, first, assignments + [f"geometry.hopper_bottom.slit_width_m={widths_m[0]}"])]
-    settled = first / "settled.chk"
-    for width in widths_m[1:]:
-        if not settled.exists():
-            break
-        results.append(run_case(binary, CASE, folder(out, law, spacing_m, width, dimensions),
-                                assignments + [f"geometry.hopper_bottom.slit_width_m={width}"], settled))
-    return results
 
 
 def measured(target):
@@ -101,84 +67,79 @@ def fit(points, length_m, bulk_density):
     return C, b0, best[1], best[2]
 
 
-def table(out, laws, spacings, widths_m, dimensions, grain_diameter_m):
-    lines = ["2-D" if dimensions == 2 else "The slab in 3-D", "",
-             "| law | spacing mm | b mm | Q kg/s | Q first half | Q second half | Beverloo (C 1.03, k 1.5) | status |",
-             "|---|---|---|---|---|---|---|---|"]
-    fits = ["| law | spacing mm | C | b0 mm | b0 / spacing | b0 / d | free exponent n (its b0 mm) |",
-            "|---|---|---|---|---|---|---|"]
-    for law in laws:
-        for spacing in spacings:
-            points = []
-            for width in widths_m:
-                target = folder(out, law, spacing, width, dimensions)
-                if not (target / "summary.json").exists():
-                    lines.append(f"| {law} | {spacing * 1e3:g} | {width * 1e3:g} | no result | | | | |")
-                    continue
-                b, q, halves, length_m, rho_b, summary = measured(target)
-                status = summary["status"]
-                if status != "done":  # unstable, not settled: no rate over the window
-                    lines.append(f"| {law} | {spacing * 1e3:g} | {b * 1e3:g} | {status} at {summary['end_time_s']:.3f} s "
-                                 f"| | | | {status} |")
-                    continue
-                beverloo = 1.03 * rho_b * math.sqrt(GRAVITY_M_PER_S2) * length_m * (b - 1.5 * grain_diameter_m) ** 1.5
-                lines.append(f"| {law} | {spacing * 1e3:g} | {b * 1e3:g} | {q:.4f} | {halves[0]:.4f} | {halves[1]:.4f} | "
-                             f"{beverloo:.4f} | {status} |")
-                if status == "done":
-                    points.append((b, q))
-            if len(points) >= 2:
-                C, b0, n, b0_n = fit(points, length_m, rho_b)
-                fits.append(f"| {law} | {spacing * 1e3:g} | {C:.3f} | {b0 * 1e3:.2f} | {b0 / spacing:.2f} | "
-                            f"{b0 / grain_diameter_m:.1f} | {n:.2f} ({b0_n * 1e3:.2f}) |")
-    return "\n".join(lines) + "\n\n" + "\n".join(fits) + "\n"
+def grouped(folders):
+    """{(law, spacing [m], dimensions): {seed: [(b, Q, halves, L, rho_b, status), ...]}} over
+    the runs (<run>_seed<k>) of the study folders; a run's law, spacing and dimensions are its
+    own case's."""
+    groups = {}
+    for folder in folders:
+        for target in sorted(folder.glob("*_seed*")):
+            match = re.search(r"_seed(\d+)$", target.name)
+            if not match or not (target / "summary.json").exists():
+                continue
+            case = json.loads((target / "run.json").read_text())["case"]
+            key = (case["constitutive"]["model"], case["bed"]["spacing_m"], case["dimensions"])
+            b, q, halves, length_m, rho_b, summary = measured(target)
+            groups.setdefault(key, {}).setdefault(int(match.group(1)), []).append(
+                (b, q, halves, length_m, rho_b, summary["status"]))
+    return groups
 
 
-def study_fits(study_folder):
-    """C, b0 and n fitted per seed over a slit-width study's finished runs, as mean +- standard error."""
-    runs = {}
-    for target in sorted(study_folder.glob("slit_mm-*_seed*")):
-        match = re.fullmatch(r"slit_mm-(.+)_seed(\d+)", target.name)
-        if match and (target / "summary.json").exists():
-            b, q, _, length_m, rho_b, summary = measured(target)
-            if summary["status"] == "done":
-                runs.setdefault(int(match.group(2)), []).append((b, q, length_m, rho_b))
-    fits = {seed: fit([(b, q) for b, q, _, _ in points], points[0][2], points[0][3])
-            for seed, points in sorted(runs.items()) if len(points) >= 3}
-    if not fits:
-        sys.exit(f"{study_folder}: no seed with three finished widths (slit_mm-<b>_seed<k>/summary.json)")
-    lines = [f"{study_folder}: Beverloo's slot fitted per seed over its finished widths", "",
-             "| seed | widths | C | b0 mm | free exponent n (its b0 mm) |", "|---|---|---|---|---|"]
-    for seed, (C, b0, n, b0_n) in fits.items():
-        lines.append(f"| {seed} | {len(runs[seed])} | {C:.3f} | {b0 * 1e3:.2f} | {n:.2f} ({b0_n * 1e3:.2f}) |")
-    for name, index, scale in (("C", 0, 1.0), ("b0 [mm]", 1, 1e3), ("n", 2, 1.0)):
-        mean, error, n = mean_and_error([scale * f[index] for f in fits.values()])
-        lines.append(f"\n{name}: {mean:.3f} +- {math.nan if error is None else error:.3f} "
-                     f"(mean +- standard error, {n} seeds)")
+def shown(values, digits):
+    mean, error, _ = mean_and_error(values)
+    if mean is None:
+        return "-"
+    return f"{mean:.{digits}f}" if error is None else f"{mean:.{digits}f} +- {error:.{digits}f}"
+
+
+def rates_table(groups, grain_diameter_m):
+    """Per law, spacing, dimensions and width: the mean rate and its window's halves, over the
+    seeds, beside Beverloo's (C 1.03, k 1.5)."""
+    lines = ["| law | spacing mm | dims | b mm | done/runs | Q kg/s | Q first half | Q second half | "
+             "Beverloo (C 1.03, k 1.5) |", "|---|---|---|---|---|---|---|---|---|"]
+    for (law, spacing, dimensions), seeds in sorted(groups.items()):
+        runs = [r for points in seeds.values() for r in points]
+        for b in sorted({r[0] for r in runs}):
+            at_b = [r for r in runs if r[0] == b]
+            done = [r for r in at_b if r[5] == "done"]
+            length_m, rho_b = at_b[0][3], at_b[0][4]
+            beverloo = 1.03 * rho_b * math.sqrt(GRAVITY_M_PER_S2) * length_m * (b - 1.5 * grain_diameter_m) ** 1.5
+            lines.append(f"| {law} | {spacing * 1e3:g} | {dimensions} | {b * 1e3:g} | {len(done)}/{len(at_b)} | "
+                         f"{shown([r[1] for r in done], 4)} | {shown([r[2][0] for r in done], 4)} | "
+                         f"{shown([r[2][1] for r in done], 4)} | {beverloo:.4f} |")
+    return "\n".join(lines) + "\n"
+
+
+def fits_table(groups, grain_diameter_m):
+    """C, b0 and n fitted per seed over its finished widths (three at least), as mean +-
+    standard error over the seeds."""
+    lines = ["| law | spacing mm | dims | seeds fitted | C | b0 mm | b0 / spacing | b0 / d | free exponent n |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (law, spacing, dimensions), seeds in sorted(groups.items()):
+        fits = []
+        for points in seeds.values():
+            done = [r for r in points if r[5] == "done"]
+            if len(done) >= 3:
+                fits.append(fit([(r[0], r[1]) for r in done], done[0][3], done[0][4]))
+        if not fits:
+            lines.append(f"| {law} | {spacing * 1e3:g} | {dimensions} | 0 | | | | | |")
+            continue
+        b0 = [f[1] for f in fits]
+        lines.append(f"| {law} | {spacing * 1e3:g} | {dimensions} | {len(fits)} | {shown([f[0] for f in fits], 3)} | "
+                     f"{shown([x * 1e3 for x in b0], 2)} | {shown([x / spacing for x in b0], 2)} | "
+                     f"{shown([x / grain_diameter_m for x in b0], 1)} | {shown([f[2] for f in fits], 2)} |")
     return "\n".join(lines) + "\n"
 
 
 def main():
-    parser = parser_with_common_options(__doc__, ["almansi", "infinitesimal", "mu_i", "drucker_prager"], [2.5e-3],
-                                        "beverloo")
-    parser.add_argument("--widths-mm", nargs="+", type=float, default=[30, 10, 20, 40, 50],
-                        help="slit widths [mm]; the first one's run settles the bed")
-    add_dimensions_option(parser)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("studies", nargs="+", type=pathlib.Path, help="study folders (output/studies/<study>)")
     parser.add_argument("--grain-diameter", type=float, default=200e-6, help="d of b0 = k d [m] (the paper's beads)")
-    parser.add_argument("--study", type=pathlib.Path, metavar="FOLDER",
-                        help="fit each seed of a slit-width study's folder instead of running anything")
     args = parser.parse_args()
-    if args.study:
-        sys.stdout.write(study_fits(args.study))
-        return
-    widths_m = [w * 1e-3 for w in args.widths_mm]
-    if not args.report:
-        # one task per law and spacing: its widths run one after the other from its settled bed
-        run_all(args.jobs, [lambda law=law, s=s: runs_of_law(args.binary, args.out, law, s, widths_m, args.dimensions, args.set)[-1]
-                            for law in args.laws for s in args.spacings])
-    text = table(args.out, args.laws, args.spacings, sorted(widths_m), args.dimensions, args.grain_diameter)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "table.md").write_text(text)
-    sys.stdout.write(text)
+    groups = grouped(args.studies)
+    if not groups:
+        sys.exit(f"{', '.join(map(str, args.studies))}: no finished run (<run>_seed<k>/summary.json)")
+    sys.stdout.write(rates_table(groups, args.grain_diameter) + "\n" + fits_table(groups, args.grain_diameter))
 
 
 if __name__ == "__main__":

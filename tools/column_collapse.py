@@ -1,31 +1,33 @@
 #!/usr/bin/env python3
-"""The planar column collapse (cases/validation/column_collapse_2d.json) for several laws,
-aspect ratios and resolutions, and its table against Lube et al. (2005).
+"""The planar column collapse's table against Lube et al. (2005), from a study's runs.
 
-    PYTHONPATH=python python3 tools/column_collapse.py --laws almansi mu_i \
-        --aspect-ratios 0.5 1 2 4 --spacings 2.5e-3 --jobs 2 --out output/column_collapse
+    build/bin/grainflow study cases/studies/column_collapse_2d.json --jobs 2 --threads 1
+    PYTHONPATH=python /usr/bin/python3 tools/column_collapse.py output/studies/column_collapse_2d
 
---dimensions 3 runs the slab in 3-D instead: the case's depth (5 mm, symmetry planes in front
-and behind) filled with layers of particles, the 3-D kernel (docs/model.md section 9).
-
-Each run goes to OUT/<law>_a<aspect>_s<spacing mm>[_3d]; a run whose summary.json exists is not
-run again (--report alone rebuilds the table). --regression instead reruns the short runs of
-tests/reference/column_collapse.json (its "overrides", every law it lists) and rewrites
-their reference values: do it only when a change of the physics is meant. The table (OUT/table.md) gives per run the
-run-out (L - L0)/L0 and the final height H/L0 against Lube et al.'s planar fits:
+reads every finished run of the study folders given (each run's run.json and summary.json:
+the law, the aspect ratio a = H0/L0 from the bed, the spacing and the dimensions come from
+the run's own case, so a study of other laws, resolutions or the slab in 3-D is read the
+same way) and writes per law, spacing and a the run-out (L - L0)/L0 and the final height
+H/L0 as mean +- standard error over the seeds, against Lube et al.'s planar fits:
 (L - L0)/L0 = 1.2 a for a < 1.8 and 1.9 a^(2/3) for a > 2.8; H/L0 = a for a < 1.15 and
-a^(2/5) above (Phys. Rev. E 72, 041301, 2005), the deposit's interior packing and the
-largest speed behind its front at the end.
+a^(2/5) above (Phys. Rev. E 72, 041301, 2005); then the power laws fitted to the means.
+
+--regression instead reruns the short runs of tests/reference/column_collapse.json (its
+"overrides", every law it lists) and rewrites their reference values: do it only when a
+change of the physics is meant.
 """
+import argparse
 import json
 import math
+import pathlib
 import subprocess
 import sys
 
 import numpy as np
 
-from case_runs import ROOT, add_dimensions_option, layers_across_depth, parser_with_common_options, run_all, run_case
+from study_table import mean_and_error
 
+ROOT = pathlib.Path(__file__).resolve().parent.parent
 CASE = ROOT / "cases" / "validation" / "column_collapse_2d.json"
 GATE_M = 0.03  # L0: the gate's position in the case
 
@@ -36,58 +38,77 @@ def lube(a):
     return runout, height
 
 
-def folder(out, law, a, spacing, dimensions=2):
-    return out / (f"{law}_a{a:g}_s{spacing * 1e3:g}mm" + ("_3d" if dimensions == 3 else ""))
-
-
-def run(binary, out, law, a, spacing, dimensions, extra):
-    nx, nz = round(GATE_M / spacing), round(a * GATE_M / spacing)
-    ny = layers_across_depth(json.loads(CASE.read_text()), spacing, dimensions)
-    # Beyond a = 4 the fronts reach the case's far wall (0.36 m: 11 L0 from the gate); 0.6 m
-    # leaves 19 L0 (Lube's run-out at a = 8 is 7.6 L0).
-    longer = ["geometry.domain.max_m=[0.6,0.005,0.26]"] if a > 4 else []
-    return run_case(binary, CASE, folder(out, law, a, spacing, dimensions),
-                    [f"dimensions={dimensions}", f"constitutive.model={law}", f"bed.spacing_m={spacing}",
-                     f"bed.counts=[{nx},{ny},{nz}]", "output.snapshot_interval_s=0.1"] + longer + extra)
+def floor(case):
+    """The floor's friction as the boundary model's parameters name it ("coulomb 0.3")."""
+    p = case["boundary"].get("parameters", {})
+    return f"{p.get('friction_law', '?')} {p.get('wall_friction', '')}".strip()
 
 
 def measured(target):
-    """(aspect ratio, run-out (L - L0)/L0, final height H/L0, summary, case) of one run."""
+    """((law, floor, spacing [m], dimensions), a, run-out, height, summary) of one run's folder."""
     summary = json.loads((target / "summary.json").read_text())
     case = json.loads((target / "run.json").read_text())["case"]
-    a = case["bed"]["counts"][2] * case["bed"]["spacing_m"] / GATE_M
+    spacing = case["bed"]["spacing_m"]
+    a = round(case["bed"]["counts"][2] * spacing / GATE_M, 6)
     d = summary["deposit"]
-    return a, (d["front_m"] - GATE_M) / GATE_M, d["height_m"] / GATE_M, summary, case
+    key = (case["constitutive"]["model"], floor(case), spacing, case["dimensions"])
+    return key, a, (d["front_m"] - GATE_M) / GATE_M, d["height_m"] / GATE_M, summary
 
 
-def row(target):
-    a, runout, height, summary, case = measured(target)
-    spacing, d = case["bed"]["spacing_m"], summary["deposit"]
-    lube_runout, lube_height = lube(a)
-    return (f"| {case['constitutive']['model']} | {a:g} | {spacing * 1e3:g} | {runout:.2f} | {lube_runout:.2f} | "
-            f"{height:.2f} | {lube_height:.2f} | {d['packing']:.3f} | {d['max_speed_m_per_s']:.2g} | "
-            f"{summary['status']} |")
+def grouped(folders):
+    """{(law, floor, spacing, dimensions): {a: [(run-out, height, summary), ...]}} over the runs."""
+    groups = {}
+    for folder in folders:
+        for target in sorted(folder.glob("*_seed*")):
+            if (target / "summary.json").exists():
+                key, a, runout, height, summary = measured(target)
+                groups.setdefault(key, {}).setdefault(a, []).append((runout, height, summary))
+    return groups
 
 
-def exponents(out, laws, aspect_ratios, spacings, dimensions):
-    """The power laws (L - L0)/L0 ~ a^n and H/L0 ~ a^m fitted over the finished runs with
-    a >= 1, per law and spacing, against Balmforth & Kerswell (J. Fluid Mech. 538, 2005):
-    n = 0.9 +/- 0.1 in wide channels, 0.65 +/- 0.05 in narrow slots; H0/H ~ a^0.6 (wide),
-    a^0.5 (narrow), so m = 0.4 or 0.5; and Lube et al.'s planar n = 2/3 (a > 2.8), m = 0.4."""
-    lines = ["", "| law | spacing mm | aspect ratios fitted | run-out exponent n | height exponent m |", "|---|---|---|---|---|"]
-    for law in laws:
-        for s in spacings:
-            runs = [measured(folder(out, law, a, s, dimensions)) for a in aspect_ratios
-                    if a >= 1 and (folder(out, law, a, s, dimensions) / "summary.json").exists()]
-            points = [r[:3] for r in runs if r[3]["status"] == "done" and r[1] > 0]
-            if len(points) < 2:
-                continue
-            log_a = [math.log(p[0]) for p in points]
-            n = np.polyfit(log_a, [math.log(p[1]) for p in points], 1)[0]
-            m = np.polyfit(log_a, [math.log(p[2]) for p in points], 1)[0]
-            lines.append(f"| {law} | {s * 1e3:g} | {', '.join(f'{p[0]:g}' for p in points)} | {n:.2f} | {m:.2f} |")
+def shown(values):
+    mean, error, n = mean_and_error(values)
+    if mean is None:
+        return "-"
+    return f"{mean:.2f}" if error is None else f"{mean:.2f} +- {error:.2f}"
+
+
+def table(groups):
+    lines = ["| law | floor | spacing mm | dims | a | done/runs | (L-L0)/L0 | Lube | H/L0 | Lube | packing | "
+             "max speed m/s | the others ended |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for (law, floor_friction, spacing, dimensions), by_a in sorted(groups.items()):
+        for a, runs in sorted(by_a.items()):
+            done = [r for r in runs if r[2]["status"] == "done"]
+            lube_runout, lube_height = lube(a)
+            lube_runout = "-" if math.isnan(lube_runout) else f"{lube_runout:.2f}"
+            packing = mean_and_error([r[2]["deposit"]["packing"] for r in done])[0]
+            speed = max((r[2]["deposit"]["max_speed_m_per_s"] for r in done), default=math.nan)
+            ended = ", ".join(f"{r[2]['status']} at {r[2]['end_time_s']:.3f} s" for r in runs if r[2]["status"] != "done")
+            lines.append(f"| {law} | {floor_friction} | {spacing * 1e3:g} | {dimensions} | {a:g} | {len(done)}/{len(runs)} | "
+                         f"{shown([r[0] for r in done])} | {lube_runout} | {shown([r[1] for r in done])} | "
+                         f"{lube_height:.2f} | {'-' if packing is None else f'{packing:.3f}'} | {speed:.2g} | {ended} |")
+    return "\n".join(lines) + "\n"
+
+
+def exponents(groups):
+    """The power laws (L - L0)/L0 ~ a^n and H/L0 ~ a^m fitted to the means over a >= 1 where
+    every run finished, against Balmforth & Kerswell (J. Fluid Mech. 538, 2005): n = 0.9 +/- 0.1
+    in wide channels, 0.65 +/- 0.05 in narrow slots, m = 0.4 or 0.5; Lube et al.'s planar
+    n = 2/3 (a > 2.8), m = 0.4."""
+    lines = ["", "| law | floor | spacing mm | dims | aspect ratios fitted | run-out exponent n | height exponent m |",
+             "|---|---|---|---|---|---|---|"]
+    for (law, floor_friction, spacing, dimensions), by_a in sorted(groups.items()):
+        points = [(a, np.mean([r[0] for r in runs]), np.mean([r[1] for r in runs])) for a, runs in sorted(by_a.items())
+                  if a >= 1 and all(r[2]["status"] == "done" for r in runs)]
+        points = [p for p in points if p[1] > 0]
+        if len(points) < 2:
+            continue
+        log_a = [math.log(p[0]) for p in points]
+        n = np.polyfit(log_a, [math.log(p[1]) for p in points], 1)[0]
+        m = np.polyfit(log_a, [math.log(p[2]) for p in points], 1)[0]
+        lines.append(f"| {law} | {floor_friction} | {spacing * 1e3:g} | {dimensions} | {', '.join(f'{p[0]:g}' for p in points)} | "
+                     f"{n:.2f} | {m:.2f} |")
     return "\n".join(lines) + "\n" if len(lines) > 3 else ""
-
 
 
 def regenerate_reference(binary, out):
@@ -106,28 +127,23 @@ def regenerate_reference(binary, out):
 
 
 def main():
-    parser = parser_with_common_options(__doc__, ["almansi", "infinitesimal", "mu_i", "drucker_prager"], [2.5e-3],
-                                        "column_collapse")
-    add_dimensions_option(parser)
-    parser.add_argument("--aspect-ratios", nargs="+", type=float, default=[0.5, 1, 2, 4, 8])
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("studies", nargs="*", type=pathlib.Path, help="study folders (output/studies/<study>)")
     parser.add_argument("--regression", action="store_true",
                         help="rewrite tests/reference/column_collapse.json from fresh runs")
+    parser.add_argument("--binary", type=pathlib.Path, default=ROOT / "build" / "bin" / "grainflow")
+    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "output" / "column_collapse_regression",
+                        help="--regression's run folders")
     args = parser.parse_args()
     if args.regression:
         regenerate_reference(args.binary, args.out)
         return
-    runs = [(law, a, s) for law in args.laws for a in args.aspect_ratios for s in args.spacings]
-    if not args.report:
-        run_all(args.jobs, [lambda r=r: run(args.binary, args.out, *r, args.dimensions, args.set) for r in runs])
-    lines = ["| law | a | spacing mm | (L-L0)/L0 | Lube | H/L0 | Lube | packing | max speed m/s | status |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for law, a, s in runs:
-        target = folder(args.out, law, a, s, args.dimensions)
-        lines.append(row(target) if (target / "summary.json").exists() else f"| {law} | {a:g} | {s * 1e3:g} | no result |")
-    table = "\n".join(lines) + "\n" + exponents(args.out, args.laws, args.aspect_ratios, args.spacings, args.dimensions)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "table.md").write_text(table)
-    sys.stdout.write(table)
+    if not args.studies:
+        parser.error("name a study folder (or --regression)")
+    groups = grouped(args.studies)
+    if not groups:
+        sys.exit(f"{', '.join(map(str, args.studies))}: no finished run (<run>_seed<k>/summary.json)")
+    sys.stdout.write(table(groups) + exponents(groups))
 
 
 if __name__ == "__main__":

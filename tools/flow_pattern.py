@@ -1,55 +1,60 @@
 #!/usr/bin/env python3
-"""Mass flow or funnel flow: the share of the grains still in the hopper that are at rest.
+"""Mass flow or funnel flow, as the hopper observer measures it (its series columns
+hopper_still_fraction and hopper_outer_over_middle_speed, and its summary's flow_pattern).
 
-    PYTHONPATH=python /usr/bin/python3 tools/flow_pattern.py OUTPUT_FOLDER [more folders...]
+    build/bin/grainflow study cases/studies/flow_pattern_2d.json --jobs 2 --threads 1
+    PYTHONPATH=python /usr/bin/python3 tools/flow_pattern.py output/studies/flow_pattern_2d/*_seed*
 
-For each run folder and each particle snapshot: the grains above the outlet's plane
-(height_m of the case's hopper_bottom), the share of them slower than 1 mm/s (the hopper
-observer's quasi-static speed), and the median speed of those in the outer quarters of the
-width (x below 25 mm or above 75 mm) over that of those in the middle half. In funnel flow a stagnant zone stays
-beside the outlet while a core drains above it; in mass flow every grain in the hopper moves.
-Also the hopper observer's discharged fraction at 0.2 s and mean flow rate from summary.json.
+For each run folder: the share of the grains above the outlet that are at rest (slower than
+the observer's quasi_static_speed_m_per_s, 1 mm/s) and the median speed of those in the outer
+quarters of their width over that of those in the middle half, as the mean over the
+observer's window and the range of its rows there; then the discharged fraction at the end
+and the peak flow rate. In funnel flow a stagnant zone stays beside the outlet while a core
+drains above it; in mass flow every grain in the hopper moves. The definitions are the
+observer's (plugins/observers/hopper/hopper.cpp, FlowPattern); this tool only formats them.
 """
-
-import sys
+import argparse
+import math
 
 import numpy as np
 
 import grainflow
 
-STILL_M_PER_S = 1e-3
+
+def percent_range(values):
+    finite = values[np.isfinite(values)]
+    return f"{100 * finite.min():.1f}-{100 * finite.max():.1f} %" if finite.size else "-"
 
 
-def describe(folder):
+def plain_range(values):
+    finite = values[np.isfinite(values)]
+    return f"{finite.min():.2f}-{finite.max():.2f}" if finite.size else "-"
+
+
+def row(folder):
     run = grainflow.Run(folder)
-    outlet = run.case["geometry"]["hopper_bottom"]["height_m"]
-    hopper = run.summary.get("hopper", {})
-    print(f"{folder}: discharged {hopper.get('discharged_fraction', float('nan')):.3f} of the hopper by "
-          f"{run.summary['end_time_s']:.2f} s, mean Q {hopper.get('mean_flow_rate_kg_per_s', {}).get('value')} kg/s, "
-          f"peak Q {hopper.get('peak_flow_rate_kg_per_s', float('nan')):.4f} kg/s")
-    for t, snapshot in run.snapshots():
-        if t <= 0:
-            continue
-        z = snapshot["position_m"][:, 2]
-        speed = snapshot["speed_m_per_s"]
-        inside = z > outlet
-        if not inside.any():
-            print(f"  t = {t:.3f} s: the hopper is empty")
-            continue
-        still = inside & (speed < STILL_M_PER_S)
-        x = snapshot["position_m"][:, 0]
-        outer = inside & ((x < 0.025) | (x > 0.075))
-        middle = inside & ~outer
-        ratio = np.median(speed[outer]) / np.median(speed[middle]) if outer.any() and middle.any() else float("nan")
-        print(f"  t = {t:.3f} s: {inside.sum()} grains in the hopper, {still.sum() / inside.sum():.1%} at rest "
-              f"(< 1 mm/s), median speed {np.median(speed[inside]) * 1e3:.1f} mm/s, outer over middle {ratio:.2f}")
+    hopper = run.summary["hopper"]
+    pattern = hopper["flow_pattern"]
+    series = run.series
+    t = series["t_s"]
+    window = (t >= pattern["from_s"]) & (t <= pattern["to_s"])
+    still, ratio = series["hopper_still_fraction"][window], series["hopper_outer_over_middle_speed"][window]
+    mean_still = pattern["still_fraction"] if pattern["still_fraction"] is not None else math.nan
+    mean_ratio = pattern["outer_over_middle_speed"] if pattern["outer_over_middle_speed"] is not None else math.nan
+    return (f"| {folder} | {100 * mean_still:.1f} % ({percent_range(still)}) | {mean_ratio:.2f} ({plain_range(ratio)}) | "
+            f"{100 * hopper['discharged_fraction']:.1f} % by {run.summary['end_time_s']:.2f} s | "
+            f"{hopper['peak_flow_rate_kg_per_s']:.3f} |")
 
 
 def main():
-    if len(sys.argv) < 2:
-        sys.exit(__doc__)
-    for folder in sys.argv[1:]:
-        describe(folder)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", help="run folders (each with the hopper observer)")
+    args = parser.parse_args()
+    print("| run | grains in the hopper at rest: mean (range) | outer quarters' median speed over the middle half's: "
+          "mean (range) | discharged | peak Q [kg/s] |")
+    print("|---|---|---|---|---|")
+    for folder in args.runs:
+        print(row(folder))
 
 
 if __name__ == "__main__":

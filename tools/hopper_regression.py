@@ -1,24 +1,26 @@
 #!/usr/bin/env python3
 """Regenerates tests/reference/hopper_2d.json, the reference of the hopper's regression test
-(tests/test_hopper_regression.cpp): runs its case with its overrides once per replicate seed
-and writes each metric's mean and sample standard deviation over them, with the values.
+(tests/test_hopper_regression.cpp), from the runs of its study: each metric's mean and sample
+standard deviation over the replicate seeds, with the values.
 
-    PYTHONPATH=python /usr/bin/python3 tools/hopper_regression.py --jobs 2
+    build/bin/grainflow study cases/studies/hopper_regression_2d.json --jobs 2
+    PYTHONPATH=python /usr/bin/python3 tools/hopper_regression.py output/studies/hopper_regression_2d
 
-Do it only when a change of the physics is meant, and say so in the commit. --check also runs
-the test's own seed and prints how far each of its metrics lies from the mean, in standard
-deviations. Each run goes to OUT/seed<K> with its log beside it; what an earlier call left
-there is removed first, so that the reference is always this build's.
+Do it only when a change of the physics is meant, and say so in the commit; a study folder of
+another build's runs would pass for this one's (rerun the study into a fresh --out). The
+study's case and set must be the reference's case and overrides (run.threads aside): the test
+runs the reference's, so a study of another set-up is refused. --check prints how far the
+test's own seed (0, also in the study) lies from the mean, in standard deviations.
 """
 import argparse
 import json
 import pathlib
-import shutil
 import statistics
+import sys
 
-from case_runs import BINARY, ROOT, run_all, run_case
-
+ROOT = pathlib.Path(__file__).resolve().parent.parent
 REFERENCE = ROOT / "tests" / "reference" / "hopper_2d.json"
+STUDY = ROOT / "cases" / "studies" / "hopper_regression_2d.json"
 
 
 def value_at(summary, dotted_key):
@@ -28,40 +30,39 @@ def value_at(summary, dotted_key):
     return float(value)
 
 
-def run_seed(binary, reference, out, seed):
-    return run_case(binary, ROOT / reference["case"], out / f"seed{seed}",
-                    reference["overrides"] + [f"run.seed={seed}"], threads=1)
-
-
 def metrics_of(target, reference):
+    if not (target / "summary.json").exists():
+        sys.exit(f"{target}: no summary.json (run the study first)")
     summary = json.loads((target / "summary.json").read_text())
     if summary["status"] != "done":
-        raise SystemExit(f"{target}: the run ended {summary['status']}; no reference from it")
+        sys.exit(f"{target}: the run ended {summary['status']}; no reference from it")
     return {key: value_at(summary, key) for key in reference["metrics"]}
+
+
+def check_study_matches(reference):
+    study = json.loads(STUDY.read_text())
+    study_case = (STUDY.parent / study["case"]).resolve()
+    overrides = [o for o in reference["overrides"] if not o.startswith("run.threads=")]
+    if study_case != (ROOT / reference["case"]).resolve() or study["set"] != overrides:
+        sys.exit(f"{STUDY}: its case and set are not {REFERENCE.name}'s case and overrides ({reference['case']}, "
+                 f"{overrides}); make them the same first")
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "output" / "hopper_regression")
-    parser.add_argument("--binary", type=pathlib.Path, default=BINARY)
-    parser.add_argument("--check", action="store_true", help="run the test's seed too and show its distances")
+    parser.add_argument("study_folder", type=pathlib.Path, help="the study's folder (output/studies/hopper_regression_2d)")
+    parser.add_argument("--check", action="store_true", help="show the test seed's distances from the mean")
     args = parser.parse_args()
     reference = json.loads(REFERENCE.read_text())
-    seeds = reference["replicate_seeds"] + ([reference["test_seed"]] if args.check else [])
-    for seed in seeds:  # an earlier build's runs would pass for this one's (run_case skips finished runs)
-        shutil.rmtree(args.out / f"seed{seed}", ignore_errors=True)
-    for target, code in run_all(args.jobs, [lambda s=s: run_seed(args.binary, reference, args.out, s) for s in seeds]):
-        if code != 0:
-            raise SystemExit(f"{target}: exit {code} (its log: {target}.log)")
-    runs = [metrics_of(args.out / f"seed{s}", reference) for s in reference["replicate_seeds"]]
+    check_study_matches(reference)
+    runs = [metrics_of(args.study_folder / f"seed{s}", reference) for s in reference["replicate_seeds"]]
     for key, metric in reference["metrics"].items():
         values = [run[key] for run in runs]
         metric.update(mean=statistics.mean(values), standard_deviation=statistics.stdev(values), values=values)
     REFERENCE.write_text(json.dumps(reference, indent=2) + "\n")
     print(f"wrote {REFERENCE}")
     if args.check:
-        tested = metrics_of(args.out / f"seed{reference['test_seed']}", reference)
+        tested = metrics_of(args.study_folder / f"seed{reference['test_seed']}", reference)
         for key, metric in reference["metrics"].items():
             tolerance = max(reference["tolerance_standard_deviations"] * metric["standard_deviation"],
                             reference["tolerance_floor_fraction"] * abs(metric["mean"]))

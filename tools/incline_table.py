@@ -103,6 +103,7 @@ def measure(folder):
         "slope_deg": math.degrees(theta),
         "spacing_mm": case["bed"]["spacing_m"] * 1e3,
         "wave_speed": wave_speed(case),
+        "eta": case["sph"].get("smoothing_length_factor", 1.0),
         "speed": u,
         "analytic": u_an,
         "ratio": u / u_an if u_an > 0 and math.isfinite(u_an) else math.nan,
@@ -129,21 +130,21 @@ def table(folders):
     for folder in folders:
         row = measure(folder)
         key = (row["law"], row["stabilisation"], round(row["wave_speed"], 6) if math.isfinite(row["wave_speed"]) else -1,
-               round(row["slope_deg"], 6), round(row["spacing_mm"], 6))
+               row["eta"], round(row["slope_deg"], 6), round(row["spacing_mm"], 6))
         if row["seed"] in seeds.setdefault(key, set()):
             continue
         seeds[key].add(row["seed"])
         variants.setdefault(key, []).append(row)
-    lines = ["| law | stabilisation | wave speed [m/s] | slope [deg] | spacing [mm] | n | speed [m/s] | mu(I) [m/s] | ratio "
-             "| shape | drift | packing |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| law | stabilisation | wave speed [m/s] | h / h0 | slope [deg] | spacing [mm] | n | speed [m/s] | mu(I) [m/s] "
+             "| ratio | shape | drift | packing |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for key in sorted(variants):
         rows = variants[key]
         first = rows[0]
         column = lambda name: [r[name] for r in rows]
         c = first["wave_speed"]
         lines.append(f"| {first['law']} | {first['stabilisation']} | {'-' if math.isnan(c) else f'{c:.0f}'} | "
-                     f"{first['slope_deg']:.1f} | {first['spacing_mm']:g} | "
+                     f"{first['eta']:g} | {first['slope_deg']:.1f} | {first['spacing_mm']:g} | "
                      f"{len(rows)} | {fmt(column('speed'), 3)} | {fmt(column('analytic'), 3)} | {fmt(column('ratio'), 2)} | "
                      f"{fmt(column('shape'), 2)} | {fmt(column('drift'), 3)} | {fmt(column('packing'), 3)} |")
     return "\n".join(lines)

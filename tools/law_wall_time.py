@@ -19,10 +19,33 @@ import re
 import statistics
 import subprocess
 
-from case_runs import BINARY, ROOT, finished, run_case
-
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+BINARY = ROOT / "build" / "bin" / "grainflow"
 CASE = ROOT / "cases" / "hopper_vacuum_2d.json"
 LONGEST_COURANT_NUMBER = 0.7  # the leapfrog's, docs/performance.md "The 1.0 s run in air"
+
+
+def finished(target):
+    """Whether the run in `target` came to its end: done, or stopped by the run itself
+    (unstable, not settled). An interrupted run leaves a summary.json too, and is run again."""
+    summary = pathlib.Path(target) / "summary.json"
+    return summary.exists() and json.loads(summary.read_text()).get("status") != "interrupted"
+
+
+def run_case(binary, target, assignments, from_checkpoint=None, threads=1):
+    """Runs the case into `target` with `--set` for each "PATH=VALUE" of `assignments`, alone
+    (a benchmark: not a study, whose runs share the cores), its log beside it; returns (target,
+    exit code), 0 without running when the run in target came to its end."""
+    if finished(target):
+        return target, 0
+    command = [str(binary), "run", str(CASE), "--out", str(target), "--set", f"run.threads={threads}"]
+    if from_checkpoint is not None:
+        command += ["--from", str(from_checkpoint)]
+    for assignment in assignments:
+        command += ["--set", assignment]
+    target.mkdir(parents=True, exist_ok=True)
+    with open(target.parent / (target.name + ".log"), "w") as log:
+        return target, subprocess.call(command, stdout=log, stderr=subprocess.STDOUT)
 
 
 def courant_number(binary, law):
@@ -83,12 +106,12 @@ def main():
     if not args.report:
         courant = {law: courant_number(args.binary, law) for law in args.laws}
         for law in args.laws:
-            target, code = run_case(args.binary, CASE, args.out / f"{law}_settled",
+            target, code = run_case(args.binary, args.out / f"{law}_settled",
                                     assignments(law, courant[law]) + ["run.end_time_s=0"], threads=args.threads)
             print(f"{target.name}: exit {code}", flush=True)
         for k in range(args.rounds):
             for law in args.laws:
-                target, code = run_case(args.binary, CASE, args.out / f"{law}_round{k}", assignments(law, courant[law]),
+                target, code = run_case(args.binary, args.out / f"{law}_round{k}", assignments(law, courant[law]),
                                         from_checkpoint=args.out / f"{law}_settled" / "settled.chk", threads=args.threads)
                 print(f"{target.name}: exit {code}", flush=True)
     print(report(args.out, args.laws, args.rounds))

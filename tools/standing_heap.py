@@ -1,29 +1,31 @@
 #!/usr/bin/env python3
-"""Heaps built at a slope and let go (cases/validation/standing_heap_2d.json) for several
-laws, angles and resolutions: the static angle of repose a law holds, against the angle at
-which a poured heap comes to rest.
+"""Heaps built at a slope and let go (cases/validation/standing_heap_2d.json): the static
+angle of repose a law holds, against the angle at which a poured heap comes to rest, from a
+study's runs.
 
-    PYTHONPATH=python python3 tools/standing_heap.py --laws mu_i drucker_prager \
-        --angles-deg 26 29 32 35 40 --jobs 2 --out output/standing_heap
+    build/bin/grainflow study cases/studies/standing_heap_2d.json --jobs 2 --threads 1
+    PYTHONPATH=python /usr/bin/python3 tools/standing_heap.py output/studies/standing_heap_2d
 
-Each run builds the heap at its angle: the tent's two walls rise from the heap's base (x from
-0.05 to 0.25 m) at that angle to the crest over x = 0.15 m, the bed's lattice reaches the
-crest, and the flood fill from the floor keeps the points under the tent. Each run goes to
-OUT/<law>_<angle>deg_s<spacing mm>; a run whose summary.json exists is not run again
-(--report alone rebuilds the table). The table (OUT/table.md) gives per run the built angle,
-the flanks' mean angle at the end (observer angle_of_repose), the crest's height and the
-largest speed at the end (deposit), beside the law's friction angle in plane strain:
+Each run of the study builds the heap at its angle: the tent's two walls (geometry.patches
+tent_left and tent_right) rise from the heap's base (x from 0.05 to 0.25 m) at that angle to
+the crest over x = 0.15 m. --values LAW ANGLE... prints the study's axis values for a law at
+new angles (the tent, the bed reaching its crest, the flood fill's seed), as the study file
+holds them. The table gives per run the
+built angle (read from its tent), the flanks' mean angle at the end (observer
+angle_of_repose), the crest's height and the largest speed at the end (deposit), beside the
+law's friction angle in plane strain:
   drucker_prager  asin(3 alpha), the in-plane angle of its cone with no dilatancy (the
                   out-of-plane stress is then the in-plane mean), alpha from its matching;
   mu_i            asin(mu_s), its yield condition sqrt(J2) = mu_s p read the same way;
   almansi, infinitesimal  none of their own: the paper's measured 30 degrees.
 """
+import argparse
 import json
 import math
+import pathlib
 import sys
 
-from case_runs import ROOT, parser_with_common_options, run_all, run_case
-
+ROOT = pathlib.Path(__file__).resolve().parent.parent
 CASE = ROOT / "cases" / "validation" / "standing_heap_2d.json"
 BASE_M = (0.05, 0.25)  # the heap's base along x; its crest is over the middle
 _DOMAIN = json.loads(CASE.read_text())["geometry"]["domain"]
@@ -41,18 +43,24 @@ def tent(angle_deg):
     return [wall("tent_left", (left, 0.0), (crest_x, crest_z)), wall("tent_right", (crest_x, crest_z), (right, 0.0))], crest_z
 
 
-def folder(out, law, angle, spacing):
-    return out / f"{law}_{angle:g}deg_s{spacing * 1e3:g}mm"
+def axis_values(law, angles_deg, spacing_m):
+    """The study's values of its axis "heap" for law at each angle, the bed at spacing_m."""
+    values = []
+    for angle in angles_deg:
+        patches, crest_z = tent(angle)
+        nx, nz = round((BASE_M[1] - BASE_M[0]) / spacing_m), math.ceil(crest_z / spacing_m) + 1
+        values.append({"name": f"{law}_{angle:g}deg", "set": [
+            f"constitutive.model={law}", f"bed.counts=[{nx},1,{nz}]",
+            f"bed.fill_from_m=[{0.5 * sum(BASE_M)},{0.5 * DEPTH_M},{2 * spacing_m}]",
+            "geometry.patches=" + json.dumps(patches, separators=(",", ":"))]})
+    return values
 
 
-def run(binary, out, law, angle, spacing, extra):
-    patches, crest_z = tent(angle)
-    nx = round((BASE_M[1] - BASE_M[0]) / spacing)
-    nz = math.ceil(crest_z / spacing) + 1
-    return run_case(binary, CASE, folder(out, law, angle, spacing),
-                    [f"constitutive.model={law}", f"bed.spacing_m={spacing}", f"bed.counts=[{nx},1,{nz}]",
-                     f"bed.fill_from_m=[{0.5 * sum(BASE_M)},{0.5 * DEPTH_M},{2 * spacing}]",
-                     "geometry.patches=" + json.dumps(patches, separators=(",", ":"))] + extra)
+def built_angle_deg(case):
+    """The angle of the run's tent: its left wall's rise over its run."""
+    wall = next(p for p in case["geometry"]["patches"] if p["name"] == "tent_left")
+    (x0, _, z0), (x1, _, z1) = wall["vertices_m"][0], wall["vertices_m"][1]
+    return math.degrees(math.atan2(z1 - z0, x1 - x0))
 
 
 def friction_angle_deg(constitutive):
@@ -72,37 +80,33 @@ def friction_angle_deg(constitutive):
     return 30.0
 
 
-def row(target, law, angle, spacing):
-    if not (target / "summary.json").exists():
-        return f"| {law} | {angle:g} | {spacing * 1e3:g} | no result | | | | |"
+def row(target):
     summary = json.loads((target / "summary.json").read_text())
     case = json.loads((target / "run.json").read_text())["case"]
+    law, spacing = case["constitutive"]["model"], case["bed"]["spacing_m"]
     flanks, deposit = summary.get("angle_of_repose", {}), summary.get("deposit", {})
     mean = flanks.get("mean_deg", math.nan)
-    return (f"| {law} | {angle:g} | {spacing * 1e3:g} | {mean:.1f} | {friction_angle_deg(case['constitutive']):.1f} | "
-            f"{flanks.get('crest_height_m', math.nan) * 1e3:.1f} | {deposit.get('max_speed_m_per_s', math.nan) * 1e3:.2g} | "
-            f"{summary['status']} |")
+    return (law, built_angle_deg(case), spacing), (
+        f"| {law} | {built_angle_deg(case):.0f} | {spacing * 1e3:g} | {mean:.1f} | "
+        f"{friction_angle_deg(case['constitutive']):.1f} | {flanks.get('crest_height_m', math.nan) * 1e3:.1f} | "
+        f"{deposit.get('max_speed_m_per_s', math.nan) * 1e3:.2g} | {summary['status']} |")
 
 
 def main():
-    parser = parser_with_common_options(__doc__, ["almansi", "mu_i", "drucker_prager"], [0.0016666667], "standing_heap")
-    parser.add_argument("--angles-deg", nargs="+", type=float, default=[26, 29, 32, 35, 40])
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("studies", nargs="*", type=pathlib.Path, help="study folders (output/studies/<study>)")
+    parser.add_argument("--values", nargs="+", metavar="LAW ANGLE", help="print the axis values of LAW at ANGLE... [deg]")
+    parser.add_argument("--spacing", type=float, default=0.0016666667, help="--values' lattice spacing [m]")
     args = parser.parse_args()
-    top_m = _DOMAIN["max_m"][2]
-    for angle in args.angles_deg:
-        if not 0 < angle or tent(angle)[1] > 0.9 * top_m:
-            parser.error(f"--angles-deg: expected angles whose crest stays below 90 % of the case's domain "
-                         f"({top_m} m high), found {angle:g} (crest at {tent(angle)[1]:.3f} m)")
-    runs = [(law, a, s) for law in args.laws for a in args.angles_deg for s in args.spacings]
-    if not args.report:
-        run_all(args.jobs, [lambda r=r: run(args.binary, args.out, *r, args.set) for r in runs])
+    if args.values:
+        print(json.dumps(axis_values(args.values[0], [float(a) for a in args.values[1:]], args.spacing), indent=2))
+        return
+    rows = sorted(row(t) for folder in args.studies for t in folder.glob("*_seed*") if (t / "summary.json").exists())
+    if not rows:
+        sys.exit(f"{', '.join(map(str, args.studies))}: no finished run (<run>_seed<k>/summary.json)")
     lines = ["| law | built at [deg] | spacing [mm] | flanks at the end [deg] | law's friction angle [deg] | "
              "crest [mm] | largest speed at the end [mm/s] | status |", "|---|---|---|---|---|---|---|---|"]
-    lines += [row(folder(args.out, *r), *r) for r in runs]
-    table = "\n".join(lines) + "\n"
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "table.md").write_text(table)
-    sys.stdout.write(table)
+    sys.stdout.write("\n".join(lines + [text for _, text in rows]) + "\n")
 
 
 if __name__ == "__main__":
