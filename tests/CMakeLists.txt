@@ -77,10 +77,6 @@ set_tests_properties(study_table PROPERTIES TIMEOUT 60 ENVIRONMENT PYTHONDONTWRI
 # tools/include_cycles.py: no folder of core/src includes, through others, itself (issue 33).
 add_test(NAME include_cycles COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/include_cycles.py)
 set_tests_properties(include_cycles PROPERTIES TIMEOUT 60 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
-# tools/outlet_air.py, the air at the outlet over a study (bin pressure, S_pz layer), on synthetic grids.
-add_test(NAME outlet_air COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_outlet_air.py)
-set_tests_properties(outlet_air PROPERTIES TIMEOUT 60
-  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 
 # Every command README.md, docs/*.md and grainflow --help show still runs, or is checked with
 # check / study --dry-run (issue 33, item 7; tests/doc_commands.py says what each kind gets).

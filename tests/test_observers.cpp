@@ -271,3 +271,87 @@ TEST_CASE("hopper's flow pattern: a funnel's still sides against mass flow, from
   CHECK(mass_still == 0.0);
   CHECK(mass_ratio == doctest::Approx(1.0));
 }
+
+namespace {
+
+/// An air solver whose fields are set by hand: 2 x 1 x 4 cells of 0.05 m from the origin.
+struct HandSetAir final : AirSolver {
+  std::vector<double> zero = std::vector<double>(8, 0.0), up_velocity, up_drag, pressure;
+  AirGrid grid() const override { return {{2, 1, 4}, 0.05, {0, 0, 0}, {false, false, false}}; }
+  double max_time_step_s() const override { return 1; }
+  void advance(double, const AirCoupling&) override {}
+  AirStepReport last_step() const override { return {}; }
+  std::array<std::span<const double>, 3> drag_on_grains_N_per_m3() const override { return {zero, zero, up_drag}; }
+  std::array<std::span<const double>, 3> velocity_m_per_s() const override { return {zero, zero, up_velocity}; }
+  std::span<const double> pressure_Pa() const override { return pressure; }
+  std::array<std::span<const double>, 3> pressure_gradient_Pa_per_m() const override { return {zero, zero, zero}; }
+  double gas_density_kg_per_m3() const override { return 1.2; }
+  double gas_viscosity_Pa_s() const override { return 1.8e-5; }
+  double ambient_pressure_Pa() const override { return 1e5; }
+  std::vector<double> save_state() const override { return {}; }
+  void restore_state(std::span<const double>) override {}
+};
+
+}  // namespace
+
+TEST_CASE("hopper's air at the outlet: S_pz, the grains' and the air's velocity and their slip in its layer, the bin's pressure") {
+  // Reference: the definitions (plugins/observers/hopper/hopper.cpp, OutletLayer and
+  // bin_pressure_Pa) on hand-set fields. The outlet plane z = 0.1 m; S_pz's layer 20 mm above
+  // it is the cell row 0.10-0.15 m, both cells within x = 0.02-0.08 m: solid fractions 0.2
+  // and 0.6, grains falling at 0.2 and 0.4 m/s (sampled at the cell centres), air rising at
+  // 0.1 and 0.3 m/s, drag up 100 and 300 N/m^3. So, weighted by the solid fraction: grains
+  // -0.35 m/s, air 0.25 m/s, slip 0.6 m/s; S_pz over gravity 400 / (0.8 rho_p g). The bin's
+  // cells (centres below the plane): pressures 10, 20, 30, 50 Pa, median 25 Pa. Exact.
+  const Geometry geometry = geometry_from_json(
+      {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.1, 0.05, 0.2}}}},
+       {"patches",
+        {{{"name", "slit"},
+          {"vertices_m", {{0.045, 0, 0.1}, {0.055, 0, 0.1}, {0.055, 0.05, 0.1}, {0.045, 0.05, 0.1}}}}}}},
+      3);
+  HandSetAir air;
+  air.up_velocity = {0, 0, 0, 0, 0.1, 0.3, 0, 0};  // cells x fastest, then z
+  air.up_drag = {0, 0, 0, 0, 100, 300, 0, 0};
+  air.pressure = {10, 30, 20, 50, 0, 0, 0, 0};
+  const std::vector<double> solid = {0, 0, 0, 0, 0.2, 0.6, 0, 0};
+  const AirView air_view{&air, solid};
+  ModelContext context;
+  context.dimensions = 3;
+  context.geometry = &geometry;
+  context.gravity_m_per_s2 = {0, 0, -9.81};
+  context.particle_density_kg_per_m3 = 2500;
+  context.initial_spacing_m = 1e-3;
+  context.with_air = true;
+  context.name = "hopper";
+  std::array<std::vector<double>, 3> x = {std::vector<double>{0.05}, {0.025}, {0.15}};
+  std::array<std::vector<double>, 3> u = {std::vector<double>{0}, {0}, {0}};
+  const std::vector<double> stress(1, 0.0), bulk_density(1, 1500.0);
+  ObserverView view;
+  view.particles.count = 1;
+  for (int a = 0; a < 3; ++a) {
+    view.particles.position_m[a] = x[a].data();
+    view.particles.velocity_m_per_s[a] = u[a].data();
+  }
+  for (auto& component : view.particles.stress_Pa) component = stress.data();
+  view.particles.bulk_density_kg_per_m3 = bulk_density.data();
+  view.geometry = &geometry;
+  view.air = &air_view;
+  view.sample = [](const Eigen::Vector3d& at) {
+    FieldSample s;
+    s.weight = 1;
+    s.velocity_m_per_s = {0, 0, at[0] < 0.05 ? -0.2 : -0.4};
+    return s;
+  };
+  ModelPtr<Observer> observer = test::make_model<Observer>(
+      PluginKind::observer, "hopper", {{"interaction_time_s", 0.0}, {"bin_pressure_times_s", {0.0}}}, context);
+  observer->start(view);
+  std::vector<double> row;
+  observer->row(view, row);
+  const json s = observer->summary(view);
+  const json& layer = s["interaction_over_gravity"];
+  CHECK(layer["grain_velocity_up_m_per_s"].get<double>() == doctest::Approx(-0.35));
+  CHECK(layer["air_velocity_up_m_per_s"].get<double>() == doctest::Approx(0.25));
+  CHECK(layer["slip_m_per_s"].get<double>() == doctest::Approx(0.6));
+  CHECK(layer["value"].get<double>() == doctest::Approx(400 / (0.8 * 2500 * 9.81)));
+  CHECK(layer["value_over_slip_s_per_m"].get<double>() == doctest::Approx(400 / (0.8 * 2500 * 9.81) / 0.6));
+  CHECK(s["bin_pressure"][0]["median_gauge_pressure_Pa"].get<double>() == doctest::Approx(25));
+}

@@ -75,7 +75,9 @@ const char* const kSchema = R"json({
     "interaction_height_above_outlet_m": {"type": "number", "unit": "m", "default": 0.02,
       "description": "Height above the outlet of that layer of air cells (section 5.2: 20 mm)."},
     "interaction_time_s": {"type": "number", "unit": "s", "default": 0.2, "minimum": 0,
-      "description": "When the interaction term is reported in summary.json (section 5.2: 0.2 s)."},
+      "description": "When the interaction term is reported in summary.json (section 5.2: 0.2 s), with the grains' and the air's vertical velocity in its layer and their slip."},
+    "bin_pressure_times_s": {"type": "array", "unit": "s", "default": [0.17, 0.2], "items": {"type": "number", "minimum": 0},
+      "description": "In air: when the bin's pressure is taken (the median gauge pressure of the air cells below the outlet plane: the air a sealed bin lets out only through the slit and the hopper's bed)."},
     "vacuum_reference": {"type": "string", "default": "",
       "description": "Output folder of the vacuum run from the same settled bed, relative to the case file: summary.json then gives peak Q vacuum over this run's."}
   }
@@ -148,6 +150,7 @@ class Hopper final : public grainflow::Observer {
     interaction_to_m_ = p.at("interaction_region_m")[1];
     interaction_height_m_ = p.at("interaction_height_above_outlet_m");
     interaction_time_s_ = p.at("interaction_time_s");
+    for (double t : p.at("bin_pressure_times_s")) bin_pressures_.push_back({t, std::nullopt});
     if (const std::string reference = p.at("vacuum_reference"); !reference.empty())
       vacuum_reference_ = (std::filesystem::path(context.case_directory) / reference).lexically_normal().string();
     // The air's cells are axis-aligned: the layer of S_pz needs gravity along an axis.
@@ -219,9 +222,11 @@ class Hopper final : public grainflow::Observer {
                          pattern.outer_over_middle_speed})
       values.push_back(value);
     if (air_) {
-      const double interaction = interaction_over_gravity(*view.air);
-      if (!interaction_at_time_ && t >= interaction_time_s_) interaction_at_time_ = interaction;
-      values.push_back(interaction);
+      const OutletLayer layer = outlet_layer(view);
+      if (!layer_at_time_ && t >= interaction_time_s_) layer_at_time_ = layer;
+      for (BinPressure& b : bin_pressures_)
+        if (!b.pressure_Pa && t >= b.time_s) b.pressure_Pa = bin_pressure_Pa(*view.air);
+      values.push_back(layer.interaction_over_gravity);
     }
   }
 
@@ -261,8 +266,23 @@ class Hopper final : public grainflow::Observer {
     s["flow_pattern"] = {{"from_s", mean_from_s_}, {"to_s", mean_to_s_}, {"samples", pattern_sums_.still_samples},
                          {"still_fraction", pattern_sums_.mean_still()},
                          {"outer_over_middle_speed", pattern_sums_.mean_ratio()}};
-    if (interaction_at_time_)
-      s["interaction_over_gravity"] = {{"time_s", interaction_time_s_}, {"value", number_or_null(*interaction_at_time_)}};
+    if (layer_at_time_) {
+      const OutletLayer& l = *layer_at_time_;
+      const double slip = l.air_velocity_up_m_per_s - l.grain_velocity_up_m_per_s;
+      s["interaction_over_gravity"] = {
+          {"time_s", interaction_time_s_},
+          {"value", number_or_null(l.interaction_over_gravity)},
+          {"grain_velocity_up_m_per_s", number_or_null(l.grain_velocity_up_m_per_s)},
+          {"air_velocity_up_m_per_s", number_or_null(l.air_velocity_up_m_per_s)},
+          {"slip_m_per_s", number_or_null(slip)},
+          {"value_over_slip_s_per_m", number_or_null(slip != 0 ? l.interaction_over_gravity / slip : kNaN)}};
+    }
+    if (air_) {
+      json bin = json::array();
+      for (const BinPressure& b : bin_pressures_)
+        bin.push_back({{"time_s", b.time_s}, {"median_gauge_pressure_Pa", b.pressure_Pa ? json(*b.pressure_Pa) : json()}});
+      s["bin_pressure"] = bin;
+    }
     if (!vacuum_reference_.empty()) s["vacuum_reference"] = vacuum_comparison();
     s["interior_speed_at_end"] = interior_speed(view);
     // Grains leave the hopper through the outlet and nowhere else: the bin gains exactly what
@@ -284,7 +304,12 @@ class Hopper final : public grainflow::Observer {
     if (discharged_at_fraction_time_) s["discharged_at_fraction_time"] = *discharged_at_fraction_time_;
     if (discharged_at_mean_from_) s["discharged_at_mean_from"] = *discharged_at_mean_from_;
     if (discharged_at_mean_to_) s["discharged_at_mean_to"] = *discharged_at_mean_to_;
-    if (interaction_at_time_) s["interaction_at_time"] = *interaction_at_time_;
+    if (layer_at_time_)
+      s["outlet_layer_at_time"] = {layer_at_time_->interaction_over_gravity, layer_at_time_->grain_velocity_up_m_per_s,
+                                   layer_at_time_->air_velocity_up_m_per_s};
+    json bin = json::array();
+    for (const BinPressure& b : bin_pressures_) bin.push_back(b.pressure_Pa ? json(*b.pressure_Pa) : json());
+    s["bin_pressures_Pa"] = bin;
     return s;
   }
 
@@ -299,7 +324,15 @@ class Hopper final : public grainflow::Observer {
     if (s.contains("discharged_at_fraction_time")) discharged_at_fraction_time_ = s["discharged_at_fraction_time"].get<double>();
     if (s.contains("discharged_at_mean_from")) discharged_at_mean_from_ = s["discharged_at_mean_from"].get<double>();
     if (s.contains("discharged_at_mean_to")) discharged_at_mean_to_ = s["discharged_at_mean_to"].get<double>();
-    if (s.contains("interaction_at_time")) interaction_at_time_ = s["interaction_at_time"].get<double>();
+    if (s.contains("outlet_layer_at_time")) {
+      const json& l = s["outlet_layer_at_time"];
+      layer_at_time_ = OutletLayer{l.at(0), l.at(1), l.at(2)};
+    } else if (s.contains("interaction_at_time")) {  // a checkpoint of before the layer's velocities
+      layer_at_time_ = OutletLayer{s["interaction_at_time"].get<double>(), kNaN, kNaN};
+    }
+    if (s.contains("bin_pressures_Pa"))
+      for (std::size_t b = 0; b < bin_pressures_.size() && b < s["bin_pressures_Pa"].size(); ++b)
+        if (s["bin_pressures_Pa"][b].is_number()) bin_pressures_[b].pressure_Pa = s["bin_pressures_Pa"][b].get<double>();
   }
 
  private:
@@ -330,10 +363,12 @@ class Hopper final : public grainflow::Observer {
     }
   };
 
+  /// The median (of an even count, the mean of the two middle values); values is reordered.
   static double median(std::vector<double>& values) {
     const auto middle = values.begin() + std::ptrdiff_t(values.size() / 2);
     std::nth_element(values.begin(), middle, values.end());
-    return *middle;
+    if (values.size() % 2 == 1) return *middle;
+    return 0.5 * (*middle + *std::max_element(values.begin(), middle));
   }
 
   FlowPattern flow_pattern(const ObserverView& view) const {
@@ -404,18 +439,26 @@ class Hopper final : public grainflow::Observer {
     ++stream_samples_;
   }
 
-  double interaction_over_gravity(const grainflow::AirView& air) const {
-    // Section 5.2: S_pz, the air's force on the grains per unit volume, over the gravity term
-    // rho_b g, in the cells of the layer interaction_height above the outlet within
-    // interaction_region: the sum of one over the sum of the other.
-    if (air_up_axis_ < 0 || air_across_axis_ < 0) return kNaN;
+  /// The air in the layer of S_pz (section 5.2): the layer of air cells interaction_height
+  /// above the outlet plane, within interaction_region along the profile axis.
+  struct OutletLayer {
+    double interaction_over_gravity;   ///< S_pz over the gravity term rho_b g: the sum of one over the other's
+    double grain_velocity_up_m_per_s;  ///< the grains' velocity up, sampled at the cells, weighted by their solid fraction
+    double air_velocity_up_m_per_s;    ///< the air's (interstitial) velocity up, weighted the same
+  };
+
+  OutletLayer outlet_layer(const ObserverView& view) const {
+    const grainflow::AirView& air = *view.air;
+    OutletLayer layer{kNaN, kNaN, kNaN};
+    if (air_up_axis_ < 0 || air_across_axis_ < 0) return layer;
     const grainflow::AirGrid g = air.solver->grid();
     const double dx = g.cell_size_m;
     const int up = air_up_axis_, across = air_across_axis_, other = 3 - up - across;
     const int k = int(std::floor((plane_ + interaction_height_m_ - g.origin_m[std::size_t(up)]) / dx));
-    if (k < 0 || k >= g.cells[std::size_t(up)]) return kNaN;
+    if (k < 0 || k >= g.cells[std::size_t(up)]) return layer;
     const auto drag = air.solver->drag_on_grains_N_per_m3();
-    double force = 0, weight = 0;
+    const auto air_velocity = air.solver->velocity_m_per_s();
+    double force = 0, solid = 0, grains = 0, gas = 0;
     for (int j = 0; j < g.cells[std::size_t(other)]; ++j)
       for (int i = 0; i < g.cells[std::size_t(across)]; ++i) {
         const double x = g.origin_m[std::size_t(across)] + (i + 0.5) * dx;
@@ -425,10 +468,33 @@ class Hopper final : public grainflow::Observer {
         cell[std::size_t(across)] = i;
         cell[std::size_t(other)] = j;
         const std::size_t c = (std::size_t(cell[2]) * g.cells[1] + cell[1]) * g.cells[0] + cell[0];
+        Vector3d centre;
+        for (int a = 0; a < 3; ++a) centre[a] = g.origin_m[std::size_t(a)] + (cell[std::size_t(a)] + 0.5) * dx;
+        const double phi = air.solid_fraction[c];
         force += drag[std::size_t(up)][c];
-        weight += air.solid_fraction[c] * rho_p_ * gravity_m_per_s2_;
+        solid += phi;
+        grains += phi * view.sample(centre).velocity_m_per_s[up];
+        gas += phi * air_velocity[std::size_t(up)][c];
       }
-    return weight > 0 ? force / weight : kNaN;
+    if (solid > 0) layer = {force / (solid * rho_p_ * gravity_m_per_s2_), grains / solid, gas / solid};
+    return layer;
+  }
+
+  /// The median gauge pressure of the air cells whose centres lie below the outlet plane.
+  double bin_pressure_Pa(const grainflow::AirView& air) const {
+    if (air_up_axis_ < 0) return kNaN;
+    const grainflow::AirGrid g = air.solver->grid();
+    const auto pressure = air.solver->pressure_Pa();
+    const int up = air_up_axis_;
+    std::vector<double> below;
+    for (int z = 0; z < g.cells[2]; ++z)
+      for (int y = 0; y < g.cells[1]; ++y)
+        for (int x = 0; x < g.cells[0]; ++x) {
+          const std::array<int, 3> cell = {x, y, z};
+          if (g.origin_m[std::size_t(up)] + (cell[std::size_t(up)] + 0.5) * g.cell_size_m >= plane_) continue;
+          below.push_back(pressure[(std::size_t(z) * g.cells[1] + y) * g.cells[0] + x]);
+        }
+    return below.empty() ? kNaN : median(below);
   }
 
   json stress_ratio(const ObserverView& view) const {
@@ -511,7 +577,12 @@ class Hopper final : public grainflow::Observer {
   double stream_threshold_ = 0.05, stream_min_fall_speed_m_per_s_ = 0;
   int stream_samples_ = 0;
   double interaction_from_m_, interaction_to_m_, interaction_height_m_, interaction_time_s_;
-  std::optional<double> interaction_at_time_;
+  std::optional<OutletLayer> layer_at_time_;
+  struct BinPressure {
+    double time_s;
+    std::optional<double> pressure_Pa;
+  };
+  std::vector<BinPressure> bin_pressures_;
   FlowPatternSums pattern_sums_;
   std::string vacuum_reference_;
 };
