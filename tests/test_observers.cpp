@@ -209,6 +209,34 @@ TEST_CASE("the core's force balance counts the walls' friction: a column held by
   CHECK(summary["force_balance"]["vertical_force_over_weight"].get<double>() == doctest::Approx(1.0).epsilon(0.03).scale(0));
 }
 
+namespace {
+
+/// A box 0.1 m wide, depth_m deep and 0.2 m high whose outlet, the patch "slit", lies in the
+/// plane z = 0.1 m from x = 0.045 to 0.055 m.
+Geometry slit_geometry(double depth_m, int dimensions) {
+  return geometry_from_json(
+      {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.1, depth_m, 0.2}}}},
+       {"patches",
+        {{{"name", "slit"},
+          {"vertices_m", {{0.045, 0, 0.1}, {0.055, 0, 0.1}, {0.055, depth_m, 0.1}, {0.045, depth_m, 0.1}}}}}}},
+      dimensions);
+}
+
+/// The hopper observer on that geometry (glass beads under gravity along -z).
+ModelPtr<Observer> hopper_observer(const Geometry& geometry, int dimensions, const json& parameters, bool with_air) {
+  ModelContext context;
+  context.dimensions = dimensions;
+  context.geometry = &geometry;
+  context.gravity_m_per_s2 = {0, 0, -9.81};
+  context.particle_density_kg_per_m3 = 2500;
+  context.initial_spacing_m = 1e-3;
+  context.with_air = with_air;
+  context.name = "hopper";
+  return test::make_model<Observer>(PluginKind::observer, "hopper", parameters, context);
+}
+
+}  // namespace
+
 TEST_CASE("hopper's flow pattern: a funnel's still sides against mass flow, from the grains above the outlet") {
   // Reference: the definition (plugins/observers/hopper/hopper.cpp, FlowPattern) on a
   // synthetic hopper: a block of grains on a 1 mm lattice above the outlet plane z = 0.1 m,
@@ -216,12 +244,7 @@ TEST_CASE("hopper's flow pattern: a funnel's still sides against mass flow, from
   // the middle half (|x - 0.05| < 0.025 m) falls, at 0.1 m/s: the still fraction is the outer
   // half's share, and the outer grains' median speed over the middle's is zero; in mass flow
   // all fall: none at rest, a ratio of one. Exact: no tolerance beyond round-off.
-  const Geometry geometry = geometry_from_json(
-      {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.1, 0.001, 0.2}}}},
-       {"patches",
-        {{{"name", "slit"},
-          {"vertices_m", {{0.045, 0, 0.1}, {0.055, 0, 0.1}, {0.055, 0.001, 0.1}, {0.045, 0.001, 0.1}}}}}}},
-      2);
+  const Geometry geometry = slit_geometry(0.001, 2);
   std::array<std::vector<double>, 3> x, u;
   std::size_t outer_above = 0, above = 0;
   for (double px = 0.5e-3; px < 0.1; px += 1e-3)
@@ -235,13 +258,6 @@ TEST_CASE("hopper's flow pattern: a funnel's still sides against mass flow, from
       }
     }
   for (auto& c : u) c.assign(x[0].size(), 0.0);
-  ModelContext context;
-  context.dimensions = 2;
-  context.geometry = &geometry;
-  context.gravity_m_per_s2 = {0, 0, -9.81};
-  context.particle_density_kg_per_m3 = 2500;
-  context.initial_spacing_m = 1e-3;
-  context.name = "hopper";
   ObserverView view;
   view.particles.count = x[0].size();
   for (int a = 0; a < 3; ++a) {
@@ -253,7 +269,7 @@ TEST_CASE("hopper's flow pattern: a funnel's still sides against mass flow, from
   const auto pattern = [&](bool funnel) {
     for (std::size_t i = 0; i < x[0].size(); ++i)
       u[2][i] = x[2][i] > 0.1 && (!funnel || std::abs(x[0][i] - 0.05) < 0.025) ? -0.1 : 0.0;
-    ModelPtr<Observer> observer = test::make_model<Observer>(PluginKind::observer, "hopper", json::object(), context);
+    ModelPtr<Observer> observer = hopper_observer(geometry, 2, json::object(), false);
     observer->start(view);
     const auto names = observer->columns();
     std::vector<double> row;
@@ -302,26 +318,13 @@ TEST_CASE("hopper's air at the outlet: S_pz, the grains' and the air's velocity 
   // 0.1 and 0.3 m/s, drag up 100 and 300 N/m^3. So, weighted by the solid fraction: grains
   // -0.35 m/s, air 0.25 m/s, slip 0.6 m/s; S_pz over gravity 400 / (0.8 rho_p g). The bin's
   // cells (centres below the plane): pressures 10, 20, 30, 50 Pa, median 25 Pa. Exact.
-  const Geometry geometry = geometry_from_json(
-      {{"domain", {{"min_m", {0, 0, 0}}, {"max_m", {0.1, 0.05, 0.2}}}},
-       {"patches",
-        {{{"name", "slit"},
-          {"vertices_m", {{0.045, 0, 0.1}, {0.055, 0, 0.1}, {0.055, 0.05, 0.1}, {0.045, 0.05, 0.1}}}}}}},
-      3);
+  const Geometry geometry = slit_geometry(0.05, 3);
   HandSetAir air;
   air.up_velocity = {0, 0, 0, 0, 0.1, 0.3, 0, 0};  // cells x fastest, then z
   air.up_drag = {0, 0, 0, 0, 100, 300, 0, 0};
   air.pressure = {10, 30, 20, 50, 0, 0, 0, 0};
   const std::vector<double> solid = {0, 0, 0, 0, 0.2, 0.6, 0, 0};
   const AirView air_view{&air, solid};
-  ModelContext context;
-  context.dimensions = 3;
-  context.geometry = &geometry;
-  context.gravity_m_per_s2 = {0, 0, -9.81};
-  context.particle_density_kg_per_m3 = 2500;
-  context.initial_spacing_m = 1e-3;
-  context.with_air = true;
-  context.name = "hopper";
   std::array<std::vector<double>, 3> x = {std::vector<double>{0.05}, {0.025}, {0.15}};
   std::array<std::vector<double>, 3> u = {std::vector<double>{0}, {0}, {0}};
   const std::vector<double> stress(1, 0.0), bulk_density(1, 1500.0);
@@ -341,8 +344,8 @@ TEST_CASE("hopper's air at the outlet: S_pz, the grains' and the air's velocity 
     s.velocity_m_per_s = {0, 0, at[0] < 0.05 ? -0.2 : -0.4};
     return s;
   };
-  ModelPtr<Observer> observer = test::make_model<Observer>(
-      PluginKind::observer, "hopper", {{"interaction_time_s", 0.0}, {"bin_pressure_times_s", {0.0}}}, context);
+  ModelPtr<Observer> observer =
+      hopper_observer(geometry, 3, {{"interaction_time_s", 0.0}, {"bin_pressure_times_s", {0.0}}}, true);
   observer->start(view);
   std::vector<double> row;
   observer->row(view, row);
