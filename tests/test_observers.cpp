@@ -237,13 +237,16 @@ ModelPtr<Observer> hopper_observer(const Geometry& geometry, int dimensions, con
 
 }  // namespace
 
-TEST_CASE("hopper's flow pattern: a funnel's still sides against mass flow, from the grains above the outlet") {
-  // Reference: the definition (plugins/observers/hopper/hopper.cpp, FlowPattern) on a
-  // synthetic hopper: a block of grains on a 1 mm lattice above the outlet plane z = 0.1 m,
-  // x in (0, 0.1) m, and a pile below it at rest, which does not count. In funnel flow only
-  // the middle half (|x - 0.05| < 0.025 m) falls, at 0.1 m/s: the still fraction is the outer
-  // half's share, and the outer grains' median speed over the middle's is zero; in mass flow
-  // all fall: none at rest, a ratio of one. Exact: no tolerance beyond round-off.
+TEST_CASE("hopper's flow pattern and piles: a funnel's still sides against mass flow; the bin's top and stress ratios") {
+  // Reference: the definitions (plugins/observers/hopper/hopper.cpp, FlowPattern and
+  // stress_ratios) on a synthetic hopper: a block of grains on a 1 mm lattice above the
+  // outlet plane z = 0.1 m, x in (0, 0.1) m, and a pile below it at rest, which does not
+  // count in the flow pattern. In funnel flow only the middle half (|x - 0.05| < 0.025 m)
+  // falls, at 0.1 m/s: the still fraction is the outer half's share, and the outer grains'
+  // median speed over the middle's is zero; in mass flow all fall: none at rest, a ratio of
+  // one. The bin's top is its highest particle (z = 0.0995 m); the stresses, tau_xx = -2 Pa and
+  // tau_zz = -3 Pa in the bin, -1 and -4 Pa above it, give the ratios 2/3 and 1/4. Exact: no
+  // tolerance beyond round-off.
   const Geometry geometry = slit_geometry(0.001, 2);
   std::array<std::vector<double>, 3> x, u;
   std::size_t outer_above = 0, above = 0;
@@ -258,12 +261,19 @@ TEST_CASE("hopper's flow pattern: a funnel's still sides against mass flow, from
       }
     }
   for (auto& c : u) c.assign(x[0].size(), 0.0);
+  std::vector<double> tau_xx, tau_zz;
+  for (double z : x[2]) {
+    tau_xx.push_back(z < 0.1 ? -2 : -1);
+    tau_zz.push_back(z < 0.1 ? -3 : -4);
+  }
+  const std::vector<double> zero(x[0].size(), 0.0);
   ObserverView view;
   view.particles.count = x[0].size();
   for (int a = 0; a < 3; ++a) {
     view.particles.position_m[a] = x[a].data();
     view.particles.velocity_m_per_s[a] = u[a].data();
   }
+  view.particles.stress_Pa = {tau_xx.data(), zero.data(), tau_zz.data(), zero.data(), zero.data(), zero.data()};
   view.geometry = &geometry;
   view.sample = [](const Eigen::Vector3d&) { return FieldSample{}; };
   const auto pattern = [&](bool funnel) {
@@ -278,6 +288,9 @@ TEST_CASE("hopper's flow pattern: a funnel's still sides against mass flow, from
     const auto at = [&](const char* name) {
       return row[std::size_t(std::find(names.begin(), names.end(), name) - names.begin())];
     };
+    CHECK(at("bin_top_m") == doctest::Approx(0.0995));
+    CHECK(at("bin_stress_ratio") == doctest::Approx(2.0 / 3.0));
+    CHECK(at("hopper_stress_ratio") == doctest::Approx(0.25));
     return std::pair{at("hopper_still_fraction"), at("hopper_outer_over_middle_speed")};
   };
   const auto [funnel_still, funnel_ratio] = pattern(true);

@@ -3,7 +3,8 @@
 // masses in the hopper and the bin, the grain velocity at the outlet's centre (Fig. 7), the
 // free surface's angle in the hopper (Fig. 5), the width of the falling stream, in air the
 // interaction term S_pz over the gravity term, the flow pattern (the share of the hopper's
-// grains at rest, and how fast its sides move against its middle), and at the end the angles
+// grains at rest, and how fast its sides move against its middle), the piles' history (the
+// bin's flank angle and top, the stress ratios of bin and hopper), and at the end the angles
 // of repose, the stress ratio in the quasi-static zones and the speeds left in the interior.
 //
 // "Vertical" is against gravity (the case's gravity_m_per_s2, any direction); "horizontal"
@@ -26,6 +27,7 @@
 #include <fstream>
 #include <limits>
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -166,7 +168,8 @@ class Hopper final : public grainflow::Observer {
   std::vector<std::string> columns() const override {
     std::vector<std::string> names = {"discharged_mass_kg", "flow_rate_kg_per_s", "mass_hopper_kg", "mass_bin_kg",
                                       "outlet_centre_velocity_z_m_per_s", "hopper_surface_angle_deg",
-                                      "hopper_still_fraction", "hopper_outer_over_middle_speed"};
+                                      "hopper_still_fraction", "hopper_outer_over_middle_speed",
+                                      "bin_surface_angle_deg", "bin_top_m", "bin_stress_ratio", "hopper_stress_ratio"};
     if (air_) names.emplace_back("interaction_over_gravity");
     return names;
   }
@@ -221,6 +224,12 @@ class Hopper final : public grainflow::Observer {
                          flank_angles(surface(view, true), outlet_centre()).mean_deg(), pattern.still_fraction,
                          pattern.outer_over_middle_speed})
       values.push_back(value);
+    const SurfaceProfile bin = surface(view, false);
+    const auto [bin_ratio, hopper_ratio] = stress_ratios(view);
+    values.push_back(flank_angles(bin, outlet_centre()).mean_deg());
+    values.push_back(bin.top_m.empty() ? kNaN : *std::max_element(bin.top_m.begin(), bin.top_m.end()));
+    values.push_back(bin_ratio);
+    values.push_back(hopper_ratio);
     if (air_) {
       const OutletLayer layer = outlet_layer(view);
       if (!layer_at_time_ && t >= interaction_time_s_) layer_at_time_ = layer;
@@ -362,6 +371,20 @@ class Hopper final : public grainflow::Observer {
       still_samples = s.at(2), ratio_samples = s.at(3);
     }
   };
+
+  /// The piles' stress ratios: the sum of the horizontal normal stress over the sum of the
+  /// vertical one, over the bin's particles (below the outlet plane) and the hopper's (the
+  /// paper's "roughly two thirds", section 5.1); NaN where no vertical stress is carried.
+  std::pair<double, double> stress_ratios(const ObserverView& view) const {
+    const grainflow::ParticleView& v = view.particles;
+    double bin_xx = 0, bin_zz = 0, hopper_xx = 0, hopper_zz = 0;
+    for (std::size_t i = 0; i < v.count; ++i) {
+      const bool in_bin = component(v, i, up_) < plane_;
+      (in_bin ? bin_xx : hopper_xx) += normal_stress(v, i, across_);
+      (in_bin ? bin_zz : hopper_zz) += normal_stress(v, i, up_);
+    }
+    return {bin_zz != 0 ? bin_xx / bin_zz : kNaN, hopper_zz != 0 ? hopper_xx / hopper_zz : kNaN};
+  }
 
   /// The median (of an even count, the mean of the two middle values); values is reordered.
   static double median(std::vector<double>& values) {
