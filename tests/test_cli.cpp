@@ -121,18 +121,23 @@ TEST_CASE("cli: check takes --set both as --set path=value and as --set=path=val
   CHECK(mentions(bad, "/sph/courant_number:"));
 }
 
-TEST_CASE("cli: --set KEY=null leaves an optional key out: the case in air becomes the vacuum") {
+TEST_CASE("cli: --set KEY=null takes the key out: the case in air becomes the vacuum") {
   // Reference: the schema's rule that an absent "air" (with its "drag") is a vacuum.
   const std::string air = "'" + (test::source_dir() / "cases" / "hopper_air.json").string() + "'";
   const auto vacuum = test::run_cli("check " + air + " --set air=null --set drag=null");
   CHECK(vacuum.exit_code == 0);
   CHECK(mentions(vacuum, "vacuum"));
+  const auto refused = [&](const std::string& set, const std::string& words) {
+    const auto result = test::run_cli("check " + air + " --set " + set);
+    return result.exit_code == 2 && mentions(result, words);
+  };
   // Half of it is refused as before: the air and the drag come together.
-  const auto half = test::run_cli("check " + air + " --set air=null");
-  CHECK(half.exit_code == 2);
-  CHECK(mentions(half, "/air: expected an air model too"));
-  // A key with a default or a required one is not removed: null is then a wrong type.
-  CHECK(test::run_cli("check " + air + " --set sph.courant_number=null").exit_code == 2);
+  CHECK(refused("air=null", "/air: expected an air model too"));
+  // A key with a default takes its default; a required one is then missing.
+  CHECK(test::run_cli("check " + air + " --set sph.courant_number=null").exit_code == 0);
+  CHECK(refused("bed=null", "/bed: expected an object (required), found nothing"));
+  // An array element is not taken out (the others would move): null is refused there.
+  CHECK(refused("geometry.domain.max_m.2=null", "/geometry/domain/max_m/2: expected a number, found null"));
 }
 
 TEST_CASE("cli: grainflow-bench --help exits 0, an unknown option exits 2") {

@@ -56,3 +56,13 @@ TEST_CASE("validation errors name the file, the JSON path, what was expected and
         "case.json: /corner_m: expected an array of 3 items, each a number, found array [1,2]");
   CHECK(error_of(json::object()) == "case.json: /name: expected a string (required), found nothing");
 }
+
+TEST_CASE("null is refused wherever it stands: a key with a default or without, the root, an array element") {
+  // docs/cases.md, Validation: nothing in a schema means null.
+  const std::string why = ", found null (leave the key out for its default, or for none where it has no default)";
+  CHECK(error_of(json{{"name", "x"}, {"nested", nullptr}}) == "case.json: /nested: expected an object" + why);
+  CHECK(error_of(json{{"name", "x"}, {"count", nullptr}}) == "case.json: /count: expected an integer >= 1" + why);
+  CHECK(error_of(json{{"name", nullptr}}) == "case.json: /name: expected a string" + why);
+  CHECK(error_of(json{{"name", "x"}, {"corner_m", {0, nullptr, 0}}}) == "case.json: /corner_m/1: expected a number" + why);
+  CHECK(error_of(json(nullptr)) == "case.json: /: expected an object" + why);
+}

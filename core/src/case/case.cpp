@@ -42,6 +42,12 @@ void apply_override(json& document, const std::string& argument) {
   const std::string text = argument.substr(eq + 1);
   // JSON, read as strictly as a file; anything else is a bare string.
   const json value = json::accept(text) ? parse_json_text(text, "--set " + bounded_excerpt(argument)) : json(text);
+  // null, which a case never holds, takes the key out: its default, or none (--set air=null).
+  if (value.is_null()) {
+    if (document.contains(pointer) && document[pointer.parent_pointer()].is_object())
+      document[pointer.parent_pointer()].erase(pointer.back());
+    if (!document.contains(pointer)) return;
+  }
   // Array elements are addressed by index; a missing parent object is created.
   try {
     document[pointer] = value;

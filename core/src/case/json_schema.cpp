@@ -239,11 +239,6 @@ json validate_object(const ordered_json& schema, const json& value, const std::s
       if (!properties.contains(key)) result[key] = validate_json(extra, item, child_path(path, key), context);
   for (const auto& [key, sub] : properties.items()) {
     const std::string sub_path = child_path(path, key);
-    // null for an optional key without a default is the key left out (--set air=null).
-    if (value.contains(key) && value[key].is_null() && !sub.contains("default") && !required.count(key)) {
-      if (open) result.erase(key);
-      continue;
-    }
     if (value.contains(key)) {
       result[key] = validate_json(sub, value[key], sub_path, context);
     } else if (sub.contains("default")) {
@@ -261,6 +256,10 @@ json validate_object(const ordered_json& schema, const json& value, const std::s
 
 json validate_json(const ordered_json& schema, const json& value, const std::string& path,
                    const ValidationContext& context) {
+  // Nothing in a schema means null: it is refused wherever it stands (docs/cases.md, Validation).
+  if (value.is_null())
+    fail(context, path, describe_schema_expectation(schema),
+         "null (leave the key out for its default, or for none where it has no default)");
   const std::string type = schema.value("type", "");
   if (type == "number" || type == "integer") return validate_number(schema, value, path, context);
   if (type == "string") return validate_string(schema, value, path, context);
