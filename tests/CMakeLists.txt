@@ -74,6 +74,9 @@ set_tests_properties(python_tests PROPERTIES FIXTURES_REQUIRED python_run TIMEOU
 # tools/study_table.py, the report's table of a study, on a synthetic study.csv.
 add_test(NAME study_table COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_study_table.py)
 set_tests_properties(study_table PROPERTIES TIMEOUT 60 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+# tools/migrate_case.py: what it cannot migrate is refused with its JSON pointer (issue 36).
+add_test(NAME migrate_case COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_migrate_case.py)
+
 # tools/include_cycles.py: no folder of core/src includes, through others, itself (issue 33).
 add_test(NAME include_cycles COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/include_cycles.py)
 set_tests_properties(include_cycles PROPERTIES TIMEOUT 60 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
