@@ -14,7 +14,8 @@ a command run first (it must succeed; the entry's command must then leave its ou
 they were); "file_size_limit_bytes" runs the command under that limit on every file it
 writes (RLIMIT_FSIZE: a full disk, for one file at a time); "memory_limit_bytes" under that
 limit on its address space (RLIMIT_AS: a refusal that must come before the particles are
-allocated). "{case}", "{dir}" and "{checkpoint}" in its command are replaced by the
+allocated); "stderr_words" are words that must be on stderr itself (the message, not only
+the log on stdout). "{case}", "{dir}" and "{checkpoint}" in its command are replaced by the
 case file, the entry's folder and the checkpoint.
 """
 import argparse
@@ -199,6 +200,9 @@ def main():
         for word in entry["words"]:
             if word not in message:
                 problems.append(f"the message lacks {word!r}")
+        for word in entry.get("stderr_words", []):
+            if word not in result.stderr.decode("utf-8", "replace"):
+                problems.append(f"stderr lacks {word!r}")
         if len(message) > MAX_MESSAGE_CHARS:
             problems.append(f"a message of {len(message)} characters")
         if "internal error" in message:

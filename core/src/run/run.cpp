@@ -20,6 +20,7 @@
 #include <chrono>
 #include <csignal>
 #include <fstream>
+#include <iostream>
 
 #include <unistd.h>
 
@@ -200,10 +201,13 @@ int Run::execute() {
   } catch (const OutputError& e) {
     // A full disk, a file-size limit: stop, say which file and why, keep the last good
     // checkpoint (a checkpoint that failed left no partial file).
-    spdlog::error("{}; the run stopped at t = {:.6f} s (step {}); {}", e.what(), solver_.time_s(), solver_.step_count(),
-                  last_checkpoint_.empty() ? std::string("it wrote no checkpoint")
-                                           : "its last checkpoint is " + last_checkpoint_.string());
+    const std::string why = fmt::format("{}; the run stopped at t = {:.6f} s (step {}); {}", e.what(), solver_.time_s(),
+                                        solver_.step_count(),
+                                        last_checkpoint_.empty() ? std::string("it wrote no checkpoint")
+                                                                 : "its last checkpoint is " + last_checkpoint_.string());
+    spdlog::error("{}", why);
     spdlog::default_logger()->flush();
+    std::cerr << "grainflow: error: " << why << "\n";  // the log is on stdout, which a script may not show
     summary_["diagnosis"] = e.what();
     try {
       finish(exit_output, "output failed");
