@@ -199,8 +199,16 @@ TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there 
   while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
   const int status = pclose(pipe);
   CHECK(WEXITSTATUS(status) == 2);
+  CHECK(output.find("GRAINFLOW_PLUGIN_PATH: plugin library") != std::string::npos);
   CHECK(output.find("test_wrong_fingerprint.so") != std::string::npos);
   CHECK(output.find("build fingerprint") != std::string::npos);
+  // Brought in by a case: the message names the case file and its /plugin_path/k.
+  json document = valid_case("");
+  document["plugin_path"] = {test::plugin_dir().string(), stale};
+  const Outcome by_case = run_case(document);
+  CHECK(by_case.exit_code == 2);
+  CHECK(by_case.message.find("case.json: /plugin_path/1: plugin library " + stale) != std::string::npos);
+  CHECK_FALSE(by_case.wrote_output);
 }
 
 TEST_CASE("every case file under cases/ passes grainflow check with each constitutive law, or the law refuses its SPH method, the case refuses the law, or the law refuses the case's parameters of another") {

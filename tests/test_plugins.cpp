@@ -19,14 +19,15 @@ TEST_CASE("the build's plugins load with their kinds, names and parameter schema
   CHECK(r.find(PluginKind::boundary, "almansi") == nullptr);
 }
 
-TEST_CASE("a library built for another plugin ABI is refused, naming the file and both versions") {
+TEST_CASE("a library built for another plugin ABI is refused, naming where its folder was named, the file and both versions") {
   PluginRegistry r;
   std::string message;
   try {
-    r.load_folder(test::stale_dir() / "stale_abi", "test");
+    r.load_folder(test::stale_dir() / "stale_abi", "case.json: /plugin_path/1");
   } catch (const InputError& e) {
     message = e.what();
   }
+  CHECK(message.rfind("case.json: /plugin_path/1: plugin library ", 0) == 0);
   CHECK(message.find((test::stale_dir() / "stale_abi" / "test_stale_abi.so").string()) != std::string::npos);
   CHECK(message.find("ABI version 999") != std::string::npos);
   CHECK(message.find("ABI version " + std::to_string(GRAINFLOW_PLUGIN_ABI_VERSION)) != std::string::npos);

@@ -104,7 +104,15 @@ void PluginRegistry::load_folder(const fs::path& folder, const std::string& name
   for (const auto& entry : fs::directory_iterator(key, ec))
     if (entry.is_regular_file() && entry.path().extension() == ".so") files.push_back(entry.path());
   std::sort(files.begin(), files.end());
-  for (const auto& f : files) load_file_in_trusted_folder(f);
+  // A refused library is named with the folder's origin (the case file and its
+  // /plugin_path/k, or GRAINFLOW_PLUGIN_PATH), which is what the user can change.
+  for (const auto& f : files) {
+    try {
+      load_file_in_trusted_folder(f);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}: {}", named_by, e.what()));
+    }
+  }
 }
 
 namespace {
