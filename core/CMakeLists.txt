@@ -35,6 +35,7 @@ add_library(grainflow_core STATIC
   src/case/case_schema.cpp
   src/case/json_reader.cpp
   src/case/json_schema.cpp
+  src/common/input_file.cpp
   src/common/output_file.cpp
   src/geometry/bed.cpp
   src/geometry/geometry_builder.cpp

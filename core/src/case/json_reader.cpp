@@ -1,12 +1,11 @@
 #include "json_reader.hpp"
 
 #include "input_error.hpp"
+#include "input_file.hpp"
 
 #include <fmt/format.h>
 
-#include <fstream>
 #include <set>
-#include <sstream>
 #include <vector>
 
 namespace grainflow {
@@ -138,12 +137,6 @@ json parse_json_text(const std::string& text, const std::string& source) {
   }
 }
 
-json read_json_file(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in || fs::is_directory(file)) throw InputError(fmt::format("{}: cannot be read", file.string()));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parse_json_text(buffer.str(), file.string());
-}
+json read_json_file(const fs::path& file) { return parse_json_text(read_input_file(file), file.string()); }
 
 }  // namespace grainflow

@@ -1,6 +1,7 @@
 #include "checkpoint.hpp"
 
 #include "input_error.hpp"
+#include "input_file.hpp"
 #include "json_reader.hpp"
 #include "output_file.hpp"
 
@@ -10,7 +11,6 @@
 
 #include <cmath>
 #include <cstring>
-#include <fstream>
 
 namespace grainflow {
 
@@ -143,10 +143,7 @@ std::vector<HeaderFields> read_header(const json& header, CheckpointInfo& info, 
 
 CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::vector<std::string>& missing,
                                std::vector<std::string>& ignored) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in || fs::is_directory(file)) throw InputError(fmt::format("{}: cannot be read", file.string()));
-  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
-  return parse_checkpoint(bytes, file.string(), store, missing, ignored);
+  return parse_checkpoint(read_input_file(file), file.string(), store, missing, ignored);
 }
 
 CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& source, ParticleStore& store,

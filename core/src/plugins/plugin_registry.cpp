@@ -1,6 +1,7 @@
 #include "plugin_registry.hpp"
 
 #include "input_error.hpp"
+#include "input_file.hpp"
 
 #include <fmt/format.h>
 
@@ -13,7 +14,6 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <memory>
 #include <sstream>
 
@@ -73,13 +73,10 @@ void refuse_untrusted(const fs::path& path, const std::string& what) {
 
 /// The SHA-256 of a file, in hexadecimal (OpenSSL's EVP digest).
 std::string sha256_of_file(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(fmt::format("plugin library {}: cannot be read", file.string()));
+  const std::string bytes = read_input_file(file);  // a library: a few MB
   std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> context(EVP_MD_CTX_new(), EVP_MD_CTX_free);
   EVP_DigestInit_ex(context.get(), EVP_sha256(), nullptr);
-  std::vector<char> buffer(1 << 16);
-  while (in.read(buffer.data(), std::streamsize(buffer.size())) || in.gcount() > 0)
-    EVP_DigestUpdate(context.get(), buffer.data(), std::size_t(in.gcount()));
+  EVP_DigestUpdate(context.get(), bytes.data(), bytes.size());
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int length = 0;
   EVP_DigestFinal_ex(context.get(), digest, &length);
