@@ -34,6 +34,11 @@ double cells_over_domain(const json& config, double cell_m) {
   return cells;
 }
 
+/// A count or size for messages: "3.5e+06", or "more than 1.8e308" where it overflowed.
+std::string amount_text(double value) {
+  return std::isfinite(value) ? fmt::format("{:.3g}", value) : std::string("more than 1.8e308");
+}
+
 }  // namespace
 
 double MemoryEstimate::total_bytes() const {
@@ -42,10 +47,25 @@ double MemoryEstimate::total_bytes() const {
 }
 
 std::string MemoryEstimate::breakdown() const {
-  std::string text = fmt::format("{:.3g} particles x {:.3g} KB", particles, particle_bytes / std::max(particles, 1.0) / 1e3);
-  text += fmt::format(", {:.3g} neighbour-search cells, {:.3g} output-grid cells", search_cells, grid_cells);
-  if (air_cells > 0) text += fmt::format(", {:.3g} air cells", air_cells);
+  std::string text = fmt::format("{} particles x {:.3g} KB", amount_text(particles),
+                                 particle_bytes / std::max(particles, 1.0) / 1e3);
+  text += fmt::format(", {} neighbour-search cells, {} output-grid cells", amount_text(search_cells),
+                      amount_text(grid_cells));
+  if (air_cells > 0) text += fmt::format(", {} air cells", amount_text(air_cells));
   return text;
+}
+
+std::pair<std::string, std::string> MemoryEstimate::largest_part() const {
+  const std::pair<double, std::pair<std::string, std::string>> parts[] = {
+      {particle_bytes, {"/bed/counts", "the bed's particles"}},
+      {search_cells * kBytesPerSearchCell, {"/bed/spacing_m over /geometry/domain", "the neighbour search's grid"}},
+      {grid_cells * kBytesPerGridCell, {"/output/grid/cell_size_m over /geometry/domain", "the output grid"}},
+      {air_cells * kBytesPerAirCell, {"/air/parameters/cell_size_m over /geometry/domain", "the air's grid"}},
+  };
+  const auto* largest = &parts[0];
+  for (const auto& part : parts)
+    if (part.first > largest->first) largest = &part;
+  return largest->second;
 }
 
 MemoryEstimate estimate_memory(const json& config) {
@@ -117,6 +137,13 @@ void refuse_case_beyond_memory(const ResolvedCase& resolved) {
     limited_by = process.source;
   }
   const double need_GiB = e.total_bytes() / kGiB;
+  if (!(e.total_bytes() < kAddressableBytes)) {
+    const auto [pointer, part] = e.largest_part();
+    throw InputError(fmt::format(
+        "{}: {}: expected a case that a 64-bit machine can hold (at most 2^64 bytes, {:.3g} GiB), found one that needs "
+        "about {} GiB, most of it for {} ({}): the case is impossible, whatever run.max_memory_GiB says",
+        resolved.source, pointer, kAddressableBytes / kGiB, amount_text(need_GiB), part, e.breakdown()));
+  }
   if (need_GiB > limit_GiB)
     throw InputError(fmt::format(
         "{}: /run/max_memory_GiB: expected a case that needs at most {:.3g} GiB ({}), found one that needs about {:.3g} "

@@ -6,6 +6,7 @@
 #include "case.hpp"
 
 #include <string>
+#include <utility>
 
 namespace grainflow {
 
@@ -18,7 +19,14 @@ struct MemoryEstimate {
   double total_bytes() const;
   /// "9000 particles x 3.5 KB + ..." for the message.
   std::string breakdown() const;
+  /// The part that needs the most, as the keys that set it and its name ("/bed/spacing_m
+  /// over /geometry/domain", "the neighbour search's grid"), for a case no machine can hold.
+  std::pair<std::string, std::string> largest_part() const;
 };
+
+/// The most bytes a 64-bit machine can address: a case that needs more is impossible,
+/// whatever run.max_memory_GiB says.
+constexpr double kAddressableBytes = 18446744073709551616.0;  // 2^64
 
 /// Bytes per particle, measured as the peak resident memory of runs of the column at 9000
 /// and 72,000 particles (3-D: 2.9 KB) and of a plane column of 30,000 (2-D: 1.7 KB), with a
@@ -36,7 +44,9 @@ struct ProcessMemoryLimit {
 ProcessMemoryLimit process_memory_limit();
 
 /// Throws InputError, naming /run/max_memory_GiB and the estimate, when the case needs more
-/// than run.max_memory_GiB (0: the memory this process may use, process_memory_limit()).
+/// than run.max_memory_GiB (0: the memory this process may use, process_memory_limit());
+/// naming the keys of its largest part when it needs more than kAddressableBytes (no limit
+/// admits it).
 void refuse_case_beyond_memory(const ResolvedCase& resolved);
 
 }  // namespace grainflow
