@@ -1,5 +1,6 @@
 // The schema dialect: defaults, unknown keys, types and ranges.
 #include "input_error.hpp"
+#include "json_reader.hpp"
 #include "json_schema.hpp"
 
 #include <doctest/doctest.h>
@@ -65,4 +66,14 @@ TEST_CASE("null is refused wherever it stands: a key with a default or without, 
   CHECK(error_of(json{{"name", nullptr}}) == "case.json: /name: expected a string" + why);
   CHECK(error_of(json{{"name", "x"}, {"corner_m", {0, nullptr, 0}}}) == "case.json: /corner_m/1: expected a number" + why);
   CHECK(error_of(json(nullptr)) == "case.json: /: expected an object" + why);
+}
+
+TEST_CASE("one UTF-8 byte-order mark at the start of a JSON text is ignored (RFC 8259 section 8.1), no other") {
+  // docs/cases.md, Validation.
+  CHECK(parse_json_text("\xEF\xBB\xBF{\"a\": 1}", "case.json") == json{{"a", 1}});
+  CHECK_THROWS_WITH_AS(parse_json_text("\xEF\xBB\xBF\xEF\xBB\xBF{}", "case.json"),
+                       doctest::Contains("case.json:1:4: expected valid JSON"), InputError);
+  CHECK_THROWS_WITH_AS(parse_json_text("\xFF\xFE{\0}\0", "case.json"),
+                       doctest::Contains("case.json: expected JSON in UTF-8 (RFC 8259), found the byte-order mark"),
+                       InputError);
 }

@@ -71,6 +71,8 @@ GENERATORS = {
     "spaces": lambda case, e: " " * e["bytes"],
     # an unterminated string of that many characters
     "open_string": lambda case, e: '{"description": "' + "x" * e["bytes"],
+    # the case after a prefix ("\udcff" is the byte 0xff, as in commands)
+    "prefixed": lambda case, e: e["prefix"] + json.dumps(case),
 }
 
 

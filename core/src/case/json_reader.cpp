@@ -118,6 +118,14 @@ class StrictParse {
 }  // namespace
 
 json parse_json_text(const std::string& text, const std::string& source) {
+  // The parser skips one UTF-8 byte-order mark at the start; UTF-16 and UTF-32 it would call
+  // a syntax error without saying why.
+  using std::string_view;
+  for (const string_view mark : {string_view("\xFF\xFE"), string_view("\xFE\xFF"), string_view("\0\0\xFE\xFF", 4)})
+    if (string_view(text).substr(0, mark.size()) == mark)
+      throw InputError(fmt::format("{}: expected JSON in UTF-8 (RFC 8259), found the byte-order mark of UTF-16 or "
+                                   "UTF-32; save the file as UTF-8",
+                                   source));
   StrictParse strict(source);
   try {
     return json::parse(text, std::ref(strict));

@@ -5,7 +5,9 @@
 //   - nesting deeper than kMaxJsonDepth levels (a case nests five; the limit keeps every
 //     recursive walk over the value, and its destruction, far from the stack's end);
 //   - a key given twice in one object (the standard lets the last one win in silence);
-//   - a number beyond a double's range (1e400).
+//   - a number beyond a double's range (1e400);
+//   - a byte-order mark other than one UTF-8 mark at the start, which is ignored (RFC 8259
+//     section 8.1 allows either; docs/cases.md, Validation): UTF-16's and UTF-32's are named.
 
 #include <nlohmann/json.hpp>
 
