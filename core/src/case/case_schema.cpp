@@ -77,7 +77,7 @@ const nlohmann::ordered_json& case_schema() {
       "packing_fraction": {"type": "number", "unit": "1", "default": 0.6, "exclusiveMinimum": 0, "maximum": 0.74,
         "description": "Initial rho_b/rho_p."},
       "fill_from_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-        "description": "A seed point: only the lattice points connected to the one nearest it without crossing a wall patch are kept, and none closer than half a spacing to a wall patch (the region a hopper's inclined walls enclose). Absent: the whole lattice."}
+        "description": "A seed point: only the lattice points connected to the one nearest it without crossing a wall patch are kept, and none closer than half a spacing to a wall patch (the region a hopper's inclined walls enclose). It must lie inside the lattice, on no wall and on the same side of each as the lattice point nearest it. Absent: the whole lattice, none of whose points may be closer than half a spacing to a wall patch."}
     }},
     "sph": {"type": "object", "description": "The SPH discretisation of the granular continuum (section 2.1).", "properties": {
       "courant_number": {"type": "number", "unit": "1", "default": 0.3, "exclusiveMinimum": 0, "maximum": 1,

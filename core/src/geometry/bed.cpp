@@ -16,17 +16,26 @@ using nlohmann::json;
 
 namespace {
 
-
-/// Whether x is closer than `distance_m` to an active wall (or plane of symmetry) inside
-/// the domain.
-bool near_wall(const Geometry& g, const Eigen::Vector3d& x, double distance_m) {
-  for (std::size_t k = 6; k < g.patches.size(); ++k) {
+/// The first active wall (or plane of symmetry) from patch `first` on that lies closer than
+/// `distance_m` to x, or -1 (first = 6: the patches inside the domain; 0: the faces too).
+int wall_near(const Geometry& g, const Eigen::Vector3d& x, double distance_m, std::size_t first = 6) {
+  for (std::size_t k = first; k < g.patches.size(); ++k) {
     const Patch& p = g.patches[k];
-    if (g.active(k) && p.type != PatchType::open && std::abs(p.signed_distance_m(x)) < distance_m && p.covers(x))
-      return true;
+    if (g.active(k) && p.type != PatchType::open && p.type != PatchType::periodic &&
+        std::abs(p.signed_distance_m(x)) < distance_m && p.covers(x))
+      return int(k);
   }
-  return false;
+  return -1;
 }
+
+/// The first active wall inside the domain that the straight path from a to b crosses, or -1.
+int wall_between(const Geometry& g, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  for (std::size_t k = 6; k < g.patches.size(); ++k)
+    if (g.active(k) && g.patches[k].type != PatchType::open && g.patches[k].crossed_by(a, b)) return int(k);
+  return -1;
+}
+
+std::string point_text(const Eigen::Vector3d& x) { return fmt::format("[{:.6g}, {:.6g}, {:.6g}]", x[0], x[1], x[2]); }
 
 /// The lattice of the case's "bed": `counts` points `spacing_m` apart from `min_m`, x
 /// fastest; in 2-D on the domain's mid-plane in y. Positions are computed from the index,
@@ -38,6 +47,8 @@ struct Lattice {
   std::optional<double> plane_y_m;  // 2-D: every point's y
 
   std::size_t size() const { return std::size_t(counts[0] * counts[1] * counts[2]); }
+  /// Half a spacing, less a rounding margin: how close to a wall a particle may start.
+  double clearance_m() const { return 0.5 * spacing_m * (1 - 1e-9); }
   Eigen::Vector3d position(std::size_t p) const {
     const std::size_t nx = std::size_t(counts[0]), ny = std::size_t(counts[1]);
     Eigen::Vector3d x = lower_m + spacing_m * Eigen::Vector3d(double(p % nx) + 0.5, double(p / nx % ny) + 0.5,
@@ -47,15 +58,43 @@ struct Lattice {
   }
 };
 
+/// Refuses a seed point (bed.fill_from_m; in 2-D taken on the lattice's plane) that lies
+/// outside the lattice, on a wall (a face's or a patch's, within a thousandth of a spacing:
+/// on neither side), or across a wall from the lattice point nearest it (the pocket behind
+/// a wedge's wall).
+void refuse_bad_seed(const Lattice& lattice, const Geometry& g, const Eigen::Vector3d& seed, std::size_t start,
+                     const std::string& source) {
+  const auto refuse = [&](const std::string& what) {
+    throw InputError(fmt::format("{}: /bed/fill_from_m: expected a seed point inside the bed's lattice, off every "
+                                 "wall and on the same side of each as the lattice point nearest it, found {} m, {}",
+                                 source, point_text(seed), what));
+  };
+  for (int a = 0; a < 3; ++a) {
+    if (a == 1 && lattice.plane_y_m) continue;  // 2-D: the seed is on the lattice's plane
+    const double top = lattice.lower_m[a] + double(lattice.counts[std::size_t(a)]) * lattice.spacing_m;
+    if (!(seed[a] >= lattice.lower_m[a] && seed[a] <= top))
+      refuse(fmt::format("outside the lattice on axis {} (it spans {:.6g} to {:.6g} m; the domain {:.6g} to {:.6g} m)", a,
+                         lattice.lower_m[a], top, g.domain_min_m[a], g.domain_max_m[a]));
+  }
+  if (const int k = wall_near(g, seed, 1e-3 * lattice.spacing_m, 0); k >= 0)
+    refuse(fmt::format("on the {} {} ({:.3g} m from it)", patch_type_name(g.patches[std::size_t(k)].type),
+                       g.patches[std::size_t(k)].name, std::abs(g.patches[std::size_t(k)].signed_distance_m(seed))));
+  if (const int k = wall_between(g, seed, lattice.position(start)); k >= 0)
+    refuse(fmt::format("the wall {} between it and that point, {} m", g.patches[std::size_t(k)].name,
+                       point_text(lattice.position(start))));
+}
+
 /// Marks the lattice points connected to the one nearest `seed` by steps to a lattice
 /// neighbour that cross no wall, and none within half a spacing of a wall (a flood fill
 /// from a seed point, as DualSPHysics's GenCase fills a region): one byte per point.
-std::vector<char> filled_from(const Lattice& lattice, const Geometry& g, const Eigen::Vector3d& seed) {
+std::vector<char> filled_from(const Lattice& lattice, const Geometry& g, const Eigen::Vector3d& seed,
+                              const std::string& source) {
   const std::array<long, 3>& n = lattice.counts;
   const auto index = [&](long i, long j, long k) { return std::size_t((k * n[1] + j) * n[0] + i); };
   std::size_t start = 0;
   for (std::size_t p = 1; p < lattice.size(); ++p)
     if ((lattice.position(p) - seed).squaredNorm() < (lattice.position(start) - seed).squaredNorm()) start = p;
+  refuse_bad_seed(lattice, g, seed, start, source);
   std::vector<char> reached(lattice.size(), 0);
   std::deque<std::size_t> front = {start};
   reached[start] = 1;
@@ -74,10 +113,28 @@ std::vector<char> filled_from(const Lattice& lattice, const Geometry& g, const E
       front.push_back(q);
     }
   }
-  const double clearance_m = 0.5 * lattice.spacing_m * (1 - 1e-9);
   for (std::size_t p = 0; p < lattice.size(); ++p)
-    if (reached[p] && near_wall(g, lattice.position(p), clearance_m)) reached[p] = 0;
+    if (reached[p] && wall_near(g, lattice.position(p), lattice.clearance_m()) >= 0) reached[p] = 0;
   return reached;
+}
+
+/// Refuses a whole lattice (no seed) with particles closer than half a spacing to a wall
+/// inside the domain (a hopper bottom through the bed), naming each such wall with the
+/// count of particles near it (a particle is counted at the first).
+void refuse_particles_on_walls(const Lattice& lattice, const Geometry& g, const std::string& source) {
+  std::vector<std::size_t> near(g.patches.size(), 0);
+  for (std::size_t p = 0; p < lattice.size(); ++p)
+    if (const int k = wall_near(g, lattice.position(p), lattice.clearance_m()); k >= 0) ++near[std::size_t(k)];
+  std::string found;
+  for (std::size_t k = 0; k < near.size(); ++k)
+    if (near[k] > 0)
+      found += fmt::format("{}{} particles closer to the {} {}", found.empty() ? "" : ", ", near[k],
+                           patch_type_name(g.patches[k].type), g.patches[k].name);
+  if (!found.empty())
+    throw InputError(fmt::format("{}: /bed: expected every particle at least half a spacing ({:.3g} m) from the "
+                                 "walls inside the domain, found {} (move the bed, or keep the part a seed point "
+                                 "reaches: /bed/fill_from_m)",
+                                 source, 0.5 * lattice.spacing_m, found));
 }
 
 }  // namespace
@@ -102,13 +159,16 @@ BedLattice bed_lattice(const json& bed, const Geometry& g, const std::string& so
   if (g.dimensions == 2) lattice.plane_y_m = 0.5 * (g.domain_min_m[1] + g.domain_max_m[1]);
   BedLattice result;
   if (!bed.contains("fill_from_m")) {
+    refuse_particles_on_walls(lattice, g, source);
     result.particle_count = lattice.size();
     result.positions.reserve(std::min(result.particle_count, keep_at_most));
     for (std::size_t p = 0; p < result.particle_count && p < keep_at_most; ++p)
       result.positions.push_back(lattice.position(p));
     return result;
   }
-  const std::vector<char> kept = filled_from(lattice, g, json_vector3(bed["fill_from_m"]));
+  Eigen::Vector3d seed = json_vector3(bed["fill_from_m"]);
+  if (lattice.plane_y_m) seed[1] = *lattice.plane_y_m;
+  const std::vector<char> kept = filled_from(lattice, g, seed, source);
   for (std::size_t p = 0; p < kept.size(); ++p) {
     if (!kept[p]) continue;
     if (result.particle_count++ < keep_at_most) result.positions.push_back(lattice.position(p));
