@@ -1,5 +1,6 @@
 // Every kind of case-file error stops the run with exit code 2, one message that names the
 // file and the JSON path, and no output written.
+#include "allocation_error.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
@@ -267,4 +268,22 @@ TEST_CASE("a case of the layout before the one geometry is refused with exit cod
   CHECK(o.message.find("/boundary/parameters/faces moved to /geometry/faces") != std::string::npos);
   CHECK(o.message.find("\"solid\" is now \"wall\"") != std::string::npos);
   CHECK_FALSE(o.wrote_output);
+}
+
+TEST_CASE("an allocation that fails is an AllocationError (exit 4) with its size and what asked for it") {
+  // A vector beyond max_size() (the 1e-9 m grid's length_error) and one the system refuses
+  // (std::bad_alloc) both name the size and the purpose.
+  const auto message_of = [](auto&& allocate) {
+    try {
+      grainflow::allocating(1.5 * 1024 * 1024 * 1024, "the output grid", allocate);
+    } catch (const grainflow::AllocationError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  CHECK(message_of([] { std::vector<double>(std::size_t(-1) / 2); }).rfind(
+            "cannot allocate about 1.5 GiB for the output grid (cannot create std::vector larger than max_size()", 0) == 0);
+  CHECK(message_of([] { throw std::bad_alloc(); }) ==
+        "cannot allocate about 1.5 GiB for the output grid (the system refused the memory)");
+  CHECK(message_of([] {}) == "no error");
 }

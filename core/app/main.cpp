@@ -9,6 +9,7 @@
 // Every command has --help; an option that a command does not take, a missing case file or a
 // bad value is refused with exit code 2 and a message that names it.
 
+#include "allocation_error.hpp"
 #include "case.hpp"
 #include "input_error.hpp"
 #include "json_reader.hpp"
@@ -58,7 +59,7 @@ const char* const kSetSyntax = R"(--set takes a dotted path or a JSON pointer an
   --set sph.courant_number=0.2  --set geometry.domain.max_m.2=0.3  --set constitutive.model=infinitesimal)";
 const char* const kExitCodes =
     "exit codes: 0 done, 1 the run failed (unstable, not settled), 2 bad input, 3 an output could not be written\n"
-    "(a full disk), 130 interrupted";
+    "(a full disk), 4 the system would not give the memory the case needs, 130 interrupted";
 
 /// The usage line of one command, or of all of them (`name` empty).
 std::string usage(const std::string& name = "") {
@@ -316,6 +317,50 @@ std::filesystem::path this_executable() {
   return self;
 }
 
+/// `grainflow check`: the models and a sample of the bed, on which the first step is
+/// evaluated (its particles all start at rest, like the whole bed's; run evaluates it on the
+/// whole bed). Writes nothing.
+int check_case(const ResolvedCase& resolved) {
+  refuse_case_beyond_memory(resolved);  // before the particles are allocated
+  std::optional<Simulation> built;
+  allocating(estimate_memory(resolved.config).total_bytes(), resolved.source + ": the models and a sample of the bed",
+             [&] {
+               built.emplace(resolved, kCheckSampleParticles);
+               built->refuse_unrunnable_start();
+             });
+  const Simulation& sample = *built;
+  const ArtificialViscosityEstimate viscosity = sample.artificial_viscosity_estimate();
+  std::cout << fmt::format("{}: {}{}\n", resolved.source, viscosity.dominates_dense_flow ? "warning: " : "",
+                           viscosity.text);
+  std::cout << fmt::format("{}: valid ({} particles, constitutive {}, boundary {}, {})\n", resolved.source,
+                           sample.bed_particle_count(), resolved.constitutive.plugin->manifest->name,
+                           resolved.boundary.plugin->manifest->name,
+                           resolved.air ? fmt::format("drag {}, air {}", resolved.drag->plugin->manifest->name,
+                                                      resolved.air->plugin->manifest->name)
+                                        : std::string("vacuum"));
+  return exit_ok;
+}
+
+/// `grainflow run`: the cheap refusals first (another run's folder, then the memory), then
+/// the bed and the models, then the run.
+int run_case(const ResolvedCase& resolved, const Arguments& args, int argc, char** argv) {
+  RunOptions options;
+  options.output_directory = args.out;
+  options.until_s = args.until;
+  options.from_checkpoint = args.from;
+  options.overwrite = args.overwrite;
+  options.command_line.assign(argv, argv + argc);
+  refuse_another_runs_folder(resolved, options);  // before the bed is built: a refusal costs nothing
+  refuse_case_beyond_memory(resolved);            // before the particles are allocated
+  const MemoryEstimate memory = estimate_memory(resolved.config);
+  std::optional<Simulation> simulation;
+  allocating(memory.total_bytes(),
+             fmt::format("{}: the models and the bed of {:.3g} particles", resolved.source, memory.particles),
+             [&] { simulation.emplace(resolved); });
+  install_interrupt_handler();
+  return allocating(memory.total_bytes(), resolved.source + ": the run", [&] { return run(*simulation, options); });
+}
+
 int study(const Arguments& args) {
   const Study study = load_study(args.study_file, args.out.empty() ? std::nullopt
                                                                    : std::optional<std::filesystem::path>(args.out));
@@ -346,33 +391,7 @@ int main(int argc, char** argv) {
     PluginRegistry registry;
     load_default_plugins(registry);
     const ResolvedCase resolved = resolve_case(document, registry);
-    refuse_case_beyond_memory(resolved);  // before the particles are allocated
-    if (args.command == "check") {
-      // The models and a sample of the bed: the first step is evaluated on the sample (its
-      // particles all start at rest, like the whole bed's); run evaluates it on the whole bed.
-      Simulation sample(resolved, kCheckSampleParticles);
-      sample.refuse_unrunnable_start();
-      const ArtificialViscosityEstimate viscosity = sample.artificial_viscosity_estimate();
-      std::cout << fmt::format("{}: {}{}\n", resolved.source, viscosity.dominates_dense_flow ? "warning: " : "",
-                               viscosity.text);
-      std::cout << fmt::format("{}: valid ({} particles, constitutive {}, boundary {}, {})\n", resolved.source,
-                               sample.bed_particle_count(), resolved.constitutive.plugin->manifest->name,
-                               resolved.boundary.plugin->manifest->name,
-                               resolved.air ? fmt::format("drag {}, air {}", resolved.drag->plugin->manifest->name,
-                                                          resolved.air->plugin->manifest->name)
-                                            : std::string("vacuum"));
-      return exit_ok;
-    }
-    RunOptions options;
-    options.output_directory = args.out;
-    options.until_s = args.until;
-    options.from_checkpoint = args.from;
-    options.overwrite = args.overwrite;
-    options.command_line.assign(argv, argv + argc);
-    refuse_another_runs_folder(resolved, options);  // before the bed is built: a refusal costs nothing
-    Simulation simulation(resolved);
-    install_interrupt_handler();
-    return run(simulation, options);
+    return args.command == "check" ? check_case(resolved) : run_case(resolved, args, argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
   } catch (const InputError& e) {
@@ -381,6 +400,9 @@ int main(int argc, char** argv) {
   } catch (const OutputError& e) {  // a study's tables, a file before the run's log is open
     std::cerr << "grainflow: error: " << e.what() << "\n";
     return exit_output;
+  } catch (const AllocationError& e) {
+    std::cerr << "grainflow: error: " << e.what() << "\n";
+    return exit_memory;
   } catch (const std::exception& e) {
     std::cerr << "grainflow: internal error: " << e.what() << "\n";
     return exit_failed;

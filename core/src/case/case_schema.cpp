@@ -117,7 +117,7 @@ const nlohmann::ordered_json& case_schema() {
       "end_time_s": {"type": "number", "unit": "s", "default": 0, "minimum": 0,
         "description": "Simulated time after settling (t = 0 is the end of settling)."},
       "max_memory_GiB": {"type": "number", "unit": "GiB", "default": 0, "minimum": 0,
-        "description": "The most memory the run may need, estimated from the case's sizes before anything is allocated (particles at the measured 3.5 KB each in 3-D and 2.1 KB in 2-D, the neighbour search's and grids' cells); 0: the memory this process may use, the least of the machine's physical memory, its cgroup's limit (a container, a Slurm task's --mem) and its address-space limit (ulimit -v). A case beyond it is refused with the estimate."},
+        "description": "The most memory the run may need, estimated from the case's sizes before anything is allocated (particles at the measured 3.5 KB each in 3-D and 2.1 KB in 2-D, the neighbour search's and grids' cells); 0: the memory this process may use, the least of the machine's physical memory, its cgroup's limit (a container, a Slurm task's --mem) and its address-space limit (ulimit -v). A case beyond it is refused with the estimate. Raised past that memory, it is honoured as far as the system gives the estimate (allocated once, untouched, before anything is built; else exit code 4)."},
       "threads": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4096,
         "description": "OpenMP threads; 0: OMP_NUM_THREADS or every core."},
       "seed": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4294967295,

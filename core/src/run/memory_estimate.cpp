@@ -1,11 +1,13 @@
 #include "memory_estimate.hpp"
 
+#include "allocation_error.hpp"
 #include "input_error.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 
 #include <sys/resource.h>
@@ -127,6 +129,29 @@ ProcessMemoryLimit process_memory_limit() {
   return limit;
 }
 
+namespace {
+
+/// A run.max_memory_GiB raised past what this process may use is honoured as far as the
+/// system gives the memory: the estimate is allocated once, untouched, and freed. Where
+/// the system refuses it (more than the machine's memory and swap, an address-space limit),
+/// the case is refused now, by `check` too, instead of failing part way into building it.
+void refuse_memory_the_system_refuses(const MemoryEstimate& e, const ResolvedCase& resolved) {
+  const ProcessMemoryLimit process = process_memory_limit();
+  if (e.total_bytes() <= process.bytes) return;
+  void* (*volatile allocate)(std::size_t) = std::malloc;  // volatile: the probe is not optimised away
+  if (void* probe = allocate(std::size_t(e.total_bytes()))) {
+    std::free(probe);
+    return;
+  }
+  throw AllocationError(fmt::format(
+      "{}: /run/max_memory_GiB: cannot allocate about {}, this case's estimate ({}), which run.max_memory_GiB = {:.3g} "
+      "GiB admits beyond the {} this process may use ({}): the system refused it; nothing was written",
+      resolved.source, memory_text(e.total_bytes()), e.breakdown(), resolved.config["run"]["max_memory_GiB"].get<double>(),
+      memory_text(process.bytes), process.source));
+}
+
+}  // namespace
+
 void refuse_case_beyond_memory(const ResolvedCase& resolved) {
   const MemoryEstimate e = estimate_memory(resolved.config);
   double limit_GiB = resolved.config["run"]["max_memory_GiB"];
@@ -149,6 +174,7 @@ void refuse_case_beyond_memory(const ResolvedCase& resolved) {
         "{}: /run/max_memory_GiB: expected a case that needs at most {:.3g} GiB ({}), found one that needs about {:.3g} "
         "GiB ({}); raise run.max_memory_GiB if the estimate is too high for this case",
         resolved.source, limit_GiB, limited_by, need_GiB, e.breakdown()));
+  refuse_memory_the_system_refuses(e, resolved);
 }
 
 }  // namespace grainflow

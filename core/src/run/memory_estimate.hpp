@@ -46,7 +46,8 @@ ProcessMemoryLimit process_memory_limit();
 /// Throws InputError, naming /run/max_memory_GiB and the estimate, when the case needs more
 /// than run.max_memory_GiB (0: the memory this process may use, process_memory_limit());
 /// naming the keys of its largest part when it needs more than kAddressableBytes (no limit
-/// admits it).
+/// admits it). Throws AllocationError where run.max_memory_GiB admits more than this
+/// process may use and the system will not give the estimate (a probe allocation).
 void refuse_case_beyond_memory(const ResolvedCase& resolved);
 
 }  // namespace grainflow

@@ -31,7 +31,17 @@ struct RunOptions {
 /// Exit codes of `grainflow run`.
 /// exit_output: an output file could not be written (a full disk; the message names the file
 /// and the system's reason; the last good checkpoint is kept).
-enum ExitCode : int { exit_ok = 0, exit_failed = 1, exit_input = 2, exit_output = 3, exit_interrupted = 130 };
+/// exit_memory: the system would not give the memory the case needs (AllocationError: how
+/// much and what for; before anything is written where the probe of the estimate or the
+/// building of the bed and models meets it).
+enum ExitCode : int {
+  exit_ok = 0,
+  exit_failed = 1,
+  exit_input = 2,
+  exit_output = 3,
+  exit_memory = 4,
+  exit_interrupted = 130
+};
 
 /// The folder the run writes into: --out, else the case's output.directory.
 std::filesystem::path run_output_folder(const ResolvedCase& resolved, const RunOptions& options);

@@ -1,5 +1,6 @@
 #include "sampler.hpp"
 
+#include "allocation_error.hpp"
 #include "output_file.hpp"
 
 #include <fmt/format.h>
@@ -68,7 +69,10 @@ ParticleSampler::Sample ParticleSampler::at(const Eigen::Vector3d& x) const {
 }
 
 FieldGrid sample_grid(const ParticleSampler& sampler, const GridSpec& spec) {
-  FieldGrid grid{spec.origin_m, spec.cell_size_m, spec.cells, std::vector<FieldSample>(spec.count())};
+  FieldGrid grid{spec.origin_m, spec.cell_size_m, spec.cells, {}};
+  allocating(double(spec.count()) * sizeof(FieldSample),
+             fmt::format("the output grid of {} cells (/output/grid/cell_size_m)", spec.count()),
+             [&] { grid.samples.resize(spec.count()); });
 #pragma omp parallel for schedule(dynamic, 64)
   for (std::size_t idx = 0; idx < grid.samples.size(); ++idx) {
     const int i = int(idx % std::size_t(grid.cells[0]));
