@@ -1,5 +1,6 @@
 // Every kind of case-file error stops the run with exit code 2, one message that names the
 // file and the JSON path, and no output written.
+#include "allocation_error.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
@@ -199,8 +200,16 @@ TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there 
   while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
   const int status = pclose(pipe);
   CHECK(WEXITSTATUS(status) == 2);
+  CHECK(output.find("GRAINFLOW_PLUGIN_PATH: plugin library") != std::string::npos);
   CHECK(output.find("test_wrong_fingerprint.so") != std::string::npos);
   CHECK(output.find("build fingerprint") != std::string::npos);
+  // Brought in by a case: the message names the case file and its /plugin_path/k.
+  json document = valid_case("");
+  document["plugin_path"] = {test::plugin_dir().string(), stale};
+  const Outcome by_case = run_case(document);
+  CHECK(by_case.exit_code == 2);
+  CHECK(by_case.message.find("case.json: /plugin_path/1: plugin library " + stale) != std::string::npos);
+  CHECK_FALSE(by_case.wrote_output);
 }
 
 TEST_CASE("every case file under cases/ passes grainflow check with each constitutive law, or the law refuses its SPH method, the case refuses the law, or the law refuses the case's parameters of another") {
@@ -259,4 +268,22 @@ TEST_CASE("a case of the layout before the one geometry is refused with exit cod
   CHECK(o.message.find("/boundary/parameters/faces moved to /geometry/faces") != std::string::npos);
   CHECK(o.message.find("\"solid\" is now \"wall\"") != std::string::npos);
   CHECK_FALSE(o.wrote_output);
+}
+
+TEST_CASE("an allocation that fails is an AllocationError (exit 4) with its size and what asked for it") {
+  // A vector beyond max_size() (the 1e-9 m grid's length_error) and one the system refuses
+  // (std::bad_alloc) both name the size and the purpose.
+  const auto message_of = [](auto&& allocate) {
+    try {
+      grainflow::allocating(1.5 * 1024 * 1024 * 1024, "the output grid", allocate);
+    } catch (const grainflow::AllocationError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  CHECK(message_of([] { std::vector<double>(std::size_t(-1) / 2); }).rfind(
+            "cannot allocate about 1.5 GiB for the output grid (cannot create std::vector larger than max_size()", 0) == 0);
+  CHECK(message_of([] { throw std::bad_alloc(); }) ==
+        "cannot allocate about 1.5 GiB for the output grid (the system refused the memory)");
+  CHECK(message_of([] {}) == "no error");
 }

@@ -77,7 +77,7 @@ const nlohmann::ordered_json& case_schema() {
       "packing_fraction": {"type": "number", "unit": "1", "default": 0.6, "exclusiveMinimum": 0, "maximum": 0.74,
         "description": "Initial rho_b/rho_p."},
       "fill_from_m": {"type": "array", "unit": "m", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-        "description": "A seed point: only the lattice points connected to the one nearest it without crossing a wall patch are kept, and none closer than half a spacing to a wall patch (the region a hopper's inclined walls enclose). Absent: the whole lattice."}
+        "description": "A seed point: only the lattice points connected to the one nearest it without crossing a wall patch are kept, and none closer than half a spacing to a wall patch (the region a hopper's inclined walls enclose). It must lie inside the lattice, on no wall and on the same side of each as the lattice point nearest it. Absent: the whole lattice, none of whose points may be closer than half a spacing to a wall patch."}
     }},
     "sph": {"type": "object", "description": "The SPH discretisation of the granular continuum (section 2.1).", "properties": {
       "courant_number": {"type": "number", "unit": "1", "default": 0.3, "exclusiveMinimum": 0, "maximum": 1,
@@ -119,7 +119,7 @@ const nlohmann::ordered_json& case_schema() {
       "end_time_s": {"type": "number", "unit": "s", "default": 0, "minimum": 0,
         "description": "Simulated time after settling (t = 0 is the end of settling)."},
       "max_memory_GiB": {"type": "number", "unit": "GiB", "default": 0, "minimum": 0,
-        "description": "The most memory the run may need, estimated from the case's sizes before anything is allocated (particles at the measured 3.5 KB each in 3-D and 2.1 KB in 2-D, the neighbour search's and grids' cells); 0: the memory this process may use, the least of the machine's physical memory, its cgroup's limit (a container, a Slurm task's --mem) and its address-space limit (ulimit -v). A case beyond it is refused with the estimate."},
+        "description": "The most memory the run may need, estimated from the case's sizes before anything is allocated (particles at the measured 3.5 KB each in 3-D and 2.1 KB in 2-D, the neighbour search's and grids' cells); 0: the memory this process may use, the least of the machine's physical memory, its cgroup's limit (a container, a Slurm task's --mem) and its address-space limit (ulimit -v). A case beyond it is refused with the estimate. Raised past that memory, it is honoured as far as the system gives the estimate (allocated once, untouched, before anything is built; else exit code 4)."},
       "threads": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4096,
         "description": "OpenMP threads; 0: OMP_NUM_THREADS or every core."},
       "seed": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4294967295,
