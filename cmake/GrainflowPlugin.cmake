@@ -19,6 +19,14 @@ function(grainflow_add_plugin target)
   set_target_properties(${target} PROPERTIES
     PREFIX "" OUTPUT_NAME "${target}"
     CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  # A project that chooses no build type would build the model without optimisation (a law
+  # 75 times slower, issue 37): then this target is built as Release would build it.
+  get_property(multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
+  if(NOT multi_config AND NOT CMAKE_BUILD_TYPE)
+    target_compile_options(${target} PRIVATE -O3)
+    target_compile_definitions(${target} PRIVATE NDEBUG)
+    message(STATUS "${target}: no CMAKE_BUILD_TYPE chosen, built optimised (-O3 -DNDEBUG) as Release would")
+  endif()
   if(ARG_OUTPUT_DIRECTORY)
     set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${ARG_OUTPUT_DIRECTORY}")
   elseif(DEFINED GRAINFLOW_PLUGIN_BUILD_DIR)

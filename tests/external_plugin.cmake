@@ -14,13 +14,18 @@ function(run_step)
   set(step_output "${out}${err}" PARENT_SCOPE)
 endfunction()
 
-# Copies an example project to WORK_DIR/<folder>, builds it against the installation and
-# runs its case into WORK_DIR/<folder>/output.
+# Copies an example project to WORK_DIR/<folder>, builds it against the installation as
+# docs/plugin-guide.md says (no build type chosen: the SDK then builds the plugin optimised,
+# which the compile commands must show) and runs its case into WORK_DIR/<folder>/output.
 function(build_and_run example folder)
   file(COPY "${SOURCE_DIR}/docs/examples/${example}/" DESTINATION "${WORK_DIR}/${folder}")
   run_step(${CMAKE_COMMAND} -S "${WORK_DIR}/${folder}" -B "${WORK_DIR}/${folder}/build" -G "${GENERATOR}"
-           -DCMAKE_BUILD_TYPE=Release "-DCMAKE_PREFIX_PATH=${prefix}")
+           "-DCMAKE_PREFIX_PATH=${prefix}" -DCMAKE_EXPORT_COMPILE_COMMANDS=ON)
   run_step(${CMAKE_COMMAND} --build "${WORK_DIR}/${folder}/build")
+  file(READ "${WORK_DIR}/${folder}/build/compile_commands.json" compile_commands)
+  if(NOT compile_commands MATCHES "-O3")
+    message(FATAL_ERROR "${example} was built without optimisation where no build type was chosen:\n${compile_commands}")
+  endif()
   run_step("${prefix}/bin/grainflow" run "${WORK_DIR}/${folder}/case.json" --out "${WORK_DIR}/${folder}/output")
 endfunction()
 
