@@ -6,8 +6,9 @@
 # "plugin_path".
 #
 # Builds one model as a shared library that the grainflow core loads with dlopen.
-# Symbols are hidden except the entry point that GRAINFLOW_PLUGIN() exports, so two
-# plugins never clash and a missing symbol fails at load time (RTLD_NOW).
+# Symbols are hidden except the three that GRAINFLOW_PLUGIN() exports (the manifest's entry
+# point, the ABI version, the build fingerprint), so two plugins never clash and a missing
+# symbol fails at load time (RTLD_NOW).
 function(grainflow_add_plugin target)
   cmake_parse_arguments(ARG "INSTALL" "OUTPUT_DIRECTORY" "SOURCES;LIBRARIES" ${ARGN})
   add_library(${target} MODULE ${ARG_SOURCES})

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 namespace grainflow {
 
@@ -187,9 +188,10 @@ ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
     if (!plugin) {
       std::string available;
       for (const auto& n : registry.names(k)) available += (available.empty() ? "" : ", ") + n;
-      throw InputError(fmt::format("{}: {}/model: expected the name of a {} plugin ({}), found \"{}\"",
-                                   result.source, path, kind, available.empty() ? "none is installed" : "one of " + available,
-                                   name));
+      const bool vowel = std::string_view("aeiou").find(kind.front()) != std::string_view::npos;
+      throw InputError(fmt::format("{}: {}/model: expected the name of {} {} plugin ({}), found \"{}\"", result.source,
+                                   path, vowel ? "an" : "a", kind,
+                                   available.empty() ? "none is installed" : "one of " + available, name));
     }
     ValidationContext sub{result.source, nullptr};
     const json parameters = validate_json(plugin->parameter_schema, selection.value("parameters", json::object()),

@@ -154,7 +154,7 @@ const nlohmann::ordered_json& case_schema() {
         }}}
     }},
     "output": {"type": "object", "description": "What the run writes.", "properties": {
-      "directory": {"type": "string", "default": "output", "description": "Output folder (--out overrides)."},
+      "directory": {"type": "string", "default": "output", "description": "Output folder, relative to the working folder (plugin_path and vacuum_reference are relative to the case file); --out overrides."},
       "series_interval_s": {"type": "number", "unit": "s", "default": 1.0e-3, "exclusiveMinimum": 0,
         "description": "Interval of the rows of series.csv (and settle.csv)."},
       "snapshot_interval_s": {"type": "number", "unit": "s", "default": 0.05, "minimum": 0,
