@@ -48,7 +48,8 @@ include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
-if(GRAINFLOW_FUZZ)
+# The fuzz targets (GRAINFLOW_FUZZ) and, in the test suite, the replay of their saved corpus.
+if(GRAINFLOW_FUZZ OR BUILD_TESTING)
   add_subdirectory(tests/fuzz)
 endif()
 

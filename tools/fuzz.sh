@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # Fuzzes the case parser and the checkpoint reader with libFuzzer (clang, with AddressSanitizer
-# and UndefinedBehaviorSanitizer), seeded from cases/ and from a checkpoint of a small run.
+# and UndefinedBehaviorSanitizer), seeded from cases/, the bad inputs, a checkpoint of a small
+# run and the saved corpus tests/fuzz/corpus/<target>/ (read only: what the fuzzer finds goes
+# to build-fuzz/seeds/). CI runs it for 60 s per target (.ci/run).
 #   tools/fuzz.sh [SECONDS_PER_TARGET]   (default 300)
-# Crashes, with the input that caused each, are left in build-fuzz/findings/<target>/.
-# The seed checkpoint comes from the Release build (build/bin/grainflow: tools/test.sh).
+# Crashes, with the input that caused each, are left in build-fuzz/findings/<target>/, and the
+# script then exits with 1. The seed checkpoint comes from the Release build
+# (build/bin/grainflow: tools/test.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-300}"
@@ -21,11 +24,23 @@ cat > "$seeds/small.json" <<'JSON'
 JSON
 build/bin/grainflow run "$seeds/small.json" --overwrite > /dev/null
 cp build-fuzz/seed_run/final.chk "$seeds/checkpoint/"
+rm -rf build-fuzz/findings
+failed=()
 for target in fuzz_case_parser fuzz_checkpoint; do
   corpus="$seeds/$([ $target = fuzz_case_parser ] && echo case || echo checkpoint)"
   mkdir -p "build-fuzz/findings/$target"
   echo "== $target, $seconds s"
+  # libFuzzer exits non-zero on a crash, a sanitizer report, a timeout or a start that failed;
+  # the next target still runs.
   build-fuzz/bin/$target -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=4096 \
-    -artifact_prefix="build-fuzz/findings/$target/" "$corpus" 2>&1 | grep -E "runtime error|ERROR|SUMMARY|Done|artifact" || true
+    -print_final_stats=1 -artifact_prefix="build-fuzz/findings/$target/" "$corpus" "tests/fuzz/corpus/$target" \
+    > "build-fuzz/$target.log" 2>&1 || failed+=("$target")
+  grep -E "runtime error|ERROR|SUMMARY|Done|artifact|stat::number_of_executed_units|stat::new_units_added" \
+    "build-fuzz/$target.log" || true
 done
-echo "findings (crashing inputs):"; find build-fuzz/findings -type f | sed 's/^/  /'
+if [ ${#failed[@]} -gt 0 ]; then
+  echo "failed: ${failed[*]} (logs: build-fuzz/<target>.log); crashing inputs:"
+  find build-fuzz/findings -type f | sed 's/^/  /'
+  exit 1
+fi
+echo "no findings"

@@ -3,7 +3,8 @@
 set -euo pipefail
 packages=(build-essential cmake ninja-build libeigen3-dev nlohmann-json3-dev libspdlog-dev libfmt-dev doctest-dev libcli11-dev libssl-dev
           python3 python3-numpy python3-matplotlib
-          python3-venv python3-pip python3-setuptools python3-wheel)  # pip install ./python, offline
+          python3-venv python3-pip python3-setuptools python3-wheel  # pip install ./python, offline
+          clang libclang-rt-dev llvm)  # tools/fuzz.sh (CI): libFuzzer, the sanitizers' runtimes, llvm-symbolizer
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
