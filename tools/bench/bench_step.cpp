@@ -10,7 +10,9 @@
 // revision and the machine) so that two versions can be compared in one table. With air the
 // steps are the run's (the air's step every so many grain steps, see Simulation::step()), and
 // the air step is reported apart: its milliseconds and the shares of particle-to-grid
-// (deposit), air solve and grid-to-grains.
+// (deposit), air solve and grid-to-grains. After the timed repeats, N more steps take the
+// census of the time step (SphSolver::time_step_census()): which of its two conditions sets
+// it, and for how many particles the force condition is the shorter.
 
 #include "case.hpp"
 #include "input_error.hpp"
@@ -119,7 +121,8 @@ std::ofstream open_csv(const std::string& csv) {
     out << "date,git_revision,cpu,case,integrator,threads,particles,steps,repeats,ms_per_step_median,"
            "ms_per_step_min,particle_steps_per_s_per_core,share_neighbour_search,share_ghosts,share_kinematics,"
            "share_constitutive,share_forces,share_integration,share_boundary,air_steps,ms_per_air_step,"
-           "share_deposit,share_air_solve,share_grid_to_grains,air_share_of_wall_time,peak_memory_bytes_per_particle\n";
+           "share_deposit,share_air_solve,share_grid_to_grains,air_share_of_wall_time,peak_memory_bytes_per_particle,courant_step_s,"
+           "force_step_s,force_set_share,force_limited_particles\n";
   return out;
 }
 
@@ -132,7 +135,28 @@ struct Timing {
   double stages[7] = {}, total = 0;  ///< the grain step's stages [s]
   std::uint64_t air_steps = 0, pressure_iterations = 0;
   double air_ms = 0, air_stages[3] = {0, 0, 0}, air_total = 0;  ///< deposit, air solve, grid to grains [s]
+  /// The census's medians over its steps: the Courant and the force step [s], and the
+  /// particles whose force step is below the Courant step; the share of steps the force sets.
+  double wave_step_s = 0, force_step_s = 0, force_limited_particles = 0, force_set_share = 0;
 };
+
+/// The census of the time step over `steps` more steps (untimed).
+void take_time_step_census(Simulation& simulation, int steps, Timing& t) {
+  std::vector<double> wave, force, limited;
+  int force_set = 0;
+  for (int s = 0; s < steps; ++s) {
+    simulation.step();
+    const SphSolver::TimeStepCensus census = simulation.solver().time_step_census();
+    wave.push_back(census.wave_time_step_s);
+    force.push_back(census.force_time_step_s);
+    limited.push_back(double(census.force_limited_particles));
+    force_set += census.force_time_step_s < census.wave_time_step_s;
+  }
+  t.wave_step_s = median(wave);
+  t.force_step_s = median(force);
+  t.force_limited_particles = median(limited);
+  t.force_set_share = double(force_set) / steps;
+}
 
 /// The air step's share, from the coupling's own clocks over the timed steps.
 void add_air(Timing& t, const GrainAirExchange* air, const GrainAirExchange::Totals& before) {
@@ -175,6 +199,7 @@ Timing time_steps(Simulation& simulation, const Options& o, int threads) {
   t.particles = solver.store().size();
   t.rate = double(t.particles) / (t.median_ms * 1e-3) / threads;
   add_air(t, air, air_before);
+  take_time_step_census(simulation, o.steps, t);
   return t;
 }
 
@@ -188,6 +213,10 @@ void print_row(const Timing& t, const SphSolver& solver, double single_thread_ms
   if (t.threads > 1 && single_thread_ms > 0)
     fmt::print("   parallel efficiency {:.2f} of {}", single_thread_ms / t.median_ms / t.threads, t.threads);
   fmt::print("\n");
+  fmt::print("        time step: Courant {:.3e} s, force {:.3e} s (medians); the force sets {:.0f}% of the steps; "
+             "{:.0f} particles ({:.2f}%) have a force step below the Courant step\n",
+             t.wave_step_s, t.force_step_s, 100 * t.force_set_share, t.force_limited_particles,
+             100 * t.force_limited_particles / double(t.particles));
   if (t.air_steps == 0) return;
   fmt::print("        air: {} air steps, {:.2f} ms per air step (deposit {:.1f}%, air solve {:.1f}%, grid to "
              "grains {:.1f}%), {:.1f}% of the wall time; {:.2f} pressure iterations per air step\n",
@@ -211,7 +240,8 @@ void write_csv_row(std::ofstream& out, const Timing& t, const Options& o, const 
                        t.air_stages[1] / t.air_total, t.air_stages[2] / t.air_total, t.air_total / t.wall_s);
   else
     out << ",0,,,,,";
-  out << fmt::format(",{:.0f}\n", peak_resident_bytes() / double(t.particles));
+  out << fmt::format(",{:.0f},{:.4e},{:.4e},{:.4f},{:.0f}\n", peak_resident_bytes() / double(t.particles), t.wave_step_s,
+                     t.force_step_s, t.force_set_share, t.force_limited_particles);
 }
 
 int bench(const Options& o) {

@@ -947,23 +947,43 @@ void SphSolver::evaluate_current_state() {
   evaluate_rates(false);
 }
 
+std::pair<double, double> SphSolver::particle_time_step_limits_s(std::size_t i) const {
+  const double h = store_.component(fields_.smoothing_length, 0)[i], c = store_.component(fields_.wave_speed, 0)[i];
+  double speed2 = 0, a2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    speed2 += std::pow(store_.component(fields_.velocity, k)[i], 2);
+    a2 += acceleration_[3 * i + k] * acceleration_[3 * i + k];
+  }
+  const double speed = std::sqrt(speed2), a = std::sqrt(a2);
+  const double inf = std::numeric_limits<double>::infinity();
+  // A NaN stays a NaN, so that time_step_limit() can name it.
+  return {c + speed == 0 ? inf : settings_.courant_number * h / (c + speed),
+          a == 0 ? inf : settings_.force_time_step_factor * std::sqrt(h / a)};
+}
+
 double SphSolver::courant_time_step() const {
   const std::size_t n = store_.size();
-  const double* h = store_.component(fields_.smoothing_length, 0);
-  const double* c = store_.component(fields_.wave_speed, 0);
-  const double* v[3] = {store_.component(fields_.velocity, 0), store_.component(fields_.velocity, 1),
-                        store_.component(fields_.velocity, 2)};
-  const double cn = settings_.courant_number, ff = settings_.force_time_step_factor;
   double dt = std::numeric_limits<double>::infinity();
 #pragma omp parallel for schedule(static) reduction(min : dt)
   for (std::size_t i = 0; i < n; ++i) {
-    const double speed = std::sqrt(v[0][i] * v[0][i] + v[1][i] * v[1][i] + v[2][i] * v[2][i]);
-    const double* const acc = &acceleration_[3 * i];
-    const double a = std::sqrt(acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2]);
-    if (c[i] + speed > 0) dt = std::min(dt, cn * h[i] / (c[i] + speed));
-    if (a > 0) dt = std::min(dt, ff * std::sqrt(h[i] / a));
+    const auto [wave, force] = particle_time_step_limits_s(i);
+    dt = std::min({dt, wave, force});
   }
   return dt;
+}
+
+SphSolver::TimeStepCensus SphSolver::time_step_census() const {
+  const std::size_t n = store_.size();
+  TimeStepCensus census;
+  census.wave_time_step_s = census.force_time_step_s = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto [wave, force] = particle_time_step_limits_s(i);
+    census.wave_time_step_s = std::min(census.wave_time_step_s, wave);
+    census.force_time_step_s = std::min(census.force_time_step_s, force);
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (particle_time_step_limits_s(i).second < census.wave_time_step_s) ++census.force_limited_particles;
+  return census;
 }
 
 std::string SphSolver::describe_particle(std::size_t i) const {
@@ -982,19 +1002,11 @@ std::string SphSolver::describe_particle(std::size_t i) const {
 
 std::string SphSolver::time_step_limit() const {
   const std::size_t n = store_.size();
-  const double* h = store_.component(fields_.smoothing_length, 0);
-  const double* c = store_.component(fields_.wave_speed, 0);
-  const double cn = settings_.courant_number, ff = settings_.force_time_step_factor;
   double dt = std::numeric_limits<double>::infinity();
   std::size_t limiting = n;
   bool by_force = false;
   for (std::size_t i = 0; i < n; ++i) {
-    double speed2 = 0, a2 = 0;
-    for (int k = 0; k < 3; ++k) {
-      speed2 += std::pow(store_.component(fields_.velocity, k)[i], 2);
-      a2 += acceleration_[3 * i + k] * acceleration_[3 * i + k];
-    }
-    const double wave = cn * h[i] / (c[i] + std::sqrt(speed2)), force = ff * std::sqrt(h[i] / std::sqrt(a2));
+    const auto [wave, force] = particle_time_step_limits_s(i);
     // A non-finite limit is the limit: it is what went wrong.
     if (!(wave >= dt) || !std::isfinite(wave)) dt = wave, limiting = i, by_force = false;
     if (!(force >= dt) || std::isnan(force)) dt = force, limiting = i, by_force = true;

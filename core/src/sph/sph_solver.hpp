@@ -138,6 +138,16 @@ class SphSolver {
   double last_time_step_s() const { return last_dt_; }
   /// The Courant limit of the last step [s] (the step taken may be shorter, see step()).
   double last_courant_time_step_s() const { return last_courant_dt_; }
+  /// How the step's two conditions fall over the particles at the current state (after a
+  /// step: its rates), for benchmarks (grainflow-bench, docs/performance.md).
+  struct TimeStepCensus {
+    double wave_time_step_s = 0;   ///< min_k courant_number h_k / (c_k + |u_k|)
+    double force_time_step_s = 0;  ///< min_k force_time_step_factor sqrt(h_k / |a_k|)
+    /// The particles whose own force step is shorter than wave_time_step_s: those that
+    /// hold the whole step below the Courant condition.
+    std::size_t force_limited_particles = 0;
+  };
+  TimeStepCensus time_step_census() const;
   /// Dynamic relaxation: after each step velocities are multiplied by exp(-dt/time);
   /// 0 turns it off. Used while the bed settles, never in the run proper.
   void set_velocity_damping_time_s(double time_s) { damping_time_s_ = time_s; }
@@ -249,6 +259,9 @@ class SphSolver {
   void midpoint_rk2_update(double dt);
   void leapfrog_update(double dt);
   double courant_time_step() const;
+  /// Particle i's two limits of the step [s]: {courant_number h / (c + |u|),
+  /// force_time_step_factor sqrt(h / |a|)}; infinite where c + |u| or |a| is 0.
+  std::pair<double, double> particle_time_step_limits_s(std::size_t i) const;
   void check_health(const char* where) const;
   /// Why the time step is what it is: the particle that sets it and the limit (wave speed
   /// or acceleration), for the diagnosis of a collapsing step.
