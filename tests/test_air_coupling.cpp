@@ -9,12 +9,16 @@
 
 #include <doctest/doctest.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 
 using namespace grainflow;
 using nlohmann::json;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -188,4 +192,29 @@ TEST_CASE("coarse hopper in air: outputs, the air fields, and momentum exchanged
   CHECK(summary["air"]["steps"].get<int>() >= 100);
   // Grains leave the hopper through the slit and nowhere else, as in the vacuum.
   test::check_discharge_through_outlet_only(summary, simulation.solver());
+}
+
+TEST_CASE("an air run's checkpoint before its first air step continues as the straight run") {
+  // Reference: the straight run itself. Its air starts at t = 0 from nothing; a checkpoint
+  // written before the first air step (a run to t = 0) holds no air state, so the run
+  // continued from it starts the air the same way, and its series row at 1 ms is the same
+  // bytes (a saved state of the air's unmade fields once gave NaN drag).
+  test::TempDir out("grainflow-air-first-step");
+  const fs::path case_file = test::source_dir() / "cases" / "hopper_air_coarse.json";
+  const std::vector<std::string> common = {"run.settle.enabled=false", "run.threads=1"};
+  const auto run_to = [&](const std::string& folder, double end_time_s, const fs::path& from) {
+    std::vector<std::string> overrides = common;
+    overrides.push_back(fmt::format("run.end_time_s={}", end_time_s));
+    Simulation simulation(resolve_case(read_case(case_file, overrides), test::registry()));
+    RunOptions options;
+    options.output_directory = out.path() / folder;
+    options.from_checkpoint = from;
+    REQUIRE(run(simulation, options) == exit_ok);
+    std::ifstream series(out.path() / folder / "series.csv");
+    std::string line, last;
+    while (std::getline(series, line)) last = line;
+    return last;
+  };
+  run_to("at_zero", 0.0, {});
+  CHECK(run_to("continued", 0.001, out.path() / "at_zero" / "final.chk") == run_to("straight", 0.001, {}));
 }

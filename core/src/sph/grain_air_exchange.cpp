@@ -241,6 +241,9 @@ void GrainAirExchange::apply_to_grains(SphSolver& solver, ParticleStore::FieldId
 }
 
 std::vector<double> GrainAirExchange::save_state() const {
+  // An air that has not stepped has no state yet (its fields are made by the first step):
+  // a run continued from here starts the air as a straight run does at t = 0.
+  if (air_steps_ == 0) return {};
   std::vector<double> state = {next_time_s_, previous_time_s_, last_dt_s_, double(air_steps_)};
   state.insert(state.end(), void_fraction_.begin(), void_fraction_.end());
   const auto air = air_.save_state();

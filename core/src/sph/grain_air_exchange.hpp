@@ -67,7 +67,7 @@ class GrainAirExchange {
   const AirGrid& grid() const { return grid_; }
 
   /// What a checkpoint must hold to go on exactly: the clock, the last void fraction (for
-  /// its rate) and the air's own state.
+  /// its rate) and the air's own state; empty before the first air step.
   std::vector<double> save_state() const;
   void restore_state(std::span<const double> state);
 
