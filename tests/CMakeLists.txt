@@ -92,6 +92,14 @@ add_test(NAME scaling_benchmark
                    ${PROJECT_SOURCE_DIR}/tools/bench/scaling.sh ${CMAKE_CURRENT_BINARY_DIR}/scaling.csv && \
                    test $(wc -l < ${CMAKE_CURRENT_BINARY_DIR}/scaling.csv) -eq 2")
 set_tests_properties(scaling_benchmark PROPERTIES TIMEOUT 120 ENVIRONMENT OMP_NUM_THREADS=1)
+# The hopper's phases as named states (tools/bench/hopper_phases.sh), made and timed for one
+# step each on the coarse hopper: two rows in the CSV.
+add_test(NAME hopper_phases_benchmark
+  COMMAND bash -c "rm -rf ${CMAKE_CURRENT_BINARY_DIR}/phases && GRAINFLOW_PHASES_SMOKE=1 GRAINFLOW_BIN=$<TARGET_FILE_DIR:grainflow> \
+                   GRAINFLOW_BENCH_STATES=${CMAKE_CURRENT_BINARY_DIR}/phases/states \
+                   ${PROJECT_SOURCE_DIR}/tools/bench/hopper_phases.sh air ${CMAKE_CURRENT_BINARY_DIR}/phases/phases.csv && \
+                   test $(wc -l < ${CMAKE_CURRENT_BINARY_DIR}/phases/phases.csv) -eq 3")
+set_tests_properties(hopper_phases_benchmark PROPERTIES TIMEOUT 180 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # grainflow study --executor slurm against a real Slurm; skipped where none answers.
 add_test(NAME study_slurm

@@ -122,7 +122,7 @@ std::ofstream open_csv(const std::string& csv) {
            "ms_per_step_min,particle_steps_per_s_per_core,share_neighbour_search,share_ghosts,share_kinematics,"
            "share_constitutive,share_forces,share_integration,share_boundary,air_steps,ms_per_air_step,"
            "share_deposit,share_air_solve,share_grid_to_grains,air_share_of_wall_time,peak_memory_bytes_per_particle,courant_step_s,"
-           "force_step_s,force_set_share,force_limited_particles\n";
+           "force_step_s,force_set_share,force_limited_particles,state\n";
   return out;
 }
 
@@ -240,8 +240,9 @@ void write_csv_row(std::ofstream& out, const Timing& t, const Options& o, const 
                        t.air_stages[1] / t.air_total, t.air_stages[2] / t.air_total, t.air_total / t.wall_s);
   else
     out << ",0,,,,,";
-  out << fmt::format(",{:.0f},{:.4e},{:.4e},{:.4f},{:.0f}\n", peak_resident_bytes() / double(t.particles), t.wave_step_s,
-                     t.force_step_s, t.force_set_share, t.force_limited_particles);
+  out << fmt::format(",{:.0f},{:.4e},{:.4e},{:.4f},{:.0f},{}\n", peak_resident_bytes() / double(t.particles),
+                     t.wave_step_s, t.force_step_s, t.force_set_share, t.force_limited_particles,
+                     o.from.empty() ? "initial" : o.from);
 }
 
 int bench(const Options& o) {
