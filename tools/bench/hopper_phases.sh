@@ -10,7 +10,7 @@
 # settling, as the air case's description says), then cases/hopper_<medium>.json from it
 # with the leapfrog at Courant 0.7 (the fast settings of docs/performance.md), stopping at
 # each phase's time and keeping its final.chk as <phase>.chk:
-#   opening    t = 0.02 s  the bed starts to move, nothing has reached the bin;
+#   opening    t = 0.05 s  the stream falls, nothing has reached the bin yet (at 0.16 s);
 #   impact     t = 0.2 s   the stream falls onto the bin's floor and its pile;
 #   emptying   t = 0.6 s   the hopper's last grains, the pile growing.
 # Then each state is timed (grainflow-bench --from <phase>.chk, the same settings) on 1 and 2
@@ -33,7 +33,7 @@ bin=${GRAINFLOW_BIN:-build/bin}
 fast=(--set sph.integrator=leapfrog --set sph.courant_number=0.7)
 case_file=cases/hopper_$medium.json
 settle_case=cases/hopper_vacuum.json
-phases=("opening 0.02" "impact 0.2" "emptying 0.6")
+phases=("opening 0.05" "impact 0.2" "emptying 0.6")
 timing=(--steps 200 --repeats 5 --warmup 20)
 states=${GRAINFLOW_BENCH_STATES:-output/bench/states}/hopper_$medium
 if [[ ${GRAINFLOW_PHASES_SMOKE:-0} == 1 ]]; then

@@ -947,26 +947,39 @@ void SphSolver::evaluate_current_state() {
   evaluate_rates(false);
 }
 
-std::pair<double, double> SphSolver::particle_time_step_limits_s(std::size_t i) const {
-  const double h = store_.component(fields_.smoothing_length, 0)[i], c = store_.component(fields_.wave_speed, 0)[i];
-  double speed2 = 0, a2 = 0;
-  for (int k = 0; k < 3; ++k) {
-    speed2 += std::pow(store_.component(fields_.velocity, k)[i], 2);
-    a2 += acceleration_[3 * i + k] * acceleration_[3 * i + k];
+/// Particle i's two limits of the step [s], {courant_number h / (c + |u|),
+/// force_time_step_factor sqrt(h / |a|)}, infinite where c + |u| or |a| is 0; a NaN stays a
+/// NaN, so that time_step_limit() can name it. The columns are read once per pass.
+struct SphSolver::TimeStepLimits {
+  const double *h, *c, *v[3], *a;
+  double courant_number, force_factor;
+  std::pair<double, double> operator()(std::size_t i) const {
+    const double speed = std::sqrt(v[0][i] * v[0][i] + v[1][i] * v[1][i] + v[2][i] * v[2][i]);
+    const double* const acc = &a[3 * i];
+    const double magnitude = std::sqrt(acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2]);
+    const double inf = std::numeric_limits<double>::infinity();
+    return {c[i] + speed == 0 ? inf : courant_number * h[i] / (c[i] + speed),
+            magnitude == 0 ? inf : force_factor * std::sqrt(h[i] / magnitude)};
   }
-  const double speed = std::sqrt(speed2), a = std::sqrt(a2);
-  const double inf = std::numeric_limits<double>::infinity();
-  // A NaN stays a NaN, so that time_step_limit() can name it.
-  return {c + speed == 0 ? inf : settings_.courant_number * h / (c + speed),
-          a == 0 ? inf : settings_.force_time_step_factor * std::sqrt(h / a)};
+};
+
+SphSolver::TimeStepLimits SphSolver::time_step_limits() const {
+  return {store_.component(fields_.smoothing_length, 0),
+          store_.component(fields_.wave_speed, 0),
+          {store_.component(fields_.velocity, 0), store_.component(fields_.velocity, 1),
+           store_.component(fields_.velocity, 2)},
+          acceleration_.data(),
+          settings_.courant_number,
+          settings_.force_time_step_factor};
 }
 
 double SphSolver::courant_time_step() const {
   const std::size_t n = store_.size();
+  const TimeStepLimits limits = time_step_limits();
   double dt = std::numeric_limits<double>::infinity();
 #pragma omp parallel for schedule(static) reduction(min : dt)
   for (std::size_t i = 0; i < n; ++i) {
-    const auto [wave, force] = particle_time_step_limits_s(i);
+    const auto [wave, force] = limits(i);
     dt = std::min({dt, wave, force});
   }
   return dt;
@@ -974,15 +987,16 @@ double SphSolver::courant_time_step() const {
 
 SphSolver::TimeStepCensus SphSolver::time_step_census() const {
   const std::size_t n = store_.size();
+  const TimeStepLimits limits = time_step_limits();
   TimeStepCensus census;
   census.wave_time_step_s = census.force_time_step_s = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
-    const auto [wave, force] = particle_time_step_limits_s(i);
+    const auto [wave, force] = limits(i);
     census.wave_time_step_s = std::min(census.wave_time_step_s, wave);
     census.force_time_step_s = std::min(census.force_time_step_s, force);
   }
   for (std::size_t i = 0; i < n; ++i)
-    if (particle_time_step_limits_s(i).second < census.wave_time_step_s) ++census.force_limited_particles;
+    if (limits(i).second < census.wave_time_step_s) ++census.force_limited_particles;
   return census;
 }
 
@@ -1002,11 +1016,12 @@ std::string SphSolver::describe_particle(std::size_t i) const {
 
 std::string SphSolver::time_step_limit() const {
   const std::size_t n = store_.size();
+  const TimeStepLimits limits = time_step_limits();
   double dt = std::numeric_limits<double>::infinity();
   std::size_t limiting = n;
   bool by_force = false;
   for (std::size_t i = 0; i < n; ++i) {
-    const auto [wave, force] = particle_time_step_limits_s(i);
+    const auto [wave, force] = limits(i);
     // A non-finite limit is the limit: it is what went wrong.
     if (!(wave >= dt) || !std::isfinite(wave)) dt = wave, limiting = i, by_force = false;
     if (!(force >= dt) || std::isnan(force)) dt = force, limiting = i, by_force = true;

@@ -259,9 +259,9 @@ class SphSolver {
   void midpoint_rk2_update(double dt);
   void leapfrog_update(double dt);
   double courant_time_step() const;
-  /// Particle i's two limits of the step [s]: {courant_number h / (c + |u|),
-  /// force_time_step_factor sqrt(h / |a|)}; infinite where c + |u| or |a| is 0.
-  std::pair<double, double> particle_time_step_limits_s(std::size_t i) const;
+  /// Each particle's two limits of the step [s] (sph_solver.cpp).
+  struct TimeStepLimits;
+  TimeStepLimits time_step_limits() const;
   void check_health(const char* where) const;
   /// Why the time step is what it is: the particle that sets it and the limit (wave speed
   /// or acceleration), for the diagnosis of a collapsing step.
