@@ -6,6 +6,11 @@ foreach(stale stale_abi wrong_fingerprint)
   grainflow_add_plugin(test_${stale} SOURCES plugins/${stale}.cpp
                        OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/stale_plugins/${stale}")
 endforeach()
+# Plugins that break the guide's rules for parameters (issue 37, item 4), a folder each too.
+foreach(bad schema_without_default reads_undeclared_parameter)
+  grainflow_add_plugin(test_${bad} SOURCES plugins/${bad}.cpp
+                       OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/stale_plugins/${bad}")
+endforeach()
 
 add_executable(grainflow_tests
   test_main.cpp
@@ -45,6 +50,7 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mu_i drucker_prager mirror_walls projection schiller_naumann
                  stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose deposit layer_flow test_stale_abi test_wrong_fingerprint)
+add_dependencies(grainflow_tests test_schema_without_default test_reads_undeclared_parameter)
 # tools/sanitize.sh raises it: the sanitized build runs 6 to 10 times slower.
 set(GRAINFLOW_TEST_TIMEOUT_S 1200 CACHE STRING "Timeout of each doctest case [s]")
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} ENVIRONMENT OMP_NUM_THREADS=1)
@@ -100,7 +106,8 @@ set_tests_properties(study_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVI
 
 # The corpus of bad inputs (issue 18): each refused with its exit code and message, nothing written.
 add_test(NAME bad_input_corpus
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/run_corpus.py $<TARGET_FILE:grainflow>)
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/run_corpus.py $<TARGET_FILE:grainflow>
+          --test-plugins ${CMAKE_CURRENT_BINARY_DIR}/stale_plugins)
 set_tests_properties(bad_input_corpus PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
 
 # Runs killed at random moments (SIGKILL, SIGTERM, SIGINT) leave files that parse, and their

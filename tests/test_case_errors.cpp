@@ -212,6 +212,24 @@ TEST_CASE("GRAINFLOW_PLUGIN_PATH adds plugin folders, and a stale library there 
   CHECK_FALSE(by_case.wrote_output);
 }
 
+// A key a plugin reads that its validated parameters lack (json::at throwing out_of_range in
+// create()) is the plugin's slip: the message names the plugin, its file, the case's
+// /constitutive/parameters and the key, never nlohmann_json's raw text (issue 37, item 4).
+TEST_CASE("a parameter a plugin reads but its schema does not declare stops the run with exit code 2, naming the plugin, the case's parameters and the key") {
+  const std::string folder = (test::stale_dir() / "reads_undeclared_parameter").string();
+  json document = valid_case("");
+  document["plugin_path"] = {folder};
+  document["constitutive"] = {{"model", "reads_undeclared_parameter"}};
+  const Outcome outcome = run_case(document);
+  INFO(outcome.message);
+  CHECK(outcome.exit_code == 2);
+  CHECK(outcome.message.find("case.json: /constitutive/parameters: the constitutive plugin \"reads_undeclared_parameter\" (" +
+                             folder) != std::string::npos);
+  CHECK(outcome.message.find("reads the key \"youngs_modulus_Pa\", which is not there") != std::string::npos);
+  CHECK(outcome.message.find("json.exception") == std::string::npos);
+  CHECK_FALSE(outcome.wrote_output);
+}
+
 TEST_CASE("every case file under cases/ passes grainflow check with each constitutive law, or the law refuses its SPH method, the case refuses the law, or the law refuses the case's parameters of another") {
   int checked = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(test::source_dir() / "cases")) {

@@ -90,3 +90,24 @@ TEST_CASE("a plugin library or folder that others may write is refused before it
     CHECK(r.find(PluginKind::constitutive, "almansi")->sha256 == sum.output.substr(0, 64));
   }
 }
+
+// The guide's rule for parameter schemas (docs/plugin-guide.md, "The parameter schema"; issue
+// 37, item 4): a parameter with neither a default nor a place in "required" (nor an "absent"
+// saying what the model does without it) is refused when the plugin is loaded, before any case
+// chooses it. The shipped plugins all pass: test::registry() loads every one of them.
+TEST_CASE("a plugin whose schema gives a parameter no default and no place in required is refused when it is loaded, naming the file and the parameter") {
+  PluginRegistry r;
+  std::string message;
+  try {
+    r.load_folder(test::stale_dir() / "schema_without_default", "case.json: /plugin_path/0");
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  INFO(message);
+  CHECK(message.rfind("case.json: /plugin_path/0: plugin library ", 0) == 0);
+  CHECK(message.find((test::stale_dir() / "schema_without_default" / "test_schema_without_default.so").string()) !=
+        std::string::npos);
+  CHECK(message.find("parameter schema /properties/youngs_modulus_Pa: expected a \"default\", a place in \"required\"") !=
+        std::string::npos);
+  CHECK(r.plugins().empty());
+}

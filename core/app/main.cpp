@@ -257,16 +257,19 @@ void print_parameters(const nlohmann::ordered_json& schema, const std::string& p
   for_each_schema_leaf(schema, prefix, [&](const std::string& path, const nlohmann::ordered_json& p) {
     const std::string def = p.contains("default") ? p["default"].dump() : "-";
     const std::string unit = p.value("unit", "");
+    // A plugin's parameter without a default says what its model does without it.
+    const std::string description =
+        p.value("description", "") + (p.contains("absent") ? " Absent: " + p.value("absent", "") + "." : "");
     if (markdown) {
       const auto cell = [](std::string text) {  // a '|' would end the table cell
         for (std::size_t at = text.find('|'); at != std::string::npos; at = text.find('|', at + 2)) text.insert(at, "\\");
         return text;
       };
       std::cout << fmt::format("| `{}` | {} | {} | `{}` | {} | {} |\n", path, cell(type_of(p)), unit, cell(def),
-                               cell(range_of(p)), cell(p.value("description", "")));
+                               cell(range_of(p)), cell(description));
     } else {
       std::cout << fmt::format("    {:<34} {:<16} {:<8} default {:<12} {}{}\n", path, type_of(p), unit, def,
-                               range_of(p).empty() ? "" : "[" + range_of(p) + "] ", p.value("description", ""));
+                               range_of(p).empty() ? "" : "[" + range_of(p) + "] ", description);
     }
   });
 }

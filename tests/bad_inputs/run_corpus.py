@@ -3,7 +3,7 @@
 each is refused as the entry says: its exit code, the words its message must contain, a
 message of bounded length, and no output written.
 
-    run_corpus.py GRAINFLOW [--keep DIR] [--only WORD]
+    run_corpus.py GRAINFLOW [--test-plugins DIR] [--keep DIR] [--only WORD]
 
 Each entry builds its inputs from the corpus's base case ("patch": JSON pointers set,
 "remove": pointers dropped, "replace": text replaced in the case's JSON text), from a
@@ -16,7 +16,9 @@ writes (RLIMIT_FSIZE: a full disk, for one file at a time); "memory_limit_bytes"
 limit on its address space (RLIMIT_AS: a refusal that must come before the particles are
 allocated); "stderr_words" are words that must be on stderr itself (the message, not only
 the log on stdout). "{case}", "{dir}" and "{checkpoint}" in its command are replaced by the
-case file, the entry's folder and the checkpoint.
+case file, the entry's folder and the checkpoint; "{test_plugins}" anywhere in an entry by
+the folder of the test suite's deliberately bad plugins (--test-plugins, the build's
+tests/stale_plugins), for the refusals of plugins.
 """
 import argparse
 import json
@@ -149,8 +151,14 @@ def main():
     parser.add_argument("grainflow")
     parser.add_argument("--keep", help="build the entries' folders here and keep them")
     parser.add_argument("--only", help="run only the entries whose text contains this")
+    parser.add_argument("--test-plugins", help="the folder of the test suite's bad plugins (build/tests/stale_plugins)")
     args = parser.parse_args()
     corpus = json.load(open(os.path.join(HERE, "corpus.json")))
+    text = json.dumps(corpus["entries"])
+    if "{test_plugins}" in text and not args.test_plugins:
+        sys.exit("entries name {test_plugins}: give --test-plugins")
+    plugins = os.path.abspath(args.test_plugins) if args.test_plugins else ""
+    corpus["entries"] = json.loads(text.replace("{test_plugins}", plugins))
     root = args.keep or tempfile.mkdtemp(prefix="grainflow-bad-inputs-")
     os.makedirs(root, exist_ok=True)
     env = dict(os.environ, OMP_NUM_THREADS="1")

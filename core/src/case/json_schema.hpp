@@ -8,7 +8,8 @@
 //   strings: "enum";  arrays: "items", "minItems", "maxItems"
 //   "model": a plugin selection {"model": NAME, "parameters": {...}} of plugin "kind"
 //            ("named": true admits a "name" too, for observers)
-//   every node: "default", "description"
+//   every node: "default", "description"; a plugin's parameter without a default and not
+//            "required": "absent", what the model does without it (docs/plugin-guide.md)
 // Validation fills in every default, so that the result is the resolved value.
 
 #include <nlohmann/json.hpp>

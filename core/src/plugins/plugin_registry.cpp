@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <set>
 #include <sstream>
 
 namespace grainflow {
@@ -174,6 +175,77 @@ LoadedPlugin read_manifest(void* library, const fs::path& file) {
 
 }  // namespace
 
+namespace {
+
+// The guide's rule for a plugin's parameter schema (docs/plugin-guide.md, "The parameter
+// schema"), checked when the plugin is loaded, so that a slip in it meets its author and not,
+// as a raw exception in create(), a user whose case leaves the parameter out (issue 37).
+
+using Pointer = nlohmann::ordered_json::json_pointer;
+
+[[noreturn]] void refuse_schema(const fs::path& file, const Pointer& at, const std::string& expected,
+                                const std::string& found) {
+  throw InputError(fmt::format("plugin library {}: parameter schema {}: expected {}, found {} (docs/plugin-guide.md, "
+                               "\"The parameter schema\"); the plugin's author must mend its schema",
+                               file.string(), at.to_string(), expected, found));
+}
+
+/// A number, an integer, or an array of them (at any depth): what has a unit.
+bool is_numeric(const nlohmann::ordered_json& node) {
+  const std::string type = node.value("type", "");
+  if (type == "number" || type == "integer") return true;
+  return type == "array" && node.contains("items") && node["items"].is_object() && is_numeric(node["items"]);
+}
+
+void check_schema_object(const nlohmann::ordered_json& node, const Pointer& at, const fs::path& file);
+
+/// One parameter (or a member of an object parameter, or the items of an array): a "type" of
+/// the dialect; a "unit" where it is numeric ("1" when dimensionless; strings and booleans
+/// have none); and, where the validation cannot fill it in, a "default", a place in
+/// "required" or an "absent" that says what the model does without it. An object is filled in
+/// from its members, which are held to the same rule, as are a map's entries and the members
+/// of an array's items.
+void check_schema_value(const nlohmann::ordered_json& node, const Pointer& at, bool needs_default,
+                        const fs::path& file) {
+  static const std::set<std::string> types{"object", "number", "integer", "string", "boolean", "array"};
+  if (!node.is_object()) refuse_schema(file, at, "a schema object", node.dump());
+  if (!node.contains("type")) refuse_schema(file, at, "a \"type\"", "none");
+  if (!node["type"].is_string() || !types.count(node["type"].get<std::string>()))
+    refuse_schema(file, at / "type", "one of object, number, integer, string, boolean, array", node["type"].dump());
+  if (is_numeric(node) && !(node.contains("unit") && node["unit"].is_string()))
+    refuse_schema(file, at, "a \"unit\" (\"1\" when dimensionless)", "none");
+  const std::string type = node["type"].get<std::string>();
+  if (type == "object") {
+    if (node.contains("properties")) check_schema_object(node, at, file);
+    if (node.contains("additionalProperties") && node["additionalProperties"].is_object())
+      check_schema_value(node["additionalProperties"], at / "additionalProperties", false, file);
+    return;
+  }
+  if (type == "array" && node.contains("items") && node["items"].is_object() && node["items"].contains("properties"))
+    check_schema_value(node["items"], at / "items", false, file);
+  const bool says_absent = node.contains("absent") && node["absent"].is_string();
+  if (needs_default && !node.contains("default") && !says_absent)
+    refuse_schema(file, at, "a \"default\", a place in \"required\" or an \"absent\" (what the model does without it)",
+                  "none of them");
+}
+
+/// An object schema's "properties" and "required", each member checked.
+void check_schema_object(const nlohmann::ordered_json& node, const Pointer& at, const fs::path& file) {
+  if (!node.contains("properties") || !node["properties"].is_object())
+    refuse_schema(file, at / "properties", "an object of parameters",
+                  node.contains("properties") ? node["properties"].dump() : "none");
+  std::set<std::string> required;
+  for (const auto& name : node.value("required", nlohmann::ordered_json::array())) {
+    if (!name.is_string() || !node["properties"].contains(name.get<std::string>()))
+      refuse_schema(file, at / "required", "names of its properties", name.dump());
+    required.insert(name.get<std::string>());
+  }
+  for (const auto& [key, member] : node["properties"].items())
+    check_schema_value(member, at / "properties" / key, !required.count(key), file);
+}
+
+}  // namespace
+
 bool PluginRegistry::load_file(const fs::path& file) {
   refuse_untrusted(file.parent_path().empty() ? fs::path(".") : file.parent_path(),
                    "the folder of plugin library " + file.string());
@@ -188,6 +260,7 @@ bool PluginRegistry::load_file_in_trusted_folder(const fs::path& file) {
   opened_.push_back({file, sha256});
   if (!check_data_symbols(library.get(), file)) return false;
   LoadedPlugin plugin = read_manifest(library.get(), file);
+  check_schema_object(plugin.parameter_schema, Pointer(), file);
   plugin.sha256 = sha256;
   for (const auto& other : plugins_) {
     if (other.manifest->kind != plugin.manifest->kind || std::string(other.manifest->name) != plugin.manifest->name)

@@ -43,9 +43,10 @@ const char* const kParameterSchema = R"json({
     "patches": {"type": "object", "default": {}, "description": "Treatment per patch name (a face such as \"z_max\" or a patch of the geometry); a patch not named here gets the treatment its type implies: wall no_slip, symmetry slip, open open, periodic periodic. A patch inside the domain blocks every cell face whose two cell centres lie on either side of it (a staircase that no air crosses).",
       "additionalProperties": {"type": "object", "properties": {
         "treatment": {"type": "string", "enum": ["no_slip", "slip", "open"],
-          "description": "no_slip: no flow through, the air sticks (moving with wall_velocity_m_per_s); slip: no flow through, no tangential stress; open (faces of the domain only): ambient pressure, zero normal gradient of the velocity, air enters or leaves. Default: the patch's type."},
+          "description": "no_slip: no flow through, the air sticks (moving with wall_velocity_m_per_s); slip: no flow through, no tangential stress; open (faces of the domain only): ambient pressure, zero normal gradient of the velocity, air enters or leaves.",
+          "absent": "the patch's type"},
         "wall_velocity_m_per_s": {"type": "array", "unit": "m/s", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-          "description": "A no_slip face of the domain moving along itself (a lid); default at rest."}
+          "description": "A no_slip face of the domain moving along itself (a lid).", "absent": "at rest"}
       }}}
   }
 })json";

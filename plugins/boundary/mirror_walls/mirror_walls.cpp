@@ -53,11 +53,12 @@ const char* const kSchema = R"json({
     "patches": {"type": "object", "default": {}, "description": "Treatment per patch name (a face such as \"z_min\" or a patch of the geometry); a patch not named here gets the treatment its type implies.",
       "additionalProperties": {"type": "object", "properties": {
         "treatment": {"type": "string", "enum": ["wall", "symmetry", "open"],
-          "description": "wall: mirror ghosts and wall friction (section 3); symmetry: mirror ghosts carrying the mirrored stress, no friction; open: nothing. Default: the patch's type."},
+          "description": "wall: mirror ghosts and wall friction (section 3); symmetry: mirror ghosts carrying the mirrored stress, no friction; open: nothing.",
+          "absent": "the patch's type"},
         "wall_friction": {"type": "number", "unit": "1", "minimum": 0,
-          "description": "mu_w of this patch; default: wall_friction."},
+          "description": "mu_w of this patch.", "absent": "wall_friction"},
         "friction_law": {"type": "string", "enum": ["paper", "coulomb", "no_slip"],
-          "description": "This patch's friction; default: friction_law."}
+          "description": "This patch's friction.", "absent": "friction_law"}
       }}},
     "friction_law": {"type": "string", "enum": ["paper", "coulomb", "no_slip"], "default": "paper",
       "description": "paper: section 3's damping of the wall-parallel velocity while |tau_tn/tau_nn| < mu_w, with the ghosts' stress as ghost_stress says; coulomb: the wall's shear traction is Coulomb friction, up to mu_w times the wall's normal impulse, sticking below it (the ghosts carry the mirrored stress); no_slip: a rough wall, the grains at rest on it and the shear traction their own stress (the ghosts reverse the whole velocity and copy the stress; mu_w unused)."},

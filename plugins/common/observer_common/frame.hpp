@@ -80,12 +80,12 @@ struct Region {
 };
 
 /// The schema's properties of a Region, to splice into an observer's schema literal.
-#define GRAINFLOW_REGION_SCHEMA_PROPERTIES                                                                       \
-  "\"region_min_m\": {\"type\": \"array\", \"unit\": \"m\", \"minItems\": 3, \"maxItems\": 3, "           \
-  "\"items\": {\"type\": \"number\"}, \"description\": \"Lower corner of the box [x, y, z] measured in; default: " \
-  "the domain's.\"}, \"region_max_m\": {\"type\": \"array\", \"unit\": \"m\", \"minItems\": 3, "             \
-  "\"maxItems\": 3, \"items\": {\"type\": \"number\"}, \"description\": \"Upper corner of that box; default: " \
-  "the domain's.\"},"
+#define GRAINFLOW_REGION_SCHEMA_PROPERTIES                                                                    \
+  "\"region_min_m\": {\"type\": \"array\", \"unit\": \"m\", \"minItems\": 3, \"maxItems\": 3, "               \
+  "\"items\": {\"type\": \"number\"}, \"description\": \"Lower corner of the box [x, y, z] measured in.\", "  \
+  "\"absent\": \"the domain's\"}, \"region_max_m\": {\"type\": \"array\", \"unit\": \"m\", \"minItems\": 3, " \
+  "\"maxItems\": 3, \"items\": {\"type\": \"number\"}, \"description\": \"Upper corner of that box.\", "      \
+  "\"absent\": \"the domain's\"},"
 
 /// The range of e . x over the domain.
 inline std::array<double, 2> domain_range(const Geometry& geometry, const Eigen::Vector3d& e) {

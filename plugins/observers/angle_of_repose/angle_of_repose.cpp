@@ -45,7 +45,8 @@ const char* const kSchema = R"json({
     "surface_packing_fraction": {"type": "number", "unit": "1", "default": 0.3, "exclusiveMinimum": 0, "maximum": 1,
       "description": "The packing fraction that marks the free surface on the grid."},
     "split_m": {"type": "number", "unit": "m",
-      "description": "Position along profile_axis that divides the two flanks; default: the crest (the highest column)."}
+      "description": "Position along profile_axis that divides the two flanks.",
+      "absent": "the crest (the highest column)"}
   }
 })json";
 

@@ -28,7 +28,8 @@ const char* const kSchema = R"json({
   "type": "object",
   "properties": {
     "base_m": {"type": "number", "unit": "m",
-      "description": "Height z of the base the layer flows on; absent: the domain's floor, geometry.domain.min_m[2]."},
+      "description": "Height z of the base the layer flows on.",
+      "absent": "the domain's floor, geometry.domain.min_m[2]"},
     "bins": {"type": "integer", "unit": "1", "default": 10, "minimum": 1, "maximum": 1000,
       "description": "Bins of the velocity profile, of equal height over the thickness: bin k holds the particles with (z - base_m) / H in [k / bins, (k + 1) / bins) (the top bin also those above H)."},
     "average_from_s": {"type": "number", "unit": "s", "default": 0, "minimum": 0,

@@ -28,7 +28,8 @@ const char* const kSchema = R"json({
   "properties": {
     "patch": {"type": "string", "description": "The patch of the geometry the mass flows through."},
     "positive_direction": {"type": "array", "unit": "1", "minItems": 3, "maxItems": 3, "items": {"type": "number"},
-      "description": "Crossing along this direction counts positive (not parallel to the patch); default: gravity's direction."},
+      "description": "Crossing along this direction counts positive (not parallel to the patch).",
+      "absent": "gravity's direction"},
     "rate_window_s": {"type": "number", "unit": "s", "default": 0.01, "exclusiveMinimum": 0,
       "description": "The rate is the mass through over this last window (the paper's load cell: 10 ms)."},
     "mean_rate_window_s": {"type": "array", "unit": "s", "minItems": 2, "maxItems": 2,

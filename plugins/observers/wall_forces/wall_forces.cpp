@@ -28,7 +28,7 @@ const char* const kSchema = R"json({
   "type": "object",
   "properties": {
     "patches": {"type": "array", "items": {"type": "string"}, "uniqueItems": true,
-      "description": "The patches measured, by name; default: every patch of type wall."}
+      "description": "The patches measured, by name.", "absent": "every patch of type wall"}
   }
 })json";
 
