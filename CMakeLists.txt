@@ -53,18 +53,28 @@ if(GRAINFLOW_FUZZ OR BUILD_TESTING)
   add_subdirectory(tests/fuzz)
 endif()
 
-# Package for out-of-tree plugins: find_package(grainflow) gives grainflow::sdk and
-# grainflow_add_plugin().
+# Package for out-of-tree plugins: find_package(grainflow) in an installation gives
+# grainflow::sdk and grainflow_add_plugin(). Its files are made in package/, where CMake does
+# not look for packages, so that CMAKE_PREFIX_PATH set to the build folder finds instead the
+# build tree's grainflowConfig.cmake, which says to install first (docs/plugin-guide.md,
+# "Build and run it"; issue 37, item 2): plugins build against an installation only.
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/grainflowConfig.cmake.in
-  "${CMAKE_BINARY_DIR}/grainflowConfig.cmake"
+  "${CMAKE_BINARY_DIR}/package/grainflowConfig.cmake"
   INSTALL_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/grainflow"
   PATH_VARS GRAINFLOW_PLUGIN_INSTALL_DIR)
-write_basic_package_version_file("${CMAKE_BINARY_DIR}/grainflowConfigVersion.cmake"
+write_basic_package_version_file("${CMAKE_BINARY_DIR}/package/grainflowConfigVersion.cmake"
   COMPATIBILITY ExactVersion)
-install(FILES "${CMAKE_BINARY_DIR}/grainflowConfig.cmake"
-              "${CMAKE_BINARY_DIR}/grainflowConfigVersion.cmake"
+install(FILES "${CMAKE_BINARY_DIR}/package/grainflowConfig.cmake"
+              "${CMAKE_BINARY_DIR}/package/grainflowConfigVersion.cmake"
               cmake/GrainflowPlugin.cmake
         DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/grainflow")
 install(EXPORT grainflowTargets NAMESPACE grainflow::
         DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/grainflow")
+file(CONFIGURE OUTPUT "${CMAKE_BINARY_DIR}/grainflowConfig.cmake" @ONLY CONTENT [=[
+# grainflow's build folder is not an SDK: a plugin builds against an installed grainflow.
+set(grainflow_FOUND FALSE)
+set(grainflow_NOT_FOUND_MESSAGE "@CMAKE_BINARY_DIR@ is grainflow's build folder, not an installation. \
+Install grainflow first, `cmake --install @CMAKE_BINARY_DIR@ --prefix <prefix>`, then give this project \
+-DCMAKE_PREFIX_PATH=<prefix> (docs/plugin-guide.md: Build and run it).")
+]=])

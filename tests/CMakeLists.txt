@@ -55,11 +55,11 @@ add_dependencies(grainflow_tests test_schema_without_default test_reads_undeclar
 set(GRAINFLOW_TEST_TIMEOUT_S 1200 CACHE STRING "Timeout of each doctest case [s]")
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} ENVIRONMENT OMP_NUM_THREADS=1)
 
-# A third party builds the example plugin of docs/plugin-guide.md against the installed
-# SDK with find_package(grainflow) and runs a case with it.
+# A third party installs grainflow and builds each example plugin of docs/plugin-guide.md
+# against it with find_package(grainflow), by the guide's own commands, and runs its case.
 add_test(NAME external_plugin
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/external_plugin -DGENERATOR=${CMAKE_GENERATOR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/external_plugin
           -P ${CMAKE_CURRENT_SOURCE_DIR}/external_plugin.cmake)
 set_tests_properties(external_plugin PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_NUM_THREADS=1)
 

@@ -19,8 +19,10 @@ run, by the command's kind, so that the whole check takes seconds:
 - A synopsis (a line with [optional] parts or an ALL-CAPS placeholder such as CASE):
   every --option it names is in that command's --help.
 
-Lines that configure or build (cmake, ctest) and the plugin guide's out-of-tree steps are the
-external_plugin test's. Exit 0 when every command passes, 1 with the list of failures.
+Lines that configure or build (cmake, ctest) and the plugin guide's out-of-tree steps (its
+blocks marked "<!-- external_plugin: NAME -->", which call the installed
+$HOME/opt/grainflow/bin/grainflow) are the external_plugin test's, which runs them as written.
+Exit 0 when every command passes, 1 with the list of failures.
 """
 import pathlib
 import re
@@ -33,8 +35,6 @@ SOURCE = pathlib.Path(sys.argv[1]).resolve()
 BIN = pathlib.Path(sys.argv[2]).resolve()
 COMMAND = re.compile(r"^(PYTHONPATH=\S+\s+)?(/usr/bin/)?(python3\s+)?((build/bin/)?grainflow(-bench)?(\s|$)|tools/\S+)")
 PLACEHOLDER = re.compile(r"^\[|(^|=)[A-Z][A-Z_]+$|\$|^<")
-# The plugin guide's out-of-tree steps need the example built: the external_plugin test's.
-OUT_OF_TREE = "docs/examples/"
 
 
 def commands_of(path):
@@ -131,9 +131,6 @@ def main():
     failures = []
     with tempfile.TemporaryDirectory() as scratch:
         for where, number, text in commands:
-            if OUT_OF_TREE in text:
-                print(f"skip {where}:{number}: {text[:150]} (the external_plugin test builds and runs the examples)")
-                continue
             words = shlex.split(re.sub(r"^PYTHONPATH=\S+\s+", "", text))
             words = [w for w in words if w not in ("/usr/bin/python3", "python3")]
             first = words[0].removeprefix("build/bin/")

@@ -1,4 +1,5 @@
-# An out-of-tree grainflow plugin: build it against an installed grainflow.
+# An out-of-tree grainflow plugin: build it against an installed grainflow
+# (docs/plugin-guide.md, "Build and run it"):
 #   cmake -S . -B build -DCMAKE_PREFIX_PATH=/path/to/grainflow/install
 #   cmake --build build
 cmake_minimum_required(VERSION 3.22)
