@@ -31,6 +31,7 @@ add_executable(grainflow_tests
   test_observers.cpp
   test_particle_store.cpp
   test_plane.cpp
+  test_plugin_guide.cpp
   test_plugins.cpp
   test_bed.cpp
   test_replicates.cpp
@@ -51,6 +52,13 @@ target_compile_definitions(grainflow_tests PRIVATE
 add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mu_i drucker_prager mirror_walls projection schiller_naumann
                  stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose deposit layer_flow test_stale_abi test_wrong_fingerprint)
 add_dependencies(grainflow_tests test_schema_without_default test_reads_undeclared_parameter)
+# The rate-form example of docs/plugin-guide.md built in the tree too, from the same source,
+# for its test against Hooke's law (test_plugin_guide.cpp); external_plugin builds it as the
+# guide says.
+grainflow_add_plugin(example_hypoelastic SOURCES ${PROJECT_SOURCE_DIR}/docs/examples/hypoelastic/hypoelastic.cpp
+                     OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/example_plugins")
+target_compile_definitions(grainflow_tests PRIVATE GRAINFLOW_TEST_EXAMPLE_DIR="${CMAKE_CURRENT_BINARY_DIR}/example_plugins")
+add_dependencies(grainflow_tests example_hypoelastic)
 # tools/sanitize.sh raises it: the sanitized build runs 6 to 10 times slower.
 set(GRAINFLOW_TEST_TIMEOUT_S 1200 CACHE STRING "Timeout of each doctest case [s]")
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} ENVIRONMENT OMP_NUM_THREADS=1)

@@ -22,15 +22,16 @@ constexpr double rho_p = 2500, packing = 0.6, rho_b = packing * rho_p, Dp = 2e-4
 /// reference configuration reset when the law asks for it (as the core does).
 class MaterialPointDriver {
  public:
-  explicit MaterialPointDriver(const std::string& name, const nlohmann::json& parameters = nlohmann::json::object()) {
-    const LoadedPlugin* plugin = registry().find(PluginKind::constitutive, name);
+  explicit MaterialPointDriver(const std::string& name, const nlohmann::json& parameters = nlohmann::json::object(),
+                               const PluginRegistry& plugins = registry()) {
+    const LoadedPlugin* plugin = plugins.find(PluginKind::constitutive, name);
     REQUIRE(plugin != nullptr);
     parameters_ = validate_json(plugin->parameter_schema, parameters, "", ValidationContext{"test", nullptr});
     ModelContext context;
     context.particle_density_kg_per_m3 = rho_p;
     context.particle_diameter_m = Dp;
     context.gravity_m_per_s2 = Eigen::Vector3d(0, 0, -g);
-    law_ = make_model<ConstitutiveLaw>(PluginKind::constitutive, name, parameters, context);
+    law_ = make_model<ConstitutiveLaw>(PluginKind::constitutive, name, parameters, context, plugins);
     for (const auto& f : law_->history_fields())
       for (int c = 0; c < f.components; ++c) history_.push_back(f.initial_value);
     next_.resize(history_.size());

@@ -53,13 +53,13 @@ inline PluginRegistry& registry() {
   return *r;
 }
 
-/// A model of one of the build's plugins, its parameters validated against the plugin's
-/// schema (defaults filled in), as the core builds it for a case.
+/// A model of one of the build's plugins (or of `plugins`), its parameters validated against
+/// the plugin's schema (defaults filled in), as the core builds it for a case.
 template <class Interface>
 ModelPtr<Interface> make_model(PluginKind kind, const std::string& name, const nlohmann::json& parameters,
-                               const ModelContext& context) {
-  const LoadedPlugin* plugin = registry().find(kind, name);
-  if (!plugin) throw std::runtime_error("no plugin " + name + " in " + plugin_dir().string());
+                               const ModelContext& context, const PluginRegistry& plugins = registry()) {
+  const LoadedPlugin* plugin = plugins.find(kind, name);
+  if (!plugin) throw std::runtime_error("no plugin " + name + " in the registry's folders");
   const nlohmann::json resolved =
       validate_json(plugin->parameter_schema, parameters, "", ValidationContext{"test", nullptr});
   return ModelPtr<Interface>(static_cast<Interface*>(plugin->manifest->create(context, resolved)),
