@@ -43,6 +43,7 @@ add_library(grainflow_core STATIC
   src/io/output.cpp
   src/particles/neighbour_list.cpp
   src/particles/particle_store.cpp
+  src/plugins/plugin_compatibility.cpp
   src/plugins/plugin_registry.cpp
   src/run/memory_estimate.cpp
   src/run/observer_set.cpp

@@ -7,6 +7,49 @@ foreach(stale stale_abi wrong_fingerprint)
                        OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/stale_plugins/${stale}")
 endforeach()
 
+# The law of plugins/tiny_law.cpp built as a plugin named `target`, in a folder of its own.
+function(add_test_law target)
+  grainflow_add_plugin(${target} SOURCES plugins/tiny_law.cpp
+                       OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/stale_plugins/${target}")
+  target_compile_definitions(${target} PRIVATE GRAINFLOW_TEST_LAW_NAME="${target}")
+endfunction()
+
+# Against a copy of the SDK headers in which MaterialResponse has a member more, as a plugin's
+# author who edited an installed header would build it: the core must refuse it, naming the struct.
+set(edited_sdk "${CMAKE_CURRENT_BINARY_DIR}/edited_sdk")
+file(GLOB sdk_headers "${PROJECT_SOURCE_DIR}/core/include/grainflow/*.hpp")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${sdk_headers})
+file(COPY ${sdk_headers} DESTINATION "${edited_sdk}/grainflow")
+file(READ "${PROJECT_SOURCE_DIR}/core/include/grainflow/constitutive.hpp" header)
+string(REPLACE "  double wave_speed_m_per_s = 0;\n" "  double wave_speed_m_per_s = 0;\n  double added_by_the_plugin = 0;\n"
+       edited "${header}")
+if(edited STREQUAL header)
+  message(FATAL_ERROR "tests/CMakeLists.txt: expected MaterialResponse::wave_speed_m_per_s in constitutive.hpp, to edit")
+endif()
+file(WRITE "${edited_sdk}/grainflow/constitutive.hpp" "${edited}")
+add_test_law(test_edited_sdk)
+target_include_directories(test_edited_sdk BEFORE PRIVATE "${edited_sdk}")
+# With libstdc++'s debug containers: refused, naming the macro.
+add_test_law(test_debug_stdlib)
+target_compile_definitions(test_debug_stdlib PRIVATE _GLIBCXX_DEBUG)
+# Without optimisation: loaded, and a run warns.
+add_test_law(test_unoptimised)
+target_compile_options(test_unoptimised PRIVATE -O0)
+# For the baseline x86-64 processor, against a core compiled for this machine's: where their
+# Eigen alignments differ, refused, naming the instruction sets. Built without grainflow_sdk,
+# whose -march=native a later flag would have to undo.
+set(other_cpu_tests "")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_library(test_other_cpu MODULE plugins/tiny_law.cpp)
+  target_include_directories(test_other_cpu PRIVATE "${PROJECT_SOURCE_DIR}/core/include" "${PROJECT_BINARY_DIR}/core/include")
+  target_link_libraries(test_other_cpu PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
+  target_compile_options(test_other_cpu PRIVATE -march=x86-64)
+  target_compile_definitions(test_other_cpu PRIVATE GRAINFLOW_TEST_LAW_NAME="test_other_cpu")
+  set_target_properties(test_other_cpu PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+                        LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/stale_plugins/test_other_cpu")
+  set(other_cpu_tests test_other_cpu)
+endif()
+
 add_executable(grainflow_tests
   test_main.cpp
   test_air_coupling.cpp
@@ -26,6 +69,7 @@ add_executable(grainflow_tests
   test_observers.cpp
   test_particle_store.cpp
   test_plane.cpp
+  test_plugin_compatibility.cpp
   test_plugins.cpp
   test_bed.cpp
   test_replicates.cpp
@@ -43,8 +87,12 @@ target_compile_definitions(grainflow_tests PRIVATE
   GRAINFLOW_TEST_CLI="$<TARGET_FILE:grainflow>"
   GRAINFLOW_TEST_BENCH="$<TARGET_FILE:grainflow-bench>"
   GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(other_cpu_tests)
+  target_compile_definitions(grainflow_tests PRIVATE GRAINFLOW_TEST_OTHER_CPU)
+endif()
 add_dependencies(grainflow_tests grainflow grainflow-bench almansi infinitesimal mu_i drucker_prager mirror_walls projection schiller_naumann
-                 stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose deposit layer_flow test_stale_abi test_wrong_fingerprint)
+                 stokes gidaspow hopper mass_flow probe wall_forces angle_of_repose deposit layer_flow test_stale_abi test_wrong_fingerprint
+                 test_edited_sdk test_debug_stdlib test_unoptimised ${other_cpu_tests})
 # tools/sanitize.sh raises it: the sanitized build runs 6 to 10 times slower.
 set(GRAINFLOW_TEST_TIMEOUT_S 1200 CACHE STRING "Timeout of each doctest case [s]")
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} ENVIRONMENT OMP_NUM_THREADS=1)

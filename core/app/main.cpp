@@ -329,6 +329,7 @@ int check_case(const ResolvedCase& resolved) {
                built->refuse_unrunnable_start();
              });
   const Simulation& sample = *built;
+  sample.warn_unoptimised_plugins();
   const ArtificialViscosityEstimate viscosity = sample.artificial_viscosity_estimate();
   std::cout << fmt::format("{}: {}{}\n", resolved.source, viscosity.dominates_dense_flow ? "warning: " : "",
                            viscosity.text);

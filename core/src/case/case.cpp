@@ -152,6 +152,14 @@ void refuse_law_the_case_refuses(const ResolvedCase& result, const PluginRegistr
 
 }  // namespace
 
+std::vector<const ModelChoice*> ResolvedCase::models() const {
+  std::vector<const ModelChoice*> chosen = {&constitutive, &boundary};
+  if (drag) chosen.push_back(&*drag);
+  if (air) chosen.push_back(&*air);
+  for (const ModelChoice& o : observers) chosen.push_back(&o);
+  return chosen;
+}
+
 ResolvedCase resolve_case(const CaseDocument& input, PluginRegistry& registry) {
   ResolvedCase result;
   result.file = input.file;

@@ -42,6 +42,9 @@ struct ResolvedCase {
   std::vector<ModelChoice> observers;  ///< in the case's order
   std::string source;     ///< how messages name the case ("cases/x.json", with --set noted)
   nlohmann::json opened_libraries = nlohmann::json::array();  ///< every library opened: [{file, sha256}]
+
+  /// Every model chosen: constitutive, boundary, drag and air where present, the observers.
+  std::vector<const ModelChoice*> models() const;
 };
 
 /// Validates the case against the core schema and the chosen plugins' schemas, loading

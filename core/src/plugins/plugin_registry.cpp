@@ -2,6 +2,7 @@
 
 #include "input_error.hpp"
 #include "input_file.hpp"
+#include "plugin_compatibility.hpp"
 
 #include <fmt/format.h>
 
@@ -120,28 +121,34 @@ struct LibraryCloser {
 };
 using Library = std::unique_ptr<void, LibraryCloser>;
 
-/// Whether the library is a grainflow plugin at all (it exports the ABI version); throws
-/// where its ABI version or build fingerprint differs from the core's. Reads data symbols
-/// only: no function of the plugin runs before both match.
-bool check_data_symbols(void* library, const fs::path& file) {
+/// The library's build record, or null where it is not a grainflow plugin at all (it exports
+/// no ABI version); throws where its ABI version, build fingerprint, library settings or SDK
+/// layout differ from the core's. Reads data symbols only: no function of the plugin runs
+/// before all match.
+const PluginBuild* check_data_symbols(void* library, const fs::path& file) {
   const auto* abi = static_cast<const std::uint32_t*>(dlsym(library, "grainflow_plugin_abi_version"));
-  if (!abi) return false;
+  if (!abi) return nullptr;
   if (*abi != GRAINFLOW_PLUGIN_ABI_VERSION)
     throw InputError(fmt::format(
         "plugin library {}: built for plugin ABI version {}, this grainflow uses ABI version {}; "
-        "rebuild the plugin against this grainflow's SDK",
-        file.string(), *abi, GRAINFLOW_PLUGIN_ABI_VERSION));
+        "rebuild the plugin against this grainflow's SDK; {}",
+        file.string(), *abi, GRAINFLOW_PLUGIN_ABI_VERSION, every_library_is_checked()));
+  const auto missing = [&](const char* what) {
+    return InputError(fmt::format("plugin library {}: declares ABI version {} but no {}; rebuild the plugin against "
+                                  "this grainflow's SDK; {}",
+                                  file.string(), GRAINFLOW_PLUGIN_ABI_VERSION, what, every_library_is_checked()));
+  };
   const auto* fingerprint = static_cast<const char*>(dlsym(library, "grainflow_plugin_build_fingerprint"));
-  if (!fingerprint)
-    throw InputError(fmt::format("plugin library {}: declares ABI version {} but no build fingerprint "
-                                 "(grainflow_plugin_build_fingerprint); rebuild the plugin against this grainflow's SDK",
-                                 file.string(), GRAINFLOW_PLUGIN_ABI_VERSION));
+  if (!fingerprint) throw missing("build fingerprint (grainflow_plugin_build_fingerprint)");
   if (std::string(fingerprint) != GRAINFLOW_BUILD_FINGERPRINT)
     throw InputError(fmt::format(
         "plugin library {}: build fingerprint \"{}\" differs from this grainflow's \"{}\"; "
-        "rebuild the plugin with the same grainflow version, compiler and libraries",
-        file.string(), fingerprint, GRAINFLOW_BUILD_FINGERPRINT));
-  return true;
+        "rebuild the plugin with the same grainflow version, compiler and libraries; {}",
+        file.string(), fingerprint, GRAINFLOW_BUILD_FINGERPRINT, every_library_is_checked()));
+  const auto* build = static_cast<const PluginBuild*>(dlsym(library, "grainflow_plugin_build"));
+  if (!build) throw missing("build record (grainflow_plugin_build)");
+  refuse_incompatible_build(*build, file);
+  return build;
 }
 
 /// The plugin's manifest from its entry point, checked, and its parameter schema parsed.
@@ -186,9 +193,11 @@ bool PluginRegistry::load_file_in_trusted_folder(const fs::path& file) {
   Library library(dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL));
   if (!library) throw InputError(fmt::format("plugin library {}: cannot be opened: {}", file.string(), dl_error()));
   opened_.push_back({file, sha256});
-  if (!check_data_symbols(library.get(), file)) return false;
+  const PluginBuild* build = check_data_symbols(library.get(), file);
+  if (!build) return false;
   LoadedPlugin plugin = read_manifest(library.get(), file);
   plugin.sha256 = sha256;
+  plugin.optimised = built_optimised(*build);
   for (const auto& other : plugins_) {
     if (other.manifest->kind != plugin.manifest->kind || std::string(other.manifest->name) != plugin.manifest->name)
       continue;

@@ -17,6 +17,7 @@ struct LoadedPlugin {
   std::string sha256;  ///< of the library file, as opened
   const PluginManifest* manifest = nullptr;
   nlohmann::ordered_json parameter_schema;
+  bool optimised = true;  ///< compiled with optimisation (__OPTIMIZE__); a run warns where not
 };
 
 /// A shared library the registry opened (its initialisers ran), plugin or not.
@@ -41,8 +42,9 @@ class PluginRegistry {
   /// Opens every shared library in `folder` that exports the grainflow entry point;
   /// `named_by` says where the folder was named ("GRAINFLOW_PLUGIN_PATH", "case.json:
   /// /plugin_path/0"), for the messages. Throws InputError for a folder that does not exist,
-  /// is not a folder or is not trusted, for a library built for another ABI version or with
-  /// another build fingerprint (naming the file and both values), for a malformed schema,
+  /// is not a folder or is not trusted, for a library built for another ABI version, with
+  /// another build fingerprint or library settings, or against SDK headers that lay out a type
+  /// otherwise (naming the file and what differs), for a malformed schema,
   /// and for two plugins of the same kind and name (naming both files).
   void load_folder(const std::filesystem::path& folder, const std::string& named_by);
   /// Opens one library; same checks as load_folder(). Returns false if it is not a

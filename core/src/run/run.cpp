@@ -182,6 +182,7 @@ int Run::execute() {
   summary_["threads"] = omp_get_max_threads();
   spdlog::info("grainflow {} ({}), case {}, {} particles, {} threads", GRAINFLOW_VERSION, git_revision(),
                sim_.resolved().file.string(), solver_.store().size(), omp_get_max_threads());
+  sim_.warn_unoptimised_plugins();  // here, where the run's log file receives it
   try {
     if (options_.from_checkpoint.empty()) {
       write_snapshot("snapshots/initial.vtu");

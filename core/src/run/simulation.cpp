@@ -16,6 +16,7 @@
 #include <array>
 #include <limits>
 #include <memory>
+#include <set>
 
 extern "C" const char* grainflow_git_revision;
 
@@ -141,16 +142,24 @@ void Simulation::read_events() {
 
 json Simulation::plugins() const {
   json list = json::array();
-  std::vector<const ModelChoice*> chosen = {&resolved_.constitutive, &resolved_.boundary};
-  if (resolved_.drag) chosen.push_back(&*resolved_.drag);
-  if (resolved_.air) chosen.push_back(&*resolved_.air);
-  for (const ModelChoice& o : resolved_.observers) chosen.push_back(&o);
-  for (const ModelChoice* choice : chosen) {
+  for (const ModelChoice* choice : resolved_.models()) {
     const PluginManifest* m = choice->plugin->manifest;
     list.push_back({{"kind", kind_name(m->kind)}, {"name", m->name}, {"version", m->version},
                     {"file", choice->plugin->file.string()}, {"sha256", choice->plugin->sha256}});
   }
   return list;
+}
+
+void Simulation::warn_unoptimised_plugins() const {
+  std::set<fs::path> warned;
+  for (const ModelChoice* choice : resolved_.models()) {
+    const LoadedPlugin& plugin = *choice->plugin;
+    if (plugin.optimised || !warned.insert(plugin.file).second) continue;
+    spdlog::warn("plugin library {} ({} \"{}\") was built without optimisation (__OPTIMIZE__ not defined: no -O1, "
+                 "-O2 or -O3), so it may run many times slower (a law built so took 75 times as long); rebuild it with "
+                 "-DCMAKE_BUILD_TYPE=Release, or with no build type, which grainflow_add_plugin builds optimised",
+                 plugin.file.string(), kind_name(plugin.manifest->kind), plugin.manifest->name);
+  }
 }
 
 CheckpointInfo Simulation::restore(const fs::path& file) {

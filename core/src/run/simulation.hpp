@@ -59,6 +59,8 @@ class Simulation {
 
   /// The chosen plugins (kind, name, version, file), as run.json and checkpoints record them.
   nlohmann::json plugins() const;
+  /// Logs a warning, once per library, for each chosen plugin built without optimisation.
+  void warn_unoptimised_plugins() const;
 
   /// One step of the grains, preceded by the air's step when one is due: the air advances
   /// on its own, longer step and the grains divide it evenly. Returns the grains' step [s].
