@@ -3,6 +3,7 @@
 // optimisation. The plugins are the tiny law of tests/plugins/tiny_law.cpp, built by
 // tests/CMakeLists.txt in the ways each test names.
 #include "input_error.hpp"
+#include "memory_estimate.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
@@ -90,4 +91,16 @@ TEST_CASE("a plugin built without optimisation loads, and a case that uses it wa
   CHECK(check.exit_code == 0);
   CHECK(occurrences(check.output, "plugin library " + library + " (constitutive \"test_unoptimised\") was built "
                                   "without optimisation") == 1);
+}
+
+TEST_CASE("the memory estimate asks the air plugin for its grid through the SDK") {
+  const ResolvedCase resolved = resolve_case(read_case(test::source_dir() / "cases" / "hopper_air.json", {}), test::registry());
+  const MemoryEstimate estimate = estimate_memory(resolved);
+  REQUIRE(estimate.model_grids.size() == 1);
+  const ModelGrid& air = estimate.model_grids[0];
+  CHECK(air.name == "air");
+  CHECK(air.set_by == "/air/parameters/cell_size_m");
+  CHECK(air.cells == 80 * 4 * 200);  // the paper's Table 1: 1.25 mm cells
+  CHECK(air.bytes_per_cell == 320);
+  CHECK(estimate.breakdown().find("6.4e+04 air cells") != std::string::npos);
 }

@@ -323,7 +323,7 @@ std::filesystem::path this_executable() {
 int check_case(const ResolvedCase& resolved) {
   refuse_case_beyond_memory(resolved);  // before the particles are allocated
   std::optional<Simulation> built;
-  allocating(estimate_memory(resolved.config).total_bytes(), resolved.source + ": the models and a sample of the bed",
+  allocating(estimate_memory(resolved).total_bytes(), resolved.source + ": the models and a sample of the bed",
              [&] {
                built.emplace(resolved, kCheckSampleParticles);
                built->refuse_unrunnable_start();
@@ -353,7 +353,7 @@ int run_case(const ResolvedCase& resolved, const Arguments& args, int argc, char
   options.command_line.assign(argv, argv + argc);
   refuse_another_runs_folder(resolved, options);  // before the bed is built: a refusal costs nothing
   refuse_case_beyond_memory(resolved);            // before the particles are allocated
-  const MemoryEstimate memory = estimate_memory(resolved.config);
+  const MemoryEstimate memory = estimate_memory(resolved);
   std::optional<Simulation> simulation;
   allocating(memory.total_bytes(),
              fmt::format("{}: the models and the bed of {:.3g} particles", resolved.source, memory.particles),

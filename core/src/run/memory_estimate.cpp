@@ -2,6 +2,7 @@
 
 #include "allocation_error.hpp"
 #include "input_error.hpp"
+#include "model_factory.hpp"
 
 #include <fmt/format.h>
 
@@ -21,7 +22,6 @@ namespace {
 
 constexpr double kBytesPerSearchCell = 16;  // the cell's start and count in the sorted lists
 constexpr double kBytesPerGridCell = 8 * 20;  // the sampled fields, about 20 doubles a cell
-constexpr double kBytesPerAirCell = 8 * 40;   // the air's fields and the solver's work arrays
 constexpr double kGiB = 1024.0 * 1024.0 * 1024.0;
 
 /// Cells of size `cell_m` over the domain (one across y in the plane).
@@ -44,8 +44,9 @@ std::string amount_text(double value) {
 }  // namespace
 
 double MemoryEstimate::total_bytes() const {
-  return particle_bytes + search_cells * kBytesPerSearchCell + grid_cells * kBytesPerGridCell +
-         air_cells * kBytesPerAirCell;
+  double bytes = particle_bytes + search_cells * kBytesPerSearchCell + grid_cells * kBytesPerGridCell;
+  for (const ModelGrid& g : model_grids) bytes += g.cells * g.bytes_per_cell;
+  return bytes;
 }
 
 std::string MemoryEstimate::breakdown() const {
@@ -53,24 +54,51 @@ std::string MemoryEstimate::breakdown() const {
                                  particle_bytes / std::max(particles, 1.0) / 1e3);
   text += fmt::format(", {} neighbour-search cells, {} output-grid cells", amount_text(search_cells),
                       amount_text(grid_cells));
-  if (air_cells > 0) text += fmt::format(", {} air cells", amount_text(air_cells));
+  for (const ModelGrid& g : model_grids)
+    if (g.cells > 0) text += fmt::format(", {} {} cells", amount_text(g.cells), g.name);
   return text;
 }
 
 std::pair<std::string, std::string> MemoryEstimate::largest_part() const {
-  const std::pair<double, std::pair<std::string, std::string>> parts[] = {
+  std::vector<std::pair<double, std::pair<std::string, std::string>>> parts = {
       {particle_bytes, {"/bed/counts", "the bed's particles"}},
       {search_cells * kBytesPerSearchCell, {"/bed/spacing_m over /geometry/domain", "the neighbour search's grid"}},
       {grid_cells * kBytesPerGridCell, {"/output/grid/cell_size_m over /geometry/domain", "the output grid"}},
-      {air_cells * kBytesPerAirCell, {"/air/parameters/cell_size_m over /geometry/domain", "the air's grid"}},
   };
+  for (const ModelGrid& g : model_grids)
+    parts.push_back({g.cells * g.bytes_per_cell, {g.set_by + " over /geometry/domain", "the " + g.name + "'s grid"}});
   const auto* largest = &parts[0];
   for (const auto& part : parts)
     if (part.first > largest->first) largest = &part;
   return largest->second;
 }
 
-MemoryEstimate estimate_memory(const json& config) {
+namespace {
+
+/// What each chosen model's plugin says its grid will take (an air solver's cells), asked
+/// through the SDK before any model is built.
+std::vector<ModelGrid> model_grids(const ResolvedCase& resolved) {
+  const json& domain = resolved.config["geometry"]["domain"];
+  DomainBox box;
+  for (int a = 0; a < 3; ++a) {
+    box.min_m[a] = domain["min_m"][a].get<double>();
+    box.max_m[a] = domain["max_m"][a].get<double>();
+  }
+  box.dimensions = resolved.config["dimensions"];
+  std::vector<ModelGrid> grids;
+  for (const ModelChoice* choice : resolved.models()) {
+    const auto memory_need = choice->plugin->manifest->memory_need;
+    if (!memory_need) continue;
+    const MemoryNeed need = call_plugin(*choice, resolved.source, [&] { return memory_need(choice->parameters, box); });
+    grids.push_back({choice->name, choice->json_path + "/parameters" + need.set_by, need.cells, need.bytes_per_cell});
+  }
+  return grids;
+}
+
+}  // namespace
+
+MemoryEstimate estimate_memory(const ResolvedCase& resolved) {
+  const json& config = resolved.config;
   MemoryEstimate e;
   const bool plane = config["dimensions"] == 2;
   e.particles = 1;
@@ -82,8 +110,7 @@ MemoryEstimate estimate_memory(const json& config) {
                          config["bed"]["spacing_m"].get<double>();
   e.search_cells = cells_over_domain(config, 2 * h_min_m);
   e.grid_cells = cells_over_domain(config, config["output"]["grid"]["cell_size_m"].get<double>());
-  if (config.contains("air") && config["air"]["parameters"].contains("cell_size_m"))
-    e.air_cells = cells_over_domain(config, config["air"]["parameters"]["cell_size_m"].get<double>());
+  e.model_grids = model_grids(resolved);
   return e;
 }
 
@@ -155,7 +182,7 @@ void refuse_memory_the_system_refuses(const MemoryEstimate& e, const ResolvedCas
 }  // namespace
 
 void refuse_case_beyond_memory(const ResolvedCase& resolved) {
-  const MemoryEstimate e = estimate_memory(resolved.config);
+  const MemoryEstimate e = estimate_memory(resolved);
   double limit_GiB = resolved.config["run"]["max_memory_GiB"];
   std::string limited_by = "run.max_memory_GiB";
   if (limit_GiB == 0) {

@@ -7,15 +7,24 @@
 
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace grainflow {
+
+/// A grid a model keeps (the air's), as its plugin estimates it (PluginManifest::memory_need).
+struct ModelGrid {
+  std::string name;    ///< the model's name in the case: "air", an observer's name
+  std::string set_by;  ///< the key that sets its size, "/air/parameters/cell_size_m"
+  double cells = 0;
+  double bytes_per_cell = 0;
+};
 
 struct MemoryEstimate {
   double particles = 0;          ///< the bed's lattice points (an upper bound: a seed keeps fewer)
   double particle_bytes = 0;     ///< their fields, work arrays and neighbour pairs
   double search_cells = 0;       ///< cells of the neighbour search's grid over the domain
   double grid_cells = 0;         ///< cells of the output grid (output.grid)
-  double air_cells = 0;          ///< cells of the air's grid (air.parameters.cell_size_m), if any
+  std::vector<ModelGrid> model_grids;  ///< the grids of the models whose plugins say what they take
   double total_bytes() const;
   /// "9000 particles x 3.5 KB + ..." for the message.
   std::string breakdown() const;
@@ -33,7 +42,9 @@ constexpr double kAddressableBytes = 18446744073709551616.0;  // 2^64
 /// margin of a fifth for walls' ghosts and laws with more state.
 constexpr double kBytesPerParticle3d = 3.5e3, kBytesPerParticle2d = 2.1e3;
 
-MemoryEstimate estimate_memory(const nlohmann::json& config);
+/// From the case's sizes and what its models' plugins say they will take, before any model
+/// is built. Throws InputError where a plugin refuses its parameters.
+MemoryEstimate estimate_memory(const ResolvedCase& resolved);
 
 /// The memory this process may use: the least of the machine's physical memory, its
 /// cgroup's limit (a container, a Slurm task's --mem) and its address-space limit.

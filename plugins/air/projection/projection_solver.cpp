@@ -64,6 +64,16 @@ std::array<double, 3> triple(const json& v) { return {v.at(0).get<double>(), v.a
 
 }  // namespace
 
+MemoryNeed ProjectionSolver::memory_need(const json& parameters, const DomainBox& domain) {
+  // About 40 doubles a cell: the face fields and the cell fields of the constructor, the
+  // pressure solver's work arrays.
+  constexpr double kBytesPerCell = 8 * 40;
+  const double cell_size_m = parameters.at("cell_size_m");
+  double cells = 1;  // in floating point: a bad case's count may pass 2^64
+  for (int a = 0; a < 3; ++a) cells *= std::max(1.0, std::round((domain.max_m[a] - domain.min_m[a]) / cell_size_m));
+  return {cells, kBytesPerCell, "/cell_size_m"};
+}
+
 ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) : context_(context) {
   ambient_pressure_Pa_ = p.at("pressure_Pa");
   density_kg_per_m3_ = ambient_pressure_Pa_ / (p.at("specific_gas_constant_J_per_kg_K").get<double>() *

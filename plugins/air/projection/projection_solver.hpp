@@ -60,6 +60,7 @@
 #include "pressure_solver.hpp"
 
 #include <grainflow/air.hpp>
+#include <grainflow/manifest.hpp>
 #include <grainflow/model_context.hpp>
 
 #include <nlohmann/json.hpp>
@@ -81,6 +82,10 @@ class ProjectionSolver final : public AirSolver {
   /// Builds the solver from validated parameters (defaults filled in); throws
   /// ParameterError for parameters that do not fit the domain or each other.
   ProjectionSolver(const ModelContext& context, const nlohmann::json& parameters);
+  /// The cells the constructor will allocate over the domain (cell_size_m along every axis,
+  /// also across the plane of a 2-D case) and the bytes each takes, for the core's memory
+  /// estimate before anything is built (PluginManifest::memory_need).
+  static MemoryNeed memory_need(const nlohmann::json& parameters, const DomainBox& domain);
 
   AirGrid grid() const override;
   double max_time_step_s() const override;
