@@ -6,9 +6,14 @@
 # "plugin_path".
 #
 # Builds one model as a shared library that the grainflow core loads with dlopen.
-# Symbols are hidden except the three that GRAINFLOW_PLUGIN() exports (the manifest's entry
-# point, the ABI version, the build fingerprint), so two plugins never clash and a missing
-# symbol fails at load time (RTLD_NOW).
+# Symbols are hidden except the four that GRAINFLOW_PLUGIN() exports (the ABI version, the
+# build fingerprint, the build record and the manifest's entry point), so two plugins never
+# clash and a missing symbol fails at load time (RTLD_NOW).
+#
+# Out of tree, the plugin is compiled for this machine's processor (-march=native) where the
+# grainflow it builds against was (GRAINFLOW_PLUGIN_NATIVE_ARCH, default: as grainflow was
+# built): Eigen's alignment follows the instruction set and must agree with the core's. In
+# grainflow's own build the SDK target gives its plugins grainflow's choice.
 function(grainflow_add_plugin target)
   cmake_parse_arguments(ARG "INSTALL" "OUTPUT_DIRECTORY" "SOURCES;LIBRARIES" ${ARGN})
   add_library(${target} MODULE ${ARG_SOURCES})
@@ -27,6 +32,9 @@ function(grainflow_add_plugin target)
     target_compile_options(${target} PRIVATE -O3)
     target_compile_definitions(${target} PRIVATE NDEBUG)
     message(STATUS "${target}: no CMAKE_BUILD_TYPE chosen, built optimised (-O3 -DNDEBUG) as Release would")
+  endif()
+  if(NOT TARGET grainflow_sdk AND GRAINFLOW_PLUGIN_NATIVE_ARCH)  # out of tree
+    target_compile_options(${target} PRIVATE -march=native)
   endif()
   if(ARG_OUTPUT_DIRECTORY)
     set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${ARG_OUTPUT_DIRECTORY}")

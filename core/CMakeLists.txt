@@ -9,10 +9,12 @@ target_include_directories(grainflow_sdk INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(grainflow_sdk INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_features(grainflow_sdk INTERFACE cxx_std_20)
-# Plugins inherit the instruction set: it sets Eigen's alignment, which the build
-# fingerprint checks.
+# This build compiles the core, its plugins and its tests for this machine's processor
+# (GRAINFLOW_NATIVE_ARCH); the installed SDK target carries no instruction set: for a plugin
+# built out of tree grainflow_add_plugin chooses it (GRAINFLOW_PLUGIN_NATIVE_ARCH,
+# docs/plugin-guide.md).
 if(GRAINFLOW_NATIVE_ARCH)
-  target_compile_options(grainflow_sdk INTERFACE -march=native)
+  target_compile_options(grainflow_sdk INTERFACE $<BUILD_INTERFACE:-march=native>)
 endif()
 set_target_properties(grainflow_sdk PROPERTIES EXPORT_NAME sdk)
 add_library(grainflow::sdk ALIAS grainflow_sdk)
