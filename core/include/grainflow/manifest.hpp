@@ -64,9 +64,12 @@ struct PluginManifest {
   const char* version;             ///< the model's own version
   const char* summary;             ///< one line: what the model is, with its reference
   /// JSON schema of the parameters: an object whose "properties" give for each
-  /// parameter its "type", "unit", "default" (or membership of "required"), range
-  /// ("minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum", "enum") and
-  /// "description". The core validates a case against it and fills in the defaults.
+  /// parameter its "type", "unit" (numbers and arrays of them; "1" when dimensionless),
+  /// "default" (or membership of "required", or an "absent" text saying what the model
+  /// does without it), range ("minimum", "maximum", "exclusiveMinimum",
+  /// "exclusiveMaximum", "enum") and "description". The core holds the schema to this rule
+  /// when it loads the plugin (docs/plugin-guide.md, "The parameter schema"), validates a
+  /// case against it and fills in the defaults.
   const char* parameter_schema_json;
   /// Builds the model from validated parameters (defaults filled in). Returns a pointer
   /// to the interface of `kind` (ConstitutiveLaw*, DragLaw*, AirSolver*, Boundary* or Observer*),
