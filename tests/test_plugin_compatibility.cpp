@@ -4,6 +4,7 @@
 // tests/CMakeLists.txt in the ways each test names.
 #include "input_error.hpp"
 #include "memory_estimate.hpp"
+#include "plugin_compatibility.hpp"
 #include "test_support.hpp"
 
 #include <doctest/doctest.h>
@@ -74,6 +75,17 @@ TEST_CASE("a plugin built for another processor is refused where its Eigen align
   CHECK(message.find("GRAINFLOW_NATIVE_ARCH=OFF") != std::string::npos);
 }
 #endif
+
+TEST_CASE("a plugin compiled for instruction sets the processor lacks is named before its code could run") {
+  // Reference: the processor's own report (__builtin_cpu_supports). The core runs here, so
+  // this processor executes every instruction set the core was compiled for; a table that
+  // also claims one the processor is said to lack gives exactly that one.
+  constexpr auto core_target = target_flags();
+  CHECK(missing_instruction_sets(core_target, this_processor_has).empty());
+  const BuildSetting newer[] = {{"__OPTIMIZE__", "1"}, {"__AVX2__", "1"}, {"__AVX512F__", "1"}, {"__AVX512BW__", "__AVX512BW__"}};
+  const auto without_avx512 = [](std::string_view macro) { return !macro.starts_with("__AVX512"); };
+  CHECK(missing_instruction_sets(newer, without_avx512) == std::vector<std::string>{"__AVX512F__"});
+}
 
 TEST_CASE("a plugin built without optimisation loads, and a case that uses it warns once, naming the file") {
   PluginRegistry r;

@@ -13,8 +13,9 @@
 //             SDK's, and the library types they hold), and the offset and size of each data
 //             member (compared). A header edited on one side, or an older copy of it, shows here.
 //   target    the optimisation (__OPTIMIZE__) and the vector instruction sets (not compared:
-//             a run warns of a plugin built without optimisation, and the instruction sets are
-//             named when an Eigen alignment differs, which they set).
+//             a run warns of a plugin built without optimisation; a plugin compiled for an
+//             instruction set the processor does not execute is refused; the sets are named
+//             when an Eigen alignment differs, which they set).
 // What no table covers: the virtual functions of the five interfaces (their order, number and
 // signatures: for those only sizeof is compared, the size of the vtable pointer), the values of
 // enumerators, what members mean, and the layout of the tables themselves. Those change only

@@ -152,7 +152,51 @@ void refuse_other_layout(const PluginBuild& plugin, const std::filesystem::path&
       every_library_is_checked()));
 }
 
+/// A plugin compiled for instructions this processor lacks would stop the run with SIGILL in
+/// its first vector loop, after the checks passed: refused before any of its code runs.
+void refuse_unsupported_instructions(const PluginBuild& plugin, const std::filesystem::path& file) {
+  const std::vector<std::string> missing =
+      missing_instruction_sets({plugin.target, plugin.target_count}, this_processor_has);
+  if (missing.empty()) return;
+  throw InputError(fmt::format(
+      "plugin library {}: compiled for {}, which this processor does not execute: its code would stop the run with "
+      "an illegal instruction. Build it on a machine like this one (grainflow_add_plugin builds for the processor "
+      "it runs on), or for any x86-64 with -DGRAINFLOW_PLUGIN_NATIVE_ARCH=OFF and grainflow with "
+      "-DGRAINFLOW_NATIVE_ARCH=OFF; {}",
+      file.string(), fmt::join(missing, ", "), every_library_is_checked()));
+}
+
 }  // namespace
+
+std::vector<std::string> missing_instruction_sets(std::span<const BuildSetting> target,
+                                                  const std::function<bool(std::string_view macro)>& processor_has) {
+  std::vector<std::string> missing;
+  for (const BuildSetting& s : target)
+    if (std::string_view(s.name) != "__OPTIMIZE__" && defined(s) && !processor_has(s.name)) missing.push_back(s.name);
+  return missing;
+}
+
+bool this_processor_has(std::string_view macro) {
+#if defined(__x86_64__) || defined(__i386__)
+  // __builtin_cpu_supports takes only string literals: one line per macro of target_flags().
+  static const std::map<std::string_view, bool> supported = [] {
+    __builtin_cpu_init();
+    return std::map<std::string_view, bool>{
+        {"__SSE2__", __builtin_cpu_supports("sse2")},         {"__SSE3__", __builtin_cpu_supports("sse3")},
+        {"__SSSE3__", __builtin_cpu_supports("ssse3")},       {"__SSE4_1__", __builtin_cpu_supports("sse4.1")},
+        {"__SSE4_2__", __builtin_cpu_supports("sse4.2")},     {"__AVX__", __builtin_cpu_supports("avx")},
+        {"__AVX2__", __builtin_cpu_supports("avx2")},         {"__FMA__", __builtin_cpu_supports("fma")},
+        {"__AVX512F__", __builtin_cpu_supports("avx512f")},   {"__AVX512DQ__", __builtin_cpu_supports("avx512dq")},
+        {"__AVX512BW__", __builtin_cpu_supports("avx512bw")}, {"__AVX512VL__", __builtin_cpu_supports("avx512vl")},
+    };
+  }();
+  const auto found = supported.find(macro);
+  return found == supported.end() || found->second;
+#else
+  (void)macro;
+  return true;
+#endif
+}
 
 std::string every_library_is_checked() {
   return "every library in the plugin folders is checked, whether the case uses it or not (docs/plugin-guide.md, "
@@ -160,7 +204,8 @@ std::string every_library_is_checked() {
 }
 
 void refuse_incompatible_build(const PluginBuild& plugin, const std::filesystem::path& file) {
-  refuse_other_settings(plugin, file);  // first: a library setting changes many layouts at once
+  refuse_unsupported_instructions(plugin, file);  // first: the other settings follow from the target
+  refuse_other_settings(plugin, file);  // then: a library setting changes many layouts at once
   refuse_other_layout(plugin, file);
 }
 
