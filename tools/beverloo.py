@@ -25,16 +25,14 @@ import sys
 
 import numpy as np
 
-from study_table import mean_and_error
+from study_table import finished_runs, mean_and_error
 
 GRAVITY_M_PER_S2 = 9.81
 
 
-def measured(target):
+def measured(target, summary, case):
     """(slit width [m], mean Q [kg/s], the rates over the window's two halves [kg/s], slot length [m],
-    the bed's bulk density [kg/m3], summary.json) of one run."""
-    summary = json.loads((target / "summary.json").read_text())
-    case = json.loads((target / "run.json").read_text())["case"]
+    the bed's bulk density [kg/m3]) of one run."""
     series = np.genfromtxt(target / "series.csv", delimiter=",", names=True)
     window = summary["mass_flow"]["mean_rate_kg_per_s"]
     t0, t1 = window["from_s"], window["to_s"]
@@ -44,8 +42,7 @@ def measured(target):
     domain, bed = case["geometry"]["domain"], case["bed"]
     length_m = domain["max_m"][1] - domain["min_m"][1]
     bulk_density = summary["mass_kg"] / (bed["counts"][0] * bed["counts"][2] * bed["spacing_m"] ** 2 * length_m)
-    return (case["geometry"]["hopper_bottom"]["slit_width_m"], window["value"], halves, length_m, bulk_density,
-            summary)
+    return case["geometry"]["hopper_bottom"]["slit_width_m"], window["value"], halves, length_m, bulk_density
 
 
 def fit(points, length_m, bulk_density):
@@ -72,16 +69,11 @@ def grouped(folders):
     the runs (<run>_seed<k>) of the study folders; a run's law, spacing and dimensions are its
     own case's."""
     groups = {}
-    for folder in folders:
-        for target in sorted(folder.glob("*_seed*")):
-            match = re.search(r"_seed(\d+)$", target.name)
-            if not match or not (target / "summary.json").exists():
-                continue
-            case = json.loads((target / "run.json").read_text())["case"]
-            key = (case["constitutive"]["model"], case["bed"]["spacing_m"], case["dimensions"])
-            b, q, halves, length_m, rho_b, summary = measured(target)
-            groups.setdefault(key, {}).setdefault(int(match.group(1)), []).append(
-                (b, q, halves, length_m, rho_b, summary["status"]))
+    for target, summary, case in finished_runs(folders):
+        seed = int(re.search(r"_seed(\d+)$", target.name).group(1))
+        key = (case["constitutive"]["model"], case["bed"]["spacing_m"], case["dimensions"])
+        b, q, halves, length_m, rho_b = measured(target, summary, case)
+        groups.setdefault(key, {}).setdefault(seed, []).append((b, q, halves, length_m, rho_b, summary["status"]))
     return groups
 
 

@@ -25,7 +25,7 @@ import sys
 
 import numpy as np
 
-from study_table import mean_and_error
+from study_table import finished_runs, mean_and_error
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 CASE = ROOT / "cases" / "validation" / "column_collapse_2d.json"
@@ -44,25 +44,21 @@ def floor(case):
     return f"{p.get('friction_law', '?')} {p.get('wall_friction', '')}".strip()
 
 
-def measured(target):
-    """((law, floor, spacing [m], dimensions), a, run-out, height, summary) of one run's folder."""
-    summary = json.loads((target / "summary.json").read_text())
-    case = json.loads((target / "run.json").read_text())["case"]
+def measured(summary, case):
+    """((law, floor, spacing [m], dimensions), a, run-out, height) of one run."""
     spacing = case["bed"]["spacing_m"]
     a = round(case["bed"]["counts"][2] * spacing / GATE_M, 6)
     d = summary["deposit"]
     key = (case["constitutive"]["model"], floor(case), spacing, case["dimensions"])
-    return key, a, (d["front_m"] - GATE_M) / GATE_M, d["height_m"] / GATE_M, summary
+    return key, a, (d["front_m"] - GATE_M) / GATE_M, d["height_m"] / GATE_M
 
 
 def grouped(folders):
     """{(law, floor, spacing, dimensions): {a: [(run-out, height, summary), ...]}} over the runs."""
     groups = {}
-    for folder in folders:
-        for target in sorted(folder.glob("*_seed*")):
-            if (target / "summary.json").exists():
-                key, a, runout, height, summary = measured(target)
-                groups.setdefault(key, {}).setdefault(a, []).append((runout, height, summary))
+    for _, summary, case in finished_runs(folders):
+        key, a, runout, height = measured(summary, case)
+        groups.setdefault(key, {}).setdefault(a, []).append((runout, height, summary))
     return groups
 
 

@@ -25,6 +25,8 @@ import math
 import pathlib
 import sys
 
+from study_table import finished_runs
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 CASE = ROOT / "cases" / "validation" / "standing_heap_2d.json"
 BASE_M = (0.05, 0.25)  # the heap's base along x; its crest is over the middle
@@ -80,9 +82,7 @@ def friction_angle_deg(constitutive):
     return 30.0
 
 
-def row(target):
-    summary = json.loads((target / "summary.json").read_text())
-    case = json.loads((target / "run.json").read_text())["case"]
+def row(summary, case):
     law, spacing = case["constitutive"]["model"], case["bed"]["spacing_m"]
     flanks, deposit = summary.get("angle_of_repose", {}), summary.get("deposit", {})
     mean = flanks.get("mean_deg", math.nan)
@@ -101,7 +101,7 @@ def main():
     if args.values:
         print(json.dumps(axis_values(args.values[0], [float(a) for a in args.values[1:]], args.spacing), indent=2))
         return
-    rows = sorted(row(t) for folder in args.studies for t in folder.glob("*_seed*") if (t / "summary.json").exists())
+    rows = sorted(row(summary, case) for _, summary, case in finished_runs(args.studies))
     if not rows:
         sys.exit(f"{', '.join(map(str, args.studies))}: no finished run (<run>_seed<k>/summary.json)")
     lines = ["| law | built at [deg] | spacing [mm] | flanks at the end [deg] | law's friction angle [deg] | "

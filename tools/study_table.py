@@ -33,6 +33,7 @@ import csv
 import json
 import math
 import os
+import pathlib
 import statistics
 import sys
 
@@ -195,6 +196,16 @@ def replace_between_markers(path, marker, text):
     lines[first + 1:last] = text.split("\n")
     with open(path, "w") as f:
         f.write("\n".join(lines))
+
+
+def finished_runs(folders):
+    """(run folder, its summary.json, the case its run.json records) of every run
+    (<run>_seed<k>) of the study folders that wrote its summary, in name order."""
+    for folder in folders:
+        for target in sorted(pathlib.Path(folder).glob("*_seed*")):
+            if (target / "summary.json").exists():
+                yield (target, json.loads((target / "summary.json").read_text()),
+                       json.loads((target / "run.json").read_text())["case"])
 
 
 def read_study(study_path, folder):
