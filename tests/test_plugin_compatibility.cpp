@@ -17,12 +17,7 @@ namespace {
 
 /// The message with which loading the folder of test plugin `name` is refused ("" if loaded).
 std::string refusal(const std::string& name, PluginRegistry& r) {
-  try {
-    r.load_folder(test::stale_dir() / name, "test");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return test::load_refusal(r, test::stale_dir() / name, "test");
 }
 
 std::size_t occurrences(const std::string& text, const std::string& word) {

@@ -21,12 +21,7 @@ TEST_CASE("the build's plugins load with their kinds, names and parameter schema
 
 TEST_CASE("a library built for another plugin ABI is refused, naming where its folder was named, the file and both versions") {
   PluginRegistry r;
-  std::string message;
-  try {
-    r.load_folder(test::stale_dir() / "stale_abi", "case.json: /plugin_path/1");
-  } catch (const InputError& e) {
-    message = e.what();
-  }
+  const std::string message = test::load_refusal(r, test::stale_dir() / "stale_abi", "case.json: /plugin_path/1");
   CHECK(message.rfind("case.json: /plugin_path/1: plugin library ", 0) == 0);
   CHECK(message.find((test::stale_dir() / "stale_abi" / "test_stale_abi.so").string()) != std::string::npos);
   CHECK(message.find("ABI version 999") != std::string::npos);
@@ -36,12 +31,7 @@ TEST_CASE("a library built for another plugin ABI is refused, naming where its f
 
 TEST_CASE("a library with another build fingerprint is refused, naming the file and both fingerprints") {
   PluginRegistry r;
-  std::string message;
-  try {
-    r.load_folder(test::stale_dir() / "wrong_fingerprint", "test");
-  } catch (const InputError& e) {
-    message = e.what();
-  }
+  const std::string message = test::load_refusal(r, test::stale_dir() / "wrong_fingerprint", "test");
   CHECK(message.find("test_wrong_fingerprint.so") != std::string::npos);
   CHECK(message.find("gcc 4.8.0") != std::string::npos);
   CHECK(message.find(GRAINFLOW_BUILD_FINGERPRINT) != std::string::npos);
@@ -97,12 +87,7 @@ TEST_CASE("a plugin library or folder that others may write is refused before it
 // chooses it. The shipped plugins all pass: test::registry() loads every one of them.
 TEST_CASE("a plugin whose schema gives a parameter no default and no place in required is refused when it is loaded, naming the file and the parameter") {
   PluginRegistry r;
-  std::string message;
-  try {
-    r.load_folder(test::stale_dir() / "schema_without_default", "case.json: /plugin_path/0");
-  } catch (const InputError& e) {
-    message = e.what();
-  }
+  const std::string message = test::load_refusal(r, test::stale_dir() / "schema_without_default", "case.json: /plugin_path/0");
   INFO(message);
   CHECK(message.rfind("case.json: /plugin_path/0: plugin library ", 0) == 0);
   CHECK(message.find((test::stale_dir() / "schema_without_default" / "test_schema_without_default.so").string()) !=

@@ -4,6 +4,7 @@
 
 #include "case.hpp"
 #include "geometry_builder.hpp"
+#include "input_error.hpp"
 #include "json_schema.hpp"
 #include "plugin_registry.hpp"
 #include "run.hpp"
@@ -24,6 +25,17 @@ namespace grainflow::test {
 inline std::filesystem::path plugin_dir() { return GRAINFLOW_TEST_PLUGIN_DIR; }
 inline std::filesystem::path stale_dir() { return GRAINFLOW_TEST_STALE_DIR; }
 inline std::filesystem::path source_dir() { return GRAINFLOW_SOURCE_DIR; }
+
+/// The message with which `registry` refuses to load `folder`, named by `source` as a case
+/// names its plugin folders ("" where it loads).
+inline std::string load_refusal(PluginRegistry& registry, const std::filesystem::path& folder, const std::string& source) {
+  try {
+    registry.load_folder(folder, source);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
 
 /// A fresh empty folder under the system's temporary folder, removed at destruction.
 class TempDir {
