@@ -1,12 +1,16 @@
-// Monaghan's cubic spline (kernel.hpp) against its defining properties.
+// Monaghan's cubic spline (kernel.hpp) against its defining properties, and the lane sums of
+// simd.hpp that the pair loops use.
 #include "kernel.hpp"
 
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
+#include <random>
 
 using grainflow::CubicSplineKernel;
+namespace simd = grainflow::simd;
 
 TEST_CASE("cubic spline integrates to one in 1, 2 and 3 dimensions") {
   // Reference: normalisation int W dV = 1 (Monaghan 1992). Midpoint quadrature in r with
@@ -60,4 +64,23 @@ TEST_CASE("SPH gradient of a linear field is exact on a cubic lattice with spaci
       }
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) CHECK(M[a][b] == doctest::Approx(a == b ? 1.0 : 0.0).epsilon(0.01).scale(1.0));
+}
+
+TEST_CASE("simd::sum8 gives the bits of eight simd::sum, signed zeros included") {
+  // The pair passes sum their accumulators across lanes eight at a time; a run must keep its
+  // bits (docs/performance.md). Reference: simd::sum, lane by lane; tolerance none (bits).
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> value(-1e3, 1e3);
+  simd::v8d v[8];
+  for (int a = 0; a < 8; ++a)
+    for (int l = 0; l < 8; ++l) v[a][l] = value(random) * std::pow(10.0, double(l % 5) - 2.0);
+  for (int l = 0; l < 8; ++l) v[7][l] = -0.0;  // 0 + (-0) + ... is +0, as in simd::sum
+  double sums[8];
+  simd::sum8(v, sums);
+  for (int a = 0; a < 8; ++a) {
+    CAPTURE(a);
+    const double expected = simd::sum(v[a]);
+    CHECK(std::memcmp(&sums[a], &expected, sizeof(double)) == 0);
+  }
+  CHECK_FALSE(std::signbit(sums[7]));
 }

@@ -57,4 +57,15 @@ inline double sum(v8d v) {
   return s;
 }
 
+/// sum() of eight vectors at once: out[a] = sum(v[a]), the same additions in the same order
+/// (0 + lane 0 + lane 1 ... + lane 7), as seven vector additions after one transpose
+/// instead of 56 scalar ones.
+inline void sum8(const v8d v[8], double out[8]) {
+  v8d lanes[8];
+  transpose8(v, lanes);  // lanes[l][a] = v[a][l]
+  v8d total = v8d{} + lanes[0];
+  for (int l = 1; l < 8; ++l) total += lanes[l];
+  for (int a = 0; a < 8; ++a) out[a] = total[a];
+}
+
 }  // namespace grainflow::simd

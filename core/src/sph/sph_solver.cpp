@@ -567,9 +567,16 @@ KinematicSums kinematic_sums(const Point& pi, const Point* pts, const std::uint3
     M[4] += w * dy * dz;
     M[5] += w * dz * dx;
   }
-  KinematicSums sums{m0 * simd::sum(drho), {}, {}, simd::sum(neighbours)};
-  for (int c = 0; c < 9; ++c) sums.L[c] = simd::sum(L[c]);
-  for (int c = 0; c < 6; ++c) sums.M[c] = simd::sum(M[c]);
+  // The seventeen sums across lanes, eight at a time (simd::sum8: the same bits as one by one).
+  KinematicSums sums{};
+  simd::sum8(L, sums.L);
+  const v8d rest[8] = {L[8], M[0], M[1], M[2], M[3], M[4], M[5], drho};
+  double rest_sums[8];
+  simd::sum8(rest, rest_sums);
+  sums.L[8] = rest_sums[0];
+  std::copy_n(rest_sums + 1, 6, sums.M);
+  sums.drho = m0 * rest_sums[7];
+  sums.neighbours = simd::sum(neighbours);
   return sums;
 }
 
@@ -840,8 +847,10 @@ void SphSolver::acceleration_pass() {
         wyv += w * f[1];
         wzv += w * f[2];
       }
-      const double ax = simd::sum(axv), ay = simd::sum(ayv), az = simd::sum(azv);
-      const double wx = simd::sum(wxv), wy = simd::sum(wyv), wz = simd::sum(wzv);
+      const v8d sums_of[8] = {axv, ayv, azv, wxv, wyv, wzv, v8d{}, v8d{}};
+      double sums[8];
+      simd::sum8(sums_of, sums);
+      const double ax = sums[0], ay = sums[1], az = sums[2], wx = sums[3], wy = sums[4], wz = sums[5];
       double* const a = &acceleration_[3 * i];
       a[0] = m0 * ax + gravity[0] + air.row(i)[0];
       a[1] = plane ? 0.0 : m0 * ay + gravity[1] + air.row(i)[1];  // 2-D: no motion along y
