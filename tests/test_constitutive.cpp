@@ -275,19 +275,25 @@ TEST_CASE("almansi's static strength in simple shear: tau_zx / sigma_zz saturate
   // eps, simple shear (x = X + gamma Z) to gamma = 0.1 takes tau_zx / -sigma_zz to a plateau
   // of 0.860 (40.7 degrees) whatever eps (1e-4 to 2e-3: 0.8604 to 0.8599), with
   // sigma_xx / sigma_zz 0.67 (A2/A1). That is the slope a layer of it holds at rest; the
-  // paper's angle of repose, 30 degrees, is tan 30 = 0.577. Reference: this law's own plateau
-  // as measured (2026-12-23), tolerance 0.005; the comparison with 30 degrees is
-  // docs/validation.md's ("Incline").
-  for (const double eps : {1e-4, 2e-3}) {
-    CAPTURE(eps);
-    MaterialPointDriver point("almansi");
-    for (int k = 1; k <= 40; ++k) point.at(sheared(0, eps * k / 40));
-    double ratio = 0;
-    for (double gamma = 2.5e-5; gamma <= 0.1; gamma += 2.5e-5) {
-      const Eigen::Matrix3d s = point.at(sheared(gamma, eps));
-      ratio = std::max(ratio, std::abs(s(2, 0) / s(2, 2)));
+  // paper's angle of repose, 30 degrees, is tan 30 = 0.577. With friction_cap 0.98 instead of
+  // the default 1.6 the plateau is tan 30 within 0.2 % (the study almansi_strength_2d runs the
+  // hopper with it). Reference: this law's own plateau as measured (2026-12-23/24: 0.860 and
+  // 0.577), tolerance 0.005; the comparison with 30 degrees is docs/validation.md's ("Incline").
+  struct Case {
+    nlohmann::json parameters;
+    double plateau;
+  };
+  for (const Case& c : {Case{nlohmann::json::object(), 0.860}, Case{{{"friction_cap", 0.98}}, std::tan(M_PI / 6)}})
+    for (const double eps : {1e-4, 2e-3}) {
+      CAPTURE(c.parameters.dump());
+      CAPTURE(eps);
+      MaterialPointDriver point("almansi", c.parameters);
+      for (int k = 1; k <= 40; ++k) point.at(sheared(0, eps * k / 40));
+      double ratio = 0;
+      for (double gamma = 2.5e-5; gamma <= 0.1; gamma += 2.5e-5) {
+        const Eigen::Matrix3d s = point.at(sheared(gamma, eps));
+        ratio = std::max(ratio, std::abs(s(2, 0) / s(2, 2)));
+      }
+      CHECK(ratio == doctest::Approx(c.plateau).epsilon(0.005).scale(0));
     }
-    CHECK(ratio == doctest::Approx(0.860).epsilon(0.005).scale(0));
-    CHECK(ratio > std::tan(M_PI / 6) + 0.2);
-  }
 }
