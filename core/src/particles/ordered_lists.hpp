@@ -36,8 +36,13 @@ void build_ordered_lists(std::size_t n, std::vector<std::vector<Entry>>& scratch
   }
   std::partial_sum(offsets.begin(), offsets.end(), offsets.begin());
   joined.resize(offsets[n]);
-  auto at = joined.begin();
-  for (const auto& list : scratch) at = std::copy(list.begin(), list.end(), at);
+  // The join, each list copied by a thread of its own to where the lists before it end.
+  std::vector<std::size_t> start(scratch.size() + 1, 0);
+  for (std::size_t t = 0; t < scratch.size(); ++t) start[t + 1] = start[t] + scratch[t].size();
+  const std::ptrdiff_t lists = std::ptrdiff_t(scratch.size());
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::ptrdiff_t t = 0; t < lists; ++t)
+    std::copy(scratch[std::size_t(t)].begin(), scratch[std::size_t(t)].end(), joined.begin() + std::ptrdiff_t(start[std::size_t(t)]));
 }
 
 }  // namespace grainflow

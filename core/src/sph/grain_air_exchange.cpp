@@ -33,11 +33,19 @@ void GrainAirExchange::deposit(const SphSolver& solver) {
   const auto& f = solver.fields();
   // Each particle's cells within its support 2h, their kernel weights normalised to one.
   const bool plates = boundary_.filters_pairs();
+  lowest_cell_.resize(store.size());
+  highest_cell_.resize(store.size());
   build_ordered_lists(store.size(), thread_weights_, weight_offsets_, weights_,
                       [&](std::size_t i, std::vector<Weight>& list) {
                         const Eigen::Vector3d x(store.component(f.position, 0)[i], store.component(f.position, 1)[i],
                                                 store.component(f.position, 2)[i]);
+                        const std::size_t first = list.size();
                         append_cell_weights(x, store.component(f.smoothing_length, 0)[i], plates, list);
+                        const auto [lowest, highest] = std::minmax_element(
+                            list.begin() + std::ptrdiff_t(first), list.end(),
+                            [](const Weight& a, const Weight& b) { return a.cell < b.cell; });
+                        lowest_cell_[i] = lowest->cell;
+                        highest_cell_[i] = highest->cell;
                       });
   sum_solid_fraction_and_grain_velocity(solver);
 }
@@ -104,9 +112,10 @@ void GrainAirExchange::append_cell_weights(const Eigen::Vector3d& x, double h, b
 
 void GrainAirExchange::sum_solid_fraction_and_grain_velocity(const SphSolver& solver) {
   // Solid volume and grain momentum per cell, each cell's sum in particle order whatever the
-  // number of threads: each thread reads all the weights and sums those of its own range of
-  // cells, split where the weights are halved (the particles are sorted by position, so that
-  // is near the cells' middle).
+  // number of threads: each thread goes through the particles in order and sums the weights
+  // of its own range of cells, split where the weights are halved (the particles are sorted
+  // by position, so that is near the cells' middle), passing over the particles none of whose
+  // cells is in its range (append_cell_weights() gives every particle one cell at least).
   const ParticleStore& store = solver.store();
   const auto& f = solver.fields();
   const std::size_t n = store.size();
@@ -128,13 +137,15 @@ void GrainAirExchange::sum_solid_fraction_and_grain_velocity(const SphSolver& so
       return cell;
     };
     const std::uint32_t first = split(t), last = split(t + 1);
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (highest_cell_[i] < first || lowest_cell_[i] >= last) continue;  // none of this thread's cells
       for (std::uint32_t k = weight_offsets_[i]; k < weight_offsets_[i + 1]; ++k) {
         const Weight& w = weights_[k];
         if (w.cell < first || w.cell >= last) continue;
         solid_fraction_[w.cell] += grain_volume * w.weight / cell_volume;
         for (int a = 0; a < 3; ++a) grain_velocity_[a][w.cell] += grain_volume * w.weight * velocity[a][i] / cell_volume;
       }
+    }
   }
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < cells_; ++c) {

@@ -90,9 +90,11 @@ class GrainAirExchange {
   std::size_t cells_ = 0;
   CubicSplineKernel kernel_;
 
-  // Per particle: its cells and normalised weights (offsets into weights_).
+  // Per particle: its cells and normalised weights (offsets into weights_), and the lowest
+  // and highest of its cells.
   std::vector<std::uint32_t> weight_offsets_;
   std::vector<Weight> weights_;
+  std::vector<std::uint32_t> lowest_cell_, highest_cell_;
   /// Each thread's weights for its contiguous block of particles, kept between air steps
   /// so that the deposit allocates nothing once the lists have grown to size.
   std::vector<std::vector<Weight>> thread_weights_;
