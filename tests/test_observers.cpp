@@ -371,3 +371,27 @@ TEST_CASE("hopper's air at the outlet: S_pz, the grains' and the air's velocity 
   CHECK(layer["value_over_slip_s_per_m"].get<double>() == doctest::Approx(400 / (0.8 * 2500 * 9.81) / 0.6));
   CHECK(s["bin_pressure"][0]["median_gauge_pressure_Pa"].get<double>() == doctest::Approx(25));
 }
+
+TEST_CASE("a run whose deposit region is empty at the start continues from its checkpoint") {
+  // The poured heap's floor holds no grain at t = 0, so the deposit observer's initial front,
+  // height and packing are NaN, kept in the checkpoint as null. Continuing such a run used to
+  // stop with an internal error (null is not a number). Reference: the straight run; the
+  // continued run's summary must give the same initial state (null) and final packing.
+  test::TempDir dir("grainflow-poured-resume");
+  const std::string heap_case = (test::source_dir() / "cases/validation/poured_heap_2d.json").string();
+  const std::string settings = " --set run.settle.enabled=false --set output.snapshot_interval_s=1 --overwrite";
+  const auto out = [&](const char* name) { return " --out '" + (dir.path() / name).string() + "'"; };
+  REQUIRE(test::run_cli("run " + heap_case + settings + " --set run.end_time_s=0.002" + out("straight")).exit_code == 0);
+  REQUIRE(test::run_cli("run " + heap_case + settings + " --set run.end_time_s=0.001" + out("first")).exit_code == 0);
+  const auto continued = test::run_cli("run " + heap_case + settings + " --set run.end_time_s=0.002 --from '" +
+                                       (dir.path() / "first/final.chk").string() + "'" + out("continued"));
+  CAPTURE(continued.output);
+  REQUIRE(continued.exit_code == 0);
+  const auto summary = [&](const char* name) {
+    std::ifstream in(dir.path() / name / "summary.json");
+    return nlohmann::json::parse(in).at("deposit");
+  };
+  CHECK(summary("continued").at("initial").at("packing").is_null());
+  CHECK(summary("continued").at("initial") == summary("straight").at("initial"));
+  CHECK(summary("continued").at("particles") == summary("straight").at("particles"));
+}

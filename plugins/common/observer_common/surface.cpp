@@ -70,6 +70,49 @@ FlankAngles flank_angles(const SurfaceProfile& profile, double split_x_m) {
   return {flank_angle(lx, lz), flank_angle(rx, rz)};
 }
 
+namespace {
+
+/// From a side's outer end inward (step +1 or -1 from `from`, `count` columns): the last
+/// column of the rise, the highest one reached before the surface falls by more than a
+/// tenth of the side's range of heights (a crater's wall), which noise of a grain or two
+/// does not.
+std::size_t end_of_rise(const std::vector<double>& top, std::size_t from, std::ptrdiff_t step, std::size_t count) {
+  double lo = top[from], hi = top[from];
+  for (std::size_t n = 0; n < count; ++n) {
+    const double z = top[std::size_t(std::ptrdiff_t(from) + step * std::ptrdiff_t(n))];
+    lo = std::min(lo, z);
+    hi = std::max(hi, z);
+  }
+  const double drop = 0.1 * (hi - lo);
+  std::size_t highest = from;
+  for (std::size_t n = 0; n < count; ++n) {
+    const std::size_t k = std::size_t(std::ptrdiff_t(from) + step * std::ptrdiff_t(n));
+    if (top[k] > top[highest]) highest = k;
+    if (top[k] < top[highest] - drop) break;
+  }
+  return highest;
+}
+
+}  // namespace
+
+SurfaceProfile outer_flanks(const SurfaceProfile& profile, double split_x_m) {
+  // Profile columns are in increasing x: the left side is [0, first_right), the right side
+  // [first_right, size).
+  const std::size_t size = profile.x_m.size();
+  const std::size_t first_right =
+      std::size_t(std::lower_bound(profile.x_m.begin(), profile.x_m.end(), split_x_m) - profile.x_m.begin());
+  std::size_t left_end = 0, right_begin = size;  // keep [0, left_end) and [right_begin, size)
+  if (first_right > 0) left_end = end_of_rise(profile.top_m, 0, 1, first_right) + 1;
+  if (first_right < size) right_begin = end_of_rise(profile.top_m, size - 1, -1, size - first_right);
+  SurfaceProfile outer;
+  for (std::size_t k = 0; k < size; ++k)
+    if (k < left_end || k >= right_begin) {
+      outer.x_m.push_back(profile.x_m[k]);
+      outer.top_m.push_back(profile.top_m[k]);
+    }
+  return outer;
+}
+
 double FlankAngles::mean_deg() const {
   const bool l = std::isfinite(left_deg), r = std::isfinite(right_deg);
   if (l && r) return 0.5 * (left_deg + right_deg);

@@ -7,9 +7,12 @@
 // grid (the top cell of each grid column whose sampled packing fraction reaches
 // surface_packing_fraction). The profile is split at its crest (its highest column) or at a
 // given position, and each flank's angle is the straight-line fit of its columns in the
-// middle 20-80 % of its heights (observer_common/surface.hpp).
+// middle 20-80 % of its heights (observer_common/surface.hpp). Split at the crest, each flank
+// is the outer one: from its toe up to its side's own highest column, so that a heap whose
+// stream dug a crater between two crests is measured on its outer slopes.
 
 #include "frame.hpp"
+#include "json_number.hpp"
 #include "surface.hpp"
 
 #include <grainflow/observer.hpp>
@@ -46,7 +49,7 @@ const char* const kSchema = R"json({
       "description": "The packing fraction that marks the free surface on the grid."},
     "split_m": {"type": "number", "unit": "m",
       "description": "Position along profile_axis that divides the two flanks.",
-      "absent": "the crest (the highest column)"}
+      "absent": "the crest (the highest column), each flank then the outer one: from its toe inward as far as the surface rises, leaving out a crater between two crests"}
   }
 })json";
 
@@ -84,11 +87,11 @@ class AngleOfRepose final : public grainflow::Observer {
 
   json summary(const ObserverView& view) const override {
     const Measurement m = measure(view);
-    const auto number = [](double v) { return std::isfinite(v) ? json(v) : json(); };
+    using grainflow::number_or_null;
     json profile = {{"along_m", m.profile.x_m}, {"height_m", m.profile.top_m}};
-    return {{"left_deg", number(m.angles.left_deg)},   {"right_deg", number(m.angles.right_deg)},
-            {"mean_deg", number(m.angles.mean_deg())}, {"split_m", number(m.split_m)},
-            {"crest_height_m", number(m.crest_height_m)}, {"profile", profile}};
+    return {{"left_deg", number_or_null(m.angles.left_deg)},   {"right_deg", number_or_null(m.angles.right_deg)},
+            {"mean_deg", number_or_null(m.angles.mean_deg())}, {"split_m", number_or_null(m.split_m)},
+            {"crest_height_m", number_or_null(m.crest_height_m)}, {"profile", profile}};
   }
 
   json save_state() const override { return json::object(); }  // measures the present state only
@@ -109,7 +112,7 @@ class AngleOfRepose final : public grainflow::Observer {
     const auto crest = std::max_element(m.profile.top_m.begin(), m.profile.top_m.end());
     m.crest_height_m = *crest;
     m.split_m = split_m_ ? *split_m_ : m.profile.x_m[std::size_t(crest - m.profile.top_m.begin())];
-    m.angles = grainflow::flank_angles(m.profile, m.split_m);
+    m.angles = grainflow::flank_angles(split_m_ ? m.profile : grainflow::outer_flanks(m.profile, m.split_m), m.split_m);
     return m;
   }
 
@@ -167,6 +170,6 @@ class AngleOfRepose final : public grainflow::Observer {
 
 }  // namespace
 
-GRAINFLOW_PLUGIN(AngleOfRepose, "angle_of_repose", "1.0.0",
+GRAINFLOW_PLUGIN(AngleOfRepose, "angle_of_repose", "1.1.0",
                  "Angles of a pile's two flanks from its free surface (particles or the output grid), in any region",
                  kSchema)

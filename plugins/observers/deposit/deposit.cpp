@@ -11,6 +11,7 @@
 // kernel reaches into the void and under-reads it).
 
 #include "frame.hpp"
+#include "json_number.hpp"
 #include "surface.hpp"
 
 #include <grainflow/observer.hpp>
@@ -72,23 +73,28 @@ class Deposit final : public grainflow::Observer {
 
   json summary(const ObserverView& view) const override {
     const Measurement m = measure(view);
-    const auto number = [](double v) { return std::isfinite(v) ? json(v) : json(); };
-    return {{"front_m", number(m.front_m)},
-            {"height_m", number(m.height_m)},
-            {"packing", number(m.packing)},
-            {"max_speed_m_per_s", number(m.max_speed_m_per_s)},
+    using grainflow::number_or_null;
+    return {{"front_m", number_or_null(m.front_m)},
+            {"height_m", number_or_null(m.height_m)},
+            {"packing", number_or_null(m.packing)},
+            {"max_speed_m_per_s", number_or_null(m.max_speed_m_per_s)},
             {"particles", m.particles},
-            {"initial", {{"front_m", number(initial_.front_m)}, {"height_m", number(initial_.height_m)},
-                         {"packing", number(initial_.packing)}}}};
+            {"initial", {{"front_m", number_or_null(initial_.front_m)}, {"height_m", number_or_null(initial_.height_m)},
+                         {"packing", number_or_null(initial_.packing)}}}};
   }
 
+  // The region may be empty at the start (a heap poured onto an empty floor): NaN, kept as null.
   json save_state() const override {
-    return {{"front_m", initial_.front_m}, {"height_m", initial_.height_m}, {"packing", initial_.packing}};
+    using grainflow::number_or_null;
+    return {{"front_m", number_or_null(initial_.front_m)},
+            {"height_m", number_or_null(initial_.height_m)},
+            {"packing", number_or_null(initial_.packing)}};
   }
   void restore_state(const json& s) override {
-    initial_.front_m = s.at("front_m");
-    initial_.height_m = s.at("height_m");
-    initial_.packing = s.at("packing");
+    using grainflow::number_or_nan;
+    initial_.front_m = number_or_nan(s.at("front_m"));
+    initial_.height_m = number_or_nan(s.at("height_m"));
+    initial_.packing = number_or_nan(s.at("packing"));
   }
 
  private:
@@ -148,5 +154,5 @@ class Deposit final : public grainflow::Observer {
 
 }  // namespace
 
-GRAINFLOW_PLUGIN(Deposit, "deposit", "1.0.0",
+GRAINFLOW_PLUGIN(Deposit, "deposit", "1.0.1",
                  "A deposit's run-out front, height, interior packing and largest speed (column collapse, piles)", kSchema)
