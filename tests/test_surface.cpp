@@ -85,5 +85,10 @@ TEST_CASE("the outer flanks of a heap with a crater between two crests") {
     fill(0.5e-3, 0.0, heap, slope, hx, hz);
     const auto single = surface_profile(hx, hz, 0.0, 0.1, 0.0, 1.0, 2.5e-3);
     CHECK(outer_flanks(single, 0.05).x_m == single.x_m);
+    // A column a grain or two low (a coarse heap's noise; here 8 mm, more than a tenth of the
+    // heap's 58 mm) is no crater: the median of three columns passes over it.
+    SurfaceProfile noisy = single;
+    for (std::size_t k = 3; k < noisy.top_m.size(); k += 7) noisy.top_m[k] -= 0.008;
+    CHECK(outer_flanks(noisy, 0.05).x_m == noisy.x_m);
   }
 }

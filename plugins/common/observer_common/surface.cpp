@@ -73,24 +73,29 @@ FlankAngles flank_angles(const SurfaceProfile& profile, double split_x_m) {
 namespace {
 
 /// From a side's outer end inward (step +1 or -1 from `from`, `count` columns): the last
-/// column of the rise, the highest one reached before the surface falls by more than a
-/// tenth of the side's range of heights (a crater's wall), which noise of a grain or two
-/// does not.
+/// column of the outer flank. That is the side's inner end, unless the surface falls on the
+/// way by more than a tenth of the side's range of heights (a crater's wall): then the
+/// highest column reached before the fall. The walk reads the median of each column and its
+/// two neighbours, so that a column one grain low (the noise of a coarse heap) is no fall.
 std::size_t end_of_rise(const std::vector<double>& top, std::size_t from, std::ptrdiff_t step, std::size_t count) {
-  double lo = top[from], hi = top[from];
+  const auto at = [&](std::size_t n) { return std::size_t(std::ptrdiff_t(from) + step * std::ptrdiff_t(n)); };
+  const auto smoothed = [&](std::size_t k) {
+    double a = top[k == 0 ? k : k - 1], b = top[k], c = top[k + 1 < top.size() ? k + 1 : k];
+    return std::max(std::min(a, b), std::min(std::max(a, b), c));  // median of three
+  };
+  double lo = smoothed(from), hi = lo;
   for (std::size_t n = 0; n < count; ++n) {
-    const double z = top[std::size_t(std::ptrdiff_t(from) + step * std::ptrdiff_t(n))];
-    lo = std::min(lo, z);
-    hi = std::max(hi, z);
+    lo = std::min(lo, smoothed(at(n)));
+    hi = std::max(hi, smoothed(at(n)));
   }
   const double drop = 0.1 * (hi - lo);
   std::size_t highest = from;
   for (std::size_t n = 0; n < count; ++n) {
-    const std::size_t k = std::size_t(std::ptrdiff_t(from) + step * std::ptrdiff_t(n));
-    if (top[k] > top[highest]) highest = k;
-    if (top[k] < top[highest] - drop) break;
+    const std::size_t k = at(n);
+    if (smoothed(k) > smoothed(highest)) highest = k;
+    if (smoothed(k) < smoothed(highest) - drop) return highest;
   }
-  return highest;
+  return at(count - 1);
 }
 
 }  // namespace

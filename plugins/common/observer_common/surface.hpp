@@ -29,8 +29,9 @@ struct FlankAngles {
 FlankAngles flank_angles(const SurfaceProfile& profile, double split_x_m);
 
 /// The profile's outer flanks about x = split_x_m (its crest): on each side, the columns from
-/// the side's outer end inward as far as the surface rises (up to the highest column reached
-/// before it falls by more than a tenth of the side's range of heights). A heap with one
+/// the side's outer end inward as far as the surface rises. Where it falls on the way by more
+/// than a tenth of the side's range of heights (the median of three columns, so that a grain's
+/// noise does not count), the side ends at the highest column before the fall. A heap with one
 /// crest keeps every column; a heap with two crests and a crater between them (a stream that
 /// dug into its top) loses the crater's walls, so that flank_angles() fits the outer slopes.
 SurfaceProfile outer_flanks(const SurfaceProfile& profile, double split_x_m);
