@@ -8,8 +8,8 @@
 // surface_packing_fraction). The profile is split at its crest (its highest column) or at a
 // given position, and each flank's angle is the straight-line fit of its columns in the
 // middle 20-80 % of its heights (observer_common/surface.hpp). Split at the crest, each flank
-// is the outer one: from its toe up to its side's own highest column, so that a heap whose
-// stream dug a crater between two crests is measured on its outer slopes.
+// is the outer one (outer_flanks()): from its toe inward as far as the surface rises, so that
+// a heap whose stream dug a crater between two crests is measured on its outer slopes.
 
 #include "frame.hpp"
 #include "json_number.hpp"

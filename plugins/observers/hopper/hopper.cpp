@@ -88,6 +88,8 @@ const char* const kSchema = R"json({
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+using grainflow::number_or_null;
+
 double previous_component(const grainflow::ParticleView& v, std::size_t i, const Vector3d& e) {
   return e[0] * v.previous_position_m[0][i] + e[1] * v.previous_position_m[1][i] + e[2] * v.previous_position_m[2][i];
 }
@@ -243,12 +245,12 @@ class Hopper final : public grainflow::Observer {
     const auto hopper = flank_angles(surface(view, true), outlet_centre());
     const double above = mass_above(view);
     json s;
-    s["angle_of_repose_bin_deg"] = {{"mean", grainflow::number_or_null(bin.mean_deg())},
-                                    {"left", grainflow::number_or_null(bin.left_deg)},
-                                    {"right", grainflow::number_or_null(bin.right_deg)}};
-    s["angle_of_repose_hopper_deg"] = {{"mean", grainflow::number_or_null(hopper.mean_deg())},
-                                       {"left", grainflow::number_or_null(hopper.left_deg)},
-                                       {"right", grainflow::number_or_null(hopper.right_deg)}};
+    s["angle_of_repose_bin_deg"] = {{"mean", number_or_null(bin.mean_deg())},
+                                    {"left", number_or_null(bin.left_deg)},
+                                    {"right", number_or_null(bin.right_deg)}};
+    s["angle_of_repose_hopper_deg"] = {{"mean", number_or_null(hopper.mean_deg())},
+                                       {"left", number_or_null(hopper.left_deg)},
+                                       {"right", number_or_null(hopper.right_deg)}};
     s["initial_hopper_mass_kg"] = initial_hopper_mass_kg_;
     s["discharged_mass_kg"] = discharged_mass_kg();
     s["discharged_fraction"] = initial_hopper_mass_kg_ > 0 ? discharged_mass_kg() / initial_hopper_mass_kg_ : 0.0;
@@ -279,11 +281,11 @@ class Hopper final : public grainflow::Observer {
       const double slip = l.air_velocity_up_m_per_s - l.grain_velocity_up_m_per_s;
       s["interaction_over_gravity"] = {
           {"time_s", interaction_time_s_},
-          {"value", grainflow::number_or_null(l.interaction_over_gravity)},
-          {"grain_velocity_up_m_per_s", grainflow::number_or_null(l.grain_velocity_up_m_per_s)},
-          {"air_velocity_up_m_per_s", grainflow::number_or_null(l.air_velocity_up_m_per_s)},
-          {"slip_m_per_s", grainflow::number_or_null(slip)},
-          {"value_over_slip_s_per_m", grainflow::number_or_null(slip != 0 ? l.interaction_over_gravity / slip : kNaN)}};
+          {"value", number_or_null(l.interaction_over_gravity)},
+          {"grain_velocity_up_m_per_s", number_or_null(l.grain_velocity_up_m_per_s)},
+          {"air_velocity_up_m_per_s", number_or_null(l.air_velocity_up_m_per_s)},
+          {"slip_m_per_s", number_or_null(slip)},
+          {"value_over_slip_s_per_m", number_or_null(slip != 0 ? l.interaction_over_gravity / slip : kNaN)}};
     }
     if (air_) {
       json bin = json::array();
