@@ -11,6 +11,9 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(GRAINFLOW_NATIVE_ARCH "Compile for this machine's processor (-march=native), so that neighbour loops vectorise" ON)
+# One case on many ranks (issue 35; core/src/parallel): OpenMPI from Debian. OFF builds the
+# one-rank program only, which refuses to run under a launcher with more than one rank.
+option(GRAINFLOW_MPI "Build with MPI, so that one case runs on many ranks" ON)
 # The fuzz targets of tests/fuzz (tools/fuzz.sh): everything instrumented for libFuzzer, with
 # AddressSanitizer and UndefinedBehaviorSanitizer; needs clang.
 option(GRAINFLOW_FUZZ "Build the libFuzzer targets (clang only)" OFF)
@@ -28,6 +31,11 @@ find_package(OpenMP REQUIRED)
 find_package(doctest REQUIRED)
 find_package(CLI11 2.1 REQUIRED)  # header-only; the command lines of grainflow and grainflow-bench
 find_package(OpenSSL 3 REQUIRED)  # libcrypto's SHA-256 of every plugin library opened (run.json)
+if(GRAINFLOW_MPI)
+  # The message passing of one case over many ranks (issue 35): the standard a cluster's
+  # launchers (mpirun, srun) and interconnects speak; Debian's libopenmpi-dev.
+  find_package(MPI 3.1 REQUIRED COMPONENTS CXX)
+endif()
 
 include(GNUInstallDirs)
 set(GRAINFLOW_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/grainflow/plugins")

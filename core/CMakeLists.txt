@@ -43,6 +43,9 @@ add_library(grainflow_core STATIC
   src/geometry/geometry_builder.cpp
   src/io/checkpoint.cpp
   src/io/output.cpp
+  src/parallel/communicator.cpp
+  src/parallel/grain_decomposition.cpp
+  src/parallel/rcb_partition.cpp
   src/particles/neighbour_list.cpp
   src/particles/particle_store.cpp
   src/plugins/plugin_compatibility.cpp
@@ -63,10 +66,15 @@ add_library(grainflow_core STATIC
   ${GIT_REVISION_FILE})
 add_dependencies(grainflow_core grainflow_git_revision)
 target_include_directories(grainflow_core PUBLIC
-  src/case src/common src/geometry src/io src/particles src/plugins src/run src/sph)
+  src/case src/common src/geometry src/io src/parallel src/particles src/plugins src/run src/sph)
 target_link_libraries(grainflow_core PUBLIC grainflow_sdk spdlog::spdlog fmt::fmt OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
                       PRIVATE OpenSSL::Crypto)
 target_compile_options(grainflow_core PRIVATE -Wall -Wextra)
+if(GRAINFLOW_MPI)
+  # Only communicator.cpp includes mpi.h: the rest of the core sees class Communicator.
+  set_source_files_properties(src/parallel/communicator.cpp PROPERTIES COMPILE_DEFINITIONS GRAINFLOW_HAVE_MPI=1)
+  target_link_libraries(grainflow_core PRIVATE MPI::MPI_CXX)
+endif()
 
 # The study runner (`grainflow study`, docs/studies.md): plans, local and Slurm executors,
 # tables and figures. A library of its own on top of the core, linked by the program and the

@@ -60,6 +60,7 @@ add_executable(grainflow_tests
   test_air_coupling.cpp
   test_case_errors.cpp
   test_cli.cpp
+  test_decomposition.cpp
   test_docs.cpp
   test_drag.cpp
   test_collapse.cpp
@@ -110,6 +111,33 @@ add_dependencies(grainflow_tests example_hypoelastic)
 # tools/sanitize.sh raises it: the sanitized build runs 6 to 10 times slower.
 set(GRAINFLOW_TEST_TIMEOUT_S 1200 CACHE STRING "Timeout of each doctest case [s]")
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} ENVIRONMENT OMP_NUM_THREADS=1)
+
+# The grains on many ranks against one rank (issue 35): mpirun with 1, 2 and 3 ranks (3 on
+# 2 cores oversubscribed; as root in CI, which OpenMPI refuses unless told).
+if(GRAINFLOW_MPI)
+  add_executable(grainflow_mpi_tests test_mpi_grains.cpp)
+  target_link_libraries(grainflow_mpi_tests PRIVATE grainflow_core doctest::doctest)
+  target_compile_definitions(grainflow_mpi_tests PRIVATE
+    GRAINFLOW_TEST_PLUGIN_DIR="${GRAINFLOW_PLUGIN_BUILD_DIR}"
+    GRAINFLOW_TEST_STALE_DIR="${CMAKE_CURRENT_BINARY_DIR}/stale_plugins"
+    GRAINFLOW_TEST_CLI="$<TARGET_FILE:grainflow>"
+    GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(grainflow_mpi_tests mu_i almansi mirror_walls layer_flow)
+  foreach(ranks 1 2 3)
+    add_test(NAME mpi_grains_${ranks}_ranks
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} ${MPIEXEC_PREFLAGS}
+                     $<TARGET_FILE:grainflow_mpi_tests> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(mpi_grains_${ranks}_ranks PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} PROCESSORS 2
+                         ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+  endforeach()
+  # Meanwhile the program on many ranks refuses, before it writes anything.
+  add_test(NAME mpi_run_refused
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:grainflow>
+                   run ${PROJECT_SOURCE_DIR}/cases/column.json --out ${CMAKE_CURRENT_BINARY_DIR}/mpi_run_refused)
+  set_tests_properties(mpi_run_refused PROPERTIES
+                       PASS_REGULAR_EXPRESSION "run: started on 2 ranks; grainflow runs a case on one rank only so far"
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+endif()
 
 # A third party installs grainflow and builds each example plugin of docs/plugin-guide.md
 # against it with find_package(grainflow), by the guide's own commands, and runs its case.

@@ -88,3 +88,40 @@ TEST_CASE("the store refuses a contiguous view of interleaved fields and names u
   CHECK_THROWS_AS(store.add_field(spec("b", 1, 0)), std::invalid_argument);
   CHECK_THROWS_AS(store.add_interleaved_fields({spec("c", 1, 0), spec("c", 2, 0)}), std::invalid_argument);
 }
+
+// Particles moving between ranks (issue 35): a particle's row holds every field's values,
+// and rows appended to a store with the same fields, or a selection, keep them exactly.
+TEST_CASE("particles packed as rows, appended elsewhere and selected keep every field's values") {
+  const auto make = [] {
+    ParticleStore store;
+    store.add_field(spec("a", 2, 0));
+    store.add_interleaved_fields({spec("b", 3, 0), spec("c", 1, 0)});
+    return store;
+  };
+  ParticleStore from = make(), to = make();
+  const std::size_t n = 50;
+  from.resize(n);
+  to.resize(3);
+  const auto value = [](std::size_t particle, int field, int c) { return 10.0 * double(particle) + 3.0 * field + c; };
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 2; ++c) from.component(0, c)[i] = value(i, 0, c);
+    for (int c = 0; c < 3; ++c) from.column(1, c)[i] = value(i, 1, c);
+    from.column(2, 0)[i] = value(i, 2, 0);
+  }
+  CHECK(from.row_width() == 6);
+  const std::vector<std::uint32_t> moving{40, 2, 17};
+  std::vector<double> rows;
+  from.pack_rows(moving, rows);
+  REQUIRE(rows.size() == 18);
+  to.append_rows(rows);
+  REQUIRE(to.size() == 6);
+  for (std::size_t k = 0; k < moving.size(); ++k) {
+    for (int c = 0; c < 2; ++c) CHECK(to.component(0, c)[3 + k] == value(moving[k], 0, c));
+    for (int c = 0; c < 3; ++c) CHECK(to.column(1, c)[3 + k] == value(moving[k], 1, c));
+    CHECK(to.column(2, 0)[3 + k] == value(moving[k], 2, 0));
+  }
+  from.select(moving);
+  REQUIRE(from.size() == 3);
+  for (std::size_t k = 0; k < moving.size(); ++k) CHECK(from.column(1, 2)[k] == value(moving[k], 1, 2));
+  CHECK_THROWS_AS(to.append_rows(std::vector<double>(5, 0.0)), std::logic_error);
+}

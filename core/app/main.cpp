@@ -11,6 +11,7 @@
 
 #include "allocation_error.hpp"
 #include "case.hpp"
+#include "communicator.hpp"
 #include "input_error.hpp"
 #include "json_reader.hpp"
 #include "json_schema.hpp"
@@ -382,11 +383,26 @@ int study(const Arguments& args) {
 
 }  // namespace
 
+/// A command started on many ranks (mpirun -np N, srun) stops before it reads or writes
+/// anything: only the grains' solver divides among ranks so far (issue 35), and N copies of
+/// one run would write the same folder.
+void refuse_many_ranks(const std::string& command) {
+  const Communicator world = Communicator::world();
+  if (world.distributed())
+    throw InputError(fmt::format(
+        "{}: started on {} ranks; grainflow runs a case on one rank only so far (the grains' solver divides among "
+        "ranks, its outputs, observers, events and air do not yet: issue 35). Start it without mpirun or srun, or "
+        "with one rank",
+        command.empty() ? "grainflow" : command, world.size()));
+}
+
 int main(int argc, char** argv) {
+  MpiSession mpi(argc, argv);
   CLI::App app;
   Arguments args;
   try {
     parse(app, args, argc, argv);
+    refuse_many_ranks(args.command);
     if (args.command == "plugins") return list_plugins();
     if (args.command == "schema") return print_schema(args.markdown);
     if (args.command == "study") return study(args);

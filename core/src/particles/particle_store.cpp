@@ -105,6 +105,47 @@ void ParticleStore::permute(std::span<const std::uint32_t> order) {
   }
 }
 
+std::size_t ParticleStore::row_width() const {
+  std::size_t width = 0;
+  for (const auto& b : buffers_) width += b.width;
+  return width;
+}
+
+void ParticleStore::pack_rows(std::span<const std::uint32_t> indices, std::vector<double>& out) const {
+  const std::size_t width = row_width();
+  std::size_t at = out.size();
+  out.resize(at + indices.size() * width);
+  for (const std::uint32_t i : indices)
+    for (const auto& b : buffers_) {
+      std::copy_n(b.values.begin() + std::ptrdiff_t(i * b.width), b.width, out.begin() + std::ptrdiff_t(at));
+      at += b.width;
+    }
+}
+
+void ParticleStore::append_rows(std::span<const double> rows) {
+  const std::size_t width = row_width();
+  if (width == 0 || rows.size() % width != 0) throw std::logic_error("ParticleStore::append_rows: not whole rows");
+  const std::size_t first = size_, added = rows.size() / width;
+  resize(first + added);
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < added; ++k)
+    for (auto& b : buffers_) {
+      std::copy_n(rows.begin() + std::ptrdiff_t(at), b.width, b.values.begin() + std::ptrdiff_t((first + k) * b.width));
+      at += b.width;
+    }
+}
+
+void ParticleStore::select(std::span<const std::uint32_t> kept) {
+  for (auto& b : buffers_) {
+    std::vector<double> values(kept.size() * b.width);
+    for (std::size_t k = 0; k < kept.size(); ++k)
+      std::copy_n(b.values.begin() + std::ptrdiff_t(kept[k] * b.width), b.width,
+                  values.begin() + std::ptrdiff_t(k * b.width));
+    b.values = std::move(values);
+  }
+  size_ = kept.size();
+}
+
 std::size_t ParticleStore::bytes() const {
   std::size_t total = 0;
   for (const auto& b : buffers_) total += b.values.capacity() * sizeof(double);

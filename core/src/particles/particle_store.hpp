@@ -71,6 +71,17 @@ class ParticleStore {
   /// Reorders the particles: new particle i is old particle order[i].
   void permute(std::span<const std::uint32_t> order);
 
+  // Particles moving between ranks (core/src/parallel): a particle as one row of every
+  // field's values, buffer by buffer.
+  /// Values per particle over all fields.
+  std::size_t row_width() const;
+  /// Appends the rows of the particles `indices` (row_width() values each) to `out`.
+  void pack_rows(std::span<const std::uint32_t> indices, std::vector<double>& out) const;
+  /// Appends particles from rows that pack_rows() wrote on a store with the same fields.
+  void append_rows(std::span<const double> rows);
+  /// Keeps the particles `kept` only, in that order: new particle k is old particle kept[k].
+  void select(std::span<const std::uint32_t> kept);
+
   /// Bytes the fields hold.
   std::size_t bytes() const;
 

@@ -137,6 +137,19 @@ void add_report(const BoundaryStepReport& block, BoundaryStepReport& step) {
     loss[p] += block.friction_velocity_loss_m_per_s[p];
 }
 
+/// The report of every rank's particles, on every rank (one rank: unchanged).
+void sum_report_over_ranks(BoundaryStepReport& report, const Communicator& comm) {
+  if (!comm.distributed()) return;
+  auto& loss = report.friction_velocity_loss_m_per_s;
+  loss.resize(std::size_t(comm.max(double(loss.size()))), Eigen::Vector3d::Zero());
+  std::vector<double> values{double(report.reflected), double(report.damped)};
+  for (const Eigen::Vector3d& v : loss) values.insert(values.end(), v.data(), v.data() + 3);
+  comm.sum(values);
+  report.reflected = std::size_t(values[0]);
+  report.damped = std::size_t(values[1]);
+  for (std::size_t p = 0; p < loss.size(); ++p) loss[p] = Eigen::Vector3d(values[2 + 3 * p], values[3 + 3 * p], values[4 + 3 * p]);
+}
+
 }  // namespace
 
 SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Boundary& boundary,
@@ -253,9 +266,8 @@ void SphSolver::update_smoothing_lengths() {
 }
 
 bool SphSolver::neighbour_lists_valid() const {
-  if (rebuild_needed_) return false;
   const std::size_t n = store_.size();
-  if (position_at_build_[0].size() != n) return false;
+  if (rebuild_needed_ || position_at_build_[0].size() != n) return !comm_.any(true);
   double max_move2 = 0, max_growth = 0;
   const double* x[3] = {store_.component(fields_.position, 0), store_.component(fields_.position, 1),
                         store_.component(fields_.position, 2)};
@@ -272,20 +284,21 @@ bool SphSolver::neighbour_lists_valid() const {
   }
   // A pair left out at the build was at least h_i + h_j + skin apart; it cannot have come
   // within h_i + h_j while the particles moved less than this and h grew less than this.
-  return 2.0 * std::sqrt(max_move2) + 2.0 * max_growth < skin_m_;
+  return !comm_.any(!(2.0 * std::sqrt(max_move2) + 2.0 * max_growth < skin_m_));
 }
 
 void SphSolver::rebuild() {
   ScopedTimer timer(times_.neighbour_search);
-  const std::size_t n = store_.size();
   {
     ParticleView view = particle_view();
     boundary_.wrap_periodic(view);
   }
+  if (decomposition_) decomposition_->migrate(store_, fields_.position);
+  const std::size_t n = store_.size();
   const double* h = store_.component(fields_.smoothing_length, 0);
   double h_max = 0;
   for (std::size_t i = 0; i < n; ++i) h_max = std::max(h_max, h[i]);
-  const double range = 2.0 * h_max + skin_m_;
+  const double range = 2.0 * comm_.max(h_max) + skin_m_;
   const Eigen::Vector3d margin = Eigen::Vector3d::Constant(range);
   grid_ = CellGrid(settings_.domain_min_m - margin, settings_.domain_max_m + margin, range);
 
@@ -294,11 +307,9 @@ void SphSolver::rebuild() {
       cell_sort_order(grid_, real(fields_.position, 0), real(fields_.position, 1), real(fields_.position, 2));
   store_.permute(order);
 
-  images_.clear();
-  ghosts_.clear();
-  boundary_.make_ghosts(particle_view(), range, images_, ghosts_);
+  make_halo_and_ghosts(range);
   classify_images();
-  const std::size_t all = n + ghosts_.size();
+  const std::size_t all = first_ghost_ + ghosts_.size();
   // One more record after the ghosts: a sentinel far away, with no volume, which pads the
   // neighbour lists to whole groups of eight for the vectorised pair loops.
   points_.resize(all + 1);
@@ -307,7 +318,7 @@ void SphSolver::rebuild() {
                            ReferencePoint{});
   wall_weight_.assign(all + 1, 0.0);
   for (std::size_t g = 0; g < ghosts_.size(); ++g)
-    wall_weight_[n + g] = images_[ghosts_[g].image].exerts_wall_force ? 1.0 : 0.0;
+    wall_weight_[first_ghost_ + g] = images_[ghosts_[g].image].exerts_wall_force ? 1.0 : 0.0;
   // Balsara's switch per record, the sentinel's 0 (its pairs have no kernel gradient).
   viscosity_switch_.assign(settings_.stabilisation == Stabilisation::balsara ? all + 1 : 0, 0.0);
   resize_work_arrays();
@@ -332,12 +343,12 @@ void SphSolver::rebuild() {
     for (std::size_t k = 0; k < all; ++k)
       near_wall[k] = boundary_.near_interior_wall({coordinates[0][k], coordinates[1][k], coordinates[2][k]}, range);
     filter.concerned = near_wall;
-    filter.accepts = [this, &coordinates, n](std::uint32_t i, std::uint32_t j) {
+    filter.accepts = [this, &coordinates](std::uint32_t i, std::uint32_t j) {
       const auto at = [&](std::size_t k) {
         return Eigen::Vector3d(coordinates[0][k], coordinates[1][k], coordinates[2][k]);
       };
-      if (j < n) return boundary_.pair_visible(at(i), at(j));
-      const Ghost& g = ghosts_[j - n];
+      if (j < first_ghost_) return boundary_.pair_visible(at(i), at(j));
+      const Ghost& g = ghosts_[j - first_ghost_];
       return boundary_.ghost_visible(images_[g.image], at(g.source), at(i));
     };
   }
@@ -351,6 +362,58 @@ void SphSolver::rebuild() {
   smoothing_length_at_build_.assign(h, h + n);
   rebuild_needed_ = false;
   ++rebuilds_;
+}
+
+void SphSolver::make_halo_and_ghosts(double range_m) {
+  const std::size_t n = store_.size();
+  images_.clear();
+  ghosts_.clear();
+  boundary_.make_ghosts(particle_view(), range_m, images_, ghosts_);
+  first_ghost_ = n;
+  if (!decomposition_) return;
+  // The other ranks need this rank's particles near their boxes, and those whose images
+  // (a periodic copy across the domain, a mirror) are: the boundary's ghosts of this rank's
+  // particles say where the images lie.
+  const double* x[3] = {store_.component(fields_.position, 0), store_.component(fields_.position, 1),
+                        store_.component(fields_.position, 2)};
+  std::vector<std::pair<std::uint32_t, Eigen::Vector3d>> image_points;
+  image_points.reserve(ghosts_.size());
+  for (const Ghost& g : ghosts_) {
+    const GhostImage& im = images_[g.image];
+    image_points.emplace_back(g.source,
+                              im.position_map * Eigen::Vector3d(x[0][g.source], x[1][g.source], x[2][g.source]) +
+                                  im.position_offset_m);
+  }
+  decomposition_->plan_halo({x[0], x[1], x[2]}, n, image_points, range_m);
+  // The halo joins the store while the boundary makes the ghosts of both (its particles'
+  // images that this rank's particles see), and leaves it again: the store holds this
+  // rank's particles only.
+  store_.append_rows(decomposition_->halo_rows(store_));
+  images_.clear();
+  ghosts_.clear();
+  boundary_.make_ghosts(particle_view(), range_m, images_, ghosts_);
+  store_.resize(n);
+  first_ghost_ = n + decomposition_->halo_size();
+}
+
+void SphSolver::refresh_halo_records(bool stress_stage) {
+  if (!decomposition_) return;
+  static_assert(sizeof(PairPoint) == 16 * sizeof(double) && sizeof(ReferencePoint) == 6 * sizeof(double));
+  const std::size_t n = store_.size();
+  decomposition_->refresh(reinterpret_cast<double*>(points_.data()), 16, n);
+  if (!stress_stage && !reference_points_.empty())
+    decomposition_->refresh(reinterpret_cast<double*>(reference_points_.data()), 6, n);
+  if (stress_stage && !viscosity_switch_.empty()) decomposition_->refresh(viscosity_switch_.data(), 1, n);
+}
+
+void SphSolver::distribute(const Communicator& comm) {
+  comm_ = comm;
+  if (!comm.distributed()) return;
+  if (attribute_wall_forces_)
+    throw std::logic_error("the wall forces per image are not summed over ranks yet (issue 35)");
+  decomposition_ = std::make_unique<GrainDecomposition>(comm, settings_.domain_min_m, settings_.domain_max_m);
+  decomposition_->keep_own_block(store_);
+  rebuild_needed_ = true;
 }
 
 void SphSolver::pad_neighbour_lists(std::uint32_t sentinel) {
@@ -399,6 +462,7 @@ void SphSolver::pack_kinematics() {
         reference_points_[i].X[a] = X[a][i];
       }
   }
+  refresh_halo_records(false);
   pack_ghost_kinematics();
 }
 
@@ -415,11 +479,11 @@ void SphSolver::pack_ghost_kinematics() {
   // Ghosts: the image map applied to their source (positions and labels mirrored or
   // translated, velocities with the normal component reversed at walls). An axis-aligned
   // map is a sign per axis; an inclined mirror, a full matrix.
-  const std::size_t n = store_.size(), ghost_count = ghosts_.size();
+  const std::size_t ghost_count = ghosts_.size();
   const bool half_sphere = !reference_points_.empty();
 #pragma omp parallel for schedule(static)
   for (std::size_t g = 0; g < ghost_count; ++g) {
-    const std::size_t s = ghosts_[g].source, k = n + g;
+    const std::size_t s = ghosts_[g].source, k = first_ghost_ + g;
     const GhostImage& im = images_[ghosts_[g].image];
     const PairPoint& src = points_[s];
     PairPoint& p = points_[k];
@@ -465,7 +529,7 @@ void SphSolver::pack_ghost_kinematics() {
 
 void SphSolver::pack_ghost_stress() {
   ScopedTimer timer(times_.ghosts);
-  const std::size_t n = store_.size();
+  refresh_halo_records(true);
   // The real particles' records were written by the constitutive pass; ghosts copy their
   // source's, or carry its mirror image R s R^T (for an axis-aligned mirror, s_ab times the
   // signs of axes a and b).
@@ -477,7 +541,7 @@ void SphSolver::pack_ghost_stress() {
   for (std::size_t g = 0; g < ghost_count; ++g) {
     const GhostImage& im = images_[ghosts_[g].image];
     const PairPoint& src = points_[ghosts_[g].source];
-    PairPoint& p = points_[n + g];
+    PairPoint& p = points_[first_ghost_ + g];
     if (!im.mirror_stress || image_axis_aligned_[ghosts_[g].image]) {
       for (int c = 0; c < 6; ++c) {
         const double sign =
@@ -494,7 +558,7 @@ void SphSolver::pack_ghost_stress() {
     }
     p.c = src.c;
     // |div u| and |curl u| are the same in a mirror image.
-    if (!viscosity_switch_.empty()) viscosity_switch_[n + g] = viscosity_switch_[ghosts_[g].source];
+    if (!viscosity_switch_.empty()) viscosity_switch_[first_ghost_ + g] = viscosity_switch_[ghosts_[g].source];
     p.rho = src.rho;  // as packed with the kinematics, or advanced since (leapfrog)
     p.volume = src.volume;
   }
@@ -636,7 +700,7 @@ void SphSolver::correct_continuity_at_images() {
   // that jump's tangential derivative, in a disordered row, fed Eq 16 a divergence that is
   // not there (the incline's floor particles diluted to negative densities within 3 s).
   // Only pairs with an image whose V differs from P change: d rho_i += m0 f ((V - P) u_s) . dx.
-  const std::size_t n = store_.size(), ghost_count = ghosts_.size();
+  const std::size_t n = store_.size(), g0 = first_ghost_, ghost_count = ghosts_.size();
   const double m0 = settings_.pair_mass();
   const PairPoint* pts = points_.data();
   const std::uint32_t* offsets = neighbours_.offsets.data();
@@ -647,10 +711,10 @@ void SphSolver::correct_continuity_at_images() {
     double correction = 0;
     for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
       const std::size_t j = index[k];
-      if (j < n || j >= n + ghost_count) continue;  // a real neighbour or the padding
-      const Eigen::Matrix3d& offset = continuity_velocity_offset_[ghosts_[j - n].image];
+      if (j < g0 || j >= g0 + ghost_count) continue;  // a real neighbour or the padding
+      const Eigen::Matrix3d& offset = continuity_velocity_offset_[ghosts_[j - g0].image];
       if (offset.isZero(0.0)) continue;
-      const PairPoint& source = pts[ghosts_[j - n].source];
+      const PairPoint& source = pts[ghosts_[j - g0].source];
       const Eigen::Vector3d du = offset * Eigen::Vector3d(source.vx, source.vy, source.vz);
       const Eigen::Vector3d dx(pts[i].x - pts[j].x, pts[i].y - pts[j].y, pts[i].z - pts[j].z);
       correction += pair_f[k / 8][k % 8] * du.dot(dx);
@@ -874,6 +938,7 @@ void SphSolver::sum_wall_force() {
       for (int a = 0; a < 3; ++a) partial[b][a] -= settings_.particle_mass_kg * wall_acceleration_[a][i];
   Eigen::Vector3d total = Eigen::Vector3d::Zero();
   for (const auto& p : partial) total += p;
+  comm_.sum(std::span<double>(total.data(), 3));
   wall_force_N_ = total;
 }
 
@@ -893,12 +958,12 @@ void SphSolver::attribute_wall_forces_to_images() {
       const ForceSide<double> pi = scalar_side(points_[i]);
       for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {
         const std::uint32_t j = index[k];
-        if (j < n || wall_weight_[j] == 0) continue;  // a real particle, a periodic copy or the sentinel
+        if (j < first_ghost_ || wall_weight_[j] == 0) continue;  // a real particle, a periodic copy or the sentinel
         const double viscosity_factor =
             viscosity_switch_.empty() ? 1.0 : 0.5 * (viscosity_switch_[i] + viscosity_switch_[j]);
         const std::array<double, 3> f = pair_acceleration(pi, &points_[j].x, &points_[j].rho,
                                                           pair_gradient_factor_[k / 8][k % 8], viscosity_factor, constants);
-        partial[b * images + ghosts_[j - n].image] += force_per_pair * Eigen::Vector3d(f[0], f[1], f[2]);
+        partial[b * images + ghosts_[j - first_ghost_].image] += force_per_pair * Eigen::Vector3d(f[0], f[1], f[2]);
       }
     }
   image_wall_force_N_.assign(images, Eigen::Vector3d::Zero());
@@ -991,7 +1056,7 @@ double SphSolver::courant_time_step() const {
     const auto [wave, force] = limits(i);
     dt = std::min({dt, wave, force});
   }
-  return dt;
+  return comm_.min(dt);
 }
 
 SphSolver::TimeStepCensus SphSolver::time_step_census() const {
@@ -1004,8 +1069,11 @@ SphSolver::TimeStepCensus SphSolver::time_step_census() const {
     census.wave_time_step_s = std::min(census.wave_time_step_s, wave);
     census.force_time_step_s = std::min(census.force_time_step_s, force);
   }
+  census.wave_time_step_s = comm_.min(census.wave_time_step_s);
+  census.force_time_step_s = comm_.min(census.force_time_step_s);
   for (std::size_t i = 0; i < n; ++i)
     if (limits(i).second < census.wave_time_step_s) ++census.force_limited_particles;
+  census.force_limited_particles = comm_.sum(census.force_limited_particles);
   return census;
 }
 
@@ -1043,6 +1111,25 @@ std::string SphSolver::time_step_limit() const {
                      describe_particle(limiting));
 }
 
+std::string SphSolver::global_time_step_limit(double dt_s) const {
+  if (!comm_.distributed()) return time_step_limit();
+  // The rank whose own limit is the step (a NaN step: the rank with the NaN) tells.
+  const double own = [&] {
+    const std::size_t n = store_.size();
+    const TimeStepLimits limits = time_step_limits();
+    double dt = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto [wave, force] = limits(i);
+      if (std::isnan(wave) || std::isnan(force)) return std::numeric_limits<double>::quiet_NaN();
+      dt = std::min({dt, wave, force});
+    }
+    return dt;
+  }();
+  const bool mine = std::isnan(dt_s) ? std::isnan(own) : own == dt_s;
+  const int teller = comm_.lowest_rank_where(mine);
+  return teller < 0 ? "no particle limits the step" : comm_.broadcast(mine ? time_step_limit() : std::string(), teller);
+}
+
 void SphSolver::evaluate_diagnostics_of_state() {
   evaluate_current_state();
   last_courant_dt_ = courant_time_step();
@@ -1051,7 +1138,8 @@ void SphSolver::evaluate_diagnostics_of_state() {
 
 std::pair<double, std::string> SphSolver::startable_time_step() {
   evaluate_current_state();
-  return {courant_time_step(), time_step_limit()};
+  const double dt = courant_time_step();
+  return {dt, global_time_step_limit(dt)};
 }
 
 void SphSolver::midpoint_rk2_update(double dt) {
@@ -1124,7 +1212,7 @@ double SphSolver::step(double time_to_sync_s) {
                                                     : courant_dt;
   if (!std::isfinite(dt) || dt <= 0)
     throw InstabilityError(fmt::format("time step is {} s at t = {:.6f} s (step {}): {}", dt, time_s_, steps_,
-                                       time_step_limit()));
+                                       global_time_step_limit(courant_dt)));
   if (first_dt_ == 0) first_dt_ = courant_dt;
   // A step that has fallen by three orders of magnitude, or below the floor, would take the
   // run hours to go nowhere: it stops here, with the particle that sets the step.
@@ -1134,7 +1222,7 @@ double SphSolver::step(double time_to_sync_s) {
         "sph.min_time_step_s is {:.3g} s): {}. A force that grows without bound sets such a step (a stress the law "
         "cannot bound, grains driven into a wall); it is in snapshots/failed.vtu. A smaller courant_number only "
         "delays it (docs/model.md, the infinitesimal strain's rotation)",
-        courant_dt, time_s_, steps_, first_dt_, settings_.min_time_step_s, time_step_limit()));
+        courant_dt, time_s_, steps_, first_dt_, settings_.min_time_step_s, global_time_step_limit(courant_dt)));
 
   if (leapfrog) {
     leapfrog_update(dt);
@@ -1165,6 +1253,7 @@ double SphSolver::step(double time_to_sync_s) {
     }
     last_report_ = BoundaryStepReport{};
     for (const BoundaryStepReport& report : reports) add_report(report, last_report_);
+    sum_report_over_ranks(last_report_, comm_);
   }
   time_s_ += dt;
   last_dt_ = dt;
@@ -1186,7 +1275,7 @@ double SphSolver::kinetic_energy_J() const {
     const double* u = store_.component(fields_.velocity, a);
     for (std::size_t i = 0; i < n; ++i) sum += u[i] * u[i];
   }
-  return 0.5 * settings_.particle_mass_kg * sum;
+  return 0.5 * settings_.particle_mass_kg * comm_.sum(sum);
 }
 
 double SphSolver::max_speed_m_per_s() const {
@@ -1195,10 +1284,16 @@ double SphSolver::max_speed_m_per_s() const {
                         store_.component(fields_.velocity, 2)};
   double m2 = 0;
   for (std::size_t i = 0; i < n; ++i) m2 = std::max(m2, v[0][i] * v[0][i] + v[1][i] * v[1][i] + v[2][i] * v[2][i]);
-  return std::sqrt(m2);
+  return std::sqrt(comm_.max(m2));
 }
 
 void SphSolver::check_health(const char* where) const {
+  const std::string problem = health_problem(where);
+  const int teller = comm_.lowest_rank_where(!problem.empty());
+  if (teller >= 0) throw InstabilityError(comm_.broadcast(problem, teller));
+}
+
+std::string SphSolver::health_problem(const char* where) const {
   const std::size_t n = store_.size();
   const double* x[3] = {store_.component(fields_.position, 0), store_.component(fields_.position, 1),
                         store_.component(fields_.position, 2)};
@@ -1234,20 +1329,21 @@ void SphSolver::check_health(const char* where) const {
               : "the continuity equation (Eq 16) emptied its volume in one step: its neighbours converge or part "
                 "faster than the step of {:.3e} s resolves, which follows a stress the law could not bound; a smaller "
                 "courant_number helps only if series.csv shows the step had not been falling";
-      throw InstabilityError(fmt::format("{} at t = {:.6f} s (step {}): {}; {}. {}", where, time_s_, steps_, tripped,
-                                         describe_particle(i), fmt::format(fmt::runtime(remedy), last_dt_)));
+      return fmt::format("{} at t = {:.6f} s (step {}): {}; {}. {}", where, time_s_, steps_, tripped,
+                         describe_particle(i), fmt::format(fmt::runtime(remedy), last_dt_));
     }
     for (int a = 0; a < 3; ++a) {
       if (x[a][i] < settings_.domain_min_m[a] - tolerance || x[a][i] > settings_.domain_max_m[a] + tolerance)
-        throw InstabilityError(fmt::format(
+        return fmt::format(
             "{} at t = {:.6f} s (step {}): it left the domain through the {} {} face; {}. A particle leaves only "
             "through a face without a wall or by crossing a wall within one step (the step was {:.3e} s): give "
             "that face a wall or move it out of the grains' way, or find the force that threw the particle (its "
             "stress above, or a wall's)",
             where, time_s_, steps_, x[a][i] < settings_.domain_min_m[a] ? "lower" : "upper", axis_name[a],
-            describe_particle(i), last_dt_));
+            describe_particle(i), last_dt_);
     }
   }
+  return {};
 }
 
 }  // namespace grainflow

@@ -8,6 +8,8 @@
 // evaluation of the rates per step, see Integrator). The constitutive law's history is
 // committed with the rates at t_n, once per step.
 
+#include "communicator.hpp"
+#include "grain_decomposition.hpp"
 #include "kernel.hpp"
 #include "neighbour_list.hpp"
 #include "particle_store.hpp"
@@ -21,6 +23,7 @@
 #include <array>
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -107,6 +110,12 @@ class SphSolver {
 
   /// Adds particles at rest at the given positions (reference = position).
   void add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3);
+  /// Divides the particles among the ranks of `comm` (issue 35; grain_decomposition.hpp),
+  /// every rank having added the same ones: from here each rank steps the particles of its
+  /// box, and the step, the diagnostics and the instability checks are global. One rank:
+  /// nothing changes.
+  void distribute(const Communicator& comm);
+  const Communicator& communicator() const { return comm_; }
 
   /// One step of the integrator; returns the step taken [s]. With a finite time_to_sync_s (the time left
   /// until the air's next exchange) the steps divide that interval evenly: the step is
@@ -172,7 +181,8 @@ class SphSolver {
   const std::vector<GhostImage>& ghost_images() const { return images_; }
   /// What the boundary's after_step() reported for the last step (friction per patch).
   const BoundaryStepReport& last_boundary_report() const { return last_report_; }
-  double total_mass_kg() const { return settings_.particle_mass_kg * double(store_.size()); }
+  /// Of all ranks' particles.
+  double total_mass_kg() const { return settings_.particle_mass_kg * double(comm_.sum(store_.size())); }
   std::size_t reflected_last_step() const { return last_report_.reflected; }
 
   const SphSettings& settings() const { return settings_; }
@@ -202,7 +212,7 @@ class SphSolver {
   /// d rho_b / dt of each real particle (Eq 16) in the last evaluation [kg/(m^3 s)].
   std::span<const double> density_rate_kg_per_m3_s() const { return {density_rate_.data(), store_.size()}; }
 
-  /// Real particles then ghosts, as the last stage of the last step left them (positions
+  /// Real particles (this rank's, then its halo's copies of other ranks') then ghosts, as the last stage of the last step left them (positions
   /// at the midpoint of that step): for interpolation onto grids and probes.
   std::span<const PairPoint> pair_points() const {
     return std::span<const PairPoint>(points_).first(points_.empty() ? 0 : points_.size() - 1);  // not the sentinel
@@ -230,8 +240,15 @@ class SphSolver {
   };
 
   void update_smoothing_lengths();
+  /// Whether the lists built last still hold every pair in range, on every rank.
   bool neighbour_lists_valid() const;
   void rebuild();
+  /// The ghosts the boundary makes of this rank's particles and, distributed, of its halo
+  /// (which it first chooses and receives): sets first_ghost_.
+  void make_halo_and_ghosts(double range_m);
+  /// Distributed: the halo's records of the pair loops, and the reference points and the
+  /// viscosity switch where they are used, copied from their owners.
+  void refresh_halo_records(bool stress_stage);
   /// Pads every neighbour list to a multiple of eight entries with `sentinel`.
   void pad_neighbour_lists(std::uint32_t sentinel);
   void pack_kinematics();
@@ -266,6 +283,10 @@ class SphSolver {
   /// Why the time step is what it is: the particle that sets it and the limit (wave speed
   /// or acceleration), for the diagnosis of a collapsing step.
   std::string time_step_limit() const;
+  /// time_step_limit() of the rank whose particle sets the global step `dt_s`.
+  std::string global_time_step_limit(double dt_s) const;
+  /// Where a particle of this rank is unhealthy, the diagnosis; empty otherwise.
+  std::string health_problem(const char* where) const;
   void resize_work_arrays();
 
   SphSettings settings_;
@@ -278,6 +299,10 @@ class SphSolver {
 
   CellGrid grid_;
   NeighbourList neighbours_;  ///< every neighbour (real or ghost) of every real particle
+  Communicator comm_;
+  std::unique_ptr<GrainDecomposition> decomposition_;  ///< null on one rank
+  /// Records before the ghosts in points_: this rank's particles, then its halo.
+  std::size_t first_ghost_ = 0;
   std::vector<GhostImage> images_;
   std::vector<char> image_axis_aligned_;       ///< per image: its maps are diagonal (signs per axis)
   /// Per image: velocity_map - position_map, nonzero where the ghost's velocity for the stress

@@ -1,0 +1,89 @@
+#include "grain_decomposition.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace grainflow {
+
+GrainDecomposition::GrainDecomposition(const Communicator& comm, const Eigen::Vector3d& domain_lower_m,
+                                       const Eigen::Vector3d& domain_upper_m)
+    : comm_(comm), domain_lower_m_(domain_lower_m), domain_upper_m_(domain_upper_m),
+      halo_sends_(std::size_t(comm.size())) {}
+
+void GrainDecomposition::keep_own_block(ParticleStore& store) const {
+  const std::size_t n = store.size(), ranks = std::size_t(comm_.size()), r = std::size_t(comm_.rank());
+  std::vector<std::uint32_t> kept;
+  for (std::size_t i = n * r / ranks; i < n * (r + 1) / ranks; ++i) kept.push_back(std::uint32_t(i));
+  store.select(kept);
+}
+
+void GrainDecomposition::migrate(ParticleStore& store, ParticleStore::FieldId position) {
+  const std::size_t n = store.size();
+  const std::array<const double*, 3> x{store.component(position, 0), store.component(position, 1),
+                                       store.component(position, 2)};
+  const double mean = double(comm_.sum(n)) / comm_.size();
+  if (!partitioned_ || comm_.max(double(n)) > kRebalanceImbalance * mean) {
+    partition_ = RcbPartition::build(domain_lower_m_, domain_upper_m_, comm_.size(), x, n, comm_);
+    partitioned_ = true;
+  }
+  std::vector<std::vector<std::uint32_t>> leaving(std::size_t(comm_.size()));
+  std::vector<std::uint32_t> kept;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int owner = partition_.owner({x[0][i], x[1][i], x[2][i]});
+    (owner == comm_.rank() ? kept : leaving[std::size_t(owner)]).push_back(std::uint32_t(i));
+  }
+  std::vector<std::vector<double>> send(std::size_t(comm_.size()));
+  for (std::size_t r = 0; r < send.size(); ++r) store.pack_rows(leaving[r], send[r]);
+  const std::vector<std::vector<double>> received = comm_.exchange(send);
+  store.select(kept);
+  for (const auto& rows : received) store.append_rows(rows);
+}
+
+void GrainDecomposition::plan_halo(const std::array<const double*, 3>& x, std::size_t count,
+                                   std::span<const std::pair<std::uint32_t, Eigen::Vector3d>> images,
+                                   double range_m) {
+  const int ranks = comm_.size();
+  for (int r = 0; r < ranks; ++r) {
+    std::vector<std::uint32_t>& sends = halo_sends_[std::size_t(r)];
+    sends.clear();
+    if (r == comm_.rank()) continue;
+    const PartBox& box = partition_.box(r);
+    for (std::size_t i = 0; i < count; ++i)
+      if (box.distance_m({x[0][i], x[1][i], x[2][i]}) < range_m) sends.push_back(std::uint32_t(i));
+    for (const auto& [source, at] : images)
+      if (box.distance_m(at) < range_m) sends.push_back(source);
+    std::sort(sends.begin(), sends.end());
+    sends.erase(std::unique(sends.begin(), sends.end()), sends.end());
+  }
+  std::vector<std::vector<double>> counts(halo_sends_.size());
+  for (int r = 0; r < ranks; ++r) counts[std::size_t(r)].assign(1, double(halo_sends_[std::size_t(r)].size()));
+  halo_size_ = 0;
+  for (const auto& c : comm_.exchange(counts)) halo_size_ += std::size_t(c.at(0));
+}
+
+std::vector<double> GrainDecomposition::halo_rows(const ParticleStore& store) const {
+  std::vector<std::vector<double>> send(std::size_t(comm_.size()));
+  for (std::size_t r = 0; r < send.size(); ++r) store.pack_rows(halo_sends_[r], send[r]);
+  std::vector<double> rows;
+  for (const auto& part : comm_.exchange(send)) rows.insert(rows.end(), part.begin(), part.end());
+  return rows;
+}
+
+std::vector<std::vector<double>> GrainDecomposition::pack_for_halo(const double* records, std::size_t width) const {
+  std::vector<std::vector<double>> send(std::size_t(comm_.size()));
+  for (std::size_t r = 0; r < send.size(); ++r) {
+    send[r].resize(halo_sends_[r].size() * width);
+    for (std::size_t k = 0; k < halo_sends_[r].size(); ++k)
+      std::copy_n(records + std::size_t(halo_sends_[r][k]) * width, width, send[r].begin() + std::ptrdiff_t(k * width));
+  }
+  return send;
+}
+
+void GrainDecomposition::refresh(double* records, std::size_t width, std::size_t first_halo) const {
+  double* to = records + first_halo * width;
+  for (const auto& part : comm_.exchange(pack_for_halo(records, width))) to = std::copy(part.begin(), part.end(), to);
+  if (to != records + (first_halo + halo_size_) * width)
+    throw std::logic_error("GrainDecomposition::refresh: the halo's records do not match its plan");
+}
+
+}  // namespace grainflow

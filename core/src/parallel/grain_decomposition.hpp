@@ -1,0 +1,70 @@
+#pragma once
+// The grains divided among ranks (issue 35, item 1; docs/notes/mpi-design.md): each rank
+// owns the particles in its box of a recursive coordinate bisection (rcb_partition.hpp) and
+// holds halo copies of the other ranks' particles within the interaction range of its box.
+// The solver calls it at each neighbour-list build (migration, the halo's membership) and at
+// each stage whose records its pair loops read (the halo's records refreshed). The records
+// of the halo follow this rank's own particles in the solver's arrays; the wall ghosts and
+// periodic images of both follow the halo, made by the boundary model on each rank from
+// the particles it holds, so that the boundary plugins see no ranks.
+
+#include "communicator.hpp"
+#include "particle_store.hpp"
+#include "rcb_partition.hpp"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+namespace grainflow {
+
+class GrainDecomposition {
+ public:
+  /// The boxes are re-cut at a build where the most particles a rank owns exceed the mean
+  /// by this factor (the hopper empties into the bin: the load moves).
+  static constexpr double kRebalanceImbalance = 1.1;
+
+  GrainDecomposition(const Communicator& comm, const Eigen::Vector3d& domain_lower_m,
+                     const Eigen::Vector3d& domain_upper_m);
+  const Communicator& comm() const { return comm_; }
+  const RcbPartition& partition() const { return partition_; }
+
+  /// Of particles laid out alike on every rank (the bed), keeps this rank's share: the
+  /// rank-th of size() equal blocks in their order. The first migrate() sorts them out.
+  void keep_own_block(ParticleStore& store) const;
+  /// Re-cuts the boxes at the first call and where the load has become uneven, then sends
+  /// every particle to the rank whose box holds it. The particles kept come first in their
+  /// order, then those received, by sending rank.
+  void migrate(ParticleStore& store, ParticleStore::FieldId position);
+  /// Chooses the halo: for each other rank, this rank's particles within `range_m` of its
+  /// box, themselves or through one of their images (`images`: the source and position of
+  /// each ghost the boundary makes of this rank's particles). x: this rank's particles'
+  /// coordinates, three columns of `count`.
+  void plan_halo(const std::array<const double*, 3>& x, std::size_t count,
+                 std::span<const std::pair<std::uint32_t, Eigen::Vector3d>> images, double range_m);
+  /// Particles in this rank's halo (after plan_halo()).
+  std::size_t halo_size() const { return halo_size_; }
+  /// The halo particles' store rows (ParticleStore::pack_rows), in halo order.
+  std::vector<double> halo_rows(const ParticleStore& store) const;
+  /// Records of `width` doubles, this rank's particles' first: writes the halo's copies of
+  /// their owners' records from records + first_halo * width on, in halo order.
+  void refresh(double* records, std::size_t width, std::size_t first_halo) const;
+
+ private:
+  /// The send buffers of `width`-double records of this rank's particles to each rank.
+  std::vector<std::vector<double>> pack_for_halo(const double* records, std::size_t width) const;
+
+  Communicator comm_;
+  Eigen::Vector3d domain_lower_m_, domain_upper_m_;
+  RcbPartition partition_;
+  bool partitioned_ = false;
+  /// Per rank: this rank's particles that rank keeps in its halo, ascending.
+  std::vector<std::vector<std::uint32_t>> halo_sends_;
+  std::size_t halo_size_ = 0;
+};
+
+}  // namespace grainflow
