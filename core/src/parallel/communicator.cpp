@@ -100,7 +100,8 @@ std::vector<std::vector<double>> Communicator::exchange(const std::vector<std::v
   }
   MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
   for (int r = 0; r < size_; ++r) receive_offsets[r + 1] = receive_offsets[r] + receive_counts[r];
-  std::vector<double> packed(std::size_t(send_offsets[size_])), received(std::size_t(receive_offsets[size_]));
+  std::vector<double> packed(static_cast<std::size_t>(send_offsets[size_])),
+      received(static_cast<std::size_t>(receive_offsets[size_]));
   for (int r = 0; r < size_; ++r) std::copy(send[r].begin(), send[r].end(), packed.begin() + send_offsets[r]);
   MPI_Alltoallv(packed.data(), send_counts.data(), send_offsets.data(), MPI_DOUBLE, received.data(),
                 receive_counts.data(), receive_offsets.data(), MPI_DOUBLE, MPI_COMM_WORLD);
