@@ -130,12 +130,24 @@ if(GRAINFLOW_MPI)
     set_tests_properties(mpi_grains_${ranks}_ranks PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} PROCESSORS 2
                          ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
   endforeach()
-  # Meanwhile the program on many ranks refuses, before it writes anything.
+  # `grainflow run` on 2 and 3 ranks against one rank, and a checkpoint of 2 ranks continued
+  # on 3 (test_mpi_run.py says what it compares and why within 1e-7).
+  add_test(NAME mpi_run COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_mpi_run.py $<TARGET_FILE:grainflow>
+                                ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(mpi_run PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} PROCESSORS 2)
+  # What is not divided yet is refused on many ranks before anything is written: a case with
+  # observers (the hopper), and every command but run.
   add_test(NAME mpi_run_refused
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:grainflow>
-                   run ${PROJECT_SOURCE_DIR}/cases/column.json --out ${CMAKE_CURRENT_BINARY_DIR}/mpi_run_refused)
+                   run ${PROJECT_SOURCE_DIR}/cases/hopper_vacuum_coarse.json --out ${CMAKE_CURRENT_BINARY_DIR}/mpi_run_refused)
   set_tests_properties(mpi_run_refused PROPERTIES
-                       PASS_REGULAR_EXPRESSION "run: started on 2 ranks; grainflow runs a case on one rank only so far"
+                       PASS_REGULAR_EXPRESSION "/observers: expected none on 2 ranks, found 1 observer"
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  add_test(NAME mpi_check_refused
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:grainflow>
+                   check ${PROJECT_SOURCE_DIR}/cases/column.json)
+  set_tests_properties(mpi_check_refused PROPERTIES
+                       PASS_REGULAR_EXPRESSION "check: started on 2 ranks; only `grainflow run` divides a case among ranks"
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 endif()
 

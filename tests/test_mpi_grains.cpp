@@ -65,10 +65,11 @@ struct Comparison {
   std::size_t migrated = 0;
 };
 
-/// The case stepped `steps` times on one rank and on all ranks; `prepare` edits the bed
+/// The case stepped `steps` times on one rank and on all ranks, the neighbour lists rebuilt
+/// (and the particles migrated) every `rebuild_every` steps besides; `prepare` edits the bed
 /// first (the same on both).
 Comparison compare(const std::vector<std::string>& overrides, const std::filesystem::path& case_file, int steps,
-                   const std::function<void(SphSolver&)>& prepare = {}) {
+                   int rebuild_every, const std::function<void(SphSolver&)>& prepare = {}) {
   const Communicator comm = Communicator::world();
   const ResolvedCase resolved = resolve_case(read_case(case_file, overrides), test::registry());
   Simulation one_rank(resolved), all_ranks(resolved);
@@ -78,15 +79,19 @@ Comparison compare(const std::vector<std::string>& overrides, const std::filesys
     prepare(all_ranks.solver());
   }
   all_ranks.solver().distribute(comm);
-  for (int s = 0; s < steps; ++s) one_rank.solver().step();
-  all_ranks.solver().step();  // the first step divides the particles
+  const auto step = [&](Simulation& simulation, int s) {
+    if (s > 0 && s % rebuild_every == 0) simulation.solver().invalidate_neighbours();
+    simulation.solver().step();
+  };
+  for (int s = 0; s < steps; ++s) step(one_rank, s);
+  step(all_ranks, 0);  // the first step divides the particles
   std::vector<double> first_ids;
   {
     const ParticleStore& store = all_ranks.solver().store();
     for (std::size_t i = 0; i < store.size(); ++i) first_ids.push_back(store.component(id_all, 0)[i]);
     std::sort(first_ids.begin(), first_ids.end());
   }
-  for (int s = 1; s < steps; ++s) all_ranks.solver().step();
+  for (int s = 1; s < steps; ++s) step(all_ranks, s);
 
   Comparison c;
   const ParticleStore& store = all_ranks.solver().store();
@@ -126,11 +131,13 @@ void check(const Comparison& c, std::size_t expected_particles) {
 
 }  // namespace
 
-// cases/column.json's bed (60 x 3 x 50 at 1.667 mm) settling in its box from the lattice:
+// cases/column.json's bed (60 x 3 x 50 at 1.667 mm) settling in its box from its lattice:
 // walls at x and z (the halo's wall ghosts), periodic front and rear (the halo's periodic
-// images), the paper's midpoint rule. 120 steps.
+// images), the paper's midpoint rule; 400 steps, the lists rebuilt every 100, where the
+// particles that crossed a cut change rank (84 on 2 ranks, 138 on 3) and must meet the wall's
+// friction on their new rank.
 TEST_CASE("the settling column on many ranks steps as on one rank") {
-  const Comparison c = compare({}, test::source_dir() / "cases" / "column.json", 120);
+  const Comparison c = compare({}, test::source_dir() / "cases" / "column.json", 400, 100);
   check(c, 9000);
 }
 
@@ -143,7 +150,7 @@ TEST_CASE("the incline crossing its periodic face on many ranks steps as on one 
     for (std::size_t i = 0; i < solver.store().size(); ++i) u[i] = 2.0;
   };
   const Comparison c = compare({"sph.integrator=leapfrog"}, test::source_dir() / "cases" / "validation" / "incline_2d.json",
-                               300, set_moving);
+                               300, 100, set_moving);
   check(c, 512);
   if (Communicator::world().distributed() && Communicator::world().rank() == 0) CHECK(c.migrated > 0);
 }

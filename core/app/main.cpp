@@ -355,6 +355,7 @@ int run_case(const ResolvedCase& resolved, const Arguments& args, int argc, char
   options.from_checkpoint = args.from;
   options.overwrite = args.overwrite;
   options.command_line.assign(argv, argv + argc);
+  refuse_what_many_ranks_lack(resolved, Communicator::world().size());
   refuse_another_runs_folder(resolved, options);  // before the bed is built: a refusal costs nothing
   refuse_case_beyond_memory(resolved);            // before the particles are allocated
   const MemoryEstimate memory = estimate_memory(resolved);
@@ -362,6 +363,7 @@ int run_case(const ResolvedCase& resolved, const Arguments& args, int argc, char
   allocating(memory.total_bytes(),
              fmt::format("{}: the models and the bed of {:.3g} particles", resolved.source, memory.particles),
              [&] { simulation.emplace(resolved); });
+  simulation->solver().distribute(Communicator::world());  // on one rank: nothing
   install_interrupt_handler();
   return allocating(memory.total_bytes(), resolved.source + ": the run", [&] { return run(*simulation, options); });
 }
@@ -383,21 +385,35 @@ int study(const Arguments& args) {
 
 }  // namespace
 
-/// A command started on many ranks (mpirun -np N, srun) stops before it reads or writes
-/// anything: only the grains' solver divides among ranks so far (issue 35), and N copies of
-/// one run would write the same folder.
+/// On many ranks (mpirun -np N, srun) only `run` divides its work among them (issue 35);
+/// another command stops before it reads or writes anything, since N copies of it would
+/// write the same files. Rank 0 alone writes files and logs.
 void refuse_many_ranks(const std::string& command) {
   const Communicator world = Communicator::world();
-  if (world.distributed())
-    throw InputError(fmt::format(
-        "{}: started on {} ranks; grainflow runs a case on one rank only so far (the grains' solver divides among "
-        "ranks, its outputs, observers, events and air do not yet: issue 35). Start it without mpirun or srun, or "
-        "with one rank",
-        command.empty() ? "grainflow" : command, world.size()));
+  if (world.distributed() && command != "run")
+    throw InputError(fmt::format("{}: started on {} ranks; only `grainflow run` divides a case among ranks (issue 35): "
+                                 "start it without mpirun or srun, or with one rank",
+                                 command.empty() ? "grainflow" : command, world.size()));
+}
+
+/// Says what stopped the program and returns its exit code; on many ranks it ends every
+/// rank at once (one rank's error would leave the others waiting for it).
+int stop_on_error(const char* kind, const char* what, int code) {
+  std::cerr << "grainflow: " << kind << ": " << what << "\n";
+  const Communicator world = Communicator::world();
+  if (world.distributed()) {
+    std::cerr.flush();
+    world.abort(code);
+  }
+  return code;
 }
 
 int main(int argc, char** argv) {
   MpiSession mpi(argc, argv);
+  if (Communicator::world().rank() != 0) {
+    set_writes_files(false);
+    spdlog::set_level(spdlog::level::off);
+  }
   CLI::App app;
   Arguments args;
   try {
@@ -415,16 +431,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
   } catch (const InputError& e) {
-    std::cerr << "grainflow: error: " << e.what() << "\n";
-    return exit_input;
+    return stop_on_error("error", e.what(), exit_input);
   } catch (const OutputError& e) {  // a study's tables, a file before the run's log is open
-    std::cerr << "grainflow: error: " << e.what() << "\n";
-    return exit_output;
+    return stop_on_error("error", e.what(), exit_output);
   } catch (const AllocationError& e) {
-    std::cerr << "grainflow: error: " << e.what() << "\n";
-    return exit_memory;
+    return stop_on_error("error", e.what(), exit_memory);
   } catch (const std::exception& e) {
-    std::cerr << "grainflow: internal error: " << e.what() << "\n";
-    return exit_failed;
+    return stop_on_error("internal error", e.what(), exit_failed);
   }
 }

@@ -29,9 +29,15 @@ bool write_all(int descriptor, std::string_view bytes) {
   return true;
 }
 
+bool g_writes_files = true;
+
 }  // namespace
 
+bool writes_files() { return g_writes_files; }
+void set_writes_files(bool writes) { g_writes_files = writes; }
+
 void write_file_atomically(const fs::path& file, std::string_view contents, bool durable) {
+  if (!g_writes_files) return;
   const fs::path partial = file.string() + ".partial";
   const int descriptor = ::open(partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (descriptor < 0) fail(partial, "open", errno);
@@ -64,6 +70,7 @@ void write_file_atomically(const fs::path& file, std::string_view contents, bool
 }
 
 AppendFile::AppendFile(fs::path file, std::string_view initial) : file_(std::move(file)) {
+  if (!g_writes_files) return;
   write_file_atomically(file_, initial);
   descriptor_ = ::open(file_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (descriptor_ < 0) fail(file_, "open", errno);
@@ -75,6 +82,7 @@ AppendFile::~AppendFile() {
 }
 
 void AppendFile::append(std::string_view text) {
+  if (descriptor_ < 0) return;  // a rank that writes no files
   if (!write_all(descriptor_, text)) {
     const int error = errno;
     if (::ftruncate(descriptor_, off_t(size_)) != 0) {}  // no half line left behind, where it can be helped

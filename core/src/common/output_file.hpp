@@ -16,6 +16,12 @@ class OutputError : public std::runtime_error {
   explicit OutputError(const std::string& message) : std::runtime_error(message) {}
 };
 
+/// Whether this process writes the run's files: on many ranks only rank 0 does (main sets
+/// it), as LAMMPS's rank 0 alone writes its log and dumps; the others' writes below are
+/// no-ops, so that one run on N ranks writes one folder. True unless set otherwise.
+bool writes_files();
+void set_writes_files(bool writes);
+
 /// Writes `contents` to `file` whole or not at all: to "<file>.partial" beside it, renamed
 /// over `file` once complete. `durable` also fsyncs the file and then its folder (a
 /// checkpoint: once written, it survives a crash of the machine). Throws OutputError, with

@@ -111,7 +111,14 @@ std::vector<std::vector<double>> Communicator::exchange(const std::vector<std::v
   return out;
 }
 
+void Communicator::abort(int code) const {
+  if (size_ > 1) MPI_Abort(MPI_COMM_WORLD, code);
+  std::exit(code);
+}
+
 #else  // a build without MPI: one rank
+
+void Communicator::abort(int code) const { std::exit(code); }
 
 bool MpiSession::built_with_mpi() { return false; }
 MpiSession::MpiSession(int&, char**&) {}

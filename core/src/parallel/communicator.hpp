@@ -41,6 +41,9 @@ class Communicator {
   /// send[r] goes to rank r (size() buffers, empty ones allowed); returns what each rank
   /// sent this one, indexed by sender.
   std::vector<std::vector<double>> exchange(const std::vector<std::vector<double>>& send) const;
+  /// Ends the program on every rank with `code` (MPI_Abort): for an error that one rank
+  /// may meet alone, where the others would wait for it in their next collective.
+  [[noreturn]] void abort(int code) const;
 
  private:
   int rank_ = 0, size_ = 1;

@@ -69,6 +69,15 @@ std::vector<double> GrainDecomposition::halo_rows(const ParticleStore& store) co
   return rows;
 }
 
+void GrainDecomposition::gather(const ParticleStore& store, ParticleStore& into) const {
+  std::vector<std::uint32_t> all(store.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = std::uint32_t(i);
+  std::vector<std::vector<double>> send(std::size_t(comm_.size()));
+  store.pack_rows(all, send[0]);
+  into.select({});
+  for (const auto& rows : comm_.exchange(send)) into.append_rows(rows);
+}
+
 std::vector<std::vector<double>> GrainDecomposition::pack_for_halo(const double* records, std::size_t width) const {
   std::vector<std::vector<double>> send(std::size_t(comm_.size()));
   for (std::size_t r = 0; r < send.size(); ++r) {

@@ -53,6 +53,9 @@ class GrainDecomposition {
   /// Records of `width` doubles, this rank's particles' first: writes the halo's copies of
   /// their owners' records from records + first_halo * width on, in halo order.
   void refresh(double* records, std::size_t width, std::size_t first_halo) const;
+  /// Every rank's particles, by rank, into `into` (a store with the same fields) on rank 0;
+  /// `into` is left empty on the others.
+  void gather(const ParticleStore& store, ParticleStore& into) const;
 
  private:
   /// The send buffers of `width`-double records of this rank's particles to each rank.

@@ -176,12 +176,14 @@ int Run::execute() {
   }
   prepare_output();
   summary_["stabilisation"] = stabilisation_name(solver_.settings().stabilisation);
-  summary_["particles"] = solver_.store().size();
+  summary_["particles"] = solver_.communicator().sum(solver_.store().size());
   summary_["mass_kg"] = solver_.total_mass_kg();
   summary_["weight_N"] = weight_N_;
   summary_["threads"] = omp_get_max_threads();
-  spdlog::info("grainflow {} ({}), case {}, {} particles, {} threads", GRAINFLOW_VERSION, git_revision(),
-               sim_.resolved().file.string(), solver_.store().size(), omp_get_max_threads());
+  spdlog::info("grainflow {} ({}), case {}, {} particles, {} threads{}", GRAINFLOW_VERSION, git_revision(),
+               sim_.resolved().file.string(), summary_["particles"].get<std::size_t>(), omp_get_max_threads(),
+               solver_.communicator().distributed() ? fmt::format(" on each of {} ranks", solver_.communicator().size())
+                                                    : std::string());
   sim_.warn_unoptimised_plugins();  // here, where the run's log file receives it
   try {
     if (options_.from_checkpoint.empty()) {
@@ -220,7 +222,7 @@ int Run::execute() {
 
 void Run::prepare_output() {
   refuse_another_runs_folder(sim_.resolved(), options_);  // again: the folder may have changed since main's check
-  if (options_.overwrite) clear_earlier_outputs();
+  if (options_.overwrite && writes_files()) clear_earlier_outputs();
   make_output_folder();
   // A continued run keeps what its folder already holds from before the checkpoint's time
   // (the run it came from, if the folder is that run's): the log, the series rows
@@ -229,10 +231,12 @@ void Run::prepare_output() {
   // continues where its time is past 0.
   continuing_ = !options_.from_checkpoint.empty() && !resume_settling_ &&
                 restored_run_state_.value("run_started", solver_.time_s() > 0);
-  file_sink_ = std::make_shared<spdlog::sinks::basic_file_sink_mt>((out_dir_ / "grainflow.log").string(),
-                                                                   !continuing_ && !resume_settling_);
   if (!options_.from_checkpoint.empty()) restore_run_state(restored_run_state_);
-  spdlog::default_logger()->sinks().push_back(file_sink_);
+  if (writes_files()) {
+    file_sink_ = std::make_shared<spdlog::sinks::basic_file_sink_mt>((out_dir_ / "grainflow.log").string(),
+                                                                     !continuing_ && !resume_settling_);
+    spdlog::default_logger()->sinks().push_back(file_sink_);
+  }
   // The log reaches the file at once for a warning, else every kLogFlush_s while stepping
   // (advance()) and at every checkpoint: a killed run keeps its log. (On this thread: a
   // flushing thread would race the sinks' list, which a Run changes.)
@@ -292,7 +296,9 @@ bool Run::advance(Progress& progress, Done done, Observe observe, Extra extra) {
     // uninterrupted run takes, bit for bit. A still bed rebuilds rarely: after
     // kInterruptGrace_s of wall time it stops where it is (its continuation then differs from
     // the uninterrupted run in the last bits); a second interrupt stops at once.
-    if (interrupt_requested()) {
+    // On many ranks every rank stops at the same step: the decisions are collective.
+    const Communicator& ranks = solver_.communicator();
+    if (ranks.any(interrupt_requested())) {
       if (interrupt_wall_s_ < 0) {
         interrupt_wall_s_ = omp_get_wtime();
         spdlog::info("interrupted: stopping at the next rebuild of the neighbour lists, within {} s "
@@ -300,7 +306,7 @@ bool Run::advance(Progress& progress, Done done, Observe observe, Extra extra) {
                      kInterruptGrace_s);
       }
       const bool at_rebuild = solver_.next_step_rebuilds_neighbours();
-      if (at_rebuild || g_interrupts.load() >= 2 || omp_get_wtime() - interrupt_wall_s_ > kInterruptGrace_s) {
+      if (ranks.any(at_rebuild || g_interrupts.load() >= 2 || omp_get_wtime() - interrupt_wall_s_ > kInterruptGrace_s)) {
         if (!at_rebuild)
           spdlog::warn("stopped between rebuilds of the neighbour lists: a run continued from interrupted.chk "
                        "will differ from an uninterrupted one in the last bits");
@@ -470,7 +476,8 @@ void Run::write_row(CsvSeries& series) {
 }
 
 void Run::write_snapshot(const std::string& name) {
-  const ParticleStore& store = solver_.store();
+  ParticleStore gathered;
+  const ParticleStore& store = solver_.particles_of_all_ranks(gathered);
   const std::size_t n = store.size();
   ExtraArray packing{"packing_fraction", 1, std::vector<double>(n)};
   ExtraArray speed{"speed_m_per_s", 1, std::vector<double>(n)};
@@ -579,7 +586,8 @@ void Run::write_checkpoint_file(const fs::path& file) {
   CheckpointInfo info = sim_.checkpoint_info();
   info.phase = settling_ ? "settling" : "running";
   info.run_state = run_state();
-  write_checkpoint(file, solver_.store(), info);
+  ParticleStore gathered;
+  write_checkpoint(file, solver_.particles_of_all_ranks(gathered), info);
   last_checkpoint_ = file;
   spdlog::default_logger()->flush();
   // The run goes on from freshly built neighbour lists, exactly as one continued from
@@ -600,6 +608,22 @@ int Run::finish(int code, const std::string& status) {
 
 }  // namespace
 
+void refuse_what_many_ranks_lack(const ResolvedCase& resolved, int ranks) {
+  if (ranks <= 1) return;
+  const json& c = resolved.config;
+  const auto refuse = [&](const std::string& path, const std::string& what) {
+    throw InputError(fmt::format("{}: {}: expected none on {} ranks, found {}; on many ranks grainflow divides the "
+                                 "grains' solver and writes series.csv, summary.json, snapshots and checkpoints, and "
+                                 "does not yet divide the air, the observers, the grid files or the seeded "
+                                 "perturbation (issue 35): run this case on one rank",
+                                 resolved.source, path, ranks, what));
+  };
+  if (resolved.air) refuse("/air", "air");
+  if (const std::size_t n = c["observers"].size(); n > 0) refuse("/observers", fmt::format("{} observer{}", n, n == 1 ? "" : "s"));
+  if (c["output"]["grid"]["enabled"].get<bool>()) refuse("/output/grid/enabled", "grid files");
+  if (c["run"]["seed"].get<std::uint64_t>() != 0) refuse("/run/seed", fmt::format("seed {}", c["run"]["seed"].dump()));
+}
+
 void install_interrupt_handler() {
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
@@ -619,7 +643,26 @@ bool checkpoint_of_run_folder(const fs::path& checkpoint, const fs::path& run_fo
   return holder == folder || (holder.filename() == "checkpoints" && holder.parent_path() == folder);
 }
 
+namespace {
+void refuse_another_runs_folder_here(const ResolvedCase& resolved, const RunOptions& options);
+}  // namespace
+
 void refuse_another_runs_folder(const ResolvedCase& resolved, const RunOptions& options) {
+  // On many ranks rank 0 looks and every rank refuses alike: the others would find the
+  // folder rank 0 has begun.
+  const Communicator world = Communicator::world();
+  std::string refusal;
+  if (world.rank() == 0) try {
+      refuse_another_runs_folder_here(resolved, options);
+    } catch (const InputError& e) {
+      refusal = e.what();
+    }
+  refusal = world.broadcast(refusal, 0);
+  if (!refusal.empty()) throw InputError(refusal);
+}
+
+namespace {
+void refuse_another_runs_folder_here(const ResolvedCase& resolved, const RunOptions& options) {
   const fs::path out_dir = run_output_folder(resolved, options);
   const std::vector<fs::path> present = earlier_run_outputs(out_dir);
   if (present.empty() || options.overwrite) return;
@@ -641,6 +684,7 @@ void refuse_another_runs_folder(const ResolvedCase& resolved, const RunOptions& 
       output_folder_named_by(resolved, options), bounded_excerpt(out_dir.string(), 200), recorded_case,
       present.front().filename().string(), (out_dir / "interrupted.chk").string()));
 }
+}  // namespace
 
 int run(Simulation& simulation, const RunOptions& options) {
   const int threads = simulation.config()["run"]["threads"].get<int>();

@@ -164,7 +164,10 @@ void Simulation::warn_unoptimised_plugins() const {
 
 CheckpointInfo Simulation::restore(const fs::path& file) {
   std::vector<std::string> missing, ignored;
+  // On many ranks every rank reads every particle, then keeps its share again.
+  solver_->store().resize(solver_->communicator().sum(solver_->store().size()));
   const CheckpointInfo info = read_checkpoint(file, solver_->store(), missing, ignored);
+  solver_->distribute(solver_->communicator());
   if (info.dimensions != solver_->settings().dimensions)
     throw InputError(fmt::format("{}: expected a checkpoint of a {}-D case, found one written by a {}-D case",
                                  file.string(), solver_->settings().dimensions, info.dimensions));

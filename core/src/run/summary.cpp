@@ -92,7 +92,7 @@ void add_run_summary(const SphSolver& solver, const GrainAirExchange* air, const
                                        {"grid_to_grains", t.grid_to_grains_wall_s}}}};
   }
   summary["neighbour_rebuilds"] = solver.neighbour_rebuilds();
-  summary["neighbour_pairs"] = solver.neighbours().indices.size();
+  summary["neighbour_pairs"] = solver.communicator().sum(solver.neighbours().indices.size());
 }
 
 }  // namespace grainflow

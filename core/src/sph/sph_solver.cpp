@@ -295,9 +295,11 @@ void SphSolver::rebuild() {
   }
   if (decomposition_) decomposition_->migrate(store_, fields_.position);
   const std::size_t n = store_.size();
-  const double* h = store_.component(fields_.smoothing_length, 0);
   double h_max = 0;
-  for (std::size_t i = 0; i < n; ++i) h_max = std::max(h_max, h[i]);
+  {
+    const double* h = store_.component(fields_.smoothing_length, 0);
+    for (std::size_t i = 0; i < n; ++i) h_max = std::max(h_max, h[i]);
+  }
   const double range = 2.0 * comm_.max(h_max) + skin_m_;
   const Eigen::Vector3d margin = Eigen::Vector3d::Constant(range);
   grid_ = CellGrid(settings_.domain_min_m - margin, settings_.domain_max_m + margin, range);
@@ -359,6 +361,7 @@ void SphSolver::rebuild() {
     const double* x = store_.component(fields_.position, a);
     position_at_build_[a].assign(x, x + n);
   }
+  const double* h = store_.component(fields_.smoothing_length, 0);  // after the halo's visit to the store
   smoothing_length_at_build_.assign(h, h + n);
   rebuild_needed_ = false;
   ++rebuilds_;
@@ -414,6 +417,13 @@ void SphSolver::distribute(const Communicator& comm) {
   decomposition_ = std::make_unique<GrainDecomposition>(comm, settings_.domain_min_m, settings_.domain_max_m);
   decomposition_->keep_own_block(store_);
   rebuild_needed_ = true;
+}
+
+const ParticleStore& SphSolver::particles_of_all_ranks(ParticleStore& scratch) const {
+  if (!decomposition_) return store_;
+  scratch = store_;
+  decomposition_->gather(store_, scratch);
+  return scratch;
 }
 
 void SphSolver::pad_neighbour_lists(std::uint32_t sentinel) {
@@ -1198,10 +1208,10 @@ void SphSolver::leapfrog_update(double dt) {
 }
 
 double SphSolver::step(double time_to_sync_s) {
-  const std::size_t n = store_.size();
   const bool leapfrog = settings_.integrator == Integrator::leapfrog;
   update_smoothing_lengths();
   if (!neighbour_lists_valid()) rebuild();
+  const std::size_t n = store_.size();  // after the rebuild, which migrates particles between ranks
   // Non-zero only after a leapfrog step (a checkpoint of a leapfrog run, too).
   evaluate_rates(true, lagged_update_dt_);
   lagged_update_dt_ = 0;

@@ -116,6 +116,9 @@ class SphSolver {
   /// nothing changes.
   void distribute(const Communicator& comm);
   const Communicator& communicator() const { return comm_; }
+  /// The particles of every rank, for a file that holds them all: this rank's store on one
+  /// rank; on many, every rank's gathered into `scratch` on rank 0 (empty on the others).
+  const ParticleStore& particles_of_all_ranks(ParticleStore& scratch) const;
 
   /// One step of the integrator; returns the step taken [s]. With a finite time_to_sync_s (the time left
   /// until the air's next exchange) the steps divide that interval evenly: the step is

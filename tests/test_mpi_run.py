@@ -1,0 +1,102 @@
+#!/usr/bin/python3
+"""`grainflow run` on many ranks (issue 35) against the same run on one rank.
+
+Reference: the one-rank run of cases/column.json's bed falling from its lattice (settling off,
+4 ms, 2045 steps of the midpoint rule), written to its own folder. On 2 and 3 ranks the run
+writes the same files (series.csv, summary.json, snapshots, checkpoints) with the same rows,
+steps, particles, neighbour rebuilds and pairs, and values equal to round-off: the rank count
+changes the order of the pair sums where halo copies are neighbours and of the sums over
+ranks, and the bed's fall amplifies round-off to relative differences of 1e-9 at most here
+(the series are compared at 1e-7, a wrong halo moves them by 1e-3 and more). A checkpoint
+written on 2 ranks (at 2 ms) and continued on 3 ends where the straight run ends, to the same
+tolerance. Usage: test_mpi_run.py GRAINFLOW MPIEXEC SOURCE_DIR
+"""
+
+import csv
+import glob
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+GRAINFLOW, MPIEXEC, SOURCE = sys.argv[1:4]
+CASE = os.path.join(SOURCE, "cases", "column.json")
+SETTINGS = ["--set", "run.settle.enabled=false", "--set", "run.end_time_s=0.004", "--set", "output.snapshot_interval_s=0.002",
+            "--set", "output.checkpoint_interval_s=0.001"]
+TOLERANCE = 1e-7  # relative, of each series value and summary number
+
+
+def run(ranks, out, *extra):
+    env = dict(os.environ, OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1")
+    command = [MPIEXEC, "-np", str(ranks), GRAINFLOW, "run", CASE, "--out", out, *SETTINGS, *extra]
+    done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600)
+    if done.returncode != 0:
+        raise AssertionError(f"{' '.join(command)} exited {done.returncode}:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}")
+    return done.stdout
+
+
+def series(folder):
+    with open(os.path.join(folder, "series.csv")) as f:
+        rows = list(csv.reader(f))
+    return rows[0], [[float(v) for v in row] for row in rows[1:]]
+
+
+def summary(folder):
+    with open(os.path.join(folder, "summary.json")) as f:
+        return json.load(f)
+
+
+def relative(a, b):
+    return abs(a - b) / max(abs(a), abs(b), 1e-300)
+
+
+class ManyRanks(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="grainflow-mpi-run-")
+        cls.one = os.path.join(cls.tmp.name, "one")
+        run(1, cls.one)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def assert_same_run(self, folder):
+        header, rows = series(self.one)
+        other_header, other_rows = series(folder)
+        self.assertEqual(other_header, header)
+        self.assertEqual(len(other_rows), len(rows))
+        worst = max(relative(a, b) for r, s in zip(rows, other_rows) for a, b in zip(r, s))
+        print(f"{folder}: largest relative difference of series.csv from one rank: {worst:.3g}")
+        self.assertLess(worst, TOLERANCE)
+        one, other = summary(self.one), summary(folder)
+        for key in ("status", "particles", "steps", "neighbour_rebuilds", "neighbour_pairs"):
+            self.assertEqual(other[key], one[key], key)
+        for key in ("mass_kg", "kinetic_energy_J", "max_speed_m_per_s", "end_time_s"):
+            self.assertLess(relative(other[key], one[key]), TOLERANCE, key)
+        self.assertEqual(sorted(os.listdir(os.path.join(folder, "snapshots"))),
+                         sorted(os.listdir(os.path.join(self.one, "snapshots"))))
+        with open(os.path.join(folder, "snapshots", "particles_000002.vtu"), "rb") as f:
+            self.assertIn(b'NumberOfPoints="9000"', f.read(4096))
+
+    def test_two_and_three_ranks_write_the_one_rank_run(self):
+        for ranks in (2, 3):
+            folder = os.path.join(self.tmp.name, f"ranks{ranks}")
+            log = run(ranks, folder)
+            self.assertIn(f"on each of {ranks} ranks", log)
+            self.assert_same_run(folder)
+
+    def test_a_checkpoint_of_two_ranks_continues_on_three(self):
+        folder = os.path.join(self.tmp.name, "continued")
+        run(2, folder, "--until", "0.0025")
+        # The checkpoint at the first step past 2 ms (t_0.002001.chk or so).
+        [checkpoint] = glob.glob(os.path.join(folder, "checkpoints", "t_0.002*.chk"))
+        run(3, folder, "--from", checkpoint)
+        self.assert_same_run(folder)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=sys.argv[:1], verbosity=2)
