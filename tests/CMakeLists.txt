@@ -143,6 +143,14 @@ if(GRAINFLOW_MPI)
   set_tests_properties(mpi_run_refused PROPERTIES
                        PASS_REGULAR_EXPRESSION "/observers: expected none on 2 ranks, found 1 observer"
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  # The benchmark of ranks against threads (tools/bench/ranks_vs_threads.sh), one short round:
+  # a header and three rows.
+  add_test(NAME ranks_vs_threads_benchmark
+    COMMAND bash -c "rm -f ${CMAKE_CURRENT_BINARY_DIR}/ranks_vs_threads.csv && GRAINFLOW_RANKS_SMOKE=1 \
+                     GRAINFLOW_BIN=$<TARGET_FILE_DIR:grainflow> ${PROJECT_SOURCE_DIR}/tools/bench/ranks_vs_threads.sh 1 0 \
+                     ${CMAKE_CURRENT_BINARY_DIR}/ranks_vs_threads.csv && \
+                     test $(wc -l < ${CMAKE_CURRENT_BINARY_DIR}/ranks_vs_threads.csv) -eq 4")
+  set_tests_properties(ranks_vs_threads_benchmark PROPERTIES TIMEOUT 120 PROCESSORS 2)
   add_test(NAME mpi_check_refused
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:grainflow>
                    check ${PROJECT_SOURCE_DIR}/cases/column.json)

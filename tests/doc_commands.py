@@ -33,6 +33,8 @@ import tempfile
 
 SOURCE = pathlib.Path(sys.argv[1]).resolve()
 BIN = pathlib.Path(sys.argv[2]).resolve()
+# A launcher's prefix (mpirun -np N) is checked as the command it starts, on one rank.
+LAUNCHER = re.compile(r"^(mpirun|mpiexec|srun)\s+(-\S+\s+\S+\s+)*")
 COMMAND = re.compile(r"^(PYTHONPATH=\S+\s+)?(/usr/bin/)?(python3\s+)?((build/bin/)?grainflow(-bench)?(\s|$)|tools/\S+)")
 PLACEHOLDER = re.compile(r"^\[|(^|=)[A-Z][A-Z_]+$|\$|^<")
 
@@ -55,7 +57,7 @@ def commands_of(path):
         text = line.strip()
         if text.startswith("#"):
             continue
-        text = re.sub(r"\s+#.*$", "", text)
+        text = LAUNCHER.sub("", re.sub(r"\s+#.*$", "", text))
         if COMMAND.match(text):
             found.append((number, text))
     return found

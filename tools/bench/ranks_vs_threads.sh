@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The cost of MPI on one node (issue 35, item 5): the same run on 1 rank x 1 thread, 1 rank x
+# 2 threads and 2 ranks x 1 thread, alternating, each `rounds` times, and the median wall time
+# of its run proper (summary.json's run_wall_time_s). The case: cases/column.json's 9000
+# particles falling from their lattice, settling off, for `end_time` simulated seconds (the
+# default 0.004 s: 2045 steps of the midpoint rule). Run it alone: on 2 cores a second process
+# ruins every figure.
+#
+#   tools/bench/ranks_vs_threads.sh [rounds] [end_time_s] [CSV]
+#
+# Appends one row per configuration (date, git revision, ranks, threads, median seconds,
+# seconds per step) to CSV (default output/bench/ranks_vs_threads.csv). GRAINFLOW_BIN names the
+# folder of grainflow (default build/bin); GRAINFLOW_RANKS_SMOKE=1 runs one short round (the
+# test ranks_vs_threads_benchmark, so that the benchmark cannot go stale unnoticed).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+rounds=${1:-3}
+end_time=${2:-0.004}
+csv=${3:-output/bench/ranks_vs_threads.csv}
+if [[ ${GRAINFLOW_RANKS_SMOKE:-0} == 1 ]]; then rounds=1; end_time=0.0001; fi
+bin=${GRAINFLOW_BIN:-build/bin}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1  # CI runs as root
+mkdir -p "$(dirname "$csv")"
+scratch=$(mktemp -d)
+trap 'rm -rf "$scratch"' EXIT
+configurations=("1 1" "1 2" "2 1")
+declare -A times
+for ((round = 0; round < rounds; round++)); do
+  for configuration in "${configurations[@]}"; do
+    read -r ranks threads <<<"$configuration"
+    out="$scratch/r${ranks}t${threads}_$round"
+    OMP_NUM_THREADS=$threads mpiexec -np "$ranks" --bind-to none "$bin/grainflow" run cases/column.json \
+      --set run.settle.enabled=false --set run.end_time_s="$end_time" --set output.snapshot_interval_s=0 \
+      --out "$out" >"$out.log" 2>&1
+    times[$configuration]+="$(/usr/bin/python3 -c "import json; s = json.load(open('$out/summary.json')); print(s['run_wall_time_s'], s['steps'])") "
+  done
+done
+[[ -f $csv ]] || echo "date,revision,ranks,threads,rounds,median_run_wall_s,ms_per_step" >"$csv"
+revision=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+for configuration in "${configurations[@]}"; do
+  read -r ranks threads <<<"$configuration"
+  /usr/bin/python3 - "$ranks" "$threads" "$rounds" "$revision" "$csv" ${times[$configuration]} <<'EOF'
+import datetime, statistics, sys
+ranks, threads, rounds, revision, csv = sys.argv[1:6]
+pairs = sys.argv[6:]
+walls = [float(w) for w in pairs[0::2]]
+steps = int(pairs[1])
+median = statistics.median(walls)
+print(f"{ranks} rank(s) x {threads} thread(s): median {median:.2f} s over {rounds} rounds "
+      f"({1e3 * median / steps:.3f} ms a step; each: {', '.join(f'{w:.2f}' for w in walls)})")
+with open(csv, "a") as f:
+    f.write(f"{datetime.date.today()},{revision},{ranks},{threads},{rounds},{median:.4f},{1e3 * median / steps:.4f}\n")
+EOF
+done
