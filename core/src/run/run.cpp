@@ -211,6 +211,9 @@ int Run::execute() {
     spdlog::error("{}", why);
     spdlog::default_logger()->flush();
     std::cerr << "grainflow: error: " << why << "\n";  // the log is on stdout, which a script may not show
+    // On many ranks only rank 0 writes, so only it meets this: the others would wait for it
+    // in their next collective (the summary's sums among them), so all end here.
+    if (solver_.communicator().distributed()) solver_.communicator().abort(exit_output);
     summary_["diagnosis"] = e.what();
     try {
       finish(exit_output, "output failed");
