@@ -362,8 +362,7 @@ int run_case(const ResolvedCase& resolved, const Arguments& args, int argc, char
   std::optional<Simulation> simulation;
   allocating(memory.total_bytes(),
              fmt::format("{}: the models and the bed of {:.3g} particles", resolved.source, memory.particles),
-             [&] { simulation.emplace(resolved); });
-  simulation->solver().distribute(Communicator::world());  // on one rank: nothing
+             [&] { simulation.emplace(resolved, std::numeric_limits<std::size_t>::max(), Communicator::world()); });
   install_interrupt_handler();
   return allocating(memory.total_bytes(), resolved.source + ": the run", [&] { return run(*simulation, options); });
 }

@@ -10,10 +10,15 @@ GrainDecomposition::GrainDecomposition(const Communicator& comm, const Eigen::Ve
     : comm_(comm), domain_lower_m_(domain_lower_m), domain_upper_m_(domain_upper_m),
       halo_sends_(std::size_t(comm.size())) {}
 
+std::pair<std::size_t, std::size_t> GrainDecomposition::own_block(std::size_t count, const Communicator& comm) {
+  const std::size_t ranks = std::size_t(comm.size()), r = std::size_t(comm.rank());
+  return {count * r / ranks, count * (r + 1) / ranks};
+}
+
 void GrainDecomposition::keep_own_block(ParticleStore& store) const {
-  const std::size_t n = store.size(), ranks = std::size_t(comm_.size()), r = std::size_t(comm_.rank());
+  const auto [first, last] = own_block(store.size(), comm_);
   std::vector<std::uint32_t> kept;
-  for (std::size_t i = n * r / ranks; i < n * (r + 1) / ranks; ++i) kept.push_back(std::uint32_t(i));
+  for (std::size_t i = first; i < last; ++i) kept.push_back(std::uint32_t(i));
   store.select(kept);
 }
 

@@ -33,8 +33,10 @@ class GrainDecomposition {
   const Communicator& comm() const { return comm_; }
   const RcbPartition& partition() const { return partition_; }
 
-  /// Of particles laid out alike on every rank (the bed), keeps this rank's share: the
-  /// rank-th of size() equal blocks in their order. The first migrate() sorts them out.
+  /// This rank's share of `count` particles laid out alike on every rank (the bed): the
+  /// rank-th of comm.size() equal blocks, [first, last). The first migrate() sorts them out.
+  static std::pair<std::size_t, std::size_t> own_block(std::size_t count, const Communicator& comm);
+  /// Of particles laid out alike on every rank, keeps own_block()'s.
   void keep_own_block(ParticleStore& store) const;
   /// Re-cuts the boxes at the first call and where the load has become uneven, then sends
   /// every particle to the rank whose box holds it. The particles kept come first in their

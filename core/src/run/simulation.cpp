@@ -27,7 +27,8 @@ using nlohmann::json;
 
 const char* git_revision() { return grainflow_git_revision; }
 
-Simulation::Simulation(const ResolvedCase& resolved, std::size_t bed_particles_at_most) : resolved_(resolved) {
+Simulation::Simulation(const ResolvedCase& resolved, std::size_t bed_particles_at_most, const Communicator& ranks)
+    : resolved_(resolved) {
   const json& c = resolved_.config;
   geometry_ = build_geometry(c["geometry"], c["dimensions"].get<int>(), resolved_.source);
   check_plane_case();
@@ -49,7 +50,13 @@ Simulation::Simulation(const ResolvedCase& resolved, std::size_t bed_particles_a
   jitter_lattice(bed.positions, c["run"]["seed"].get<std::uint64_t>(),
                  c["run"]["perturbation"]["lattice_jitter_fraction"].get<double>() * c["bed"]["spacing_m"].get<double>(),
                  geometry_.dimensions);
-  solver_->add_particles(bed.positions, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3);
+  // Each rank adds its share of the lattice (jittered alike on every rank), so that no rank
+  // holds every particle's state.
+  const auto [first, last] = GrainDecomposition::own_block(bed.positions.size(), ranks);
+  const std::vector<Eigen::Vector3d> share(bed.positions.begin() + std::ptrdiff_t(first),
+                                           bed.positions.begin() + std::ptrdiff_t(last));
+  solver_->add_particles(share, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3);
+  solver_->distribute(ranks, SphSolver::Holding::own_share);
 }
 
 Simulation::~Simulation() {

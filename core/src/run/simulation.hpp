@@ -35,9 +35,11 @@ class Simulation {
   /// cannot (geometry that spans several keys, the models' own cross-checks) and throws
   /// InputError. Writes nothing. `bed_particles_at_most` keeps only the bed's first
   /// particles (x fastest, so the floor's rows): `check` evaluates the first step on such a
-  /// sample instead of allocating the whole bed.
+  /// sample instead of allocating the whole bed. On the many ranks of `ranks` each rank
+  /// holds its share of the bed (issue 35), which the first step sorts into the ranks' boxes.
   explicit Simulation(const ResolvedCase& resolved,
-                      std::size_t bed_particles_at_most = std::numeric_limits<std::size_t>::max());
+                      std::size_t bed_particles_at_most = std::numeric_limits<std::size_t>::max(),
+                      const Communicator& ranks = Communicator());
   ~Simulation();
 
   /// Reads a checkpoint into the particles, the solver's clock, the geometry (removed

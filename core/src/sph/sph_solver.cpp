@@ -409,13 +409,13 @@ void SphSolver::refresh_halo_records(bool stress_stage) {
   if (stress_stage && !viscosity_switch_.empty()) decomposition_->refresh(viscosity_switch_.data(), 1, n);
 }
 
-void SphSolver::distribute(const Communicator& comm) {
+void SphSolver::distribute(const Communicator& comm, Holding holding) {
   comm_ = comm;
   if (!comm.distributed()) return;
   if (attribute_wall_forces_)
     throw std::logic_error("the wall forces per image are not summed over ranks yet (issue 35)");
   decomposition_ = std::make_unique<GrainDecomposition>(comm, settings_.domain_min_m, settings_.domain_max_m);
-  decomposition_->keep_own_block(store_);
+  if (holding == Holding::every_particle) decomposition_->keep_own_block(store_);
   rebuild_needed_ = true;
 }
 

@@ -110,11 +110,15 @@ class SphSolver {
 
   /// Adds particles at rest at the given positions (reference = position).
   void add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3);
-  /// Divides the particles among the ranks of `comm` (issue 35; grain_decomposition.hpp),
-  /// every rank having added the same ones: from here each rank steps the particles of its
-  /// box, and the step, the diagnostics and the instability checks are global. One rank:
-  /// nothing changes.
-  void distribute(const Communicator& comm);
+  /// What each rank holds when the particles are divided among the ranks.
+  enum class Holding {
+    every_particle,  ///< every rank added the same particles (a checkpoint read whole)
+    own_share,       ///< each rank added its GrainDecomposition::own_block() of them
+  };
+  /// Divides the particles among the ranks of `comm` (issue 35; grain_decomposition.hpp):
+  /// from here each rank steps the particles of its box, and the step, the diagnostics and
+  /// the instability checks are global. One rank: nothing changes.
+  void distribute(const Communicator& comm, Holding holding = Holding::every_particle);
   const Communicator& communicator() const { return comm_; }
   /// The particles of every rank, for a file that holds them all: this rank's store on one
   /// rank; on many, every rank's gathered into `scratch` on rank 0 (empty on the others).
