@@ -151,6 +151,9 @@ if(GRAINFLOW_MPI)
                      ${CMAKE_CURRENT_BINARY_DIR}/ranks_vs_threads.csv && \
                      test $(wc -l < ${CMAKE_CURRENT_BINARY_DIR}/ranks_vs_threads.csv) -eq 4")
   set_tests_properties(ranks_vs_threads_benchmark PROPERTIES TIMEOUT 120 PROCESSORS 2)
+  # One case on two ranks under Slurm (tools/slurm/mpi_run.sbatch); skipped without Slurm.
+  add_test(NAME mpi_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_slurm.sh $<TARGET_FILE:grainflow> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(mpi_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 PROCESSORS 2)
   add_test(NAME mpi_check_refused
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:grainflow>
                    check ${PROJECT_SOURCE_DIR}/cases/column.json)

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# One case on two ranks under Slurm (issue 35, item 6): tools/slurm/mpi_run.sbatch submitted
+# with --ntasks=2 runs the column's fall for 1 ms on two ranks and writes one folder whose
+# summary says done, with the log's "on each of 2 ranks". Skipped (exit 77) where no Slurm
+# controller answers: tools/slurm/one_node.sh brings one up on a Debian machine (CI does).
+#   tests/mpi_slurm.sh GRAINFLOW SOURCE_DIR
+set -euo pipefail
+grainflow=$1
+source_dir=$2
+if ! command -v sbatch > /dev/null || ! sinfo -h > /dev/null 2>&1; then
+  echo "skipped: no Slurm controller answers (tools/slurm/one_node.sh starts one)"
+  exit 77
+fi
+work=$(mktemp -d /tmp/grainflow-mpi-slurm-XXXXXX)
+trap 'rm -rf "$work"' EXIT
+job=$(cd "$work" && GRAINFLOW=$grainflow sbatch --parsable --export=ALL --ntasks=2 --cpus-per-task=1 \
+  "$source_dir/tools/slurm/mpi_run.sbatch" "$source_dir/cases/column.json" --set run.settle.enabled=false \
+  --set run.end_time_s=0.001 --set output.snapshot_interval_s=0 --out "$work/run")
+for _ in $(seq 300); do
+  [ -z "$(squeue -h -j "$job" 2>/dev/null)" ] && break
+  sleep 1
+done
+cat "$work/grainflow-$job.out" | tail -3
+grep -q "on each of 2 ranks" "$work/run/grainflow.log" || { echo "FAILED: the log does not show 2 ranks"; exit 1; }
+status=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['status'])" "$work/run/summary.json")
+[ "$status" = done ] || { echo "FAILED: status $status"; exit 1; }
+echo "ok: job $job ran the column on 2 ranks"
