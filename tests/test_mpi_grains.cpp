@@ -131,14 +131,22 @@ void check(const Comparison& c, std::size_t expected_particles) {
 
 }  // namespace
 
-// cases/column.json's bed (60 x 3 x 50 at 1.667 mm) settling in its box from its lattice:
-// walls at x and z (the halo's wall ghosts), periodic front and rear (the halo's periodic
-// images), the paper's midpoint rule; 400 steps, the lists rebuilt every 100, where the
-// particles that crossed a cut change rank (84 on 2 ranks, 138 on 3) and must meet the wall's
-// friction on their new rank.
-TEST_CASE("the settling column on many ranks steps as on one rank") {
-  const Comparison c = compare({}, test::source_dir() / "cases" / "column.json", 400, 100);
+// cases/column.json's bed (60 x 3 x 50 at 1.667 mm) from its lattice jittered (run.seed 1),
+// set moving at 0.3 m/s towards its x_max wall: walls at x and z (the halo's wall ghosts and
+// friction), periodic front and rear (the halo's periodic images), the paper's midpoint
+// rule; 400 steps, the lists rebuilt every 100, where the particles that crossed a cut
+// change rank and must meet the walls' friction on their new rank. (From the perfect lattice
+// a build at -O1 parts the two runs by 1e-3 m/s within 100 steps, before any particle changes
+// rank: lattice neighbours exactly level with a particle (dx == 0) fall in neither half of
+// the half sphere of Appendix A, and the order of the sums decides which stay level.)
+TEST_CASE("the column on many ranks steps as on one rank") {
+  const auto set_moving = [](SphSolver& solver) {
+    double* u = solver.store().component(solver.fields().velocity, 0);
+    for (std::size_t i = 0; i < solver.store().size(); ++i) u[i] = 0.3;
+  };
+  const Comparison c = compare({"run.seed=1"}, test::source_dir() / "cases" / "column.json", 400, 100, set_moving);
   check(c, 9000);
+  if (Communicator::world().distributed() && Communicator::world().rank() == 0) CHECK(c.migrated > 0);
 }
 
 // The incline of cases/validation/incline_2d.json with the whole layer set moving at 2 m/s

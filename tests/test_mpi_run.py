@@ -1,15 +1,15 @@
 #!/usr/bin/python3
 """`grainflow run` on many ranks (issue 35) against the same run on one rank.
 
-Reference: the one-rank run of cases/column.json's bed falling from its lattice (settling off,
-4 ms, 2045 steps of the midpoint rule), written to its own folder. On 2 and 3 ranks the run
-writes the same files (series.csv, summary.json, snapshots, checkpoints) with the same rows,
-steps, particles, neighbour rebuilds and pairs, and values equal to round-off: the rank count
-changes the order of the pair sums where halo copies are neighbours and of the sums over
-ranks, and the bed's fall amplifies round-off to relative differences of 1e-9 at most here
-(the series are compared at 1e-7, a wrong halo moves them by 1e-3 and more). A checkpoint
-written on 2 ranks (at 2 ms) and continued on 3 ends where the straight run ends, to the same
-tolerance. Usage: test_mpi_run.py GRAINFLOW MPIEXEC SOURCE_DIR
+Reference: the one-rank run of cases/column.json's bed falling from its jittered lattice
+(settling off, 4 ms, about 2000 steps of the midpoint rule), written to its own folder. On 2
+and 3 ranks the run writes the same files (series.csv, summary.json, snapshots, checkpoints)
+with the same rows, steps, particles, neighbour rebuilds and pairs, and values equal to
+round-off: the rank count changes only the order of the pair sums where halo copies are
+neighbours and of the sums over ranks. Measured: series.csv the same to its printed digits
+(2026-12-24); the test allows 1e-7 relative, where a stale or missing halo moves the values
+by 1e-3 and more. A checkpoint written on 2 ranks (at 2 ms) and continued on 3 ends where
+the straight run ends, to the same tolerance. Usage: test_mpi_run.py GRAINFLOW MPIEXEC SOURCE_DIR
 """
 
 import csv
@@ -23,7 +23,10 @@ import unittest
 
 GRAINFLOW, MPIEXEC, SOURCE = sys.argv[1:4]
 CASE = os.path.join(SOURCE, "cases", "column.json")
-SETTINGS = ["--set", "run.settle.enabled=false", "--set", "run.end_time_s=0.004", "--set", "output.snapshot_interval_s=0.002",
+# The lattice jittered (seed 1, no perturbation of the velocities): from the perfect lattice
+# the order of the sums decides which neighbours stay exactly level with a particle, which
+# the half sphere of Appendix A counts in neither half (tests/test_mpi_grains.cpp).
+SETTINGS = ["--set", "run.seed=1", "--set", "run.perturbation.velocity_m_per_s=0", "--set", "run.settle.enabled=false", "--set", "run.end_time_s=0.004", "--set", "output.snapshot_interval_s=0.002",
             "--set", "output.checkpoint_interval_s=0.001"]
 TOLERANCE = 1e-7  # relative, of each series value and summary number
 

@@ -617,14 +617,18 @@ void refuse_what_many_ranks_lack(const ResolvedCase& resolved, int ranks) {
   const auto refuse = [&](const std::string& path, const std::string& what) {
     throw InputError(fmt::format("{}: {}: expected none on {} ranks, found {}; on many ranks grainflow divides the "
                                  "grains' solver and writes series.csv, summary.json, snapshots and checkpoints, and "
-                                 "does not yet divide the air, the observers, the grid files or the seeded "
+                                 "does not yet divide the air, the observers, the grid files or the seeded velocities' "
                                  "perturbation (issue 35): run this case on one rank",
                                  resolved.source, path, ranks, what));
   };
   if (resolved.air) refuse("/air", "air");
   if (const std::size_t n = c["observers"].size(); n > 0) refuse("/observers", fmt::format("{} observer{}", n, n == 1 ? "" : "s"));
   if (c["output"]["grid"]["enabled"].get<bool>()) refuse("/output/grid/enabled", "grid files");
-  if (c["run"]["seed"].get<std::uint64_t>() != 0) refuse("/run/seed", fmt::format("seed {}", c["run"]["seed"].dump()));
+  // The lattice's jitter is drawn before the bed is divided; the velocities' perturbation
+  // at t = 0 would follow the particles' order in each rank's store.
+  if (c["run"]["seed"].get<std::uint64_t>() != 0 && c["run"]["perturbation"]["velocity_m_per_s"].get<double>() > 0)
+    refuse("/run/perturbation/velocity_m_per_s",
+           fmt::format("{} m/s with seed {}", c["run"]["perturbation"]["velocity_m_per_s"].dump(), c["run"]["seed"].dump()));
 }
 
 void install_interrupt_handler() {

@@ -59,8 +59,9 @@ void refuse_another_runs_folder(const ResolvedCase& resolved, const RunOptions& 
 
 /// On many ranks (issue 35) a run divides its grains among them; what is not divided yet
 /// is refused here, before anything is read or written: the air, observers, grid files and
-/// the seeded perturbation (its random numbers follow the particles' order). Throws
-/// InputError naming the case's key.
+/// the seeded velocities' perturbation at t = 0 (its random numbers follow the particles'
+/// order; the lattice's jitter is drawn before the bed is divided). Throws InputError naming
+/// the case's key.
 void refuse_what_many_ranks_lack(const ResolvedCase& resolved, int ranks);
 
 /// Runs the case the simulation was built from (with the case's run.threads); returns an
