@@ -121,7 +121,9 @@ class Boundary {
   virtual ~Boundary() = default;
 
   /// Appends the images of real particles that lie within `layer_thickness_m` of a
-  /// boundary (composed images at edges and corners included).
+  /// boundary (composed images at edges and corners included). On many ranks `particles`
+  /// holds this rank's particles and then its halo's copies of other ranks' near its part of
+  /// the domain: a particle's images must depend on that particle alone.
   virtual void make_ghosts(const ParticleView& particles, double layer_thickness_m,
                            std::vector<GhostImage>& images, std::vector<Ghost>& ghosts) const = 0;
 
