@@ -7,10 +7,7 @@
 set -euo pipefail
 grainflow=$1
 source_dir=$2
-if ! command -v sbatch > /dev/null || ! sinfo -h > /dev/null 2>&1; then
-  echo "skipped: no Slurm controller answers (tools/slurm/one_node.sh starts one)"
-  exit 77
-fi
+source "$(dirname "$0")/require_slurm.sh"
 work=$(mktemp -d /tmp/grainflow-mpi-slurm-XXXXXX)
 trap 'rm -rf "$work"' EXIT
 job=$(cd "$work" && GRAINFLOW=$grainflow sbatch --parsable --export=ALL --ntasks=2 --cpus-per-task=1 \

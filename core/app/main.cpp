@@ -382,8 +382,6 @@ int study(const Arguments& args) {
   return run_study(study, options);
 }
 
-}  // namespace
-
 /// On many ranks (mpirun -np N, srun) only `run` divides its work among them (issue 35);
 /// another command stops before it reads or writes anything, since N copies of it would
 /// write the same files. Rank 0 alone writes files and logs.
@@ -406,6 +404,8 @@ int stop_on_error(const char* kind, const char* what, int code) {
   }
   return code;
 }
+
+}  // namespace
 
 int main(int argc, char** argv) {
   MpiSession mpi(argc, argv);

@@ -147,7 +147,7 @@ void sum_report_over_ranks(BoundaryStepReport& report, const Communicator& comm)
   comm.sum(values);
   report.reflected = std::size_t(values[0]);
   report.damped = std::size_t(values[1]);
-  for (std::size_t p = 0; p < loss.size(); ++p) loss[p] = Eigen::Vector3d(values[2 + 3 * p], values[3 + 3 * p], values[4 + 3 * p]);
+  for (std::size_t p = 0; p < loss.size(); ++p) loss[p] = Eigen::Map<const Eigen::Vector3d>(&values[2 + 3 * p]);
 }
 
 }  // namespace
