@@ -19,19 +19,23 @@
 
 #include <cmath>
 #include <fstream>
+#include <string>
+#include <vector>
 
 using namespace grainflow;
 using nlohmann::json;
 
 namespace {
 
-/// The short incline with `stabilisation`; returns its summary.json.
-json short_incline(const std::string& stabilisation) {
-  const ResolvedCase resolved = resolve_case(
-      read_case(test::source_dir() / "cases" / "validation" / "incline_2d.json",
-                {"bed.counts=[32,1,8]", "run.seed=1", "run.end_time_s=2.0", "output.snapshot_interval_s=0",
-                 "observers.0.parameters.average_from_s=1.2", "sph.stabilisation=" + stabilisation}),
-      test::registry());
+/// The short incline with `stabilisation` and any further settings; returns its summary.json.
+json short_incline(const std::string& stabilisation, std::vector<std::string> settings = {}) {
+  for (std::string s : {"bed.counts=[32,1,8]", "run.seed=1", "run.end_time_s=2.0", "output.snapshot_interval_s=0",
+                        "observers.0.parameters.average_from_s=1.2"})
+    settings.push_back(s);
+  settings.push_back("sph.stabilisation=" + stabilisation);
+  const ResolvedCase resolved =
+      resolve_case(read_case(test::source_dir() / "cases" / "validation" / "incline_2d.json", settings),
+                   test::registry());
   Simulation simulation(resolved);
   test::TempDir out("grainflow-incline");
   RunOptions options;
@@ -67,6 +71,30 @@ TEST_CASE("incline: mu_i with Balsara's switch flows at most of its law's speed,
   CHECK(balsara_ratio < 0.95);
   CHECK(monaghan_ratio < balsara_ratio - 0.1);
   const json& profile = balsara["profile"];
+  for (std::size_t k = 1; k < profile.size(); ++k)
+    CHECK(profile[k]["velocity_m_per_s"].get<double>() > profile[k - 1]["velocity_m_per_s"].get<double>());
+}
+
+TEST_CASE("incline: with a wider kernel the base holds its first row only where its traction is extrapolated") {
+  // Reference: mu(I)'s speed, as above, and a no-slip base at rest: the profile rises from
+  // the base in every bin. With h = 1.3 h0 (sph.smoothing_length_factor; 20 neighbours in
+  // 2-D) and the base's ghosts copying the stress, the stress field is even about the base,
+  // its divergence there zero where the weight asks rho_b g, and the first rows slip: the
+  // first bin of z / H ran faster than the second (0.094 against 0.067 m/s) and the layer at
+  // 1.28 of mu(I)'s speed (2026-12-24). With the traction continued across the base by the
+  // weight (ghost_stress "extrapolated"; Adami, Hu & Adams 2012) it flowed at 0.98 of it,
+  // the profile rising in every bin. Tolerance: 0.90-1.10 (seed 1; the 10 mm layer's
+  // replicates agree within 1 %, and this 5 mm layer's base and surface zones, 2.6 rows
+  // each, are a third of its 8 rows).
+  const json copied = short_incline("balsara", {"sph.smoothing_length_factor=1.3"})["layer"];
+  const json extrapolated = short_incline("balsara", {"sph.smoothing_length_factor=1.3",
+                                                      "boundary.parameters.ghost_stress=extrapolated"})["layer"];
+  const double ratio = speed_over_analytic(extrapolated);
+  MESSAGE("speed over mu(I)'s with h = 1.3 h0: copied ", speed_over_analytic(copied), ", extrapolated ", ratio);
+  CHECK(copied["profile"][0]["velocity_m_per_s"].get<double>() > copied["profile"][1]["velocity_m_per_s"].get<double>());
+  CHECK(ratio > 0.9);
+  CHECK(ratio < 1.1);
+  const json& profile = extrapolated["profile"];
   for (std::size_t k = 1; k < profile.size(); ++k)
     CHECK(profile[k]["velocity_m_per_s"].get<double>() > profile[k - 1]["velocity_m_per_s"].get<double>());
 }

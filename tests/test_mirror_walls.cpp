@@ -374,6 +374,37 @@ TEST_CASE("a no-slip wall: its ghosts reverse the whole velocity and copy the st
   CHECK(p.v[0][0] == u[0]);
 }
 
+TEST_CASE("ghost_stress extrapolated: a wall's mirror images continue its traction, a plane of symmetry's do not") {
+  // Reference: GhostImage::extrapolate_traction (Adami, Hu & Adams 2012) applies to a wall's
+  // ghosts that copy the stress; those that mirror it (a plane of symmetry, here composed
+  // with the floor at the edge) keep the mirror. Tolerance: exact (flags).
+  const json walled = json::parse(R"({"domain": {"min_m": [0, 0, 0], "max_m": [0.1, 0.005, 0.25]},
+    "faces": {"x_min": "symmetry", "x_max": "symmetry", "y_min": "symmetry", "y_max": "symmetry",
+              "z_min": "wall", "z_max": "open"}})");
+  Particles p;
+  p.add({0.001, 0.0025, 0.001}, {0.001, 0.0025, 0.001}, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero(), 1.6e-3);
+  for (const std::string law : {"no_slip", "paper"}) {
+    CAPTURE(law);
+    auto b = make_boundary(walled, {{"friction_law", law}, {"ghost_stress", "extrapolated"}});
+    std::vector<GhostImage> images;
+    std::vector<Ghost> ghosts;
+    b->make_ghosts(p.view(), 3e-3, images, ghosts);
+    int floor_images = 0;
+    for (const Ghost& g : ghosts) {
+      const GhostImage& im = images[g.image];
+      const bool floor_only = im.position_map(2, 2) == -1 && im.position_map(0, 0) == 1 && im.position_map(1, 1) == 1;
+      CHECK(im.extrapolate_traction == floor_only);
+      floor_images += floor_only;
+    }
+    CHECK(floor_images == 1);
+  }
+  auto copying = make_boundary(walled, {{"friction_law", "no_slip"}});
+  std::vector<GhostImage> images;
+  std::vector<Ghost> ghosts;
+  copying->make_ghosts(p.view(), 3e-3, images, ghosts);
+  for (const GhostImage& im : images) CHECK_FALSE(im.extrapolate_traction);
+}
+
 TEST_CASE("over a no-slip floor, a block sliding as one does not change its density (Eq 16 sees the image's velocity)") {
   // Reference: a rigid translation u = (U, 0, 0) parallel to an impermeable wall has
   // div u = 0, so Eq 16's d rho/dt is 0 for every particle, whatever the wall's friction.

@@ -21,9 +21,9 @@ z / H, both over their depth averages (the shape): `shape` is the largest
 |u_k / u_mean - u_an,k / u_an,mean| / (u_an,k / u_an,mean) over the bins. `drift` is the
 change of the depth-averaged speed across the averaging window: the mean of its second half
 over the mean of its first, minus one (0 for a steady flow; none for a layer at rest, below
-0.1 mm/s). Runs of the same law, stabilisation, wave speed, slope and spacing are one variant,
-whichever study ran them, and a seed run twice counts once: the cells give the mean over the
-seeds (and the standard error for n > 1).
+0.1 mm/s). Runs of the same law, stabilisation, wave speed, kernel width, base's ghost stress,
+slope and spacing are one variant, whichever study ran them, and a seed run twice counts once:
+the cells give the mean over the seeds (and the standard error for n > 1).
 """
 
 import argparse
@@ -104,6 +104,7 @@ def measure(folder):
         "spacing_mm": case["bed"]["spacing_m"] * 1e3,
         "wave_speed": wave_speed(case),
         "eta": case["sph"].get("smoothing_length_factor", 1.0),
+        "ghost_stress": case["boundary"]["parameters"].get("ghost_stress", "copy"),
         "speed": u,
         "analytic": u_an,
         "ratio": u / u_an if u_an > 0 and math.isfinite(u_an) else math.nan,
@@ -124,27 +125,27 @@ def fmt(values, digits):
 
 
 def table(folders):
-    # A variant: the same law, stabilisation, wave speed, slope and spacing, whichever study
+    # A variant: the same law, stabilisation, wave speed, kernel, base, slope and spacing, whichever study
     # ran it; a seed run twice (the same case in two studies: the same bits) counts once.
     variants, seeds = {}, {}
     for folder in folders:
         row = measure(folder)
         key = (row["law"], row["stabilisation"], round(row["wave_speed"], 6) if math.isfinite(row["wave_speed"]) else -1,
-               row["eta"], round(row["slope_deg"], 6), round(row["spacing_mm"], 6))
+               row["eta"], row["ghost_stress"], round(row["slope_deg"], 6), round(row["spacing_mm"], 6))
         if row["seed"] in seeds.setdefault(key, set()):
             continue
         seeds[key].add(row["seed"])
         variants.setdefault(key, []).append(row)
-    lines = ["| law | stabilisation | wave speed [m/s] | h / h0 | slope [deg] | spacing [mm] | n | speed [m/s] | mu(I) [m/s] "
-             "| ratio | shape | drift | packing |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| law | stabilisation | wave speed [m/s] | h / h0 | base's ghost stress | slope [deg] | spacing [mm] | n "
+             "| speed [m/s] | mu(I) [m/s] | ratio | shape | drift | packing |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for key in sorted(variants):
         rows = variants[key]
         first = rows[0]
         column = lambda name: [r[name] for r in rows]
         c = first["wave_speed"]
         lines.append(f"| {first['law']} | {first['stabilisation']} | {'-' if math.isnan(c) else f'{c:.0f}'} | "
-                     f"{first['eta']:g} | {first['slope_deg']:.1f} | {first['spacing_mm']:g} | "
+                     f"{first['eta']:g} | {first['ghost_stress']} | {first['slope_deg']:.1f} | {first['spacing_mm']:g} | "
                      f"{len(rows)} | {fmt(column('speed'), 3)} | {fmt(column('analytic'), 3)} | {fmt(column('ratio'), 2)} | "
                      f"{fmt(column('shape'), 2)} | {fmt(column('drift'), 3)} | {fmt(column('packing'), 3)} |")
     return "\n".join(lines)

@@ -194,7 +194,7 @@ constexpr auto sdk_layout() {
       GRAINFLOW_MEMBER_(ParticleView, wall_acceleration_m_per_s2), GRAINFLOW_MEMBER_(ParticleView, time_step_s),
       GRAINFLOW_TYPE_(GhostImage), GRAINFLOW_MEMBER_(GhostImage, position_map),
       GRAINFLOW_MEMBER_(GhostImage, position_offset_m), GRAINFLOW_MEMBER_(GhostImage, velocity_map),
-      GRAINFLOW_MEMBER_(GhostImage, mirror_stress), GRAINFLOW_MEMBER_(GhostImage, exerts_wall_force),
+      GRAINFLOW_MEMBER_(GhostImage, mirror_stress), GRAINFLOW_MEMBER_(GhostImage, extrapolate_traction), GRAINFLOW_MEMBER_(GhostImage, exerts_wall_force),
       GRAINFLOW_MEMBER_(GhostImage, tag), GRAINFLOW_MEMBER_(GhostImage, wall_patches),
       GRAINFLOW_TYPE_(Ghost), GRAINFLOW_MEMBER_(Ghost, source), GRAINFLOW_MEMBER_(Ghost, image),
       GRAINFLOW_TYPE_(BoundaryStepReport), GRAINFLOW_MEMBER_(BoundaryStepReport, reflected),

@@ -81,6 +81,15 @@ struct GhostImage {
   /// the position map's linear part); false: the stress is copied unchanged, as in the
   /// paper's section 3.
   bool mirror_stress = false;
+  /// true (a wall's single mirror whose ghosts copy the stress): the ghost's traction on
+  /// the wall's plane continues the source's by the grains' weight across the wall, as for a
+  /// wall at rest in Adami, Hu & Adams (J. Comput. Phys. 231, 2012, Eq. 27): with n the
+  /// mirror's normal and s = n . (x_ghost - x_source),
+  ///   sigma_ghost = sigma_source - s rho_b (g n^T + n g^T - (g . n) n n^T),
+  /// so that the stress field's divergence across the wall is the weight's, -rho_b g, where a
+  /// copy would make it zero. The components tangential to the wall are copied. Ignored for
+  /// images that mirror the stress or compose two or more mirrors.
+  bool extrapolate_traction = false;
   /// The force from this ghost on real particles is a force on a wall (or a free
   /// boundary) and enters the force balance; false for periodic images.
   bool exerts_wall_force = true;

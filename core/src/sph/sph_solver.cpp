@@ -479,6 +479,18 @@ void SphSolver::pack_kinematics() {
 void SphSolver::classify_images() {
   image_axis_aligned_.resize(images_.size());
   for (std::size_t k = 0; k < images_.size(); ++k) image_axis_aligned_[k] = images_[k].axis_aligned();
+  traction_normal_.assign(images_.size(), Eigen::Vector3d::Zero());
+  for (std::size_t k = 0; k < images_.size(); ++k) {
+    const GhostImage& im = images_[k];
+    if (!im.extrapolate_traction || im.mirror_stress) continue;
+    // A single mirror's map is I - 2 n n^T (a translation along the mirror's plane, as a
+    // periodic face adds, leaves it so): (I - P) / 2 = n n^T, of trace 1.
+    const Eigen::Matrix3d normal_projector = 0.5 * (Eigen::Matrix3d::Identity() - im.position_map);
+    if (std::abs(normal_projector.trace() - 1.0) > 1e-12) continue;  // two or three mirrors: copied
+    Eigen::Index column = 0;
+    normal_projector.diagonal().maxCoeff(&column);
+    traction_normal_[k] = normal_projector.col(column).normalized();
+  }
   continuity_velocity_offset_.clear();
   for (const GhostImage& im : images_) continuity_velocity_offset_.push_back(im.velocity_map - im.position_map);
   any_continuity_offset_ = std::any_of(continuity_velocity_offset_.begin(), continuity_velocity_offset_.end(),
@@ -537,6 +549,21 @@ void SphSolver::pack_ghost_kinematics() {
   }
 }
 
+void SphSolver::add_weight_across_wall(const Eigen::Vector3d& n, const PairPoint& source, PairPoint& ghost) const {
+  // GhostImage::extrapolate_traction: sigma_ghost = sigma_source - s rho_b (g n^T + n g^T -
+  // (g . n) n n^T) with s = n . (x_ghost - x_source); the records hold sigma / rho_b^2.
+  const Eigen::Vector3d& g = settings_.gravity_m_per_s2;
+  const double s = n.dot(Eigen::Vector3d(ghost.x - source.x, ghost.y - source.y, ghost.z - source.z));
+  const Eigen::Matrix3d change =
+      (-s / source.rho) * (g * n.transpose() + n * g.transpose() - g.dot(n) * n * n.transpose());
+  ghost.s[0] += change(0, 0);
+  ghost.s[1] += change(1, 1);
+  ghost.s[2] += change(2, 2);
+  ghost.s[3] += change(0, 1);
+  ghost.s[4] += change(1, 2);
+  ghost.s[5] += change(2, 0);
+}
+
 void SphSolver::pack_ghost_stress() {
   ScopedTimer timer(times_.ghosts);
   refresh_halo_records(true);
@@ -566,6 +593,8 @@ void SphSolver::pack_ghost_stress() {
       const Eigen::Matrix3d mirrored = R * s * R.transpose();
       for (int c = 0; c < 6; ++c) p.s[c] = mirrored(first_axis[c], second_axis[c]);
     }
+    const Eigen::Vector3d& n = traction_normal_[ghosts_[g].image];
+    if (n[0] != 0 || n[1] != 0 || n[2] != 0) add_weight_across_wall(n, src, p);
     p.c = src.c;
     // |div u| and |curl u| are the same in a mirror image.
     if (!viscosity_switch_.empty()) viscosity_switch_[first_ghost_ + g] = viscosity_switch_[ghosts_[g].source];

@@ -264,6 +264,8 @@ class SphSolver {
   void classify_images();
   void pack_ghost_kinematics();
   void pack_ghost_stress();
+  /// Adds to a ghost's packed stress the weight's change across the wall of normal n.
+  void add_weight_across_wall(const Eigen::Vector3d& n, const PairPoint& source, PairPoint& ghost) const;
   void kinematics_pass();
   /// Eq 16 at the ghosts whose velocity for the stress is not the image of their source's.
   void correct_continuity_at_images();
@@ -312,6 +314,9 @@ class SphSolver {
   std::size_t first_ghost_ = 0;
   std::vector<GhostImage> images_;
   std::vector<char> image_axis_aligned_;       ///< per image: its maps are diagonal (signs per axis)
+  /// Per image: the mirror's unit normal where its ghosts' traction is extrapolated by the
+  /// weight (GhostImage::extrapolate_traction), else zero.
+  std::vector<Eigen::Vector3d> traction_normal_;
   /// Per image: velocity_map - position_map, nonzero where the ghost's velocity for the stress
   /// is not the image of its source's (a no-slip wall); Eq 16 takes the image's.
   std::vector<Eigen::Matrix3d> continuity_velocity_offset_;

@@ -22,6 +22,8 @@
 //            ghosts reverse the whole velocity (the wall's velocity is zero, so the velocity
 //            gradient across it is the grains' shear) and copy the stress (the shear traction
 //            passes), and nothing damps the velocity; wall_friction plays no part.
+// ghost_stress "extrapolated" continues a wall's traction across it by the grains' weight
+// (GhostImage::extrapolate_traction) instead of copying it.
 // No particle passes through a wall or a
 // plane of symmetry: one that crossed in a step is put back at its mirror point with no
 // normal velocity. In 2-D (the plane x-z) the front and rear faces are left out.
@@ -66,8 +68,8 @@ const char* const kSchema = R"json({
       "description": "mu_w: grains stick while |tau_tn/tau_nn| < mu_w within h of a wall (section 3)."},
     "friction_velocity_factor": {"type": "number", "unit": "1", "default": 0.95, "minimum": 0, "maximum": 1,
       "description": "Factor on the wall-parallel velocity of a sticking particle, every step (section 3: 0.95)."},
-    "ghost_stress": {"type": "string", "enum": ["copy", "mirror"], "default": "copy",
-      "description": "Ghosts of walls copy the source's stress (section 3) or carry its mirror image (tangential traction cancels); those of planes of symmetry always carry the mirror image."}
+    "ghost_stress": {"type": "string", "enum": ["copy", "extrapolated", "mirror"], "default": "copy",
+      "description": "Ghosts of walls copy the source's stress (section 3); or copy it with the traction on the wall's plane continued across the wall by the grains' weight, so that the stress's divergence there is the weight's (extrapolated: Adami, Hu & Adams 2012, for a wall at rest; a mirror's ghosts only, not an edge's or corner's); or carry its mirror image (tangential traction cancels). Those of planes of symmetry, and of coulomb walls, always carry the mirror image."}
   }
 })json";
 
@@ -144,6 +146,7 @@ class MirrorWalls final : public grainflow::Boundary {
     }
     friction_factor_ = p.at("friction_velocity_factor");
     mirror_stress_ = p.at("ghost_stress") == "mirror";
+    extrapolate_traction_ = p.at("ghost_stress") == "extrapolated";
     const auto no_slip = [](const Treated& t) { return t.no_slip(); };
     if (mirror_stress_ && (std::any_of(faces_.begin(), faces_.end(), no_slip) ||
                            std::any_of(interior_.begin(), interior_.end(), no_slip)))
@@ -162,7 +165,7 @@ class MirrorWalls final : public grainflow::Boundary {
       }
       for (int a = 0; a < 3; ++a) key[std::size_t(18 + a)] = im.position_offset_m[a];
       key[21] = double(im.tag);
-      key[22] = im.mirror_stress ? 1.0 : 0.0;
+      key[22] = (im.mirror_stress ? 1.0 : 0.0) + (im.extrapolate_traction ? 2.0 : 0.0);
       for (int k = 0; k < 3; ++k) key[std::size_t(23 + k)] = im.wall_patches[std::size_t(k)];
       auto it = image_index.find(key);
       if (it == image_index.end()) {
@@ -204,6 +207,7 @@ class MirrorWalls final : public grainflow::Boundary {
           im.velocity_map = t.no_slip() ? Matrix3d(-im.velocity_map) : Matrix3d(mirror * im.velocity_map);
           im.exerts_wall_force = true;
           im.mirror_stress = im.mirror_stress || t.mirrors_stress();
+          im.extrapolate_traction = extrapolate_traction_ && !im.mirror_stress;
           im.tag = int(t.index);
           add_wall_patch(im, int(t.index));
           add(i, im);
@@ -313,6 +317,7 @@ class MirrorWalls final : public grainflow::Boundary {
             if (parts[a]->wall_patch >= 0) add_wall_patch(im, parts[a]->wall_patch);
           }
           im.mirror_stress = mirror_stress_ || symmetry;
+          im.extrapolate_traction = extrapolate_traction_ && wall && !im.mirror_stress;
           im.exerts_wall_force = wall;
           im.tag = patch;
           visit(im, ox == 0 && oy == 0 && oz == 0);
@@ -460,6 +465,7 @@ class MirrorWalls final : public grainflow::Boundary {
   std::vector<Treated> interior_;  ///< patches inside the domain that are not open
   double friction_factor_ = 0.95;
   bool mirror_stress_ = false;
+  bool extrapolate_traction_ = false;  ///< ghost_stress "extrapolated"
 };
 
 }  // namespace
