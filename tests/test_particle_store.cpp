@@ -124,4 +124,11 @@ TEST_CASE("particles packed as rows, appended elsewhere and selected keep every 
   REQUIRE(from.size() == 3);
   for (std::size_t k = 0; k < moving.size(); ++k) CHECK(from.column(1, 2)[k] == value(moving[k], 1, 2));
   CHECK_THROWS_AS(to.append_rows(std::vector<double>(5, 0.0)), std::logic_error);
+  // A store of the same fields and no particles takes the same rows (rank 0's gather).
+  ParticleStore empty = from.same_fields();
+  CHECK(empty.size() == 0);
+  CHECK(empty.field_count() == from.field_count());
+  empty.append_rows(rows);
+  REQUIRE(empty.size() == 3);
+  CHECK(empty.column(2, 0)[1] == value(moving[1], 2, 0));
 }

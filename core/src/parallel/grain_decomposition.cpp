@@ -79,7 +79,7 @@ void GrainDecomposition::gather(const ParticleStore& store, ParticleStore& into)
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = std::uint32_t(i);
   std::vector<std::vector<double>> send(std::size_t(comm_.size()));
   store.pack_rows(all, send[0]);
-  into.select({});
+  into.select({});  // `into` has store's fields; any particles it held go
   for (const auto& rows : comm_.exchange(send)) into.append_rows(rows);
 }
 

@@ -135,6 +135,13 @@ void ParticleStore::append_rows(std::span<const double> rows) {
     }
 }
 
+ParticleStore ParticleStore::same_fields() const {
+  ParticleStore empty;
+  empty.fields_ = fields_;
+  for (const Buffer& b : buffers_) empty.buffers_.push_back(Buffer{b.width, b.initial, {}});
+  return empty;
+}
+
 void ParticleStore::select(std::span<const std::uint32_t> kept) {
   for (auto& b : buffers_) {
     std::vector<double> values(kept.size() * b.width);

@@ -81,6 +81,8 @@ class ParticleStore {
   void append_rows(std::span<const double> rows);
   /// Keeps the particles `kept` only, in that order: new particle k is old particle kept[k].
   void select(std::span<const std::uint32_t> kept);
+  /// A store with the same fields (names, layout, initial values) and no particles.
+  ParticleStore same_fields() const;
 
   /// Bytes the fields hold.
   std::size_t bytes() const;

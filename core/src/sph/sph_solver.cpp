@@ -421,7 +421,7 @@ void SphSolver::distribute(const Communicator& comm, Holding holding) {
 
 const ParticleStore& SphSolver::particles_of_all_ranks(ParticleStore& scratch) const {
   if (!decomposition_) return store_;
-  scratch = store_;
+  scratch = store_.same_fields();
   decomposition_->gather(store_, scratch);
   return scratch;
 }
