@@ -9,7 +9,8 @@ round-off: the rank count changes only the order of the pair sums where halo cop
 neighbours and of the sums over ranks. Measured: series.csv the same to its printed digits
 (2026-12-24); the test allows 1e-7 relative, where a stale or missing halo moves the values
 by 1e-3 and more. A checkpoint written on 2 ranks (at 2 ms) and continued on 3 ends where
-the straight run ends, to the same tolerance. Usage: test_mpi_run.py GRAINFLOW MPIEXEC SOURCE_DIR
+the straight run ends, to the same tolerance, and so does a study's run on 2 ranks
+(ranks_per_run) or 3 (--ranks). Usage: test_mpi_run.py GRAINFLOW MPIEXEC SOURCE_DIR
 """
 
 import csv
@@ -99,6 +100,27 @@ class ManyRanks(unittest.TestCase):
         [checkpoint] = glob.glob(os.path.join(folder, "checkpoints", "t_0.002*.chk"))
         run(3, folder, "--from", checkpoint)
         self.assert_same_run(folder)
+
+    def test_a_study_runs_each_run_on_its_ranks(self):
+        # grainflow study with ranks_per_run 2 (item 6): its run of seed 1 starts under
+        # mpirun -np 2 and writes the one-rank run; --ranks 3 replaces the study's 2.
+        settings = [SETTINGS[k + 1] for k in range(0, len(SETTINGS), 2) if SETTINGS[k + 1] != "run.seed=1"]
+        study_file = os.path.join(self.tmp.name, "column_ranks.json")
+        with open(study_file, "w") as f:
+            json.dump({"case": CASE, "set": settings, "ranks_per_run": 2, "first_seed": 1,
+                       "metrics": [{"name": "steps", "summary_key": "steps"}]}, f)
+        for ranks_option, ranks in (([], 2), (["--ranks", "3"], 3)):
+            out = os.path.join(self.tmp.name, f"study_ranks{ranks}")
+            done = subprocess.run([GRAINFLOW, "study", study_file, "--out", out, *ranks_option],
+                                  env=dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1"),
+                                  capture_output=True, text=True, timeout=600)
+            self.assertEqual(done.returncode, 0, done.stdout[-3000:] + done.stderr[-3000:])
+            with open(os.path.join(out, "study_runs.json")) as f:
+                command = json.load(f)["runs"]["seed1"]["command"]
+            self.assertTrue(command.startswith(f"mpirun -np {ranks} "), command)
+            with open(os.path.join(out, "seed1", "grainflow.log")) as f:
+                self.assertIn(f"on each of {ranks} ranks", f.read())
+            self.assert_same_run(os.path.join(out, "seed1"))
 
 
 if __name__ == "__main__":

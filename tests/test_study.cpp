@@ -2,6 +2,7 @@
 // named by its axis, value and JSON path; runs into folders named by their axes and seed,
 // a shared settled stage, study.csv and study.md; a rerun keeps what is done and reruns
 // what changed, setting the old folder aside.
+#include "communicator.hpp"
 #include "run.hpp"
 #include "study.hpp"
 #include "test_support.hpp"
@@ -66,6 +67,31 @@ TEST_CASE("study: a bad value is refused before anything runs, naming the study,
   const auto refused = study(dir.path() / "unknown.json");
   CHECK(refused.exit_code == 2);
   CHECK(refused.output.find("unknown.json: /replicate: expected one of the keys") != std::string::npos);
+}
+
+TEST_CASE("study: on many ranks a run that grainflow cannot divide is refused before anything runs, naming its key") {
+  // The column collapse has two observers, which many ranks do not run yet (issue 35);
+  // a build without MPI refuses any ranks above 1.
+  grainflow::test::TempDir dir("grainflow-study-ranks");
+  json ranked = small_study("sph.courant_number=0.7");
+  ranked["ranks_per_run"] = 2;
+  ranked["output_directory"] = (dir.path() / "out").string();
+  for (const std::string option : {"", "--ranks 2"}) {
+    CAPTURE(option);
+    ranked["ranks_per_run"] = option.empty() ? 2 : 1;
+    std::ofstream(dir.path() / "ranked.json") << ranked.dump(2);
+    const auto result = study(dir.path() / "ranked.json", option);
+    INFO(result.output);
+    CHECK(result.exit_code == 2);
+    if (grainflow::MpiSession::built_with_mpi()) {
+      CHECK(result.output.find("(/axes/0/values/0): ") != std::string::npos);
+      CHECK(result.output.find("/observers: expected none on 2 ranks, found 2 observers") != std::string::npos);
+    } else {
+      CHECK(result.output.find(option.empty() ? "/ranks_per_run: expected 1 in a grainflow built without MPI"
+                                              : "--ranks: expected 1 in a grainflow built without MPI") != std::string::npos);
+    }
+    CHECK_FALSE(std::filesystem::exists(dir.path() / "out"));
+  }
 }
 
 TEST_CASE("study: runs, a shared stage, study.csv and study.md; a rerun keeps what is done and reruns what changed") {

@@ -1,7 +1,7 @@
 // grainflow: the command-line interface (CLI11).
 //   grainflow run CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT] [--overwrite]
 //   grainflow check CASE [--set path=value]...
-//   grainflow study STUDY [--out DIR] [--jobs N] [--threads T] [--executor local|slurm] [--dry-run] [--report]
+//   grainflow study STUDY [--out DIR] [--jobs N] [--threads T] [--ranks N] [--executor local|slurm] [--dry-run] [--report]
 //                   [--rerun-failed] [--reuse-from DIR]...
 //   grainflow plugins
 //   grainflow schema [--markdown]
@@ -50,7 +50,7 @@ const Command kCommands[] = {
     {"run", "CASE [--set path=value]... [--out DIR] [--until T] [--from CHECKPOINT] [--overwrite]",
      "run a case (or repeat a run from its run.json)"},
     {"check", "CASE [--set path=value]...", "validate a case and the plugins it chooses; write nothing"},
-    {"study", "STUDY [--out DIR] [--jobs N] [--threads T] [--executor local|slurm] [--dry-run] [--report] [--rerun-failed] [--reuse-from DIR]...",
+    {"study", "STUDY [--out DIR] [--jobs N] [--threads T] [--ranks N] [--executor local|slurm] [--dry-run] [--report] [--rerun-failed] [--reuse-from DIR]...",
      "run a study's variants and replicates (docs/studies.md), or rebuild its tables"},
     {"plugins", "", "list every plugin found, with its parameters, units and defaults"},
     {"schema", "[--markdown]", "print the case-file reference (every key, type, unit, default, range)"},
@@ -87,7 +87,7 @@ struct Arguments {
   bool overwrite = false;
   bool markdown = false;
   std::string study_file;
-  std::optional<int> jobs, threads;
+  std::optional<int> jobs, threads, ranks;
   bool dry_run = false, report = false, rerun_failed = false;
   std::vector<std::string> reuse_from;
   std::string executor = "local";
@@ -135,6 +135,10 @@ void add_study_options(CLI::App& study, Arguments& a) {
   study.add_option_function<int>("--threads", [&a](const int& n) { a.threads = n; }, "OpenMP threads of each run")
       ->type_name("T")
       ->check(CLI::Range(1, 4096));
+  study.add_option_function<int>("--ranks", [&a](const int& n) { a.ranks = n; },
+                                 "MPI ranks of each run (mpirun -np N; sbatch --ntasks=N with --executor slurm)")
+      ->type_name("N")
+      ->check(CLI::Range(1, 1048576));
   study.add_option("--executor", a.executor, "local (default) or slurm (sbatch array jobs; docs/studies.md)")
       ->type_name("local|slurm")
       ->check(CLI::IsMember({"local", "slurm"}));
@@ -368,8 +372,9 @@ int run_case(const ResolvedCase& resolved, const Arguments& args, int argc, char
 }
 
 int study(const Arguments& args) {
-  const Study study = load_study(args.study_file, args.out.empty() ? std::nullopt
-                                                                   : std::optional<std::filesystem::path>(args.out));
+  const Study study = load_study(args.study_file,
+                                 args.out.empty() ? std::nullopt : std::optional<std::filesystem::path>(args.out),
+                                 args.ranks);
   StudyOptions options;
   options.jobs = args.jobs;
   options.threads = args.threads;

@@ -3,6 +3,8 @@
 #include "case.hpp"
 #include "input_error.hpp"
 #include "json_schema.hpp"
+#include "communicator.hpp"
+#include "run.hpp"
 
 #include <fmt/format.h>
 
@@ -52,13 +54,15 @@ const nlohmann::ordered_json& study_schema() {
       "description": "The first replicate's run.seed (0: the unperturbed state)."},
     "threads_per_run": {"type": "integer", "unit": "1", "default": 1, "minimum": 1, "maximum": 4096,
       "description": "OpenMP threads of each run (run.threads); --threads replaces it."},
+    "ranks_per_run": {"type": "integer", "unit": "1", "default": 1, "minimum": 1, "maximum": 1048576,
+      "description": "MPI ranks of each run (issue 35): above 1 each run starts under mpirun -np N (sbatch --ntasks=N with --executor slurm); --ranks replaces it."},
     "jobs": {"type": "integer", "unit": "1", "default": 0, "minimum": 0, "maximum": 4096,
-      "description": "Runs at once; 0: the cores over threads_per_run. --jobs replaces it."},
+      "description": "Runs at once; 0: the cores over threads_per_run times ranks_per_run. --jobs replaces it."},
     "series_figure": {"type": "object", "description": "One column of the runs' series.csv drawn against time, a band per variant (figures/series_<column>.svg).", "properties": {
       "column": {"type": "string", "default": "", "description": "The column (flow_rate_kg_per_s, ...); empty: no such figure."},
       "unit": {"type": "string", "default": "", "description": "Its unit, for the axis."}
     }},
-    "slurm": {"type": "object", "description": "The resources of each array task with --executor slurm (one run, threads_per_run cores).", "properties": {
+    "slurm": {"type": "object", "description": "The resources of each array task with --executor slurm (one run: ranks_per_run tasks of threads_per_run cores).", "properties": {
       "partition": {"type": "string", "default": "", "description": "sbatch --partition; empty: the cluster's default."},
       "time_limit": {"type": "string", "default": "", "description": "sbatch --time per run (e.g. 02:00:00); a run past it stops with its interrupted.chk, and the study submitted again continues it."},
       "arguments": {"type": "array", "items": {"type": "string"}, "default": [], "description": "Further sbatch options, e.g. --mem=4G or --account=NAME."}
@@ -109,12 +113,12 @@ std::string joined(const std::vector<std::pair<std::string, std::string>>& value
 /// study file and the JSON path (or the axes' values) at fault.
 class StudyLoader {
  public:
-  StudyLoader(const fs::path& file, const std::optional<fs::path>& output_directory)
+  StudyLoader(const fs::path& file, const std::optional<fs::path>& output_directory, std::optional<int> ranks)
       : source_(file.string()),
         document_(validate_json(study_schema(), read_json_file(file), "", ValidationContext{source_, nullptr})),
         common_(document_["set"].get<std::vector<std::string>>()) {
     load_default_plugins(registry_);
-    read_settings(file, output_directory);
+    read_settings(file, output_directory, ranks);
     read_axes();
     for (const auto& axis : axes_)  // each value alone first, so that a bad one is named by itself
       for (const AxisValue& value : axis) resolve({value}, overrides_of({value}));
@@ -130,7 +134,7 @@ class StudyLoader {
     throw InputError(fmt::format("{}: {}: {}", source_, path, what));
   }
 
-  void read_settings(const fs::path& file, const std::optional<fs::path>& output_directory) {
+  void read_settings(const fs::path& file, const std::optional<fs::path>& output_directory, std::optional<int> ranks) {
     study_.file = file;
     study_.description = document_["description"];
     study_.case_file = fs::path(document_["case"].get<std::string>());
@@ -150,6 +154,10 @@ class StudyLoader {
     study_.slurm_time_limit = document_["slurm"]["time_limit"];
     study_.slurm_arguments = document_["slurm"]["arguments"].get<std::vector<std::string>>();
     study_.threads_per_run = document_["threads_per_run"];
+    study_.ranks_per_run = ranks.value_or(document_["ranks_per_run"].get<int>());
+    if (study_.ranks_per_run > 1 && !MpiSession::built_with_mpi())
+      fail(ranks ? "--ranks" : "/ranks_per_run",
+           fmt::format("expected 1 in a grainflow built without MPI (GRAINFLOW_MPI=OFF), found {}", study_.ranks_per_run));
     study_.jobs = document_["jobs"];
   }
 
@@ -237,7 +245,9 @@ class StudyLoader {
   /// and the case's message.
   json resolve(const std::vector<AxisValue>& variant, const std::vector<std::string>& overrides) {
     try {
-      return resolve_case(read_case(study_.case_file, overrides), registry_).config;
+      const ResolvedCase resolved = resolve_case(read_case(study_.case_file, overrides), registry_);
+      refuse_what_many_ranks_lack(resolved, study_.ranks_per_run);
+      return resolved.config;
     } catch (const InputError& e) {
       throw InputError(fmt::format("{}: {}: {}", source_, described(variant), e.what()));
     }
@@ -340,8 +350,8 @@ class StudyLoader {
 
 }  // namespace
 
-Study load_study(const fs::path& file, const std::optional<fs::path>& output_directory) {
-  return StudyLoader(file, output_directory).take();
+Study load_study(const fs::path& file, const std::optional<fs::path>& output_directory, std::optional<int> ranks) {
+  return StudyLoader(file, output_directory, ranks).take();
 }
 
 const char* run_state_name(RunState state) {

@@ -49,13 +49,16 @@ struct Study {
   std::string slurm_partition, slurm_time_limit;  ///< sbatch --partition, --time ("" Slurm's default)
   std::vector<std::string> slurm_arguments;       ///< further sbatch options
   int threads_per_run = 1;
-  int jobs = 0;  ///< concurrent runs (0: the cores over threads_per_run)
+  int ranks_per_run = 1;  ///< MPI ranks of each run (1: no launcher; issue 35)
+  int jobs = 0;  ///< concurrent runs (0: the cores over threads_per_run times ranks_per_run)
 };
 
 /// Reads and validates a study file and resolves every run against the base case; throws
 /// InputError naming the study file, the JSON path and, for a bad value, its axis and value.
-/// `output_directory` (from --out) replaces the study's own.
-Study load_study(const std::filesystem::path& file, const std::optional<std::filesystem::path>& output_directory);
+/// `output_directory` (from --out) replaces the study's own, `ranks` (from --ranks) its
+/// ranks_per_run; on many ranks a run that grainflow cannot divide is refused here, naming it.
+Study load_study(const std::filesystem::path& file, const std::optional<std::filesystem::path>& output_directory,
+                 std::optional<int> ranks = std::nullopt);
 
 /// What a run's folder holds, against the run's resolved case.
 enum class RunState {

@@ -176,9 +176,21 @@ struct Running {
   Clock::time_point started;
 };
 
-std::vector<std::string> command_of(const Study& study, const Task& task, int threads, const fs::path& executable) {
-  std::vector<std::string> args = {executable.string(), "run", study.case_file.string(), "--out",
-                                   run_folder(study, *task.run).string()};
+/// A run's command line. On many ranks mpirun starts it (Open MPI's: it reads a Slurm
+/// allocation's nodes inside an array task), unbound so that concurrent runs do not share
+/// cores, as root only where it is told (--allow-run-as-root), and oversubscribed where a
+/// local run asks more ranks times threads than the machine has cores.
+std::vector<std::string> command_of(const Study& study, const Task& task, int threads, const fs::path& executable,
+                                    const std::string& executor) {
+  std::vector<std::string> args;
+  if (study.ranks_per_run > 1) {
+    args = {"mpirun", "-np", std::to_string(study.ranks_per_run), "--bind-to", "none"};
+    if (geteuid() == 0) args.push_back("--allow-run-as-root");
+    if (executor == "local" && threads * study.ranks_per_run > int(std::thread::hardware_concurrency()))
+      args.push_back("--oversubscribe");
+  }
+  args.insert(args.end(), {executable.string(), "run", study.case_file.string(), "--out",
+                           run_folder(study, *task.run).string()});
   for (const auto& o : task.run->overrides) args.insert(args.end(), {"--set", o});
   args.insert(args.end(), {"--set", fmt::format("run.threads={}", threads)});
   if (!task.from.empty()) args.insert(args.end(), {"--from", task.from.string()});
@@ -213,7 +225,9 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
-    execv(argv[0], argv.data());
+    execvp(argv[0], argv.data());  // mpirun from PATH; grainflow by its absolute path
+    const std::string why = fmt::format("grainflow study: cannot start {}: {}\n", args[0], std::strerror(errno));
+    if (::write(STDERR_FILENO, why.data(), why.size()) < 0) _exit(127);
     _exit(127);
   }
   return pid;
@@ -410,7 +424,7 @@ Plan plan_study(const Study& study, const StudyOptions& options, int threads, co
         break;
     }
     if (is_stage) stages_to_run.insert(run.name);
-    line(shell_text(command_of(study, task, threads, options.executable)));
+    line(shell_text(command_of(study, task, threads, options.executable, options.executor)));
     if (!options.dry_run && (state == RunState::changed || state == RunState::incomplete ||
                              state == RunState::failed))
       set_aside(study, run,
@@ -472,7 +486,7 @@ class LocalExecutor {
       const Task& task = plan_.tasks[k];
       if (!task.depends_on.empty() && !plan_.stage_ready[task.depends_on]) continue;
       launched_[k] = true;
-      const auto args = command_of(study_, task, threads_, options_.executable);
+      const auto args = command_of(study_, task, threads_, options_.executable, "local");
       const pid_t pid = spawn(args, study_.output_directory / "logs" / (task.run->name + ".log"));
       running_[pid] = Running{task, shell_text(args), Clock::now()};
       json record = {{"status", "running"}, {"command", running_[pid].command}};
@@ -589,12 +603,13 @@ std::string submit_array(const Study& study, const std::vector<const Task*>& tas
   const fs::path list = folder / (label + ".tasks");
   std::string lines;
   for (const Task* task : tasks)
-    lines += task->run->name + '\t' + shell_text(command_of(study, *task, threads, options.executable)) + " > " +
+    lines += task->run->name + '\t' + shell_text(command_of(study, *task, threads, options.executable, "slurm")) + " > " +
              shell_text({fs::absolute(study.output_directory / "logs" / (task->run->name + ".log")).string()}) +
              " 2>&1\n";
   write_file_atomically(list, lines);
   std::vector<std::string> sbatch = {"sbatch", "--parsable", fmt::format("--array=0-{}%{}", tasks.size() - 1, jobs),
-                                     "--ntasks=1", fmt::format("--cpus-per-task={}", threads),
+                                     fmt::format("--ntasks={}", study.ranks_per_run),
+                                     fmt::format("--cpus-per-task={}", threads),
                                      "--job-name=grainflow-" + study.file.stem().string() + "-" + label,
                                      "--output=" + (folder / (label + "_%A_%a.out")).string()};
   if (!study.slurm_partition.empty()) sbatch.push_back("--partition=" + study.slurm_partition);
@@ -653,7 +668,8 @@ int submit_slurm(const Study& study, const Plan& plan, const StudyOptions& optio
 int run_study(const Study& study, const StudyOptions& options) {
   const int threads = options.threads.value_or(study.threads_per_run);
   const int cores = std::max(1, int(std::thread::hardware_concurrency()));
-  const int jobs = std::max(1, options.jobs.value_or(study.jobs > 0 ? study.jobs : cores / threads));
+  const int cores_per_run = threads * study.ranks_per_run;
+  const int jobs = std::max(1, options.jobs.value_or(study.jobs > 0 ? study.jobs : cores / cores_per_run));
   if (options.report_only) {
     write_study_report(study);
     return exit_ok;
@@ -662,9 +678,10 @@ int run_study(const Study& study, const StudyOptions& options) {
   for (const fs::path& source : options.reuse_from)
     for (FinishedRun& run : finished_runs_in(source)) finished.push_back(std::move(run));
   if (options.dry_run)
-    std::cout << fmt::format("study {}: {} stage(s), {} run(s) into {}, {} at once with {} thread(s) each{}\n",
+    std::cout << fmt::format("study {}: {} stage(s), {} run(s) into {}, {} at once with {} thread(s){} each{}\n",
                              study.file.string(), study.stages.size(), study.runs.size(),
                              study.output_directory.string(), jobs, threads,
+                             study.ranks_per_run > 1 ? fmt::format(" on {} ranks", study.ranks_per_run) : "",
                              options.executor == "slurm" ? ", as Slurm array jobs" : "");
   std::optional<FolderLock> lock;
   if (options.dry_run) {
