@@ -4,7 +4,8 @@
 Reference: the one-rank run of cases/column.json's bed falling from its jittered lattice
 (settling off, 4 ms, about 2000 steps of the midpoint rule), written to its own folder. On 2
 and 3 ranks the run writes the same files (series.csv, summary.json, snapshots, checkpoints)
-with the same rows, steps, particles, neighbour rebuilds and pairs, and values equal to
+with the same rows, steps, particles, neighbour rebuilds and pairs (the snapshots one PVTU
+over a VTU a rank, read with the Python package), and values equal to
 round-off: the rank count changes only the order of the pair sums where halo copies are
 neighbours and of the sums over ranks. Measured: series.csv the same to its printed digits
 (2026-12-24); the test allows 1e-7 relative, where a stale or missing halo moves the values
@@ -21,6 +22,11 @@ import subprocess
 import sys
 import tempfile
 import unittest
+
+import numpy
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+import grainflow  # noqa: E402  (the package of this source tree)
 
 GRAINFLOW, MPIEXEC, SOURCE = sys.argv[1:4]
 CASE = os.path.join(SOURCE, "cases", "column.json")
@@ -81,10 +87,22 @@ class ManyRanks(unittest.TestCase):
             self.assertEqual(other[key], one[key], key)
         for key in ("mass_kg", "kinetic_energy_J", "max_speed_m_per_s", "end_time_s"):
             self.assertLess(relative(other[key], one[key]), TOLERANCE, key)
-        self.assertEqual(sorted(os.listdir(os.path.join(folder, "snapshots"))),
-                         sorted(os.listdir(os.path.join(self.one, "snapshots"))))
-        with open(os.path.join(folder, "snapshots", "particles_000002.vtu"), "rb") as f:
-            self.assertIn(b'NumberOfPoints="9000"', f.read(4096))
+        # The snapshots: one VTU on one rank, a PVTU over a VTU a rank on many (item 4), at
+        # the same times with the same particles (in rank order: matched by their reference
+        # positions, the same lattice's on every rank count) and values.
+        times, files = grainflow.read_pvd(os.path.join(self.one, "particles.pvd"))
+        other_times, other_files = grainflow.read_pvd(os.path.join(folder, "particles.pvd"))
+        self.assertEqual(other_times, times)
+        self.assertTrue(all(f.endswith(".pvtu") for f in other_files), other_files)
+        for one_file, other_file in zip(files, other_files):
+            a, b = grainflow.read_vtk(one_file), grainflow.read_vtk(other_file)
+            self.assertEqual(sorted(b), sorted(a))
+            self.assertEqual(len(b["position_m"]), 9000)
+            order_a, order_b = (numpy.lexsort(d["reference_position_m"].T[::-1]) for d in (a, b))
+            for name in a:
+                x, y = a[name][order_a], b[name][order_b]
+                scale = max(float(numpy.abs(x).max()), 1e-300)
+                self.assertLess(float(numpy.abs(x - y).max()) / scale, TOLERANCE, f"{other_file}: {name}")
 
     def test_two_and_three_ranks_write_the_one_rank_run(self):
         for ranks in (2, 3):

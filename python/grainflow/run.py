@@ -68,7 +68,7 @@ class Run:
         return read_pvd(self.path(f"{name}.pvd"))
 
     def snapshots(self):
-        """(t [s], arrays of :func:`grainflow.read_vtu`) for each snapshot of particles.pvd."""
+        """(t [s], arrays of :func:`grainflow.read_vtu`, or of read_pvtu on many ranks) for each snapshot of particles.pvd."""
         return iter_series(self.path("particles.pvd"))
 
     def settle_snapshots(self):

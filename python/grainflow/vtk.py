@@ -1,4 +1,5 @@
-"""VTK files written by grainflow: VTU particle snapshots, VTI grids and PVD collections.
+"""VTK files written by grainflow: VTU particle snapshots (PVTU over one VTU a rank for a
+run on many ranks), VTI grids and PVD collections.
 
 Both VTU (core/src/output.cpp, write_particles_vtu) and VTI (core/src/sampler.cpp,
 write_grid_vti) files hold an XML header followed by raw appended data: every array is a
@@ -129,12 +130,29 @@ def grid_at(grid_pvd, t_s, tolerance_s=0.02):
     return (times[k],) + tuple(read_vti(files[k])) if abs(times[k] - t_s) < tolerance_s else None
 
 
+def read_pvtu(path):
+    """A snapshot of a run on many ranks: the PVTU's pieces (one VTU per rank, in rank
+    order) read with :func:`read_vtu` and joined, as {name: array} with the particles of
+    rank 0 first. A run on one rank writes the same arrays as one VTU."""
+    root = ET.parse(path).getroot()
+    base = os.path.dirname(os.path.abspath(path))
+    pieces = [read_vtu(os.path.join(base, p.get("Source"))) for p in root.iter("Piece")]
+    if not pieces:
+        raise ValueError(f"{path}: a parallel file without pieces")
+    names = set(pieces[0])
+    for k, piece in enumerate(pieces[1:], 1):
+        if set(piece) != names:
+            raise ValueError(f"{path}: piece {k} holds other arrays than piece 0")
+    return {name: np.concatenate([piece[name] for piece in pieces]) for name in pieces[0]}
+
+
 def read_vtk(path):
-    """A VTU (:func:`read_vtu`) or VTI (:func:`read_vti`) file, chosen by its extension."""
-    readers = {".vtu": read_vtu, ".vti": read_vti}
+    """A VTU (:func:`read_vtu`), PVTU (:func:`read_pvtu`) or VTI (:func:`read_vti`) file,
+    chosen by its extension."""
+    readers = {".vtu": read_vtu, ".pvtu": read_pvtu, ".vti": read_vti}
     ext = os.path.splitext(path)[1].lower()
     if ext not in readers:
-        raise ValueError(f"{path}: expected a .vtu or .vti file")
+        raise ValueError(f"{path}: expected a .vtu, .pvtu or .vti file")
     return readers[ext](path)
 
 

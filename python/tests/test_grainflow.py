@@ -154,6 +154,31 @@ class FixtureRun(unittest.TestCase):
             self.assertTrue(np.all(np.isfinite(p["position_m"])), t)
         self.assertEqual(count, len(files))
 
+    def test_a_parallel_file_joins_its_pieces(self):
+        # A PVTU (a run on many ranks) over two pieces, here the fixture's first snapshot
+        # twice: read_vtk joins them in order; pieces of other arrays are refused.
+        _, files = self.out.collection("particles")
+        first = grainflow.read_vtu(files[0])
+        with tempfile.TemporaryDirectory(prefix="grainflow_pvtu_") as folder:
+            shutil.copy(files[0], os.path.join(folder, "a.vtu"))
+            shutil.copy(files[0], os.path.join(folder, "b.vtu"))
+            pvtu = os.path.join(folder, "two.pvtu")
+            with open(pvtu, "w") as f:
+                f.write('<?xml version="1.0"?>\n<VTKFile type="PUnstructuredGrid" version="1.0">\n'
+                        '<PUnstructuredGrid GhostLevel="0"><Piece Source="a.vtu"/><Piece Source="b.vtu"/>'
+                        '</PUnstructuredGrid></VTKFile>\n')
+            joined = grainflow.read_vtk(pvtu)
+            self.assertEqual(sorted(joined), sorted(first))
+            for name, values in first.items():
+                np.testing.assert_array_equal(joined[name], np.concatenate([values, values]))
+            with open(os.path.join(folder, "c.vtu"), "wb") as f:
+                f.write(open(files[0], "rb").read().replace(b'Name="speed_m_per_s"', b'Name="other_m_per_s"'))
+            with open(pvtu, "w") as f:
+                f.write('<VTKFile type="PUnstructuredGrid"><PUnstructuredGrid><Piece Source="a.vtu"/>'
+                        '<Piece Source="c.vtu"/></PUnstructuredGrid></VTKFile>\n')
+            with self.assertRaisesRegex(ValueError, "piece 1 holds other arrays"):
+                grainflow.read_vtk(pvtu)
+
     def test_settle_snapshots(self):
         times, _ = self.out.collection("settle")
         self.assertGreaterEqual(len(times), 1)

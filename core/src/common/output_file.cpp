@@ -31,13 +31,22 @@ bool write_all(int descriptor, std::string_view bytes) {
 
 bool g_writes_files = true;
 
+void write_whole(const fs::path& file, std::string_view contents, bool durable);
+
 }  // namespace
 
 bool writes_files() { return g_writes_files; }
 void set_writes_files(bool writes) { g_writes_files = writes; }
 
 void write_file_atomically(const fs::path& file, std::string_view contents, bool durable) {
-  if (!g_writes_files) return;
+  if (g_writes_files) write_whole(file, contents, durable);
+}
+
+void write_own_file_atomically(const fs::path& file, std::string_view contents) { write_whole(file, contents, false); }
+
+namespace {
+
+void write_whole(const fs::path& file, std::string_view contents, bool durable) {
   const fs::path partial = file.string() + ".partial";
   const int descriptor = ::open(partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (descriptor < 0) fail(partial, "open", errno);
@@ -68,6 +77,8 @@ void write_file_atomically(const fs::path& file, std::string_view contents, bool
   ::close(folder_descriptor);
   if (synced != 0) fail(folder, "fsync", error);
 }
+
+}  // namespace
 
 AppendFile::AppendFile(fs::path file, std::string_view initial) : file_(std::move(file)) {
   if (!g_writes_files) return;

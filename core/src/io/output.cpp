@@ -131,16 +131,44 @@ void append_vtu_data(std::ostream& out, std::size_t n, const ParticleStore& stor
   append_array(out, types.data(), n);
 }
 
-}  // namespace
-
-void write_particles_vtu(const fs::path& file, const ParticleStore& store, ParticleStore::FieldId position_field,
-                         const std::vector<ExtraArray>& extras) {
+/// A particle file's bytes (vtu_header's XML, then the arrays).
+std::string particles_vtu(const ParticleStore& store, ParticleStore::FieldId position_field,
+                          const std::vector<ExtraArray>& extras) {
   const std::size_t n = store.size();
   std::ostringstream out(std::ios::binary);
   out << vtu_header(n, store, position_field, extras);
   append_vtu_data(out, n, store, position_field, extras);
   out << "\n  </AppendedData>\n</VTKFile>\n";
-  write_file_atomically(file, out.view());
+  return std::move(out).str();
+}
+
+}  // namespace
+
+void write_particles_vtu(const fs::path& file, const ParticleStore& store, ParticleStore::FieldId position_field,
+                         const std::vector<ExtraArray>& extras) {
+  write_file_atomically(file, particles_vtu(store, position_field, extras));
+}
+
+void write_particles_vtu_piece(const fs::path& file, const ParticleStore& store, ParticleStore::FieldId position_field,
+                               const std::vector<ExtraArray>& extras) {
+  write_own_file_atomically(file, particles_vtu(store, position_field, extras));
+}
+
+void write_particles_pvtu(const fs::path& file, const std::vector<std::string>& pieces, const ParticleStore& store,
+                          ParticleStore::FieldId position_field, const std::vector<ExtraArray>& extras) {
+  const auto array_xml = [](const std::string& name, int components) {
+    return fmt::format("      <PDataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"{}\"/>\n", name, components);
+  };
+  std::string xml = "<?xml version=\"1.0\"?>\n";
+  xml += "<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+  xml += "  <PUnstructuredGrid GhostLevel=\"0\">\n    <PPointData>\n";
+  for (std::size_t f = 0; f < store.field_count(); ++f)
+    if (f != position_field) xml += array_xml(store.field(f).spec.name, store.field(f).spec.components);
+  for (const auto& e : extras) xml += array_xml(e.name, e.components);
+  xml += "    </PPointData>\n    <PPoints>\n  " + array_xml("position_m", 3) + "    </PPoints>\n";
+  for (const std::string& piece : pieces) xml += fmt::format("    <Piece Source=\"{}\"/>\n", piece);
+  xml += "  </PUnstructuredGrid>\n</VTKFile>\n";
+  write_file_atomically(file, xml);
 }
 
 void PvdCollection::add(double time_s, const std::string& relative_file) {

@@ -44,6 +44,16 @@ struct ExtraArray {
 /// field and each extra array as point data. Whole or not at all (write_file_atomically).
 void write_particles_vtu(const std::filesystem::path& file, const ParticleStore& store,
                          ParticleStore::FieldId position_field, const std::vector<ExtraArray>& extras);
+/// The same file as this rank's piece of a snapshot on many ranks: written by every rank
+/// (write_own_file_atomically), its particles only.
+void write_particles_vtu_piece(const std::filesystem::path& file, const ParticleStore& store,
+                               ParticleStore::FieldId position_field, const std::vector<ExtraArray>& extras);
+/// The parallel file (VTK's PVTU) that makes one snapshot of the pieces, their paths
+/// relative to its folder, in rank order; the arrays are those write_particles_vtu writes
+/// for `store`'s fields and `extras`. Rank 0 writes it once every piece is written.
+void write_particles_pvtu(const std::filesystem::path& file, const std::vector<std::string>& pieces,
+                          const ParticleStore& store, ParticleStore::FieldId position_field,
+                          const std::vector<ExtraArray>& extras);
 
 /// The ParaView collection that lists snapshots with their times, rewritten whole
 /// (write_file_atomically) at every add().

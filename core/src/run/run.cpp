@@ -95,6 +95,10 @@ class Run {
   void write_row(CsvSeries& series);
   /// name empty: the next snapshot of the run; "settle": the next of the settling; else that file.
   void write_snapshot(const std::string& name);
+  /// On many ranks: each rank's piece and rank 0's PVTU over them; returns the PVTU's path.
+  std::string write_snapshot_pieces(const std::string& file);
+  /// A snapshot's derived arrays (packing fraction, speed) for `store`'s particles.
+  std::vector<ExtraArray> snapshot_extras(const ParticleStore& store) const;
   void write_grid(std::size_t index);
   void append_air_fields(std::vector<GridArray>& arrays) const;
   void write_checkpoint_file(const fs::path& file);
@@ -478,9 +482,7 @@ void Run::write_row(CsvSeries& series) {
   series.add_row(row);
 }
 
-void Run::write_snapshot(const std::string& name) {
-  ParticleStore gathered;
-  const ParticleStore& store = solver_.particles_of_all_ranks(gathered);
+std::vector<ExtraArray> Run::snapshot_extras(const ParticleStore& store) const {
   const std::size_t n = store.size();
   ExtraArray packing{"packing_fraction", 1, std::vector<double>(n)};
   ExtraArray speed{"speed_m_per_s", 1, std::vector<double>(n)};
@@ -492,12 +494,46 @@ void Run::write_snapshot(const std::string& name) {
     for (int a = 0; a < 3; ++a) s2 += std::pow(store.component(f.velocity, a)[i], 2);
     speed.values[i] = std::sqrt(s2);
   }
+  return {packing, speed};
+}
+
+void Run::write_snapshot(const std::string& name) {
   const std::string file = name.empty()       ? fmt::format("snapshots/particles_{:06d}.vtu", snapshot_index_++)
                            : name == "settle" ? fmt::format("snapshots/settle_{:06d}.vtu", settle_index_++)
                                               : name;
-  write_particles_vtu(out_dir_ / file, store, f.position, {packing, speed});
-  if (name.empty()) pvd_.add(solver_.time_s(), file);
-  if (name == "settle") settle_pvd_.add(solver_.time_s(), file);
+  const auto& f = solver_.fields();
+  const bool series = name.empty() || name == "settle";
+  std::string listed = file;
+  if (series && solver_.communicator().distributed()) {
+    listed = write_snapshot_pieces(file);
+  } else {
+    ParticleStore gathered;
+    const ParticleStore& store = solver_.particles_of_all_ranks(gathered);
+    write_particles_vtu(out_dir_ / file, store, f.position, snapshot_extras(store));
+  }
+  if (name.empty()) pvd_.add(solver_.time_s(), listed);
+  if (name == "settle") settle_pvd_.add(solver_.time_s(), listed);
+}
+
+std::string Run::write_snapshot_pieces(const std::string& file) {
+  // snapshots/particles_000002.vtu -> snapshots/particles_000002.pvtu over
+  // snapshots/particles_000002/rank_00000.vtu, ... (ParaView's parallel files: each rank
+  // writes its own particles; rank 0 the file that lists them, once every piece is written).
+  const Communicator& comm = solver_.communicator();
+  const fs::path vtu(file);
+  const std::string stem = vtu.stem().string();
+  const fs::path pieces_folder = vtu.parent_path() / stem;
+  fs::create_directories(out_dir_ / pieces_folder);
+  const auto piece_of = [&](int rank) { return fmt::format("{}/rank_{:05d}.vtu", stem, rank); };
+  const ParticleStore& own = solver_.store();
+  const std::vector<ExtraArray> extras = snapshot_extras(own);
+  write_particles_vtu_piece(out_dir_ / vtu.parent_path() / piece_of(comm.rank()), own, solver_.fields().position, extras);
+  comm.sum(0.0);  // every piece is whole before the parallel file names it
+  std::vector<std::string> pieces;
+  for (int r = 0; r < comm.size(); ++r) pieces.push_back(piece_of(r));
+  const std::string listed = (vtu.parent_path() / (stem + ".pvtu")).string();
+  write_particles_pvtu(out_dir_ / listed, pieces, own, solver_.fields().position, extras);
+  return listed;
 }
 
 void Run::write_grid(std::size_t index) {
