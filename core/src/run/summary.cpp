@@ -93,6 +93,17 @@ void add_run_summary(const SphSolver& solver, const GrainAirExchange* air, const
   }
   summary["neighbour_rebuilds"] = solver.neighbour_rebuilds();
   summary["neighbour_pairs"] = solver.communicator().sum(solver.neighbours().indices.size());
+  if (const Communicator& comm = solver.communicator(); comm.distributed()) {
+    // The decomposition at the last list build (docs/performance.md's scaling model reads it).
+    const auto spread = [&](double mine) {
+      return json{{"min", comm.min(mine)}, {"mean", comm.sum(mine) / comm.size()}, {"max", comm.max(mine)}};
+    };
+    const double owned = double(solver.store().size()), halo = double(solver.halo_size());
+    summary["ranks"] = {{"count", comm.size()},
+                        {"particles_per_rank", spread(owned)},
+                        {"halo_per_rank", spread(halo)},
+                        {"halo_over_particles", comm.sum(halo) / std::max(1.0, comm.sum(owned))}};
+  }
 }
 
 }  // namespace grainflow

@@ -419,6 +419,8 @@ void SphSolver::distribute(const Communicator& comm, Holding holding) {
   rebuild_needed_ = true;
 }
 
+std::size_t SphSolver::halo_size() const { return decomposition_ ? decomposition_->halo_size() : 0; }
+
 const ParticleStore& SphSolver::particles_of_all_ranks(ParticleStore& scratch) const {
   if (!decomposition_) return store_;
   scratch = store_.same_fields();

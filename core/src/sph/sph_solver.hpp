@@ -120,6 +120,8 @@ class SphSolver {
   /// the instability checks are global. One rank: nothing changes.
   void distribute(const Communicator& comm, Holding holding = Holding::every_particle);
   const Communicator& communicator() const { return comm_; }
+  /// Copies of other ranks' particles this rank holds since the last list build (0 on one rank).
+  std::size_t halo_size() const;
   /// The particles of every rank, for a file that holds them all: this rank's store on one
   /// rank; on many, every rank's gathered into `scratch` on rank 0 (empty on the others).
   const ParticleStore& particles_of_all_ranks(ParticleStore& scratch) const;
