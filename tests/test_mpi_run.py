@@ -110,6 +110,10 @@ class ManyRanks(unittest.TestCase):
             log = run(ranks, folder)
             self.assertIn(f"on each of {ranks} ranks", log)
             self.assert_same_run(folder)
+            census = summary(folder)["ranks"]  # the decomposition at the last list build
+            self.assertEqual(census["count"], ranks)
+            self.assertAlmostEqual(census["particles_per_rank"]["mean"] * ranks, 9000)
+            self.assertGreater(census["halo_per_rank"]["min"], 0)
 
     def test_a_checkpoint_of_two_ranks_continues_on_three(self):
         folder = os.path.join(self.tmp.name, "continued")
