@@ -10,8 +10,12 @@ One evaluation of the rates (one per leapfrog step) costs
 
     t = c N_r / (T e_T)                                    the pair passes, T threads
       + (r_kin + r_stress) H / beta + 2 n_nb alpha          the two halo refreshes
-      + 2 P alpha_a2a                                        their MPI_Alltoallv over all ranks
+      + 3 P alpha_a2a / s_build                              a list build's collectives over all ranks
       + k alpha log2 P                                       the global minima and sums
+
+The refreshes pass messages to the halo's partners only (Communicator::exchange_with); a
+list build, every s_build steps, exchanges over all ranks three times (the halo's counts,
+the migration's counts and rows).
 
 The inputs (named below with where each comes from) are this machine's measurements where
 one node can measure them (c, e_T at 2 threads, w, the record sizes) and a cluster's
@@ -31,6 +35,7 @@ RECORD_BYTES_KINEMATICS = 8 * (16 + 6)  # a PairPoint and a ReferencePoint per h
 RECORD_BYTES_STRESS = 8 * (16 + 1)      # a PairPoint and the viscosity switch
 GLOBAL_REDUCTIONS_PER_STEP = 6    # the step's minimum, the lists' validity, h_max, health, census (SphSolver::step)
 NEIGHBOUR_RANKS = 26              # a cube's faces, edges and corners
+STEPS_PER_BUILD = 30              # the hopper's lists at the impact, rebuilt every 30 steps (the fewest)
 
 # Assumed for a cluster (published figures, not measured here).
 LATENCY_S = 1.5e-6                # one small MPI message between nodes (InfiniBand HDR, OSU latency benchmark)
@@ -50,7 +55,7 @@ def step_cost(particles, ranks, threads, thread_efficiency):
     node_halo = (node_side + 2 * HALO_WIDTH_SPACINGS) ** 3 - node_side ** 3
     exchange = ((RECORD_BYTES_KINEMATICS + RECORD_BYTES_STRESS) * node_halo / BANDWIDTH_B_PER_S
                 + 2 * NEIGHBOUR_RANKS * LATENCY_S)
-    alltoall = 2 * 2 * ranks * ALLTOALLV_S_PER_RANK  # counts and values, at both refreshes
+    alltoall = 3 * ranks * ALLTOALLV_S_PER_RANK / STEPS_PER_BUILD
     reductions = GLOBAL_REDUCTIONS_PER_STEP * LATENCY_S * math.log2(max(ranks, 2))
     return {"owned": owned, "halo": halo, "compute": compute, "exchange": exchange, "alltoall": alltoall,
             "reductions": reductions, "total": compute + exchange + alltoall + reductions}
@@ -63,7 +68,7 @@ def main():
                         help="grain steps per simulated second (the 1.667 mm hopper's, docs/performance.md)")
     args = parser.parse_args()
     print("| layout (nodes x ranks x threads) | particles a rank | halo a rank | pair passes [ms] | halo bytes [ms] "
-          "| MPI_Alltoallv [ms] | reductions [ms] | a step [ms] | 1.0 s [h] |")
+          "| list builds' all-rank exchanges [ms] | reductions [ms] | a step [ms] | 1.0 s [h] |")
     print("|---|---|---|---|---|---|---|---|---|")
     # 64 nodes of 64 cores: one rank a node of 64 threads, 16 of 4, 64 of 1; and 1024 ranks.
     for nodes, ranks, threads, efficiency in ((64, 64, 64, 0.6), (64, 64, 64, 0.85), (64, 1024, 4, 0.85),

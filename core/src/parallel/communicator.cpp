@@ -111,6 +111,26 @@ std::vector<std::vector<double>> Communicator::exchange(const std::vector<std::v
   return out;
 }
 
+void Communicator::exchange_with(std::span<const int> to, const std::vector<std::vector<double>>& send,
+                                 std::span<const int> from, std::span<const std::size_t> receive_counts,
+                                 double* into) const {
+  if (to.size() != send.size() || from.size() != receive_counts.size())
+    throw std::logic_error("Communicator::exchange_with: one buffer per partner expected");
+  constexpr int kTag = 35;
+  std::vector<MPI_Request> requests;
+  requests.reserve(to.size() + from.size());
+  for (std::size_t k = 0; k < from.size(); ++k) {
+    requests.emplace_back();
+    MPI_Irecv(into, int(receive_counts[k]), MPI_DOUBLE, from[k], kTag, MPI_COMM_WORLD, &requests.back());
+    into += receive_counts[k];
+  }
+  for (std::size_t k = 0; k < to.size(); ++k) {
+    requests.emplace_back();
+    MPI_Isend(send[k].data(), int(send[k].size()), MPI_DOUBLE, to[k], kTag, MPI_COMM_WORLD, &requests.back());
+  }
+  MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+}
+
 void Communicator::abort(int code) const {
   if (size_ > 1) MPI_Abort(MPI_COMM_WORLD, code);
   std::exit(code);
@@ -136,6 +156,10 @@ std::string Communicator::broadcast(const std::string& text, int) const { return
 std::vector<std::vector<double>> Communicator::exchange(const std::vector<std::vector<double>>& send) const {
   if (send.size() != 1) throw std::logic_error("Communicator::exchange: one buffer per rank expected");
   return send;
+}
+void Communicator::exchange_with(std::span<const int> to, const std::vector<std::vector<double>>&,
+                                 std::span<const int> from, std::span<const std::size_t>, double*) const {
+  if (!to.empty() || !from.empty()) throw std::logic_error("Communicator::exchange_with: one rank has no partners");
 }
 
 #endif

@@ -41,6 +41,12 @@ class Communicator {
   /// send[r] goes to rank r (size() buffers, empty ones allowed); returns what each rank
   /// sent this one, indexed by sender.
   std::vector<std::vector<double>> exchange(const std::vector<std::vector<double>>& send) const;
+  /// Messages between the named ranks only (a halo's neighbours), where each side knows what
+  /// it receives: send[k] goes to rank to[k]; from rank from[k] come receive_counts[k]
+  /// doubles, written to `into` one sender after another in the order of `from`. Unlike
+  /// exchange(), no collective over all ranks: its cost follows the partners, not size().
+  void exchange_with(std::span<const int> to, const std::vector<std::vector<double>>& send, std::span<const int> from,
+                     std::span<const std::size_t> receive_counts, double* into) const;
   /// Ends the program on every rank with `code` (MPI_Abort): for an error that one rank
   /// may meet alone, where the others would wait for it in their next collective.
   [[noreturn]] void abort(int code) const;

@@ -60,17 +60,47 @@ void GrainDecomposition::plan_halo(const std::array<const double*, 3>& x, std::s
     std::sort(sends.begin(), sends.end());
     sends.erase(std::unique(sends.begin(), sends.end()), sends.end());
   }
+  // The one exchange over all ranks of a list build: who sends this rank how many copies.
+  // The refreshes between builds then pass messages between partners only.
   std::vector<std::vector<double>> counts(halo_sends_.size());
   for (int r = 0; r < ranks; ++r) counts[std::size_t(r)].assign(1, double(halo_sends_[std::size_t(r)].size()));
+  const std::vector<std::vector<double>> received = comm_.exchange(counts);
+  send_partners_.clear();
+  receive_partners_.clear();
+  received_per_partner_.clear();
   halo_size_ = 0;
-  for (const auto& c : comm_.exchange(counts)) halo_size_ += std::size_t(c.at(0));
+  for (int r = 0; r < ranks; ++r) {
+    if (!halo_sends_[std::size_t(r)].empty()) send_partners_.push_back(r);
+    const auto copies = std::size_t(received[std::size_t(r)].at(0));
+    if (copies == 0) continue;
+    receive_partners_.push_back(r);
+    received_per_partner_.push_back(copies);
+    halo_size_ += copies;
+  }
+}
+
+template <class Pack>
+void GrainDecomposition::exchange_halo(std::size_t width, Pack pack, double* into) const {
+  std::vector<std::vector<double>> send(send_partners_.size());
+  for (std::size_t k = 0; k < send_partners_.size(); ++k) {
+    const std::vector<std::uint32_t>& particles = halo_sends_[std::size_t(send_partners_[k])];
+    send[k].resize(particles.size() * width);
+    for (std::size_t p = 0; p < particles.size(); ++p) pack(particles[p], send[k].data() + p * width);
+  }
+  std::vector<std::size_t> counts(received_per_partner_.size());
+  for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = received_per_partner_[k] * width;
+  comm_.exchange_with(send_partners_, send, receive_partners_, counts, into);
 }
 
 std::vector<double> GrainDecomposition::halo_rows(const ParticleStore& store) const {
-  std::vector<std::vector<double>> send(std::size_t(comm_.size()));
-  for (std::size_t r = 0; r < send.size(); ++r) store.pack_rows(halo_sends_[r], send[r]);
-  std::vector<double> rows;
-  for (const auto& part : comm_.exchange(send)) rows.insert(rows.end(), part.begin(), part.end());
+  const std::size_t width = store.row_width();
+  std::vector<double> rows(halo_size_ * width);
+  std::vector<double> row;
+  exchange_halo(width, [&](std::uint32_t particle, double* out) {
+    row.clear();
+    store.pack_rows(std::span<const std::uint32_t>(&particle, 1), row);
+    std::copy(row.begin(), row.end(), out);
+  }, rows.data());
   return rows;
 }
 
@@ -83,21 +113,10 @@ void GrainDecomposition::gather(const ParticleStore& store, ParticleStore& into)
   for (const auto& rows : comm_.exchange(send)) into.append_rows(rows);
 }
 
-std::vector<std::vector<double>> GrainDecomposition::pack_for_halo(const double* records, std::size_t width) const {
-  std::vector<std::vector<double>> send(std::size_t(comm_.size()));
-  for (std::size_t r = 0; r < send.size(); ++r) {
-    send[r].resize(halo_sends_[r].size() * width);
-    for (std::size_t k = 0; k < halo_sends_[r].size(); ++k)
-      std::copy_n(records + std::size_t(halo_sends_[r][k]) * width, width, send[r].begin() + std::ptrdiff_t(k * width));
-  }
-  return send;
-}
-
 void GrainDecomposition::refresh(double* records, std::size_t width, std::size_t first_halo) const {
-  double* to = records + first_halo * width;
-  for (const auto& part : comm_.exchange(pack_for_halo(records, width))) to = std::copy(part.begin(), part.end(), to);
-  if (to != records + (first_halo + halo_size_) * width)
-    throw std::logic_error("GrainDecomposition::refresh: the halo's records do not match its plan");
+  exchange_halo(width, [&](std::uint32_t particle, double* out) {
+    std::copy_n(records + std::size_t(particle) * width, width, out);
+  }, records + first_halo * width);
 }
 
 }  // namespace grainflow

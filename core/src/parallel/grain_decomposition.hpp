@@ -60,8 +60,10 @@ class GrainDecomposition {
   void gather(const ParticleStore& store, ParticleStore& into) const;
 
  private:
-  /// The send buffers of `width`-double records of this rank's particles to each rank.
-  std::vector<std::vector<double>> pack_for_halo(const double* records, std::size_t width) const;
+  /// Sends `width` doubles a halo particle to the send partners (pack(particle, out) writes
+  /// them) and writes what the receive partners send, in halo order, to `into`.
+  template <class Pack>
+  void exchange_halo(std::size_t width, Pack pack, double* into) const;
 
   Communicator comm_;
   Eigen::Vector3d domain_lower_m_, domain_upper_m_;
@@ -69,6 +71,10 @@ class GrainDecomposition {
   bool partitioned_ = false;
   /// Per rank: this rank's particles that rank keeps in its halo, ascending.
   std::vector<std::vector<std::uint32_t>> halo_sends_;
+  /// The ranks this rank sends halo copies to, and those it receives from with how many
+  /// particles from each (ascending ranks: the halo's order).
+  std::vector<int> send_partners_, receive_partners_;
+  std::vector<std::size_t> received_per_partner_;
   std::size_t halo_size_ = 0;
 };
 
