@@ -523,7 +523,9 @@ std::string Run::write_snapshot_pieces(const std::string& file) {
   const fs::path vtu(file);
   const std::string stem = vtu.stem().string();
   const fs::path pieces_folder = vtu.parent_path() / stem;
-  fs::create_directories(out_dir_ / pieces_folder);
+  if (std::error_code error; !fs::create_directories(out_dir_ / pieces_folder, error) && error)
+    throw OutputError(fmt::format("cannot write {}: creating the folder failed: {}", (out_dir_ / pieces_folder).string(),
+                                  error.message()));
   const auto piece_of = [&](int rank) { return fmt::format("{}/rank_{:05d}.vtu", stem, rank); };
   const ParticleStore& own = solver_.store();
   const std::vector<ExtraArray> extras = snapshot_extras(own);
