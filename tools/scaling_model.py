@@ -31,8 +31,8 @@ import math
 # Measured on this 2-core machine (docs/performance.md).
 CORE_US_PER_PARTICLE_STEP = 0.48  # the leapfrog step of the 1,008,000-particle column on 2 threads, per core
 HALO_WIDTH_SPACINGS = 2.5         # 2 h_max + skin: the column on 2 ranks holds 2 or 3 layers of 150 (summary.json "ranks")
-RECORD_BYTES_KINEMATICS = 8 * (16 + 6)  # a PairPoint and a ReferencePoint per halo particle (refresh_halo_records)
-RECORD_BYTES_STRESS = 8 * (16 + 1)      # a PairPoint and the viscosity switch
+RECORD_BYTES_KINEMATICS = 8 * (9 + 6)  # a pair record's x y z h u volume rho, a ReferencePoint (refresh_halo_records)
+RECORD_BYTES_STRESS = 8 * (9 + 1)      # a pair record's volume rho c sigma, the viscosity switch
 GLOBAL_REDUCTIONS_PER_STEP = 6    # the step's minimum, the lists' validity, h_max, health, census (SphSolver::step)
 NEIGHBOUR_RANKS = 26              # a cube's faces, edges and corners
 STEPS_PER_BUILD = 30              # the hopper's lists at the impact, rebuilt every 30 steps (the fewest)

@@ -113,10 +113,20 @@ void GrainDecomposition::gather(const ParticleStore& store, ParticleStore& into)
   for (const auto& rows : comm_.exchange(send)) into.append_rows(rows);
 }
 
-void GrainDecomposition::refresh(double* records, std::size_t width, std::size_t first_halo) const {
-  exchange_halo(width, [&](std::uint32_t particle, double* out) {
-    std::copy_n(records + std::size_t(particle) * width, width, out);
-  }, records + first_halo * width);
+void GrainDecomposition::refresh(double* records, std::size_t width, std::size_t first_halo, std::size_t first,
+                                 std::size_t count) const {
+  if (first + count > width) throw std::logic_error("GrainDecomposition::refresh: a part beyond the record");
+  const auto pack = [&](std::uint32_t particle, double* out) {
+    std::copy_n(records + std::size_t(particle) * width + first, count, out);
+  };
+  if (count == width) {
+    exchange_halo(width, pack, records + first_halo * width);
+    return;
+  }
+  std::vector<double> parts(halo_size_ * count);
+  exchange_halo(count, pack, parts.data());
+  for (std::size_t k = 0; k < halo_size_; ++k)
+    std::copy_n(parts.data() + k * count, count, records + (first_halo + k) * width + first);
 }
 
 }  // namespace grainflow

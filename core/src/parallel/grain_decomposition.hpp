@@ -53,8 +53,12 @@ class GrainDecomposition {
   /// The halo particles' store rows (ParticleStore::pack_rows), in halo order.
   std::vector<double> halo_rows(const ParticleStore& store) const;
   /// Records of `width` doubles, this rank's particles' first: writes the halo's copies of
-  /// their owners' records from records + first_halo * width on, in halo order.
-  void refresh(double* records, std::size_t width, std::size_t first_halo) const;
+  /// their owners' records from records + first_halo * width on, in halo order; only the
+  /// `count` doubles from `first` on in each record where the rest has not changed.
+  void refresh(double* records, std::size_t width, std::size_t first_halo) const {
+    refresh(records, width, first_halo, 0, width);
+  }
+  void refresh(double* records, std::size_t width, std::size_t first_halo, std::size_t first, std::size_t count) const;
   /// Every rank's particles, by rank, into `into` (a store with the same fields) on rank 0;
   /// `into` is left empty on the others.
   void gather(const ParticleStore& store, ParticleStore& into) const;

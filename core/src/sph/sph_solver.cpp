@@ -403,7 +403,14 @@ void SphSolver::refresh_halo_records(bool stress_stage) {
   if (!decomposition_) return;
   static_assert(sizeof(PairPoint) == 16 * sizeof(double) && sizeof(ReferencePoint) == 6 * sizeof(double));
   const std::size_t n = store_.size();
-  decomposition_->refresh(reinterpret_cast<double*>(points_.data()), 16, n);
+  // A pair record's part that the stage changed: the kinematics' x y z h u volume rho, or
+  // the stress stage's volume rho c sigma (leapfrog advances the density between them).
+  constexpr std::size_t kinematics_first = 0, kinematics_count = offsetof(PairPoint, c) / sizeof(double);
+  constexpr std::size_t stress_first = offsetof(PairPoint, volume) / sizeof(double),
+                        stress_count = sizeof(PairPoint) / sizeof(double) - stress_first;
+  decomposition_->refresh(reinterpret_cast<double*>(points_.data()), 16, n,
+                          stress_stage ? stress_first : kinematics_first,
+                          stress_stage ? stress_count : kinematics_count);
   if (!stress_stage && !reference_points_.empty())
     decomposition_->refresh(reinterpret_cast<double*>(reference_points_.data()), 6, n);
   if (stress_stage && !viscosity_switch_.empty()) decomposition_->refresh(viscosity_switch_.data(), 1, n);
