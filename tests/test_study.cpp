@@ -61,6 +61,20 @@ TEST_CASE("study: a bad value is refused before anything runs, naming the study,
   CHECK(result.output.find("/constitutive/model: expected the name of a constitutive plugin") != std::string::npos);
   CHECK_FALSE(std::filesystem::exists(dir.path() / "out"));
 
+  // A bed on a wall (moved 1 mm along x, its last column of particles 1.5 mm from the gate at
+  // L0 = 30 mm, closer than half a spacing) is the bed's check, which a run meets only as it
+  // starts: the study meets it at load.
+  json through_gate = small_study("bed.min_m=[0.001,0,0]");
+  through_gate["output_directory"] = (dir.path() / "out").string();
+  through_gate["stage"]["enabled"] = false;
+  std::ofstream(dir.path() / "gate.json") << through_gate.dump(2);
+  const auto gate = study(dir.path() / "gate.json", "--dry-run");
+  INFO(gate.output);
+  CHECK(gate.exit_code == 2);
+  CHECK(gate.output.find("gate.json: axis \"law\" value \"mu_i\" (/axes/0/values/1)") != std::string::npos);
+  CHECK(gate.output.find("/bed: expected every particle at least half a spacing") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir.path() / "out"));
+
   json unknown = small_study("sph.courant_number=0.7");
   unknown["replicate"] = 3;
   std::ofstream(dir.path() / "unknown.json") << unknown.dump(2);

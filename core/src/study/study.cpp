@@ -3,6 +3,8 @@
 #include "case.hpp"
 #include "input_error.hpp"
 #include "json_schema.hpp"
+#include "bed.hpp"
+#include "geometry_builder.hpp"
 #include "communicator.hpp"
 #include "run.hpp"
 
@@ -247,6 +249,11 @@ class StudyLoader {
     try {
       const ResolvedCase resolved = resolve_case(read_case(study_.case_file, overrides), registry_);
       refuse_what_many_ranks_lack(resolved, study_.ranks_per_run);
+      // The geometry's and the bed's checks too (its lattice in the domain and off the walls
+      // inside it), which a run meets only as it starts: none of the positions is kept.
+      const json& c = resolved.config;
+      bed_lattice(c["bed"], build_geometry(c["geometry"], c["dimensions"].get<int>(), resolved.source), resolved.source,
+                  0);
       return resolved.config;
     } catch (const InputError& e) {
       throw InputError(fmt::format("{}: {}: {}", source_, described(variant), e.what()));
