@@ -9,7 +9,14 @@ if [ "${1:-}" = "--stop" ]; then
   pkill -x slurmd || true
   pkill -x slurmctld || true
   pkill -x munged || true
-  exit 0
+  # Until they are gone: a start right after a stop would otherwise find a controller still
+  # saving its state, start none of its own, and wait for a node that never comes up.
+  for _ in $(seq 60); do
+    pgrep -x slurmd > /dev/null || pgrep -x slurmctld > /dev/null || pgrep -x munged > /dev/null || exit 0
+    sleep 0.5
+  done
+  echo "one_node.sh: the daemons did not stop in 30 s" >&2
+  exit 1
 fi
 missing=()
 for p in slurm-wlm munge; do

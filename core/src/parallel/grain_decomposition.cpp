@@ -82,11 +82,7 @@ void GrainDecomposition::plan_halo(const std::array<const double*, 3>& x, std::s
 template <class Pack>
 void GrainDecomposition::exchange_halo(std::size_t width, Pack pack, double* into) const {
   std::vector<std::vector<double>> send(send_partners_.size());
-  for (std::size_t k = 0; k < send_partners_.size(); ++k) {
-    const std::vector<std::uint32_t>& particles = halo_sends_[std::size_t(send_partners_[k])];
-    send[k].resize(particles.size() * width);
-    for (std::size_t p = 0; p < particles.size(); ++p) pack(particles[p], send[k].data() + p * width);
-  }
+  for (std::size_t k = 0; k < send_partners_.size(); ++k) pack(halo_sends_[std::size_t(send_partners_[k])], send[k]);
   std::vector<std::size_t> counts(received_per_partner_.size());
   for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = received_per_partner_[k] * width;
   comm_.exchange_with(send_partners_, send, receive_partners_, counts, into);
@@ -95,11 +91,8 @@ void GrainDecomposition::exchange_halo(std::size_t width, Pack pack, double* int
 std::vector<double> GrainDecomposition::halo_rows(const ParticleStore& store) const {
   const std::size_t width = store.row_width();
   std::vector<double> rows(halo_size_ * width);
-  std::vector<double> row;
-  exchange_halo(width, [&](std::uint32_t particle, double* out) {
-    row.clear();
-    store.pack_rows(std::span<const std::uint32_t>(&particle, 1), row);
-    std::copy(row.begin(), row.end(), out);
+  exchange_halo(width, [&](const std::vector<std::uint32_t>& particles, std::vector<double>& out) {
+    store.pack_rows(particles, out);
   }, rows.data());
   return rows;
 }
@@ -116,8 +109,10 @@ void GrainDecomposition::gather(const ParticleStore& store, ParticleStore& into)
 void GrainDecomposition::refresh(double* records, std::size_t width, std::size_t first_halo, std::size_t first,
                                  std::size_t count) const {
   if (first + count > width) throw std::logic_error("GrainDecomposition::refresh: a part beyond the record");
-  const auto pack = [&](std::uint32_t particle, double* out) {
-    std::copy_n(records + std::size_t(particle) * width + first, count, out);
+  const auto pack = [&](const std::vector<std::uint32_t>& particles, std::vector<double>& out) {
+    out.resize(particles.size() * count);
+    for (std::size_t p = 0; p < particles.size(); ++p)
+      std::copy_n(records + std::size_t(particles[p]) * width + first, count, out.data() + p * count);
   };
   if (count == width) {
     exchange_halo(width, pack, records + first_halo * width);

@@ -64,8 +64,9 @@ class GrainDecomposition {
   void gather(const ParticleStore& store, ParticleStore& into) const;
 
  private:
-  /// Sends `width` doubles a halo particle to the send partners (pack(particle, out) writes
-  /// them) and writes what the receive partners send, in halo order, to `into`.
+  /// Sends `width` doubles a halo particle to each send partner (pack(particles, out) fills
+  /// the buffer of the particles it keeps) and writes what the receive partners send, in
+  /// halo order, to `into`.
   template <class Pack>
   void exchange_halo(std::size_t width, Pack pack, double* into) const;
 
