@@ -58,6 +58,18 @@ struct Particles {
   }
 };
 
+/// The ghosts a boundary makes of the particles within `layer_m` of its walls, with their
+/// image table.
+struct Imaged {
+  std::vector<GhostImage> images;
+  std::vector<Ghost> ghosts;
+};
+Imaged ghosts_of(const test::ModelOnGeometry<Boundary>& boundary, Particles& particles, double layer_m) {
+  Imaged made;
+  boundary->make_ghosts(particles.view(), layer_m, made.images, made.ghosts);
+  return made;
+}
+
 const json hopper_walls = json::parse(R"({
   "domain": {"min_m": [0, 0, 0], "max_m": [0.1, 0.005, 0.25]},
   "patches": [
@@ -87,9 +99,7 @@ TEST_CASE("plate ghosts exist only over the plate and act only on their source's
   const Eigen::Matrix3d zero = Eigen::Matrix3d::Zero();
   p.add({0.02, 0.0025, 0.101}, {0.02, 0.0025, 0.101}, {0, 0, 0}, zero, 1.6e-3);  // over the left plate
   p.add({0.05, 0.0025, 0.101}, {0.05, 0.0025, 0.101}, {0, 0, 0}, zero, 1.6e-3);  // over the open slit
-  std::vector<GhostImage> images;
-  std::vector<Ghost> ghosts;
-  b->make_ghosts(p.view(), 3.5e-3, images, ghosts);
+  const auto [images, ghosts] = ghosts_of(b, p, 3.5e-3);
   int plate_ghosts_of_0 = 0, plate_ghosts_of_1 = 0;
   for (const Ghost& g : ghosts) {
     const GhostImage& im = images[g.image];
@@ -181,9 +191,7 @@ TEST_CASE("Coulomb wall friction: the wall-parallel velocity loses mu_w times th
   b->after_step(fell_view);
   CHECK(fell.v[2][0] == 0.0);
   CHECK(fell.v[0][0] == doctest::Approx(0.01 - 0.5 * 0.002).epsilon(1e-12).scale(0));
-  std::vector<GhostImage> images;
-  std::vector<Ghost> ghosts;
-  b->make_ghosts(p.view(), 3e-3, images, ghosts);
+  const auto [images, ghosts] = ghosts_of(b, p, 3e-3);
   REQUIRE(!images.empty());
   for (const GhostImage& image : images) CHECK(image.mirror_stress);
 }
@@ -241,9 +249,7 @@ TEST_CASE("an inclined wall: its ghosts are the mirror images, the normal veloci
   const Eigen::Vector3d x(0.05, 0.0025, 0.05 + 0.05 * std::tan(M_PI / 6) + 0.001 / kUp[2]);  // 1 mm above it, vertically
   const Eigen::Vector3d u(0.3, 0.1, -0.2);
   p.add(x, x, u, Eigen::Matrix3d::Zero(), 1.6e-3);
-  std::vector<GhostImage> images;
-  std::vector<Ghost> ghosts;
-  b->make_ghosts(p.view(), 3.5e-3, images, ghosts);
+  const auto [images, ghosts] = ghosts_of(b, p, 3.5e-3);
   int across = 0;
   for (const Ghost& g : ghosts) {
     const GhostImage& im = images[g.image];
@@ -346,9 +352,7 @@ TEST_CASE("a no-slip wall: its ghosts reverse the whole velocity and copy the st
   stress(0, 2) = stress(2, 0) = 400;
   const Eigen::Vector3d u(0.3, 0.1, -0.2);
   p.add({0.001, 0.0025, 0.001}, {0.001, 0.0025, 0.001}, u, stress, 1.6e-3);
-  std::vector<GhostImage> images;
-  std::vector<Ghost> ghosts;
-  b->make_ghosts(p.view(), 3e-3, images, ghosts);
+  const auto [images, ghosts] = ghosts_of(b, p, 3e-3);
   int floor_images = 0, edge_images = 0;
   for (const Ghost& g : ghosts) {
     const GhostImage& im = images[g.image];
@@ -386,9 +390,7 @@ TEST_CASE("ghost_stress extrapolated: a wall's mirror images continue its tracti
   for (const std::string law : {"no_slip", "paper"}) {
     CAPTURE(law);
     auto b = make_boundary(walled, {{"friction_law", law}, {"ghost_stress", "extrapolated"}});
-    std::vector<GhostImage> images;
-    std::vector<Ghost> ghosts;
-    b->make_ghosts(p.view(), 3e-3, images, ghosts);
+    const auto [images, ghosts] = ghosts_of(b, p, 3e-3);
     int floor_images = 0;
     for (const Ghost& g : ghosts) {
       const GhostImage& im = images[g.image];
@@ -399,9 +401,7 @@ TEST_CASE("ghost_stress extrapolated: a wall's mirror images continue its tracti
     CHECK(floor_images == 1);
   }
   auto copying = make_boundary(walled, {{"friction_law", "no_slip"}});
-  std::vector<GhostImage> images;
-  std::vector<Ghost> ghosts;
-  copying->make_ghosts(p.view(), 3e-3, images, ghosts);
+  const auto [images, ghosts] = ghosts_of(copying, p, 3e-3);
   for (const GhostImage& im : images) CHECK_FALSE(im.extrapolate_traction);
 }
 
