@@ -136,12 +136,13 @@ if(GRAINFLOW_MPI)
                                 ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR})
   set_tests_properties(mpi_run PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} PROCESSORS 2)
   # What is not divided yet is refused on many ranks before anything is written: a case with
-  # observers (the hopper), and every command but run.
+  # the seeded perturbation of the velocities, and every command but run.
   add_test(NAME mpi_run_refused
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:grainflow>
-                   run ${PROJECT_SOURCE_DIR}/cases/hopper_vacuum_coarse.json --out ${CMAKE_CURRENT_BINARY_DIR}/mpi_run_refused)
+                   run ${PROJECT_SOURCE_DIR}/cases/column.json --set run.seed=3 --set run.perturbation.velocity_m_per_s=0.001
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/mpi_run_refused)
   set_tests_properties(mpi_run_refused PROPERTIES
-                       PASS_REGULAR_EXPRESSION "/observers: expected none on 2 ranks, found 1 observer"
+                       PASS_REGULAR_EXPRESSION "/run/perturbation/velocity_m_per_s: expected none on 2 ranks, found 0.001 m/s with seed 3"
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   # The benchmark of ranks against threads (tools/bench/ranks_vs_threads.sh), one short round:
   # a header and three rows.

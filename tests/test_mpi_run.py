@@ -11,7 +11,10 @@ neighbours and of the sums over ranks. Measured: series.csv the same to its prin
 (2026-12-24); the test allows 1e-7 relative, where a stale or missing halo moves the values
 by 1e-3 and more. A checkpoint written on 2 ranks (at 2 ms) and continued on 3 ends where
 the straight run ends, to the same tolerance, and so does a study's run on 2 ranks
-(ranks_per_run) or 3 (--ranks). Usage: test_mpi_run.py GRAINFLOW MPIEXEC SOURCE_DIR
+(ranks_per_run) or 3 (--ranks). The observers and the air on many ranks: the coarse hopper
+with every shipped observer and grid files, and in air, on 2 and 3 ranks against one rank
+(ObserversOnManyRanks, AirOnManyRanks: the tolerance and its reason at OBSERVER_TOLERANCE).
+Usage: test_mpi_run.py GRAINFLOW MPIEXEC SOURCE_DIR
 """
 
 import csv
@@ -38,10 +41,10 @@ SETTINGS = ["--set", "run.seed=1", "--set", "run.perturbation.velocity_m_per_s=0
 TOLERANCE = 1e-7  # relative, of each series value and summary number
 
 
-def run(ranks, out, *extra):
+def run(ranks, out, *extra, case=CASE, settings=SETTINGS):
     env = dict(os.environ, OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                OMPI_MCA_rmaps_base_oversubscribe="1")
-    command = [MPIEXEC, "-np", str(ranks), GRAINFLOW, "run", CASE, "--out", out, *SETTINGS, *extra]
+    command = [MPIEXEC, "-np", str(ranks), GRAINFLOW, "run", case, "--out", out, *settings, *extra]
     done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600)
     if done.returncode != 0:
         raise AssertionError(f"{' '.join(command)} exited {done.returncode}:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}")
@@ -143,6 +146,126 @@ class ManyRanks(unittest.TestCase):
             with open(os.path.join(out, "seed1", "grainflow.log")) as f:
                 self.assertIn(f"on each of {ranks} ranks", f.read())
             self.assert_same_run(os.path.join(out, "seed1"))
+
+
+# The coarse hopper with every shipped observer and grid files (the observers on many ranks):
+# the slit open from t = 0 and gravity 20 times the earth's, so that within 5 ms (about 2250
+# steps) particles cross the slit, the hopper's stress ratios, flow pattern and streams are
+# measured and the walls carry the bed. From the jittered lattice without settling.
+HOPPER = os.path.join(SOURCE, "cases", "hopper_vacuum_coarse.json")
+OBSERVERS = [
+    {"model": "hopper", "parameters": {"mean_flow_rate_window_s": [0.001, 0.005], "stress_ratio_time_s": 0.002,
+                                       "discharged_fraction_time_s": 0.003, "flow_rate_window_s": 0.002}},
+    {"model": "mass_flow", "name": "slit", "parameters": {"patch": "slit"}},
+    {"model": "probe", "parameters": {"points_m": [[0.05, 0.0025, 0.105]]}},
+    {"model": "deposit"}, {"model": "angle_of_repose"}, {"model": "wall_forces"}]
+FALLING_HOPPER = ["--set", "run.seed=1", "--set", "run.perturbation.velocity_m_per_s=0",
+                  "--set", "run.settle.enabled=false", "--set", "run.end_time_s=0.005",
+                  "--set", "gravity_m_per_s2=[0,0,-196.2]", "--set", "output.snapshot_interval_s=0",
+                  "--set", "output.series_interval_s=0.0005", "--set", "output.grid.times_s=[0.0,0.005]"]
+HOPPER_SETTINGS = FALLING_HOPPER + ["--set", "observers=" + json.dumps(OBSERVERS)]
+# Of each quantity's largest magnitude over the run. The rank count changes the order of the
+# sums (a particle's pair sums, the samples' and the observers' sums over ranks), and the
+# falling bed's impacts amplify the round-off: the particles' stresses differ by 1e-9 of their
+# largest at 4 ms and 1e-7 at 8 ms, so a series column differs by up to 2e-7 of its largest at
+# 5 ms (measured 2026-12-24: the probe's shear stresses, the bin's stress ratio). A sum left
+# to one rank's particles is off by the other ranks' share: tens of per cent.
+OBSERVER_TOLERANCE = 2e-6
+
+
+def numbers(value, path=""):
+    """Every number of a JSON value, by its path."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            yield from numbers(item, f"{path}/{key}")
+    elif isinstance(value, list):
+        for k, item in enumerate(value):
+            yield from numbers(item, f"{path}/{k}")
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        yield path, value
+
+
+class ObserversOnManyRanks(unittest.TestCase):
+    CASE, SETTINGS, OBSERVERS = HOPPER, HOPPER_SETTINGS, [o.get("name", o["model"]) for o in OBSERVERS]
+    ROUND_OFF_COLUMNS = ()
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="grainflow-mpi-observers-")
+        cls.one = os.path.join(cls.tmp.name, "one")
+        run(1, cls.one, *cls.SETTINGS, case=cls.CASE, settings=[])
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def check_what_one_rank_measured(self, one):
+        self.assertGreater(one["slit"]["particles"], 10)  # the slit's mass flow has something to count
+        self.assertEqual(one["hopper"]["discharged_mass_kg"], one["slit"]["mass_kg"])
+
+    def test_two_and_three_ranks_measure_as_one(self):
+        header, rows = series(self.one)
+        one = summary(self.one)
+        self.check_what_one_rank_measured(one)
+        for ranks in (2, 3):
+            folder = os.path.join(self.tmp.name, f"ranks{ranks}")
+            run(ranks, folder, *self.SETTINGS, case=self.CASE, settings=[])
+            other_header, other_rows = series(folder)
+            self.assertEqual(other_header, header)
+            self.assertEqual(len(other_rows), len(rows))
+            worst = 0.0
+            for k, name in enumerate(header):
+                if name in self.ROUND_OFF_COLUMNS:
+                    continue
+                column = [r[k] for r in rows]
+                scale = max([abs(v) for v in column if v == v] + [1e-300])
+                for a, b in zip(column, (r[k] for r in other_rows)):
+                    self.assertEqual(a != a, b != b, f"{folder}: {name}: NaN in one run only")
+                    if a == a:
+                        worst = max(worst, abs(a - b) / scale)
+                        self.assertLess(abs(a - b) / scale, OBSERVER_TOLERANCE, f"{folder}: {name}: {a} against {b}")
+            for name in self.ROUND_OFF_COLUMNS:
+                k = header.index(name)
+                print(f"{folder}: {name} at most {max(r[k] for r in other_rows):.3g} (one rank: {max(r[k] for r in rows):.3g})")
+            print(f"{folder}: largest difference of series.csv from one rank, of each column's largest: {worst:.3g}")
+            other = summary(folder)
+            for name in self.OBSERVERS:
+                mine, theirs = dict(numbers(one[name])), dict(numbers(other[name]))
+                self.assertEqual(sorted(theirs), sorted(mine), name)
+                for path, a in mine.items():
+                    b = theirs[path]
+                    if isinstance(a, int) and isinstance(b, int):
+                        self.assertEqual(b, a, f"{name}{path}")  # counts: the same particles
+                    else:
+                        self.assertLessEqual(abs(a - b), OBSERVER_TOLERANCE * max(abs(a), abs(b)) + 1e-15,
+                                             f"{folder}: {name}{path}: {a} against {b}")
+            # The grid files: the particle fields summed over ranks at every cell.
+            for grid in ("grid_0000.vti", "grid_0001.vti"):
+                a = grainflow.read_vti(os.path.join(self.one, "grids", grid)).arrays
+                b = grainflow.read_vti(os.path.join(folder, "grids", grid)).arrays
+                self.assertEqual(sorted(b), sorted(a))
+                for field in a:
+                    scale = max(float(numpy.abs(a[field]).max()), 1e-300)
+                    self.assertLess(float(numpy.abs(a[field] - b[field]).max()) / scale, OBSERVER_TOLERANCE,
+                                    f"{folder}/grids/{grid}: {field}")
+
+
+
+class AirOnManyRanks(ObserversOnManyRanks):
+    """The coarse hopper in air (its air cells of 2.5 mm, 26 air steps in 5 ms) with its
+    hopper observer: every rank deposits its own particles on the whole air grid, the cells'
+    sums are added up over ranks, and every rank advances the same air."""
+    CASE = os.path.join(SOURCE, "cases", "hopper_air_coarse.json")
+    SETTINGS = FALLING_HOPPER
+    OBSERVERS = ["hopper"]
+    # What is left of the pressure equation after the solve and of the air's continuity: below
+    # the solver's tolerance, and made of the round-off that the rank count changes (1e-5 to
+    # 1e-4 of themselves apart).
+    ROUND_OFF_COLUMNS = ("air_pressure_residual", "air_max_divergence_error_per_s")
+
+    def check_what_one_rank_measured(self, one):
+        self.assertGreater(one["air"]["steps"], 10)
+        self.assertGreater(one["hopper"]["discharged_mass_kg"], 0)
 
 
 if __name__ == "__main__":

@@ -17,6 +17,16 @@ using nlohmann::json;
 
 namespace {
 
+/// A view's samples at a point and at many points, from one function of the point.
+void set_samples(ObserverView& view, const std::function<FieldSample(const Eigen::Vector3d&)>& at) {
+  view.sample = at;
+  view.samples = [at](std::span<const Eigen::Vector3d> points) {
+    std::vector<FieldSample> samples;
+    for (const Eigen::Vector3d& x : points) samples.push_back(at(x));
+    return samples;
+  };
+}
+
 constexpr double kDegree = std::numbers::pi / 180;
 
 /// A 2-D block of grains (24 x 5 lattice sites of 2.5 mm, 60 mm along the slope) on a plane
@@ -275,7 +285,7 @@ TEST_CASE("hopper's flow pattern and piles: a funnel's still sides against mass 
   }
   view.particles.stress_Pa = {tau_xx.data(), zero.data(), tau_zz.data(), zero.data(), zero.data(), zero.data()};
   view.geometry = &geometry;
-  view.sample = [](const Eigen::Vector3d&) { return FieldSample{}; };
+  set_samples(view, [](const Eigen::Vector3d&) { return FieldSample{}; });
   const auto pattern = [&](bool funnel) {
     for (std::size_t i = 0; i < x[0].size(); ++i)
       u[2][i] = x[2][i] > 0.1 && (!funnel || std::abs(x[0][i] - 0.05) < 0.025) ? -0.1 : 0.0;
@@ -351,12 +361,12 @@ TEST_CASE("hopper's air at the outlet: S_pz, the grains' and the air's velocity 
   view.particles.bulk_density_kg_per_m3 = bulk_density.data();
   view.geometry = &geometry;
   view.air = &air_view;
-  view.sample = [](const Eigen::Vector3d& at) {
+  set_samples(view, [](const Eigen::Vector3d& at) {
     FieldSample s;
     s.weight = 1;
     s.velocity_m_per_s = {0, 0, at[0] < 0.05 ? -0.2 : -0.4};
     return s;
-  };
+  });
   ModelPtr<Observer> observer =
       hopper_observer(geometry, 3, {{"interaction_time_s", 0.0}, {"bin_pressure_times_s", {0.0}}}, true);
   observer->start(view);

@@ -84,10 +84,12 @@ TEST_CASE("study: a bad value is refused before anything runs, naming the study,
 }
 
 TEST_CASE("study: on many ranks a run that grainflow cannot divide is refused before anything runs, naming its key") {
-  // The column collapse has two observers, which many ranks do not run yet (issue 35);
-  // a build without MPI refuses any ranks above 1.
+  // Seeded velocities' perturbation, which many ranks do not draw yet (issue 35); a build
+  // without MPI refuses any ranks above 1.
   grainflow::test::TempDir dir("grainflow-study-ranks");
   json ranked = small_study("sph.courant_number=0.7");
+  ranked["set"].push_back("run.perturbation.velocity_m_per_s=0.001");
+  ranked["first_seed"] = 1;
   ranked["ranks_per_run"] = 2;
   ranked["output_directory"] = (dir.path() / "out").string();
   for (const std::string option : {"", "--ranks 2"}) {
@@ -99,7 +101,8 @@ TEST_CASE("study: on many ranks a run that grainflow cannot divide is refused be
     CHECK(result.exit_code == 2);
     if (grainflow::MpiSession::built_with_mpi()) {
       CHECK(result.output.find("(/axes/0/values/0): ") != std::string::npos);
-      CHECK(result.output.find("/observers: expected none on 2 ranks, found 2 observers") != std::string::npos);
+      CHECK(result.output.find("/run/perturbation/velocity_m_per_s: expected none on 2 ranks, found 0.001 m/s with seed 1") !=
+            std::string::npos);
     } else {
       CHECK(result.output.find(option.empty() ? "/ranks_per_run: expected 1 in a grainflow built without MPI"
                                               : "--ranks: expected 1 in a grainflow built without MPI") != std::string::npos);

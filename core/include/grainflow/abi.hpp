@@ -208,11 +208,15 @@ constexpr auto sdk_layout() {
       GRAINFLOW_TYPE_(FieldGrid), GRAINFLOW_MEMBER_(FieldGrid, origin_m), GRAINFLOW_MEMBER_(FieldGrid, cell_size_m),
       GRAINFLOW_MEMBER_(FieldGrid, cells), GRAINFLOW_MEMBER_(FieldGrid, samples),
       GRAINFLOW_TYPE_(AirView), GRAINFLOW_MEMBER_(AirView, solver), GRAINFLOW_MEMBER_(AirView, solid_fraction),
+      GRAINFLOW_TYPE_(RankReduction), GRAINFLOW_MEMBER_(RankReduction, ranks), GRAINFLOW_MEMBER_(RankReduction, sum),
+      GRAINFLOW_MEMBER_(RankReduction, min), GRAINFLOW_MEMBER_(RankReduction, max),
+      GRAINFLOW_MEMBER_(RankReduction, gather),
       GRAINFLOW_TYPE_(ObserverView), GRAINFLOW_MEMBER_(ObserverView, time_s), GRAINFLOW_MEMBER_(ObserverView, steps),
       GRAINFLOW_MEMBER_(ObserverView, particles), GRAINFLOW_MEMBER_(ObserverView, particle_mass_kg),
       GRAINFLOW_MEMBER_(ObserverView, total_mass_kg), GRAINFLOW_MEMBER_(ObserverView, geometry),
       GRAINFLOW_MEMBER_(ObserverView, air), GRAINFLOW_MEMBER_(ObserverView, sample),
-      GRAINFLOW_MEMBER_(ObserverView, grid), GRAINFLOW_MEMBER_(ObserverView, patch_force_N),
+      GRAINFLOW_MEMBER_(ObserverView, samples), GRAINFLOW_MEMBER_(ObserverView, grid),
+      GRAINFLOW_MEMBER_(ObserverView, patch_force_N), GRAINFLOW_MEMBER_(ObserverView, ranks),
       GRAINFLOW_TYPE_(Observer),
   };
 }

@@ -18,6 +18,15 @@
 // or the start of a run without settling) or restore_state() when a run continues from a
 // checkpoint that holds its state; after_step() after every step from then on; row() for
 // every row of series.csv; summary() when the run ends (also when it fails or is stopped).
+//
+// On many (MPI) ranks every rank builds its own observers and calls them alike, but its view
+// holds only the particles it owns: a measurement over the particles combines the ranks'
+// parts through ObserverView::ranks (a count or a sum, an extreme, a median over all
+// particles), while sample(), samples() and grid() are already global. Each of these is
+// collective: every rank calls it at the same point with as many values, which a measurement
+// whose decisions rest on global values (time, counts, sums) does by itself. An observer
+// whose state holds only such values then has the same state on every rank, and rank 0's
+// row, summary and checkpoint are the run's. On one rank every reduction returns its input.
 
 #include <grainflow/air.hpp>
 #include <grainflow/boundary.hpp>
@@ -65,17 +74,39 @@ struct AirView {
   std::span<const double> solid_fraction;       ///< the grains' 1 - Phi at the air's cell centres
 };
 
+/// Reductions over the ranks of a run on many ranks (each collective; on one rank, each
+/// leaves its values as they are). The defaults are one rank's, for a view built by hand.
+struct RankReduction {
+  int ranks = 1;
+  /// Each element summed over the ranks, in place, the same on every rank.
+  std::function<void(std::span<double>)> sum = [](std::span<double>) {};
+  /// Each element's smallest and largest over the ranks, in place.
+  std::function<void(std::span<double>)> min = [](std::span<double>) {};
+  std::function<void(std::span<double>)> max = [](std::span<double>) {};
+  /// Every rank's values, one rank after another in rank order (each rank may give any
+  /// number), on every rank: for a median or a fit over all particles.
+  std::function<std::vector<double>(std::span<const double>)> gather = [](std::span<const double> mine) {
+    return std::vector<double>(mine.begin(), mine.end());
+  };
+  double sum_of(double value) const {
+    sum(std::span<double>(&value, 1));
+    return value;
+  }
+};
+
 /// What an observer sees, between two steps.
 struct ObserverView {
   double time_s = 0;
   std::uint64_t steps = 0;
-  ParticleView particles;                       ///< the real particles; read, never write
+  ParticleView particles;                       ///< the real particles (on many ranks, this rank's); read, never write
   double particle_mass_kg = 0;                  ///< m0 of every particle (2-D: of the slab's depth)
   double total_mass_kg = 0;
   const Geometry* geometry = nullptr;
   const AirView* air = nullptr;                 ///< null in a vacuum
   /// The particle fields at a point (the core builds its interpolation on first use).
   std::function<FieldSample(const Eigen::Vector3d&)> sample;
+  /// The same at many points at once (on many ranks one exchange for all of them).
+  std::function<std::vector<FieldSample>(std::span<const Eigen::Vector3d>)> samples;
   /// The particle fields on the output grid (sampled on first use in this view).
   std::function<const FieldGrid&()> grid;
   /// The grains' force on each patch of the geometry, indexed like Geometry::patches [N]
@@ -84,6 +115,8 @@ struct ObserverView {
   /// friction of the last step. Only for observers whose uses_patch_forces() is true; for
   /// the others, and before the first step, zero.
   std::function<const std::vector<Eigen::Vector3d>&()> patch_force_N;
+  /// Sums, extremes and gathers over the ranks (see the top of this file).
+  RankReduction ranks;
 };
 
 class Observer {

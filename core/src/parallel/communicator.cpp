@@ -71,9 +71,25 @@ void Communicator::sum(std::span<double> values) const {
     MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
 }
 
+void Communicator::min(std::span<double> values) const {
+  if (size_ > 1 && !values.empty())
+    MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+}
+
 void Communicator::max(std::span<double> values) const {
   if (size_ > 1 && !values.empty())
     MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+}
+
+std::vector<double> Communicator::gather_all(std::span<const double> mine) const {
+  if (size_ == 1) return {mine.begin(), mine.end()};
+  const int count = int(mine.size());
+  std::vector<int> counts(size_), offsets(size_ + 1, 0);
+  MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  for (int r = 0; r < size_; ++r) offsets[r + 1] = offsets[r] + counts[r];
+  std::vector<double> all(static_cast<std::size_t>(offsets[size_]));
+  MPI_Allgatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, MPI_COMM_WORLD);
+  return all;
 }
 
 int Communicator::lowest_rank_where(bool mine) const {
@@ -150,7 +166,9 @@ double Communicator::sum(double value) const { return value; }
 std::size_t Communicator::sum(std::size_t value) const { return value; }
 bool Communicator::any(bool value) const { return value; }
 void Communicator::sum(std::span<double>) const {}
+void Communicator::min(std::span<double>) const {}
 void Communicator::max(std::span<double>) const {}
+std::vector<double> Communicator::gather_all(std::span<const double> mine) const { return {mine.begin(), mine.end()}; }
 int Communicator::lowest_rank_where(bool mine) const { return mine ? 0 : -1; }
 std::string Communicator::broadcast(const std::string& text, int) const { return text; }
 std::vector<std::vector<double>> Communicator::exchange(const std::vector<std::vector<double>>& send) const {

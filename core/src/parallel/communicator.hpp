@@ -32,7 +32,10 @@ class Communicator {
   std::size_t sum(std::size_t value) const;
   /// Element by element over ranks, in place.
   void sum(std::span<double> values) const;
+  void min(std::span<double> values) const;
   void max(std::span<double> values) const;
+  /// Every rank's `mine`, one rank after another in rank order, on every rank.
+  std::vector<double> gather_all(std::span<const double> mine) const;
   bool any(bool value) const;
   /// Rank `from`'s text on every rank.
   std::string broadcast(const std::string& text, int from) const;

@@ -654,14 +654,10 @@ void refuse_what_many_ranks_lack(const ResolvedCase& resolved, int ranks) {
   const json& c = resolved.config;
   const auto refuse = [&](const std::string& path, const std::string& what) {
     throw InputError(fmt::format("{}: {}: expected none on {} ranks, found {}; on many ranks grainflow divides the "
-                                 "grains' solver and writes series.csv, summary.json, snapshots and checkpoints, and "
-                                 "does not yet divide the air, the observers, the grid files or the seeded velocities' "
-                                 "perturbation (issue 35): run this case on one rank",
+                                 "grains, the air's deposit, the observers and the outputs, and does not yet draw the "
+                                 "seeded velocities' perturbation (issue 35): run this case on one rank",
                                  resolved.source, path, ranks, what));
   };
-  if (resolved.air) refuse("/air", "air");
-  if (const std::size_t n = c["observers"].size(); n > 0) refuse("/observers", fmt::format("{} observer{}", n, n == 1 ? "" : "s"));
-  if (c["output"]["grid"]["enabled"].get<bool>()) refuse("/output/grid/enabled", "grid files");
   // The lattice's jitter is drawn before the bed is divided; the velocities' perturbation
   // at t = 0 would follow the particles' order in each rank's store.
   if (c["run"]["seed"].get<std::uint64_t>() != 0 && c["run"]["perturbation"]["velocity_m_per_s"].get<double>() > 0)

@@ -275,15 +275,25 @@ void Simulation::build_observer_view() {
     view_.air = &*air_view_;
   }
   // The particle fields at a point: the interpolation over real particles and ghosts is
-  // built on the first sample asked for in this view.
+  // built on the first sample asked for in this view. On many ranks each rank interpolates
+  // over its own particles and their ghosts, and the sampler adds up the ranks' parts.
   const auto sampler = [this]() -> const ParticleSampler& {
     if (!view_cache_.sampler) {
       solver_->refresh_pair_points();
-      view_cache_.sampler = std::make_unique<ParticleSampler>(solver_->pair_points(), solver_->settings());
+      const Communicator& ranks = solver_->communicator();
+      if (ranks.distributed()) view_cache_.own_points = solver_->own_pair_points();
+      view_cache_.sampler = std::make_unique<ParticleSampler>(
+          ranks.distributed() ? std::span<const SphSolver::PairPoint>(view_cache_.own_points) : solver_->pair_points(),
+          solver_->settings(), ranks);
     }
     return *view_cache_.sampler;
   };
   view_.sample = [sampler](const Eigen::Vector3d& x) { return sampler().at(x); };
+  view_.samples = [sampler](std::span<const Eigen::Vector3d> xs) { return sampler().at_many(xs); };
+  view_.ranks.sum = [this](std::span<double> values) { solver_->communicator().sum(values); };
+  view_.ranks.min = [this](std::span<double> values) { solver_->communicator().min(values); };
+  view_.ranks.max = [this](std::span<double> values) { solver_->communicator().max(values); };
+  view_.ranks.gather = [this](std::span<const double> mine) { return solver_->communicator().gather_all(mine); };
   view_.grid = [this, sampler]() -> const FieldGrid& {
     if (!view_cache_.grid) view_cache_.grid = sample_grid(sampler(), output_grid_);
     return *view_cache_.grid;
@@ -299,6 +309,7 @@ const ObserverView& Simulation::observer_view() {
   view_.steps = solver_->step_count();
   view_.particles = solver_->particle_view();
   view_.total_mass_kg = solver_->total_mass_kg();
+  view_.ranks.ranks = solver_->communicator().size();
   if (exchange_) air_view_->solid_fraction = exchange_->solid_fraction();
   view_cache_ = ViewCache{};
   return view_;
@@ -327,6 +338,12 @@ void Simulation::compute_patch_forces(std::vector<Eigen::Vector3d>& force_N) con
     }
     for (std::size_t k = 0; k < count; ++k) force_N[patches[k]] += rest / double(count);
   }
+  // On many ranks each rank's images are its own particles' ghosts' (their pair forces on this
+  // rank's particles): the patches' sums over ranks are the one-rank sums. The friction's
+  // report is already global.
+  static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double));
+  if (solver_->communicator().distributed() && !force_N.empty())
+    solver_->communicator().sum(std::span<double>(force_N.front().data(), 3 * force_N.size()));
   const auto& loss = solver_->last_boundary_report().friction_velocity_loss_m_per_s;
   const double dt = solver_->last_time_step_s();
   for (std::size_t p = 0; p < loss.size() && p < force_N.size() && dt > 0; ++p)

@@ -126,6 +126,7 @@ class Simulation {
   ObserverView view_;
   /// What view_ computes on first use, cleared by every observer_view().
   struct ViewCache {
+    std::vector<SphSolver::PairPoint> own_points;  ///< on many ranks, what the sampler reads
     std::unique_ptr<ParticleSampler> sampler;
     std::optional<FieldGrid> grid;
     std::optional<std::vector<Eigen::Vector3d>> patch_force_N;

@@ -147,6 +147,11 @@ void GrainAirExchange::sum_solid_fraction_and_grain_velocity(const SphSolver& so
       }
     }
   }
+  // On many ranks every rank holds the whole grid and has deposited its own particles: the
+  // cells' sums over ranks are the grains' (each rank then advances the same air).
+  const Communicator& ranks = solver.communicator();
+  ranks.sum(solid_fraction_);
+  for (auto& v : grain_velocity_) ranks.sum(v);
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < cells_; ++c) {
     const double solid = solid_fraction_[c];
@@ -246,6 +251,7 @@ void GrainAirExchange::apply_to_grains(SphSolver& solver, ParticleStore::FieldId
   }
   force_on_grains_N_.setZero();
   for (std::size_t i = 0; i < n; ++i) force_on_grains_N_ += Eigen::Vector3d(fx[i], fy[i], fz[i]);
+  solver.communicator().sum(std::span<double>(force_on_grains_N_.data(), 3));  // this rank's grains, then all
   force_on_air_N_.setZero();
   for (std::size_t c = 0; c < cells_; ++c)
     for (int a = 0; a < 3; ++a) force_on_air_N_[a] -= drag[a][c] * cell_volume;

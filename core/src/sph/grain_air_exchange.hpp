@@ -12,6 +12,11 @@
 // unit grain mass, -grad P / rho_p. The grains take as many of their own steps as fit in
 // the air's step with these accelerations, held in the particle field
 // air_acceleration_m_per_s2.
+//
+// On many ranks every rank holds the air's whole grid: each deposits its own particles, the
+// cells' sums are added up over ranks, and every rank advances the same air from the same
+// fields (the grid is not divided yet: issue 35, item 2), then gives its own particles their
+// drag and pressure gradient.
 
 #include "sph_solver.hpp"
 

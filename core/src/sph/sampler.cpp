@@ -11,8 +11,10 @@
 
 namespace grainflow {
 
-ParticleSampler::ParticleSampler(std::span<const SphSolver::PairPoint> points, const SphSettings& settings)
+ParticleSampler::ParticleSampler(std::span<const SphSolver::PairPoint> points, const SphSettings& settings,
+                                 const Communicator& ranks)
     : points_(points),
+      ranks_(ranks),
       mass_(settings.pair_mass()),
       density_(settings.particle_density_kg_per_m3),
       plane_(settings.dimensions == 2),
@@ -38,6 +40,47 @@ ParticleSampler::ParticleSampler(std::span<const SphSolver::PairPoint> points, c
 }
 
 ParticleSampler::Sample ParticleSampler::at(const Eigen::Vector3d& x) const {
+  Sample s = sums_at(x);
+  complete(std::span<Sample>(&s, 1));
+  return s;
+}
+
+std::vector<ParticleSampler::Sample> ParticleSampler::at_many(std::span<const Eigen::Vector3d> xs) const {
+  std::vector<Sample> samples(xs.size());
+  for (std::size_t k = 0; k < xs.size(); ++k) samples[k] = sums_at(xs[k]);
+  complete(samples);
+  return samples;
+}
+
+void ParticleSampler::complete(std::span<Sample> sums) const {
+  if (ranks_.distributed()) {
+    // The eleven sums of each sample, one exchange for them all.
+    constexpr std::size_t kSums = 11;
+    std::vector<double> packed(kSums * sums.size());
+    for (std::size_t k = 0; k < sums.size(); ++k) {
+      double* q = &packed[kSums * k];
+      q[0] = sums[k].packing_fraction;
+      q[1] = sums[k].weight;
+      for (int a = 0; a < 3; ++a) q[2 + a] = sums[k].velocity_m_per_s[a];
+      for (int c = 0; c < 6; ++c) q[5 + c] = sums[k].stress_Pa[std::size_t(c)];
+    }
+    ranks_.sum(packed);
+    for (std::size_t k = 0; k < sums.size(); ++k) {
+      const double* q = &packed[kSums * k];
+      sums[k].packing_fraction = q[0];
+      sums[k].weight = q[1];
+      for (int a = 0; a < 3; ++a) sums[k].velocity_m_per_s[a] = q[2 + a];
+      for (int c = 0; c < 6; ++c) sums[k].stress_Pa[std::size_t(c)] = q[5 + c];
+    }
+  }
+  for (Sample& s : sums)
+    if (s.weight > 0) {
+      s.velocity_m_per_s /= s.weight;
+      for (double& v : s.stress_Pa) v /= s.weight;
+    }
+}
+
+ParticleSampler::Sample ParticleSampler::sums_at(const Eigen::Vector3d& x) const {
   Sample s;
   const double y = plane_ ? plane_y_m_ : x[1];  // 2-D: every point of a line along y samples the same
   const auto c = grid_.cell_of(x[0], y, x[2]);
@@ -61,10 +104,6 @@ ParticleSampler::Sample ParticleSampler::at(const Eigen::Vector3d& x) const {
           for (int c6 = 0; c6 < 6; ++c6) s.stress_Pa[c6] += vw * p.s[c6] * rho2;
         }
       }
-  if (s.weight > 0) {
-    s.velocity_m_per_s /= s.weight;
-    for (double& v : s.stress_Pa) v /= s.weight;
-  }
   return s;
 }
 
@@ -78,8 +117,9 @@ FieldGrid sample_grid(const ParticleSampler& sampler, const GridSpec& spec) {
     const int i = int(idx % std::size_t(grid.cells[0]));
     const int j = int((idx / std::size_t(grid.cells[0])) % std::size_t(grid.cells[1]));
     const int k = int(idx / (std::size_t(grid.cells[0]) * std::size_t(grid.cells[1])));
-    grid.samples[idx] = sampler.at(grid.centre(i, j, k));
+    grid.samples[idx] = sampler.sums_at(grid.centre(i, j, k));
   }
+  sampler.complete(grid.samples);
   return grid;
 }
 

@@ -2,6 +2,7 @@
 // Sampling the particle fields at arbitrary points by SPH interpolation (Eq 15), for grid
 // output, probes and the air coupling's diagnostics.
 
+#include "communicator.hpp"
 #include "neighbour_list.hpp"
 #include "sph_solver.hpp"
 
@@ -21,13 +22,24 @@ class ParticleSampler {
  public:
   /// Samples `points` (real particles and ghosts, so that walls are complete) with the
   /// solver's kernel and mass; in 2-D nothing varies along y and distances are in x-z.
-  ParticleSampler(std::span<const SphSolver::PairPoint> points, const SphSettings& settings);
+  /// On many ranks `points` are this rank's particles and their ghosts only
+  /// (SphSolver::own_pair_points()), and each sample adds up the ranks' parts: at(), at_many()
+  /// and sample_grid() are then collective.
+  ParticleSampler(std::span<const SphSolver::PairPoint> points, const SphSettings& settings,
+                  const Communicator& ranks = Communicator());
 
   using Sample = FieldSample;  ///< packing fraction, Shepard weight, velocity, stress (observer.hpp)
   Sample at(const Eigen::Vector3d& x) const;
+  std::vector<Sample> at_many(std::span<const Eigen::Vector3d> xs) const;
+
+  /// This rank's Shepard sums at x: the sample's numerators, not yet divided by its weight.
+  Sample sums_at(const Eigen::Vector3d& x) const;
+  /// Adds up the ranks' sums of every sample (collective), then divides each by its weight.
+  void complete(std::span<Sample> sums) const;
 
  private:
   std::span<const SphSolver::PairPoint> points_;
+  Communicator ranks_;
   double mass_, density_;
   bool plane_;        ///< 2-D: the particles lie on the plane y = plane_y_m_
   double plane_y_m_;

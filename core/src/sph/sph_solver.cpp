@@ -419,8 +419,6 @@ void SphSolver::refresh_halo_records(bool stress_stage) {
 void SphSolver::distribute(const Communicator& comm, Holding holding) {
   comm_ = comm;
   if (!comm.distributed()) return;
-  if (attribute_wall_forces_)
-    throw std::logic_error("the wall forces per image are not summed over ranks yet (issue 35)");
   decomposition_ = std::make_unique<GrainDecomposition>(comm, settings_.domain_min_m, settings_.domain_max_m);
   if (holding == Holding::every_particle) decomposition_->keep_own_block(store_);
   rebuild_needed_ = true;
@@ -1047,6 +1045,14 @@ void SphSolver::advance_density_and_deformation(double dt_s) {
       for (int c = 0; c < 9; ++c) Fi[c] += dt_s * rate[c];
     }
   }
+}
+
+std::vector<SphSolver::PairPoint> SphSolver::own_pair_points() const {
+  const std::size_t n = store_.size();
+  std::vector<PairPoint> own(points_.begin(), points_.begin() + std::ptrdiff_t(n));
+  for (std::size_t g = 0; g < ghosts_.size(); ++g)
+    if (ghosts_[g].source < n) own.push_back(points_[first_ghost_ + g]);
+  return own;
 }
 
 void SphSolver::refresh_pair_points() {

@@ -186,6 +186,7 @@ class SphSolver {
   void set_attribute_wall_forces(bool on) { attribute_wall_forces_ = on; }
   /// With set_attribute_wall_forces(true): the grains' force on the walls of each ghost
   /// image [N], indexed like ghost_images(); their sum is wall_force_N() up to round-off.
+  /// On many ranks, the force on this rank's particles (the images are the rank's own).
   const std::vector<Eigen::Vector3d>& image_wall_force_N() const { return image_wall_force_N_; }
   const std::vector<GhostImage>& ghost_images() const { return images_; }
   /// What the boundary's after_step() reported for the last step (friction per patch).
@@ -226,6 +227,10 @@ class SphSolver {
   std::span<const PairPoint> pair_points() const {
     return std::span<const PairPoint>(points_).first(points_.empty() ? 0 : points_.size() - 1);  // not the sentinel
   }
+  /// Of pair_points(), this rank's particles and their ghosts (not the halo's copies of other
+  /// ranks' particles, nor their ghosts): what every rank adds to a sample of the fields, so
+  /// that the ranks' parts sum to the one-rank sample.
+  std::vector<PairPoint> own_pair_points() const;
   /// Re-packs pair_points() from the current state (between steps, for output only: the
   /// next step packs again, and builds the same lists from the same state, so this changes
   /// nothing in the run).

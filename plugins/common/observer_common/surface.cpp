@@ -8,7 +8,7 @@
 namespace grainflow {
 
 SurfaceProfile surface_profile(std::span<const double> x, std::span<const double> z, double x_min, double x_max,
-                               double z_min, double z_max, double column_width_m) {
+                               double z_min, double z_max, double column_width_m, const RankReduction& ranks) {
   const int columns = std::max(1, int(std::ceil((x_max - x_min) / column_width_m)));
   std::vector<double> top(std::size_t(columns), -std::numeric_limits<double>::infinity());
   for (std::size_t i = 0; i < x.size(); ++i) {
@@ -16,6 +16,7 @@ SurfaceProfile surface_profile(std::span<const double> x, std::span<const double
     const int c = std::min(columns - 1, int((x[i] - x_min) / column_width_m));
     top[std::size_t(c)] = std::max(top[std::size_t(c)], z[i]);
   }
+  ranks.max(top);
   SurfaceProfile p;
   for (int c = 0; c < columns; ++c)
     if (std::isfinite(top[std::size_t(c)])) {

@@ -2,6 +2,8 @@
 // Free surfaces of piles: the top of the material column by column, and the angle of its
 // flanks (angle of repose, paper section 5.1 and Fig. 5).
 
+#include <grainflow/observer.hpp>
+
 #include <span>
 #include <vector>
 
@@ -9,11 +11,13 @@ namespace grainflow {
 
 /// Highest particle per column of width `column_width_m` along x over [x_min, x_max],
 /// among the particles with z in [z_min, z_max). Columns without particles are left out.
+/// On many ranks (x, z: this rank's particles) each column's top is the highest over `ranks`.
 struct SurfaceProfile {
   std::vector<double> x_m, top_m;
 };
 SurfaceProfile surface_profile(std::span<const double> x, std::span<const double> z, double x_min, double x_max,
-                               double z_min, double z_max, double column_width_m);
+                               double z_min, double z_max, double column_width_m,
+                               const RankReduction& ranks = RankReduction());
 
 /// Height of the free surface over x (the top of x's column); -inf where the column is empty.
 double surface_height(const SurfaceProfile& profile, double x, double column_width_m);

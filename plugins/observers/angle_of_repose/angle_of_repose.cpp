@@ -107,7 +107,7 @@ class AngleOfRepose final : public grainflow::Observer {
 
   Measurement measure(const ObserverView& view) const {
     Measurement m;
-    m.profile = from_grid_ ? grid_profile(view.grid()) : particle_profile(view.particles);
+    m.profile = from_grid_ ? grid_profile(view.grid()) : particle_profile(view);
     if (m.profile.x_m.empty()) return m;
     const auto crest = std::max_element(m.profile.top_m.begin(), m.profile.top_m.end());
     m.crest_height_m = *crest;
@@ -116,7 +116,8 @@ class AngleOfRepose final : public grainflow::Observer {
     return m;
   }
 
-  SurfaceProfile particle_profile(const grainflow::ParticleView& v) const {
+  SurfaceProfile particle_profile(const ObserverView& view) const {
+    const grainflow::ParticleView& v = view.particles;
     std::vector<double> across, up;
     for (std::size_t i = 0; i < v.count; ++i) {
       if (!region_.contains(v.position(i))) continue;
@@ -124,7 +125,7 @@ class AngleOfRepose final : public grainflow::Observer {
       up.push_back(grainflow::component(v, i, frame_.up));
     }
     const std::array<double, 2> range = region_.range(frame_.across), height = region_.range(frame_.up);
-    return grainflow::surface_profile(across, up, range[0], range[1], height[0], height[1], column_width_m_);
+    return grainflow::surface_profile(across, up, range[0], range[1], height[0], height[1], column_width_m_, view.ranks);
   }
 
   /// Per grid column along the profile axis (over the region's depth), the top of the

@@ -20,6 +20,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -116,31 +117,37 @@ class Deposit final : public grainflow::Observer {
       up.push_back(x.dot(frame_.up));
       index.push_back(i);
     }
-    m.particles = index.size();
-    if (index.empty()) return m;
-    std::vector<double> sorted = across;
+    // The front is a quantile of every rank's particles in the region.
+    std::vector<double> sorted = view.ranks.gather(across);
+    m.particles = sorted.size();
+    if (sorted.empty()) return m;
     const std::size_t behind = std::min(sorted.size() - 1, std::size_t(std::ceil(front_fraction_ * double(sorted.size()))) - 1);
     std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(behind), sorted.end());
     m.front_m = sorted[behind];
-    m.height_m = *std::max_element(up.begin(), up.end());
+    // The height and the largest speed behind the front (each rank's, then the largest).
+    std::array<double, 2> largest = {-std::numeric_limits<double>::infinity(), 0.0};
     for (std::size_t k = 0; k < index.size(); ++k) {
+      largest[0] = std::max(largest[0], up[k]);
       if (across[k] > m.front_m) continue;
       double speed2 = 0;
       for (int a = 0; a < 3; ++a) speed2 += v.velocity_m_per_s[a][index[k]] * v.velocity_m_per_s[a][index[k]];
-      m.max_speed_m_per_s = std::max(m.max_speed_m_per_s, std::sqrt(speed2));
+      largest[1] = std::max(largest[1], std::sqrt(speed2));
     }
+    view.ranks.max(largest);
+    m.height_m = largest[0];
+    m.max_speed_m_per_s = largest[1];
     // The packing below the surface of each column.
     const auto along = region_.range(frame_.across), height = region_.range(frame_.up);
     const grainflow::SurfaceProfile surface =
-        grainflow::surface_profile(across, up, along[0], along[1], height[0], height[1], column_width_m_);
-    double sum = 0;
-    std::size_t counted = 0;
+        grainflow::surface_profile(across, up, along[0], along[1], height[0], height[1], column_width_m_, view.ranks);
+    std::array<double, 2> interior{};  // the packing's sum and its particles
     for (std::size_t k = 0; k < index.size(); ++k) {
       if (up[k] > grainflow::surface_height(surface, across[k], column_width_m_) - interior_depth_m_) continue;
-      sum += v.bulk_density_kg_per_m3[index[k]] / rho_p_;
-      ++counted;
+      interior[0] += v.bulk_density_kg_per_m3[index[k]] / rho_p_;
+      interior[1] += 1;
     }
-    if (counted > 0) m.packing = sum / double(counted);
+    view.ranks.sum(interior);
+    if (interior[1] > 0) m.packing = interior[0] / interior[1];
     return m;
   }
 

@@ -196,7 +196,7 @@ class Hopper final : public grainflow::Observer {
       if (a < outlet_across_[0] || a > outlet_across_[1] || d < outlet_depth_[0] || d > outlet_depth_[1]) continue;
       net += before > 0 ? 1 : -1;
     }
-    crossings_ += net;
+    crossings_ += static_cast<long long>(view.ranks.sum_of(double(net)));
     m0_ = view.particle_mass_kg;
     const double t = view.time_s;
     if (!discharged_at_fraction_time_ && t >= fraction_time_s_) discharged_at_fraction_time_ = discharged_mass_kg();
@@ -378,13 +378,14 @@ class Hopper final : public grainflow::Observer {
   /// paper's "roughly two thirds", section 5.1); NaN where no vertical stress is carried.
   std::pair<double, double> stress_ratios(const ObserverView& view) const {
     const grainflow::ParticleView& v = view.particles;
-    double bin_xx = 0, bin_zz = 0, hopper_xx = 0, hopper_zz = 0;
+    std::array<double, 4> sums{};  // the bin's horizontal and vertical, then the hopper's
     for (std::size_t i = 0; i < v.count; ++i) {
-      const bool in_bin = component(v, i, up_) < plane_;
-      (in_bin ? bin_xx : hopper_xx) += normal_stress(v, i, across_);
-      (in_bin ? bin_zz : hopper_zz) += normal_stress(v, i, up_);
+      const std::size_t in = component(v, i, up_) < plane_ ? 0 : 2;
+      sums[in] += normal_stress(v, i, across_);
+      sums[in + 1] += normal_stress(v, i, up_);
     }
-    return {bin_zz != 0 ? bin_xx / bin_zz : kNaN, hopper_zz != 0 ? hopper_xx / hopper_zz : kNaN};
+    view.ranks.sum(sums);
+    return {sums[1] != 0 ? sums[0] / sums[1] : kNaN, sums[3] != 0 ? sums[2] / sums[3] : kNaN};
   }
 
   /// The median (of an even count, the mean of the two middle values); values is reordered.
@@ -397,26 +398,32 @@ class Hopper final : public grainflow::Observer {
 
   FlowPattern flow_pattern(const ObserverView& view) const {
     const grainflow::ParticleView& v = view.particles;
-    std::array<double, 2> extent = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-    std::size_t above = 0, still = 0;
+    // The extent's lower end is kept negated, so that one maximum over ranks gives both ends.
+    std::array<double, 2> extent = {-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+    std::array<double, 2> counts{};  // above the outlet plane, and of those still
     for (std::size_t i = 0; i < v.count; ++i) {
       if (component(v, i, up_) <= plane_) continue;
-      extend(extent, component(v, i, across_));
-      ++above;
-      still += speed_squared(v, i) < quasi_static_speed_ * quasi_static_speed_ ? 1 : 0;
+      extent[0] = std::max(extent[0], -component(v, i, across_));
+      extent[1] = std::max(extent[1], component(v, i, across_));
+      counts[0] += 1;
+      counts[1] += speed_squared(v, i) < quasi_static_speed_ * quasi_static_speed_ ? 1 : 0;
     }
-    if (above == 0) return {kNaN, kNaN};
-    const double quarter = 0.25 * (extent[1] - extent[0]);
+    view.ranks.sum(counts);
+    if (counts[0] == 0) return {kNaN, kNaN};
+    view.ranks.max(extent);
+    const double lowest = -extent[0], quarter = 0.25 * (extent[1] - lowest);
     std::vector<double> outer, middle;
     for (std::size_t i = 0; i < v.count; ++i) {
       if (component(v, i, up_) <= plane_) continue;
       const double a = component(v, i, across_);
-      (a < extent[0] + quarter || a > extent[1] - quarter ? outer : middle).push_back(std::sqrt(speed_squared(v, i)));
+      (a < lowest + quarter || a > extent[1] - quarter ? outer : middle).push_back(std::sqrt(speed_squared(v, i)));
     }
+    outer = view.ranks.gather(outer);
+    middle = view.ranks.gather(middle);
     double ratio = kNaN;
     if (!outer.empty() && !middle.empty())
       if (const double m = median(middle); m > 0) ratio = median(outer) / m;
-    return {double(still) / double(above), ratio};
+    return {counts[1] / counts[0], ratio};
   }
 
   static void extend(std::array<double, 2>& range, double v) {
@@ -428,9 +435,9 @@ class Hopper final : public grainflow::Observer {
   double discharged_mass_kg() const { return m0_ * double(crossings_); }
 
   double mass_above(const ObserverView& view) const {
-    std::size_t above = 0;
+    double above = 0;
     for (std::size_t i = 0; i < view.particles.count; ++i) above += component(view.particles, i, up_) > plane_ ? 1 : 0;
-    return view.particle_mass_kg * double(above);
+    return view.particle_mass_kg * view.ranks.sum_of(above);
   }
 
   /// The free surface of the material in the hopper (above the outlet plane) or the bin.
@@ -443,7 +450,7 @@ class Hopper final : public grainflow::Observer {
     }
     return grainflow::surface_profile(across, up, domain_across_[0], domain_across_[1],
                                       hopper ? plane_ : domain_up_[0], hopper ? domain_up_[1] : plane_,
-                                      column_width_m_);
+                                      column_width_m_, view.ranks);
   }
 
   void measure_stream(const ObserverView& view) {
@@ -451,10 +458,16 @@ class Hopper final : public grainflow::Observer {
     // profile axis, in the outlet's mid-plane, where the sampled packing fraction exceeds
     // the threshold and the grains fall (the pile in the bin, at rest, is not stream).
     const double step = 0.25e-3, depth = 0.5 * (outlet_depth_[0] + outlet_depth_[1]);
+    std::vector<Vector3d> points;
+    for (std::size_t d = 0; d < stream_depths_m_.size(); ++d)
+      for (double a = domain_across_[0] + 0.5 * step; a < domain_across_[1]; a += step)
+        points.push_back(point(a, depth, plane_ - stream_depths_m_[d]));
+    const std::vector<grainflow::FieldSample> samples = view.samples(points);
+    const std::size_t per_depth = samples.size() / std::max<std::size_t>(1, stream_depths_m_.size());
     for (std::size_t d = 0; d < stream_depths_m_.size(); ++d) {
       double width = 0;
-      for (double a = domain_across_[0] + 0.5 * step; a < domain_across_[1]; a += step) {
-        const grainflow::FieldSample s = view.sample(point(a, depth, plane_ - stream_depths_m_[d]));
+      for (std::size_t k = d * per_depth; k < (d + 1) * per_depth; ++k) {
+        const grainflow::FieldSample& s = samples[k];
         if (s.packing_fraction > stream_threshold_ && s.velocity_m_per_s.dot(up_) < -stream_min_fall_speed_m_per_s_)
           width += step;
       }
@@ -482,7 +495,9 @@ class Hopper final : public grainflow::Observer {
     if (k < 0 || k >= g.cells[std::size_t(up)]) return layer;
     const auto drag = air.solver->drag_on_grains_N_per_m3();
     const auto air_velocity = air.solver->velocity_m_per_s();
-    double force = 0, solid = 0, grains = 0, gas = 0;
+    double force = 0, solid = 0, gas = 0;
+    std::vector<Vector3d> centres;
+    std::vector<double> phis;
     for (int j = 0; j < g.cells[std::size_t(other)]; ++j)
       for (int i = 0; i < g.cells[std::size_t(across)]; ++i) {
         const double x = g.origin_m[std::size_t(across)] + (i + 0.5) * dx;
@@ -497,9 +512,13 @@ class Hopper final : public grainflow::Observer {
         const double phi = air.solid_fraction[c];
         force += drag[std::size_t(up)][c];
         solid += phi;
-        grains += phi * view.sample(centre).velocity_m_per_s[up];
+        centres.push_back(centre);
+        phis.push_back(phi);
         gas += phi * air_velocity[std::size_t(up)][c];
       }
+    const std::vector<grainflow::FieldSample> samples = view.samples(centres);
+    double grains = 0;
+    for (std::size_t k = 0; k < samples.size(); ++k) grains += phis[k] * samples[k].velocity_m_per_s[up];
     if (solid > 0) layer = {force / (solid * rho_p_ * gravity_m_per_s2_), grains / solid, gas / solid};
     return layer;
   }
@@ -529,22 +548,24 @@ class Hopper final : public grainflow::Observer {
     // "roughly two thirds" is said of the whole field of Fig. 9, section 5.1).
     const grainflow::ParticleView& v = view.particles;
     const auto profile = surface(view, true);
-    double sxx = 0, szz = 0, field_xx = 0, field_zz = 0;
-    std::size_t count = 0;
+    // The quasi-static zones' horizontal and vertical sums and their particles, the field's two.
+    std::array<double, 5> sums{};
     for (std::size_t i = 0; i < v.count; ++i) {
       const double horizontal = normal_stress(v, i, across_), vertical = normal_stress(v, i, up_);
       const double x = component(v, i, across_), z = component(v, i, up_);
-      field_xx += horizontal;
-      field_zz += vertical;
+      sums[3] += horizontal;
+      sums[4] += vertical;
       if (z < plane_ + 2 * h0_ || (x > outlet_across_[0] - 0.005 && x < outlet_across_[1] + 0.005)) continue;
       if (speed_squared(v, i) >= quasi_static_speed_ * quasi_static_speed_) continue;
       if (z > surface_height(profile, x, column_width_m_) - 2 * h0_) continue;
-      sxx += horizontal;
-      szz += vertical;
-      ++count;
+      sums[0] += horizontal;
+      sums[1] += vertical;
+      sums[2] += 1;
     }
+    view.ranks.sum(sums);
+    const auto [sxx, szz, count, field_xx, field_zz] = sums;
     return {{"horizontal_over_vertical", count > 0 && szz != 0 ? json(sxx / szz) : json()},
-            {"particles", count},
+            {"particles", std::size_t(count)},
             {"whole_field_horizontal_over_vertical", field_zz != 0 ? json(field_xx / field_zz) : json()}};
   }
 
@@ -555,17 +576,21 @@ class Hopper final : public grainflow::Observer {
     const grainflow::ParticleView& v = view.particles;
     const auto hopper = surface(view, true), bin = surface(view, false);
     double max_speed = 0;
-    std::size_t count = 0, above = 0;
+    std::array<double, 2> counts{};  // the interior's particles, and of those faster than settled_speed
     for (std::size_t i = 0; i < v.count; ++i) {
       if (v.bulk_density_kg_per_m3[i] < 0.5 * rho_p_) continue;
       const double x = component(v, i, across_), z = component(v, i, up_);
       if (z > surface_height(z > plane_ ? hopper : bin, x, column_width_m_) - 3 * h0_) continue;
       const double speed2 = speed_squared(v, i);
       max_speed = std::max(max_speed, std::sqrt(speed2));
-      above += speed2 > settled_speed_ * settled_speed_ ? 1 : 0;
-      ++count;
+      counts[1] += speed2 > settled_speed_ * settled_speed_ ? 1 : 0;
+      counts[0] += 1;
     }
-    return {{"max_m_per_s", max_speed}, {"particles", count}, {"faster_than_settled_speed", above},
+    view.ranks.max(std::span<double>(&max_speed, 1));
+    view.ranks.sum(counts);
+    return {{"max_m_per_s", max_speed},
+            {"particles", std::size_t(counts[0])},
+            {"faster_than_settled_speed", std::size_t(counts[1])},
             {"settled_speed_m_per_s", settled_speed_}};
   }
 

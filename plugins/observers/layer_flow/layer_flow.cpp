@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <vector>
 
 namespace {
@@ -113,15 +114,16 @@ class LayerFlow final : public grainflow::Observer {
     const grainflow::ParticleView& p = view.particles;
     LayerState s;
     s.profile_m_per_s.assign(std::size_t(bins_), 0.0);
-    if (p.count == 0) return s;
-    double velocity = 0, packing = 0;
+    std::array<double, 3> sums = {double(p.count), 0, 0};  // particles, velocity, packing
     for (std::size_t i = 0; i < p.count; ++i) {
-      velocity += p.velocity_m_per_s[0][i];
-      packing += p.bulk_density_kg_per_m3[i] / particle_density_kg_per_m3_;
+      sums[1] += p.velocity_m_per_s[0][i];
+      sums[2] += p.bulk_density_kg_per_m3[i] / particle_density_kg_per_m3_;
     }
+    view.ranks.sum(sums);
+    if (sums[0] == 0) return s;
     // Equal masses: the mass-weighted mean is the particles' mean.
-    s.mean_velocity_m_per_s = velocity / double(p.count);
-    s.packing_fraction = packing / double(p.count);
+    s.mean_velocity_m_per_s = sums[1] / sums[0];
+    s.packing_fraction = sums[2] / sums[0];
     s.thickness_m = view.total_mass_kg / (particle_density_kg_per_m3_ * s.packing_fraction * base_area_m2_);
     std::vector<double> count(std::size_t(bins_), 0.0);
     for (std::size_t i = 0; i < p.count; ++i) {
@@ -130,6 +132,8 @@ class LayerFlow final : public grainflow::Observer {
       s.profile_m_per_s[k] += p.velocity_m_per_s[0][i];
       count[k] += 1;
     }
+    view.ranks.sum(s.profile_m_per_s);
+    view.ranks.sum(count);
     for (std::size_t k = 0; k < count.size(); ++k)
       if (count[k] > 0) s.profile_m_per_s[k] /= count[k];
     return s;

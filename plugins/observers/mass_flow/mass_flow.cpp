@@ -79,7 +79,7 @@ class MassFlow final : public grainflow::Observer {
       const bool forward = patch.signed_distance_m(after) > 0;  // moved to the side the normal points to
       net += forward == along_normal_ ? 1 : -1;
     }
-    crossings_ += net;
+    crossings_ += static_cast<long long>(view.ranks.sum_of(double(net)));
     m0_ = view.particle_mass_kg;
     const double t = view.time_s;
     if (!mass_at_mean_from_ && t >= mean_from_s_) mass_at_mean_from_ = mass_kg();
