@@ -21,6 +21,7 @@ import csv
 import glob
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -77,7 +78,7 @@ class ManyRanks(unittest.TestCase):
     def tearDownClass(cls):
         cls.tmp.cleanup()
 
-    def assert_same_run(self, folder):
+    def assert_same_run(self, folder, snapshots_in_pieces=True):
         header, rows = series(self.one)
         other_header, other_rows = series(folder)
         self.assertEqual(other_header, header)
@@ -96,7 +97,8 @@ class ManyRanks(unittest.TestCase):
         times, files = grainflow.read_pvd(os.path.join(self.one, "particles.pvd"))
         other_times, other_files = grainflow.read_pvd(os.path.join(folder, "particles.pvd"))
         self.assertEqual(other_times, times)
-        self.assertTrue(all(f.endswith(".pvtu") for f in other_files), other_files)
+        if snapshots_in_pieces:  # a run continued on one rank adds single VTU files
+            self.assertTrue(all(f.endswith(".pvtu") for f in other_files), other_files)
         for one_file, other_file in zip(files, other_files):
             a, b = grainflow.read_vtk(one_file), grainflow.read_vtk(other_file)
             self.assertEqual(sorted(b), sorted(a))
@@ -118,13 +120,29 @@ class ManyRanks(unittest.TestCase):
             self.assertAlmostEqual(census["particles_per_rank"]["mean"] * ranks, 9000)
             self.assertGreater(census["halo_per_rank"]["min"], 0)
 
-    def test_a_checkpoint_of_two_ranks_continues_on_three(self):
+    def test_a_checkpoint_of_two_ranks_continues_on_three_and_on_one(self):
         folder = os.path.join(self.tmp.name, "continued")
         run(2, folder, "--until", "0.0025")
-        # The checkpoint at the first step past 2 ms (t_0.002001.chk or so).
+        # The checkpoint at the first step past 2 ms (t_0.002001.chk or so), in pieces: the
+        # file lists one checkpoint a rank beside it, which the Python package joins.
         [checkpoint] = glob.glob(os.path.join(folder, "checkpoints", "t_0.002*.chk"))
-        run(3, folder, "--from", checkpoint)
-        self.assert_same_run(folder)
+        whole = grainflow.read_checkpoint(checkpoint)
+        self.assertEqual([p["file"] for p in whole.header["pieces"]],
+                         [f"{os.path.basename(checkpoint)}.pieces/rank_0000{r}.chk" for r in (0, 1)])
+        self.assertEqual(whole.particles, 9000)
+        self.assertEqual(len(whole.fields["position_m"]), 9000)
+        self.assertEqual(sum(p["particles"] for p in whole.header["pieces"]), 9000)
+        for ranks in (3, 1):
+            continued = os.path.join(self.tmp.name, f"continued_on_{ranks}")
+            shutil.copytree(folder, continued)
+            run(ranks, continued, "--from", os.path.join(continued, "checkpoints", os.path.basename(checkpoint)))
+            self.assert_same_run(continued, snapshots_in_pieces=ranks > 1)
+        # A piece of another checkpoint (its checksum not the one listed) is refused.
+        pieces = checkpoint + ".pieces"
+        shutil.copy(os.path.join(pieces, "rank_00001.chk"), os.path.join(pieces, "rank_00000.chk"))
+        with self.assertRaises(AssertionError) as refused:
+            run(2, os.path.join(self.tmp.name, "refused"), "--from", checkpoint)
+        self.assertIn("with another checksum than it lists (a piece of another checkpoint)", str(refused.exception))
 
     def test_a_study_runs_each_run_on_its_ranks(self):
         # grainflow study with ranks_per_run 2 (item 6): its run of seed 1 starts under

@@ -8,6 +8,7 @@ checksum of everything before it (see GRAINFLOW_FNV_BASIS).
 """
 
 import json
+import os
 from typing import NamedTuple
 
 import numpy as np
@@ -66,8 +67,31 @@ def read_checkpoint(path, verify=True):
 
     With ``verify`` (the default) the FNV-1a checksum is checked first, as grainflow does
     before it continues a run (pure Python: about 0.4 s per MB of file); the lengths the
-    header gives are checked against the file either way.
+    header gives are checked against the file either way. A checkpoint of a run on many
+    ranks lists its pieces (header ``pieces``: one checkpoint a rank beside it); their
+    particles are joined in rank order, and the header's ``particles`` becomes their sum.
     """
+    checkpoint = _read_one(path, verify)
+    pieces = checkpoint.header.get("pieces")
+    if not pieces:
+        return checkpoint
+    folder = os.path.dirname(path)
+    parts = []
+    for piece in pieces:
+        part = _read_one(os.path.join(folder, piece["file"]), verify)
+        with open(os.path.join(folder, piece["file"]), "rb") as f:
+            f.seek(-8, os.SEEK_END)
+            if int.from_bytes(f.read(8), "little") != int(piece["checksum"]):
+                raise CheckpointError(f"{path}: expected a grainflow checkpoint, found its piece {piece['file']} "
+                                      "with another checksum than it lists (a piece of another checkpoint)")
+        parts.append(part.fields)
+    fields = {name: np.concatenate([p[name] for p in parts]) for name in checkpoint.fields}
+    header = dict(checkpoint.header, particles=sum(int(p["particles"]) for p in pieces))
+    return Checkpoint(header, fields, checkpoint.air_state)
+
+
+def _read_one(path, verify):
+    """One checkpoint file as it is (of a checkpoint in pieces, the file or one piece)."""
     with open(path, "rb") as f:
         raw = f.read()
 

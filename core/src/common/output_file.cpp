@@ -42,7 +42,9 @@ void write_file_atomically(const fs::path& file, std::string_view contents, bool
   if (g_writes_files) write_whole(file, contents, durable);
 }
 
-void write_own_file_atomically(const fs::path& file, std::string_view contents) { write_whole(file, contents, false); }
+void write_own_file_atomically(const fs::path& file, std::string_view contents, bool durable) {
+  write_whole(file, contents, durable);
+}
 
 namespace {
 

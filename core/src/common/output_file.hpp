@@ -28,8 +28,8 @@ void set_writes_files(bool writes);
 /// the partial file removed and `file` as it was.
 void write_file_atomically(const std::filesystem::path& file, std::string_view contents, bool durable = false);
 /// The same for a file that this rank alone writes, whatever writes_files() says: its piece
-/// of a snapshot on many ranks.
-void write_own_file_atomically(const std::filesystem::path& file, std::string_view contents);
+/// of a snapshot or a checkpoint on many ranks.
+void write_own_file_atomically(const std::filesystem::path& file, std::string_view contents, bool durable = false);
 
 /// A file that grows by whole lines (series.csv, settle.csv): each append() is one write(),
 /// so a reader or a killed run sees whole rows, and the rows are in the file (not in a

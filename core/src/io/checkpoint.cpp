@@ -41,7 +41,16 @@ std::uint64_t checkpoint_checksum(std::string_view bytes) {
   return sum.hash;
 }
 
+fs::path piece_file(const fs::path& file, int rank) {
+  return fs::path(file.filename().string() + ".pieces") / fmt::format("rank_{:05d}.chk", rank);
+}
+
 void write_checkpoint(const fs::path& file, const ParticleStore& store, const CheckpointInfo& info) {
+  // A reader never sees half a checkpoint, and one written survives a crash of the machine.
+  write_file_atomically(file, checkpoint_bytes(store, info), /*durable=*/true);
+}
+
+std::string checkpoint_bytes(const ParticleStore& store, const CheckpointInfo& info) {
   json header;
   header["grainflow_version"] = GRAINFLOW_VERSION;
   header["time_s"] = info.clock.time_s;
@@ -58,6 +67,7 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
   header["air_state_values"] = info.air_state.size();
   header["phase"] = info.phase;
   header["run_state"] = info.run_state;
+  if (!info.pieces.empty()) header["pieces"] = info.pieces;
   json fields = json::array();
   for (std::size_t f = 0; f < store.field_count(); ++f)
     fields.push_back({{"name", store.field(f).spec.name}, {"components", store.field(f).spec.components}});
@@ -84,8 +94,7 @@ void write_checkpoint(const fs::path& file, const ParticleStore& store, const Ch
     }
   put(info.air_state.data(), info.air_state.size() * sizeof(double));
   bytes.append(reinterpret_cast<const char*>(&sum.hash), sizeof sum.hash);
-  // A reader never sees half a checkpoint, and one written survives a crash of the machine.
-  write_file_atomically(file, bytes, /*durable=*/true);
+  return bytes;
 }
 
 namespace {
@@ -116,6 +125,12 @@ std::vector<HeaderFields> read_header(const json& header, CheckpointInfo& info, 
     // Checkpoints from before the settling could be interrupted are of the run proper.
     info.phase = header.value("phase", std::string("running"));
     info.run_state = header.value("run_state", json::object());
+    info.pieces = header.value("pieces", json::array());
+    for (const json& piece : info.pieces) {
+      (void)piece.at("file").get<std::string>();
+      (void)piece.at("particles").get<std::size_t>();
+      (void)piece.at("checksum").get<std::uint64_t>();
+    }
     particles = header.at("particles").get<std::size_t>();
     for (const auto& f : header.at("fields"))
       fields.push_back({f.at("name").get<std::string>(), f.at("components").get<int>()});
@@ -146,11 +161,12 @@ CheckpointInfo read_checkpoint(const fs::path& file, ParticleStore& store, std::
   return parse_checkpoint(read_input_file(file), file.string(), store, missing, ignored);
 }
 
-CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& source, ParticleStore& store,
-                                std::vector<std::string>& missing, std::vector<std::string>& ignored) {
-  const auto fail = [&](const std::string& what) {
-    throw InputError(fmt::format("{}: expected a grainflow checkpoint, found {}", source, what));
-  };
+namespace {
+
+/// The header of a checkpoint's bytes, after its signature and checksum are checked; `at`
+/// becomes where the particles' values start.
+template <class Fail>
+json checked_header(const std::string& bytes, const std::string& source, std::size_t& at, Fail fail) {
   if (bytes.size() < kMagic.size() + 16 || bytes.compare(0, kMagic.size(), kMagic) != 0)
     fail("a file without the checkpoint signature");
   std::uint64_t stored = 0;
@@ -159,11 +175,24 @@ CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& sou
     fail("a checksum mismatch (the file is damaged or truncated)");
   std::uint64_t length = 0;
   std::memcpy(&length, bytes.data() + kMagic.size(), 8);
-  std::size_t at = kMagic.size() + 8;
+  at = kMagic.size() + 8;
   const std::size_t end = bytes.size() - 8;  // where the checksum starts
   if (length > end - at) fail("a header longer than the file");
   const json header = parse_json_text(bytes.substr(at, length), source + " (its header)");
   at += length;
+  return header;
+}
+
+}  // namespace
+
+CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& source, ParticleStore& store,
+                                std::vector<std::string>& missing, std::vector<std::string>& ignored) {
+  const auto fail = [&](const std::string& what) {
+    throw InputError(fmt::format("{}: expected a grainflow checkpoint, found {}", source, what));
+  };
+  std::size_t at = 0;
+  const json header = checked_header(bytes, source, at, fail);
+  const std::size_t end = bytes.size() - 8;  // where the checksum starts
 
   CheckpointInfo info;
   std::size_t n = 0;
@@ -207,6 +236,50 @@ CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& sou
   for (std::size_t k = 0; k < air_values; ++k)
     if (!std::isfinite(info.air_state[k])) fail(fmt::format("a value of {} in the air's state (expected finite values)",
                                                             info.air_state[k]));
+  return info;
+}
+
+CheckpointInfo read_checkpoint_share(const fs::path& file, ParticleStore& store, int rank, int ranks,
+                                     std::size_t case_particles, std::vector<std::string>& missing,
+                                     std::vector<std::string>& ignored, bool& in_pieces) {
+  const std::string bytes = read_input_file(file), source = file.string();
+  const auto fail = [&](const std::string& what) {
+    throw InputError(fmt::format("{}: expected a grainflow checkpoint, found {}", source, what));
+  };
+  std::size_t at = 0;
+  in_pieces = checked_header(bytes, source, at, fail).contains("pieces");
+  if (!in_pieces) {
+    store.resize(case_particles);
+    return parse_checkpoint(bytes, source, store, missing, ignored);
+  }
+  store.resize(0);  // the file itself holds no particles: its clock, observers and air
+  const CheckpointInfo info = parse_checkpoint(bytes, source, store, missing, ignored);
+  std::size_t listed = 0;
+  for (const json& piece : info.pieces) listed += piece.at("particles").get<std::size_t>();
+  if (listed != case_particles)
+    fail(fmt::format("{} particles in its pieces, where the case has {} (bed.counts): the checkpoint was written for "
+                     "another bed",
+                     listed, case_particles));
+  std::vector<std::string> piece_missing, piece_ignored;  // the same fields as the file's
+  std::vector<std::uint32_t> all;
+  std::vector<double> rows;
+  for (std::size_t k = std::size_t(rank); k < info.pieces.size(); k += std::size_t(ranks)) {
+    const fs::path piece = file.parent_path() / info.pieces[k].at("file").get<std::string>();
+    const std::string piece_bytes = read_input_file(piece);
+    std::uint64_t checksum = 0;
+    if (piece_bytes.size() >= 8) std::memcpy(&checksum, piece_bytes.data() + piece_bytes.size() - 8, 8);
+    if (checksum != info.pieces[k].at("checksum").get<std::uint64_t>())
+      fail(fmt::format("its piece {} with another checksum than it lists (a piece of another checkpoint)",
+                       piece.string()));
+    ParticleStore part = store.same_fields();
+    part.resize(info.pieces[k].at("particles").get<std::size_t>());
+    parse_checkpoint(piece_bytes, piece.string(), part, piece_missing, piece_ignored);
+    all.resize(part.size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = std::uint32_t(i);
+    rows.clear();  // pack_rows() appends
+    part.pack_rows(all, rows);
+    store.append_rows(rows);
+  }
   return info;
 }
 

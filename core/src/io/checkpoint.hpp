@@ -5,6 +5,11 @@
 // header (JSON: versions, clock, removed walls, plugins, the list of fields), the values of
 // every field component as N doubles, the air's state (header "air_state_values" doubles),
 // and a uint64 FNV-1a checksum of all that precedes it.
+//
+// In pieces (a run on many ranks): the file holds no particles, and its header's "pieces"
+// lists the files beside it that do, one a rank (<file>.pieces/rank_RRRRR.chk, each itself a
+// checkpoint of that rank's particles), with each piece's particles and checksum. A reader on
+// any rank count reads them all between its ranks.
 
 #include "particle_store.hpp"
 #include "sph_solver.hpp"
@@ -31,9 +36,26 @@ struct CheckpointInfo {
   /// The run loop's own state (its schedules, collections and averages), so that a run
   /// continued from the checkpoint writes what the uninterrupted run writes.
   nlohmann::json run_state = nlohmann::json::object();
+  /// In pieces: [{"file" (relative to the checkpoint's folder), "particles", "checksum"}];
+  /// empty for a checkpoint that holds its particles.
+  nlohmann::json pieces = nlohmann::json::array();
 };
 
 void write_checkpoint(const std::filesystem::path& file, const ParticleStore& store, const CheckpointInfo& info);
+/// The bytes write_checkpoint() writes.
+std::string checkpoint_bytes(const ParticleStore& store, const CheckpointInfo& info);
+/// The pieces a checkpoint of many ranks lists, relative to its folder: piece_file(file, r)
+/// is rank r's ("final.chk" -> "final.chk.pieces/rank_00001.chk").
+std::filesystem::path piece_file(const std::filesystem::path& file, int rank);
+/// A rank's share of a checkpoint written whole or in pieces, into `store` (resized to what
+/// it reads): of a whole one every particle (the rank keeps its own later), of one in pieces
+/// the pieces k with k % ranks == rank (`in_pieces` says which). `case_particles` is the
+/// case's number of particles, which the checkpoint must hold. The checks and messages of
+/// read_checkpoint(), and a piece whose checksum is not the one its checkpoint lists is
+/// refused (a piece of another checkpoint).
+CheckpointInfo read_checkpoint_share(const std::filesystem::path& file, ParticleStore& store, int rank, int ranks,
+                                     std::size_t case_particles, std::vector<std::string>& missing,
+                                     std::vector<std::string>& ignored, bool& in_pieces);
 
 /// Reads a checkpoint into `store`, which must hold as many particles as the checkpoint.
 /// Fields of the store that the checkpoint lacks keep their initial values and are listed in

@@ -19,6 +19,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 
@@ -102,6 +103,8 @@ class Run {
   void write_grid(std::size_t index);
   void append_air_fields(std::vector<GridArray>& arrays) const;
   void write_checkpoint_file(const fs::path& file);
+  /// On many ranks: each rank's particles in a piece of its own (checkpoint.hpp).
+  void write_checkpoint_in_pieces(const fs::path& file, CheckpointInfo info);
   /// What a checkpoint keeps of the run loop, and where a continued run takes it back.
   json run_state() const;
   void restore_run_state(const json& state);
@@ -627,14 +630,41 @@ void Run::write_checkpoint_file(const fs::path& file) {
   CheckpointInfo info = sim_.checkpoint_info();
   info.phase = settling_ ? "settling" : "running";
   info.run_state = run_state();
-  ParticleStore gathered;
-  write_checkpoint(file, solver_.particles_of_all_ranks(gathered), info);
+  if (solver_.communicator().distributed()) write_checkpoint_in_pieces(file, info);
+  else write_checkpoint(file, solver_.store(), info);
   last_checkpoint_ = file;
   spdlog::default_logger()->flush();
   // The run goes on from freshly built neighbour lists, exactly as one continued from
   // this checkpoint does: that is what makes the two agree bit for bit.
   solver_.invalidate_neighbours();
   spdlog::info("checkpoint {} at t = {:.6f} s", file.string(), solver_.time_s());
+}
+
+void Run::write_checkpoint_in_pieces(const fs::path& file, CheckpointInfo info) {
+  // Each rank writes its own particles as a checkpoint of its own, which the file lists with
+  // each piece's particles and checksum (what is whole before rank 0 names it).
+  const Communicator& comm = solver_.communicator();
+  CheckpointInfo own = info;
+  own.air_state.clear();  // the file's alone, with the clock's, the observers' and the run's
+  own.observers = json::object();
+  own.run_state = json::object();
+  const std::string bytes = checkpoint_bytes(solver_.store(), own);
+  fs::create_directories(file.parent_path() / piece_file(file, 0).parent_path());
+  write_own_file_atomically(file.parent_path() / piece_file(file, comm.rank()), bytes, /*durable=*/true);
+  std::uint64_t checksum = 0;
+  std::memcpy(&checksum, bytes.data() + bytes.size() - 8, 8);
+  // The count and the checksum's two 32-bit halves, each exact in a double.
+  const double mine[3] = {double(solver_.store().size()), double(checksum >> 32), double(checksum & 0xffffffffu)};
+  const std::vector<double> all = comm.gather_all(mine);
+  for (int r = 0; r < comm.size(); ++r)
+    info.pieces.push_back({{"file", piece_file(file, r).generic_string()},
+                           {"particles", std::size_t(all[3 * std::size_t(r)])},
+                           {"checksum", std::uint64_t(all[3 * std::size_t(r) + 1]) << 32 |
+                                            std::uint64_t(all[3 * std::size_t(r) + 2])}});
+  write_checkpoint(file, solver_.store().same_fields(), info);
+  // The pieces of an earlier checkpoint of this name on more ranks, which this one does not list.
+  for (int r = comm.size(); writes_files() && fs::exists(file.parent_path() / piece_file(file, r)); ++r)
+    fs::remove(file.parent_path() / piece_file(file, r));
 }
 
 int Run::finish(int code, const std::string& status) {

@@ -171,10 +171,16 @@ void Simulation::warn_unoptimised_plugins() const {
 
 CheckpointInfo Simulation::restore(const fs::path& file) {
   std::vector<std::string> missing, ignored;
-  // On many ranks every rank reads every particle, then keeps its share again.
-  solver_->store().resize(solver_->communicator().sum(solver_->store().size()));
-  const CheckpointInfo info = read_checkpoint(file, solver_->store(), missing, ignored);
-  solver_->distribute(solver_->communicator());
+  // On many ranks every rank reads a whole checkpoint and keeps its share, or its share of the
+  // pieces of one written on many ranks (whose particles go to their ranks at the first step).
+  const Communicator& ranks = solver_->communicator();
+  bool in_pieces = false;
+  const std::size_t case_particles = ranks.sum(solver_->store().size());
+  const CheckpointInfo info = read_checkpoint_share(file, solver_->store(), ranks.rank(), ranks.size(), case_particles,
+                                                    missing, ignored, in_pieces);
+  if (in_pieces && ranks.sum(solver_->store().size()) != case_particles)
+    throw std::logic_error("the ranks read another number of particles than the checkpoint's pieces list");
+  solver_->distribute(ranks, in_pieces ? SphSolver::Holding::own_share : SphSolver::Holding::every_particle);
   if (info.dimensions != solver_->settings().dimensions)
     throw InputError(fmt::format("{}: expected a checkpoint of a {}-D case, found one written by a {}-D case",
                                  file.string(), solver_->settings().dimensions, info.dimensions));
