@@ -135,15 +135,6 @@ if(GRAINFLOW_MPI)
   add_test(NAME mpi_run COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_mpi_run.py $<TARGET_FILE:grainflow>
                                 ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR})
   set_tests_properties(mpi_run PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} PROCESSORS 2)
-  # What is not divided yet is refused on many ranks before anything is written: a case with
-  # the seeded perturbation of the velocities, and every command but run.
-  add_test(NAME mpi_run_refused
-           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:grainflow>
-                   run ${PROJECT_SOURCE_DIR}/cases/column.json --set run.seed=3 --set run.perturbation.velocity_m_per_s=0.001
-                   --out ${CMAKE_CURRENT_BINARY_DIR}/mpi_run_refused)
-  set_tests_properties(mpi_run_refused PROPERTIES
-                       PASS_REGULAR_EXPRESSION "/run/perturbation/velocity_m_per_s: expected none on 2 ranks, found 0.001 m/s with seed 3"
-                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   # The benchmark of ranks against threads (tools/bench/ranks_vs_threads.sh), one short round:
   # a header and three rows.
   add_test(NAME ranks_vs_threads_benchmark
@@ -155,6 +146,7 @@ if(GRAINFLOW_MPI)
   # One case on two ranks under Slurm (tools/slurm/mpi_run.sbatch); skipped without Slurm.
   add_test(NAME mpi_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_slurm.sh $<TARGET_FILE:grainflow> ${PROJECT_SOURCE_DIR})
   set_tests_properties(mpi_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 PROCESSORS 2)
+  # Every command but run (and study, whose runs start their own ranks) is refused on many ranks.
   add_test(NAME mpi_check_refused
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:grainflow>
                    check ${PROJECT_SOURCE_DIR}/cases/column.json)

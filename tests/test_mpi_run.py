@@ -144,6 +144,32 @@ class ManyRanks(unittest.TestCase):
             run(2, os.path.join(self.tmp.name, "refused"), "--from", checkpoint)
         self.assertIn("with another checksum than it lists (a piece of another checkpoint)", str(refused.exception))
 
+    def test_a_seed_perturbs_the_velocities_alike_on_two_and_three_ranks(self):
+        # On many ranks a seed's perturbation of the velocities at t = 0 is keyed by each
+        # particle's id (its index in the bed's lattice), so 2 and 3 ranks draw the same one.
+        # One rank keys it by the place in its store, as before (its bits unchanged), and its
+        # store is sorted by cell by then: the same numbers (the draws' sum of squares and
+        # largest are the same) given to other particles.
+        seeded = ["--set", "run.perturbation.velocity_m_per_s=0.01", "--set", "run.end_time_s=0.001"]
+        runs = {}
+        for ranks in (1, 2, 3):
+            folder = os.path.join(self.tmp.name, f"seeded{ranks}")
+            run(ranks, folder, *seeded)
+            runs[ranks] = series(folder)
+        header = runs[1][0]
+        worst = max(relative(a, b) for r, s in zip(runs[2][1], runs[3][1]) for a, b in zip(r, s))
+        print(f"seeded: largest relative difference of series.csv on 3 ranks from 2: {worst:.3g}")
+        self.assertLess(worst, TOLERANCE)
+        start = {ranks: dict(zip(header, rows[0])) for ranks, (_, rows) in runs.items()}
+        for column in ("kinetic_energy_J", "max_speed_m_per_s"):
+            self.assertEqual(start[2][column], start[1][column], column)
+        self.assertGreater(relative(start[2]["wall_force_over_weight"], start[1]["wall_force_over_weight"]), 0.01)
+        # At t = 0 (the bed at rest) the kinetic energy is the perturbation's: uniform on
+        # [-a, a) along each of 3 axes, M a^2 / 2 in all (variance a^2 / 3), to the sampling
+        # error of 27,000 draws (0.5 %); the test allows 3 %.
+        mass = summary(os.path.join(self.tmp.name, "seeded2"))["mass_kg"]
+        self.assertLess(relative(start[2]["kinetic_energy_J"], 0.5 * mass * 0.01 ** 2), 0.03)
+
     def test_a_study_runs_each_run_on_its_ranks(self):
         # grainflow study with ranks_per_run 2 (item 6): its run of seed 1 starts under
         # mpirun -np 2 and writes the one-rank run; --ranks 3 replaces the study's 2.

@@ -83,27 +83,23 @@ TEST_CASE("study: a bad value is refused before anything runs, naming the study,
   CHECK(refused.output.find("unknown.json: /replicate: expected one of the keys") != std::string::npos);
 }
 
-TEST_CASE("study: on many ranks a run that grainflow cannot divide is refused before anything runs, naming its key") {
-  // Seeded velocities' perturbation, which many ranks do not draw yet (issue 35); a build
-  // without MPI refuses any ranks above 1.
+TEST_CASE("study: runs of many ranks start under mpirun, and a build without MPI refuses them before anything runs") {
   grainflow::test::TempDir dir("grainflow-study-ranks");
   json ranked = small_study("sph.courant_number=0.7");
-  ranked["set"].push_back("run.perturbation.velocity_m_per_s=0.001");
-  ranked["first_seed"] = 1;
-  ranked["ranks_per_run"] = 2;
+  ranked["set"].push_back("run.perturbation.velocity_m_per_s=0.001");  // drawn by particle id on many ranks
   ranked["output_directory"] = (dir.path() / "out").string();
   for (const std::string option : {"", "--ranks 2"}) {
     CAPTURE(option);
     ranked["ranks_per_run"] = option.empty() ? 2 : 1;
     std::ofstream(dir.path() / "ranked.json") << ranked.dump(2);
-    const auto result = study(dir.path() / "ranked.json", option);
+    const auto result = study(dir.path() / "ranked.json", option + " --dry-run");
     INFO(result.output);
-    CHECK(result.exit_code == 2);
     if (grainflow::MpiSession::built_with_mpi()) {
-      CHECK(result.output.find("(/axes/0/values/0): ") != std::string::npos);
-      CHECK(result.output.find("/run/perturbation/velocity_m_per_s: expected none on 2 ranks, found 0.001 m/s with seed 1") !=
-            std::string::npos);
+      CHECK(result.exit_code == 0);
+      CHECK(result.output.find("on 2 ranks each") != std::string::npos);
+      CHECK(result.output.find("mpirun -np 2 --bind-to none") != std::string::npos);
     } else {
+      CHECK(result.exit_code == 2);
       CHECK(result.output.find(option.empty() ? "/ranks_per_run: expected 1 in a grainflow built without MPI"
                                               : "--ranks: expected 1 in a grainflow built without MPI") != std::string::npos);
     }

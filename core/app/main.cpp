@@ -359,7 +359,6 @@ int run_case(const ResolvedCase& resolved, const Arguments& args, int argc, char
   options.from_checkpoint = args.from;
   options.overwrite = args.overwrite;
   options.command_line.assign(argv, argv + argc);
-  refuse_what_many_ranks_lack(resolved, Communicator::world().size());
   refuse_another_runs_folder(resolved, options);  // before the bed is built: a refusal costs nothing
   refuse_case_beyond_memory(resolved);            // before the particles are allocated
   const MemoryEstimate memory = estimate_memory(resolved);

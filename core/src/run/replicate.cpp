@@ -34,12 +34,15 @@ void jitter_lattice(std::vector<Eigen::Vector3d>& positions, std::uint64_t seed,
       if (moves_along(a, dimensions)) positions[k][a] += amplitude_m * uniform(seed, Stream::lattice, k, a);
 }
 
-void perturb_velocities(const ParticleView& particles, std::uint64_t seed, double amplitude_m_per_s, int dimensions) {
+void perturb_velocities(const ParticleView& particles, std::uint64_t seed, double amplitude_m_per_s, int dimensions,
+                        const double* particle_ids) {
   if (seed == 0) return;
-  for (std::size_t i = 0; i < particles.count; ++i)
+  for (std::size_t i = 0; i < particles.count; ++i) {
+    const std::uint64_t key = particle_ids ? std::uint64_t(particle_ids[i]) : i;
     for (int a = 0; a < 3; ++a)
       if (moves_along(a, dimensions))
-        particles.velocity_m_per_s[a][i] += amplitude_m_per_s * uniform(seed, Stream::velocity, i, a);
+        particles.velocity_m_per_s[a][i] += amplitude_m_per_s * uniform(seed, Stream::velocity, key, a);
+  }
 }
 
 }  // namespace grainflow

@@ -18,8 +18,10 @@ namespace grainflow {
 void jitter_lattice(std::vector<Eigen::Vector3d>& positions, std::uint64_t seed, double amplitude_m, int dimensions);
 
 /// Adds to each particle's velocity up to `amplitude_m_per_s` along each axis, uniformly at
-/// random, keyed by the particle's place in the store; in 2-D only in the plane x-z. Seed 0
+/// random, keyed by the particle's place in the store, or with `particle_ids` by its id (on
+/// many ranks, where the places are each rank's); in 2-D only in the plane x-z. Seed 0
 /// leaves the velocities as they are.
-void perturb_velocities(const ParticleView& particles, std::uint64_t seed, double amplitude_m_per_s, int dimensions);
+void perturb_velocities(const ParticleView& particles, std::uint64_t seed, double amplitude_m_per_s, int dimensions,
+                        const double* particle_ids = nullptr);
 
 }  // namespace grainflow

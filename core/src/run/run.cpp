@@ -413,7 +413,11 @@ void Run::perturb_at_start() {
   const std::uint64_t seed = run["seed"];
   if (seed == 0) return;
   const double velocity = run["perturbation"]["velocity_m_per_s"];
-  perturb_velocities(solver_.particle_view(), seed, velocity, sim_.context().dimensions);
+  // On one rank keyed by the place in the store, as always (the same bits); on many ranks by
+  // the particle's id, since the places are each rank's: another draw of the same seed.
+  const bool by_id = solver_.communicator().distributed();
+  perturb_velocities(solver_.particle_view(), seed, velocity, sim_.context().dimensions,
+                     by_id ? solver_.store().component(solver_.fields().particle_id, 0) : nullptr);
   spdlog::info("seed {}: velocities perturbed by up to {:.3g} mm/s along each axis{}", seed, 1e3 * velocity,
                options_.from_checkpoint.empty()
                    ? fmt::format(", the lattice by up to {:.3g} of the spacing",
@@ -678,22 +682,6 @@ int Run::finish(int code, const std::string& status) {
 }
 
 }  // namespace
-
-void refuse_what_many_ranks_lack(const ResolvedCase& resolved, int ranks) {
-  if (ranks <= 1) return;
-  const json& c = resolved.config;
-  const auto refuse = [&](const std::string& path, const std::string& what) {
-    throw InputError(fmt::format("{}: {}: expected none on {} ranks, found {}; on many ranks grainflow divides the "
-                                 "grains, the air's deposit, the observers and the outputs, and does not yet draw the "
-                                 "seeded velocities' perturbation (issue 35): run this case on one rank",
-                                 resolved.source, path, ranks, what));
-  };
-  // The lattice's jitter is drawn before the bed is divided; the velocities' perturbation
-  // at t = 0 would follow the particles' order in each rank's store.
-  if (c["run"]["seed"].get<std::uint64_t>() != 0 && c["run"]["perturbation"]["velocity_m_per_s"].get<double>() > 0)
-    refuse("/run/perturbation/velocity_m_per_s",
-           fmt::format("{} m/s with seed {}", c["run"]["perturbation"]["velocity_m_per_s"].dump(), c["run"]["seed"].dump()));
-}
 
 void install_interrupt_handler() {
   std::signal(SIGINT, on_interrupt);

@@ -57,13 +57,6 @@ bool checkpoint_of_run_folder(const std::filesystem::path& checkpoint, const std
 /// `grainflow run` calls it before the bed is built, and run() again before writing.
 void refuse_another_runs_folder(const ResolvedCase& resolved, const RunOptions& options);
 
-/// On many ranks (issue 35) a run divides its grains among them; what is not divided yet
-/// is refused here, before anything is read or written: the air, observers, grid files and
-/// the seeded velocities' perturbation at t = 0 (its random numbers follow the particles'
-/// order; the lattice's jitter is drawn before the bed is divided). Throws InputError naming
-/// the case's key.
-void refuse_what_many_ranks_lack(const ResolvedCase& resolved, int ranks);
-
 /// Runs the case the simulation was built from (with the case's run.threads); returns an
 /// ExitCode. Throws InputError for a checkpoint that does not fit, before writing anything.
 int run(Simulation& simulation, const RunOptions& options);

@@ -55,7 +55,7 @@ Simulation::Simulation(const ResolvedCase& resolved, std::size_t bed_particles_a
   const auto [first, last] = GrainDecomposition::own_block(bed.positions.size(), ranks);
   const std::vector<Eigen::Vector3d> share(bed.positions.begin() + std::ptrdiff_t(first),
                                            bed.positions.begin() + std::ptrdiff_t(last));
-  solver_->add_particles(share, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3);
+  solver_->add_particles(share, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3, first);
   solver_->distribute(ranks, SphSolver::Holding::own_share);
 }
 
@@ -180,6 +180,12 @@ CheckpointInfo Simulation::restore(const fs::path& file) {
                                                     missing, ignored, in_pieces);
   if (in_pieces && ranks.sum(solver_->store().size()) != case_particles)
     throw std::logic_error("the ranks read another number of particles than the checkpoint's pieces list");
+  // A checkpoint from before the particles' ids (one read whole): the ids of its order.
+  if (const auto id = std::find(missing.begin(), missing.end(), "particle_id"); id != missing.end() && !in_pieces) {
+    double* ids = solver_->store().component(solver_->fields().particle_id, 0);
+    for (std::size_t i = 0; i < solver_->store().size(); ++i) ids[i] = double(i);
+    missing.erase(id);
+  }
   solver_->distribute(ranks, in_pieces ? SphSolver::Holding::own_share : SphSolver::Holding::every_particle);
   if (info.dimensions != solver_->settings().dimensions)
     throw InputError(fmt::format("{}: expected a checkpoint of a {}-D case, found one written by a {}-D case",

@@ -179,6 +179,8 @@ SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Bo
       store_.add_field(spec("neighbour_count", 1, "1", 0, "particles within 2h (ghosts included); 20-60 in the paper"));
   fields_.reset_inverse = store_.add_field(
       spec("reset_deformation_inverse", 9, "1", 0, "half sphere: F_est^-1 at the last reference reset"));
+  fields_.particle_id = store_.add_field(
+      spec("particle_id", 1, "1", 0, "the particle's index in the bed's lattice, on any number of ranks"));
   // F and the law's history share one row per particle: the constitutive pass reads them
   // together, as one memory stream (docs/performance.md, "Cost per particle").
   std::vector<FieldSpec> constitutive_state{spec("deformation_gradient", 9, "1", 0, "F = dx/dX, row major (Eq 11)")};
@@ -198,7 +200,8 @@ SphSolver::SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Bo
   skin_m_ = settings_.neighbour_skin_factor * settings_.lattice_spacing_m;
 }
 
-void SphSolver::add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3) {
+void SphSolver::add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3,
+                              std::size_t first_id) {
   const std::size_t first = store_.size();
   store_.resize(first + positions.size());
   const ParticleStore::Column F = store_.rows(fields_.deformation_gradient);
@@ -210,6 +213,7 @@ void SphSolver::add_particles(const std::vector<Eigen::Vector3d>& positions, dou
       store_.component(fields_.velocity, a)[i] = 0;
     }
     store_.component(fields_.bulk_density, 0)[i] = bulk_density_kg_per_m3;
+    store_.component(fields_.particle_id, 0)[i] = double(first_id + k);  // exact below 2^53
     std::copy(kIdentity.begin(), kIdentity.end(), F.row(i));
     for (int c = 0; c < 9; ++c) store_.component(fields_.reset_inverse, c)[i] = kIdentity[c];
   }

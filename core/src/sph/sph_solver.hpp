@@ -108,8 +108,10 @@ class SphSolver {
 
   SphSolver(const SphSettings& settings, const ConstitutiveLaw& law, Boundary& boundary, ParticleStore& store);
 
-  /// Adds particles at rest at the given positions (reference = position).
-  void add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3);
+  /// Adds particles at rest at `positions` (reference = position); the k-th gets the id first_id + k (its index in
+  /// the bed's lattice: the field particle_id, whatever rank holds it later).
+  void add_particles(const std::vector<Eigen::Vector3d>& positions, double bulk_density_kg_per_m3,
+                     std::size_t first_id = 0);
   /// What each rank holds when the particles are divided among the ranks.
   enum class Holding {
     every_particle,  ///< every rank added the same particles (a checkpoint read whole)
@@ -207,7 +209,7 @@ class SphSolver {
   /// Field ids of the core's particle fields.
   struct Fields {
     ParticleStore::FieldId position, velocity, bulk_density, reference_position, stress, smoothing_length,
-        wave_speed, deformation_gradient, reset_inverse, neighbour_count, air_acceleration;
+        wave_speed, deformation_gradient, reset_inverse, neighbour_count, air_acceleration, particle_id;
     std::vector<ParticleStore::FieldId> history;  ///< the constitutive law's, in its order
   };
   const Fields& fields() const { return fields_; }

@@ -248,7 +248,6 @@ class StudyLoader {
   json resolve(const std::vector<AxisValue>& variant, const std::vector<std::string>& overrides) {
     try {
       const ResolvedCase resolved = resolve_case(read_case(study_.case_file, overrides), registry_);
-      refuse_what_many_ranks_lack(resolved, study_.ranks_per_run);
       // The geometry's and the bed's checks too (its lattice in the domain and off the walls
       // inside it), which a run meets only as it starts: none of the positions is kept.
       const json& c = resolved.config;
