@@ -381,7 +381,7 @@ int study(const Arguments& args) {
   options.report_only = args.report;
   options.rerun_failed = args.rerun_failed;
   for (const std::string& folder : args.reuse_from) options.reuse_from.emplace_back(folder);
-  options.executor = args.executor;
+  options.executor = args.executor == "slurm" ? StudyOptions::Executor::slurm : StudyOptions::Executor::local;
   options.executable = this_executable();
   return run_study(study, options);
 }

@@ -181,12 +181,12 @@ struct Running {
 /// cores, as root only where it is told (--allow-run-as-root), and oversubscribed where a
 /// local run asks more ranks times threads than the machine has cores.
 std::vector<std::string> command_of(const Study& study, const Task& task, int threads, const fs::path& executable,
-                                    const std::string& executor) {
+                                    StudyOptions::Executor executor) {
   std::vector<std::string> args;
   if (study.ranks_per_run > 1) {
     args = {"mpirun", "-np", std::to_string(study.ranks_per_run), "--bind-to", "none"};
     if (geteuid() == 0) args.push_back("--allow-run-as-root");
-    if (executor == "local" && threads * study.ranks_per_run > int(std::thread::hardware_concurrency()))
+    if (executor == StudyOptions::Executor::local && threads * study.ranks_per_run > int(std::thread::hardware_concurrency()))
       args.push_back("--oversubscribe");
   }
   args.insert(args.end(), {executable.string(), "run", study.case_file.string(), "--out",
@@ -486,7 +486,7 @@ class LocalExecutor {
       const Task& task = plan_.tasks[k];
       if (!task.depends_on.empty() && !plan_.stage_ready[task.depends_on]) continue;
       launched_[k] = true;
-      const auto args = command_of(study_, task, threads_, options_.executable, "local");
+      const auto args = command_of(study_, task, threads_, options_.executable, StudyOptions::Executor::local);
       const pid_t pid = spawn(args, study_.output_directory / "logs" / (task.run->name + ".log"));
       running_[pid] = Running{task, shell_text(args), Clock::now()};
       json record = {{"status", "running"}, {"command", running_[pid].command}};
@@ -603,7 +603,7 @@ std::string submit_array(const Study& study, const std::vector<const Task*>& tas
   const fs::path list = folder / (label + ".tasks");
   std::string lines;
   for (const Task* task : tasks)
-    lines += task->run->name + '\t' + shell_text(command_of(study, *task, threads, options.executable, "slurm")) + " > " +
+    lines += task->run->name + '\t' + shell_text(command_of(study, *task, threads, options.executable, StudyOptions::Executor::slurm)) + " > " +
              shell_text({fs::absolute(study.output_directory / "logs" / (task->run->name + ".log")).string()}) +
              " 2>&1\n";
   write_file_atomically(list, lines);
@@ -682,7 +682,7 @@ int run_study(const Study& study, const StudyOptions& options) {
                              study.file.string(), study.stages.size(), study.runs.size(),
                              study.output_directory.string(), jobs, threads,
                              study.ranks_per_run > 1 ? fmt::format(" on {} ranks", study.ranks_per_run) : "",
-                             options.executor == "slurm" ? ", as Slurm array jobs" : "");
+                             options.executor == StudyOptions::Executor::slurm ? ", as Slurm array jobs" : "");
   std::optional<FolderLock> lock;
   if (options.dry_run) {
     if (const long holder = FolderLock::live_holder(study.output_directory / "study.lock"))
@@ -697,7 +697,7 @@ int run_study(const Study& study, const StudyOptions& options) {
   const std::map<std::string, fs::path> taken = reuse_finished_runs(study, finished, options.dry_run, records);
   Plan plan = plan_study(study, options, threads, records, taken);
   if (options.dry_run) return exit_ok;
-  if (options.executor == "slurm") return submit_slurm(study, plan, options, threads, jobs, records);
+  if (options.executor == StudyOptions::Executor::slurm) return submit_slurm(study, plan, options, threads, jobs, records);
   return LocalExecutor(study, plan, options, threads, jobs, records).run();
 }
 

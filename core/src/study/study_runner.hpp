@@ -18,7 +18,8 @@ struct StudyOptions {
   /// --reuse-from: other studies' folders whose finished runs of the same resolved case (and,
   /// for a run that branches from a stage, the same settled bed) are copied in before planning.
   std::vector<std::filesystem::path> reuse_from;
-  std::string executor = "local";    ///< "local" or "slurm" (sbatch array jobs)
+  /// Where the runs run: here, as child processes, or as Slurm array jobs (sbatch).
+  enum class Executor { local, slurm } executor = Executor::local;
   std::filesystem::path executable;  ///< the grainflow program the runs use
 };
 
