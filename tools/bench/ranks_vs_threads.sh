@@ -6,7 +6,13 @@
 # default 0.004 s: 2045 steps of the midpoint rule). Run it alone: on 2 cores a second process
 # ruins every figure.
 #
-#   tools/bench/ranks_vs_threads.sh [rounds] [end_time_s] [CSV]
+#   tools/bench/ranks_vs_threads.sh [rounds] [end_time_s] [CSV] [CASE run's options...]
+#
+# With CASE (and its options, such as --from a state of tools/bench/hopper_phases.sh and the
+# fast settings) that case runs to end_time_s instead, settling as the case says: the hopper
+# in air at its impact is
+#   tools/bench/ranks_vs_threads.sh 3 0.202 CSV cases/hopper_air.json \
+#     --from output/bench/states/hopper_air/impact.chk --set sph.integrator=leapfrog --set sph.courant_number=0.7
 #
 # Appends one row per configuration (date, git revision, ranks, threads, median seconds,
 # seconds per step) to CSV (default output/bench/ranks_vs_threads.csv). GRAINFLOW_BIN names the
@@ -17,10 +23,22 @@ cd "$(dirname "$0")/../.."
 rounds=${1:-3}
 end_time=${2:-0.004}
 csv=${3:-output/bench/ranks_vs_threads.csv}
+case_file=${4:-cases/column.json}
+if (($# > 4)); then run_options=("${@:5}"); elif (($# == 4)); then run_options=(); else
+  run_options=(--set run.settle.enabled=false)
+fi
 if [[ ${GRAINFLOW_RANKS_SMOKE:-0} == 1 ]]; then rounds=1; end_time=0.0001; fi
 bin=${GRAINFLOW_BIN:-build/bin}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1  # CI runs as root
 mkdir -p "$(dirname "$csv")"
+# A run from a checkpoint counts its steps from the checkpoint's.
+start_steps=0
+for ((k = 0; k + 1 < ${#run_options[@]}; k++)); do
+  if [[ ${run_options[k]} == --from ]]; then
+    start_steps=$(PYTHONPATH=python /usr/bin/python3 -c \
+      "import grainflow, sys; print(grainflow.read_checkpoint(sys.argv[1], verify=False).header['steps'])" "${run_options[k + 1]}")
+  fi
+done
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 configurations=("1 1" "1 2" "2 1")
@@ -29,26 +47,26 @@ for ((round = 0; round < rounds; round++)); do
   for configuration in "${configurations[@]}"; do
     read -r ranks threads <<<"$configuration"
     out="$scratch/r${ranks}t${threads}_$round"
-    OMP_NUM_THREADS=$threads mpiexec -np "$ranks" --bind-to none "$bin/grainflow" run cases/column.json \
-      --set run.settle.enabled=false --set run.end_time_s="$end_time" --set output.snapshot_interval_s=0 \
+    OMP_NUM_THREADS=$threads mpiexec -np "$ranks" --bind-to none "$bin/grainflow" run "$case_file" \
+      "${run_options[@]}" --set run.end_time_s="$end_time" --set output.snapshot_interval_s=0 \
       --out "$out" >"$out.log" 2>&1
-    times[$configuration]+="$(/usr/bin/python3 -c "import json; s = json.load(open('$out/summary.json')); print(s['run_wall_time_s'], s['steps'])") "
+    times[$configuration]+="$(/usr/bin/python3 -c "import json; s = json.load(open('$out/summary.json')); print(s['run_wall_time_s'], s['steps'] - $start_steps)") "
   done
 done
-[[ -f $csv ]] || echo "date,revision,ranks,threads,rounds,median_run_wall_s,ms_per_step" >"$csv"
+[[ -f $csv ]] || echo "date,revision,case,ranks,threads,rounds,median_run_wall_s,ms_per_step" >"$csv"
 revision=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 for configuration in "${configurations[@]}"; do
   read -r ranks threads <<<"$configuration"
-  /usr/bin/python3 - "$ranks" "$threads" "$rounds" "$revision" "$csv" ${times[$configuration]} <<'EOF'
+  /usr/bin/python3 - "$ranks" "$threads" "$rounds" "$revision" "$csv" "$case_file" ${times[$configuration]} <<'EOF'
 import datetime, statistics, sys
-ranks, threads, rounds, revision, csv = sys.argv[1:6]
-pairs = sys.argv[6:]
+ranks, threads, rounds, revision, csv, case = sys.argv[1:7]
+pairs = sys.argv[7:]
 walls = [float(w) for w in pairs[0::2]]
 steps = int(pairs[1])
 median = statistics.median(walls)
 print(f"{ranks} rank(s) x {threads} thread(s): median {median:.2f} s over {rounds} rounds "
       f"({1e3 * median / steps:.3f} ms a step; each: {', '.join(f'{w:.2f}' for w in walls)})")
 with open(csv, "a") as f:
-    f.write(f"{datetime.date.today()},{revision},{ranks},{threads},{rounds},{median:.4f},{1e3 * median / steps:.4f}\n")
+    f.write(f"{datetime.date.today()},{revision},{case},{ranks},{threads},{rounds},{median:.4f},{1e3 * median / steps:.4f}\n")
 EOF
 done
