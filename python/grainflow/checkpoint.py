@@ -1,10 +1,11 @@
 """Checkpoints (settled.chk, final.chk, interrupted.chk, checkpoints/t_<time>.chk).
 
-Layout (core/src/checkpoint.hpp, little-endian): the line ``GRAINFLOW-CHECKPOINT 1\\n``, a
+Layout (core/src/io/checkpoint.hpp, little-endian): the line ``GRAINFLOW-CHECKPOINT 1\\n``, a
 uint64 header length, the JSON header (versions, clock, removed walls, plugins, particle
 count, the list of fields), then for every field and each of its components the n particle
 values as doubles, the air's state (``air_state_values`` doubles) and a uint64 FNV-1a
-checksum of everything before it (see GRAINFLOW_FNV_BASIS).
+checksum of everything before it (see GRAINFLOW_FNV_BASIS). A checkpoint of a run on many
+ranks holds no particles and lists its pieces (header ``pieces``), one such file a rank.
 """
 
 import json

@@ -634,8 +634,13 @@ void Run::write_checkpoint_file(const fs::path& file) {
   CheckpointInfo info = sim_.checkpoint_info();
   info.phase = settling_ ? "settling" : "running";
   info.run_state = run_state();
-  if (solver_.communicator().distributed()) write_checkpoint_in_pieces(file, info);
-  else write_checkpoint(file, solver_.store(), info);
+  if (solver_.communicator().distributed()) {
+    write_checkpoint_in_pieces(file, info);
+  } else {
+    write_checkpoint(file, solver_.store(), info);
+    // The pieces of an earlier checkpoint of this name on many ranks, which this one replaces.
+    fs::remove_all(file.parent_path() / piece_file(file, 0).parent_path());
+  }
   last_checkpoint_ = file;
   spdlog::default_logger()->flush();
   // The run goes on from freshly built neighbour lists, exactly as one continued from

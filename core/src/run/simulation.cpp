@@ -350,9 +350,9 @@ void Simulation::compute_patch_forces(std::vector<Eigen::Vector3d>& force_N) con
     }
     for (std::size_t k = 0; k < count; ++k) force_N[patches[k]] += rest / double(count);
   }
-  // On many ranks each rank's images are its own particles' ghosts' (their pair forces on this
-  // rank's particles): the patches' sums over ranks are the one-rank sums. The friction's
-  // report is already global.
+  // On many ranks each rank's image forces are the wall ghosts' pair forces on its own
+  // particles: the patches' sums over ranks are the one-rank sums. The friction's report is
+  // already global.
   static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double));
   if (solver_->communicator().distributed() && !force_N.empty())
     solver_->communicator().sum(std::span<double>(force_N.front().data(), 3 * force_N.size()));
