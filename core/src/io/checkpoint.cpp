@@ -41,6 +41,12 @@ std::uint64_t checkpoint_checksum(std::string_view bytes) {
   return sum.hash;
 }
 
+std::uint64_t stored_checksum(std::string_view bytes) {
+  std::uint64_t stored = 0;
+  if (bytes.size() >= sizeof stored) std::memcpy(&stored, bytes.data() + bytes.size() - sizeof stored, sizeof stored);
+  return stored;
+}
+
 fs::path piece_file(const fs::path& file, int rank) {
   return fs::path(file.filename().string() + ".pieces") / fmt::format("rank_{:05d}.chk", rank);
 }
@@ -169,9 +175,7 @@ template <class Fail>
 json checked_header(const std::string& bytes, const std::string& source, std::size_t& at, Fail fail) {
   if (bytes.size() < kMagic.size() + 16 || bytes.compare(0, kMagic.size(), kMagic) != 0)
     fail("a file without the checkpoint signature");
-  std::uint64_t stored = 0;
-  std::memcpy(&stored, bytes.data() + bytes.size() - 8, 8);
-  if (stored != checkpoint_checksum(std::string_view(bytes).substr(0, bytes.size() - 8)))
+  if (stored_checksum(bytes) != checkpoint_checksum(std::string_view(bytes).substr(0, bytes.size() - 8)))
     fail("a checksum mismatch (the file is damaged or truncated)");
   std::uint64_t length = 0;
   std::memcpy(&length, bytes.data() + kMagic.size(), 8);
@@ -266,9 +270,7 @@ CheckpointInfo read_checkpoint_share(const fs::path& file, ParticleStore& store,
   for (std::size_t k = std::size_t(rank); k < info.pieces.size(); k += std::size_t(ranks)) {
     const fs::path piece = file.parent_path() / info.pieces[k].at("file").get<std::string>();
     const std::string piece_bytes = read_input_file(piece);
-    std::uint64_t checksum = 0;
-    if (piece_bytes.size() >= 8) std::memcpy(&checksum, piece_bytes.data() + piece_bytes.size() - 8, 8);
-    if (checksum != info.pieces[k].at("checksum").get<std::uint64_t>())
+    if (stored_checksum(piece_bytes) != info.pieces[k].at("checksum").get<std::uint64_t>())
       fail(fmt::format("its piece {} with another checksum than it lists (a piece of another checkpoint)",
                        piece.string()));
     ParticleStore part = store.same_fields();

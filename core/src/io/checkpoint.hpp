@@ -68,6 +68,8 @@ CheckpointInfo read_checkpoint(const std::filesystem::path& file, ParticleStore&
 /// The checksum a checkpoint ends with (its last 8 bytes): FNV-1a 64 of all the
 /// bytes before it.
 std::uint64_t checkpoint_checksum(std::string_view bytes);
+/// The checksum a checkpoint's bytes end with, as stored (0 for fewer than 8 bytes).
+std::uint64_t stored_checksum(std::string_view bytes);
 /// read_checkpoint() on the file's bytes; `source` names it in the messages.
 CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& source, ParticleStore& store,
                                 std::vector<std::string>& missing, std::vector<std::string>& ignored);

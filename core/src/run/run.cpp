@@ -19,7 +19,6 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
-#include <cstring>
 #include <fstream>
 #include <iostream>
 
@@ -660,8 +659,7 @@ void Run::write_checkpoint_in_pieces(const fs::path& file, CheckpointInfo info) 
   const std::string bytes = checkpoint_bytes(solver_.store(), own);
   fs::create_directories(file.parent_path() / piece_file(file, 0).parent_path());
   write_own_file_atomically(file.parent_path() / piece_file(file, comm.rank()), bytes, /*durable=*/true);
-  std::uint64_t checksum = 0;
-  std::memcpy(&checksum, bytes.data() + bytes.size() - 8, 8);
+  const std::uint64_t checksum = stored_checksum(bytes);
   // The count and the checksum's two 32-bit halves, each exact in a double.
   const double mine[3] = {double(solver_.store().size()), double(checksum >> 32), double(checksum & 0xffffffffu)};
   const std::vector<double> all = comm.gather_all(mine);
