@@ -187,15 +187,12 @@ json checked_header(const std::string& bytes, const std::string& source, std::si
   return header;
 }
 
-}  // namespace
-
-CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& source, ParticleStore& store,
-                                std::vector<std::string>& missing, std::vector<std::string>& ignored) {
-  const auto fail = [&](const std::string& what) {
-    throw InputError(fmt::format("{}: expected a grainflow checkpoint, found {}", source, what));
-  };
-  std::size_t at = 0;
-  const json header = checked_header(bytes, source, at, fail);
+/// The particles (into `store`, which must hold as many) and the air's state of a checkpoint
+/// whose signature, checksum and header checked_header() has read; `at` is where its
+/// particles' values start.
+template <class Fail>
+CheckpointInfo read_body(const std::string& bytes, const json& header, std::size_t at, ParticleStore& store,
+                         std::vector<std::string>& missing, std::vector<std::string>& ignored, Fail fail) {
   const std::size_t end = bytes.size() - 8;  // where the checksum starts
 
   CheckpointInfo info;
@@ -243,6 +240,18 @@ CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& sou
   return info;
 }
 
+}  // namespace
+
+CheckpointInfo parse_checkpoint(const std::string& bytes, const std::string& source, ParticleStore& store,
+                                std::vector<std::string>& missing, std::vector<std::string>& ignored) {
+  const auto fail = [&](const std::string& what) {
+    throw InputError(fmt::format("{}: expected a grainflow checkpoint, found {}", source, what));
+  };
+  std::size_t at = 0;
+  const json header = checked_header(bytes, source, at, fail);
+  return read_body(bytes, header, at, store, missing, ignored, fail);
+}
+
 CheckpointInfo read_checkpoint_share(const fs::path& file, ParticleStore& store, int rank, int ranks,
                                      std::size_t case_particles, std::vector<std::string>& missing,
                                      std::vector<std::string>& ignored, bool& in_pieces) {
@@ -251,13 +260,12 @@ CheckpointInfo read_checkpoint_share(const fs::path& file, ParticleStore& store,
     throw InputError(fmt::format("{}: expected a grainflow checkpoint, found {}", source, what));
   };
   std::size_t at = 0;
-  in_pieces = checked_header(bytes, source, at, fail).contains("pieces");
-  if (!in_pieces) {
-    store.resize(case_particles);
-    return parse_checkpoint(bytes, source, store, missing, ignored);
-  }
-  store.resize(0);  // the file itself holds no particles: its clock, observers and air
-  const CheckpointInfo info = parse_checkpoint(bytes, source, store, missing, ignored);
+  const json header = checked_header(bytes, source, at, fail);  // its checksum read once
+  in_pieces = header.contains("pieces");
+  // A whole checkpoint holds every particle; one in pieces none (its clock, observers and air).
+  store.resize(in_pieces ? 0 : case_particles);
+  const CheckpointInfo info = read_body(bytes, header, at, store, missing, ignored, fail);
+  if (!in_pieces) return info;
   std::size_t listed = 0;
   for (const json& piece : info.pieces) listed += piece.at("particles").get<std::size_t>();
   if (listed != case_particles)
