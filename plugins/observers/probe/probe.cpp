@@ -75,8 +75,8 @@ class Probe final : public grainflow::Observer {
   void start(const ObserverView&) override {}
 
   void row(const ObserverView& view, std::vector<double>& values) override {
-    for (const Vector3d& x : points_) {
-      const grainflow::FieldSample s = view.sample(x);
+    // All points at once: on many ranks one exchange a row, not one a point.
+    for (const grainflow::FieldSample& s : view.samples(points_)) {
       if (packing_) values.push_back(s.packing_fraction);
       if (velocity_)
         for (int a = 0; a < 3; ++a) values.push_back(s.velocity_m_per_s[a]);
