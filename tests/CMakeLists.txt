@@ -112,8 +112,19 @@ add_dependencies(grainflow_tests example_hypoelastic)
 set(GRAINFLOW_TEST_TIMEOUT_S 1200 CACHE STRING "Timeout of each doctest case [s]")
 doctest_discover_tests(grainflow_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} ENVIRONMENT OMP_NUM_THREADS=1)
 
-# The grains on many ranks against one rank (issue 35): mpirun with 1, 2 and 3 ranks (3 on
-# 2 cores oversubscribed; as root in CI, which OpenMPI refuses unless told).
+# A doctest program under mpirun with 1, 2 and 3 ranks, tests NAME_1_ranks and so on (3 on 2
+# cores oversubscribed; as root in CI, which OpenMPI refuses unless told).
+function(grainflow_add_mpi_tests name target)
+  foreach(ranks 1 2 3)
+    add_test(NAME ${name}_${ranks}_ranks
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} ${MPIEXEC_PREFLAGS}
+                     $<TARGET_FILE:${target}> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(${name}_${ranks}_ranks PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} PROCESSORS 2
+                         ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+  endforeach()
+endfunction()
+
+# The grains on many ranks against one rank (issue 35).
 if(GRAINFLOW_MPI)
   add_executable(grainflow_mpi_tests test_mpi_grains.cpp)
   target_link_libraries(grainflow_mpi_tests PRIVATE grainflow_core doctest::doctest)
@@ -123,13 +134,7 @@ if(GRAINFLOW_MPI)
     GRAINFLOW_TEST_CLI="$<TARGET_FILE:grainflow>"
     GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(grainflow_mpi_tests mu_i almansi mirror_walls layer_flow)
-  foreach(ranks 1 2 3)
-    add_test(NAME mpi_grains_${ranks}_ranks
-             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} ${MPIEXEC_PREFLAGS}
-                     $<TARGET_FILE:grainflow_mpi_tests> ${MPIEXEC_POSTFLAGS})
-    set_tests_properties(mpi_grains_${ranks}_ranks PROPERTIES TIMEOUT ${GRAINFLOW_TEST_TIMEOUT_S} PROCESSORS 2
-                         ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
-  endforeach()
+  grainflow_add_mpi_tests(mpi_grains grainflow_mpi_tests)
   # `grainflow run` on 2 and 3 ranks against one rank, and a checkpoint of 2 ranks continued
   # on 3 (test_mpi_run.py says what it compares and why within 1e-7).
   add_test(NAME mpi_run COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_mpi_run.py $<TARGET_FILE:grainflow>

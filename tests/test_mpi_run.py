@@ -232,6 +232,8 @@ def numbers(value, path=""):
 class ObserversOnManyRanks(unittest.TestCase):
     CASE, SETTINGS, OBSERVERS = HOPPER, HOPPER_SETTINGS, [o.get("name", o["model"]) for o in OBSERVERS]
     ROUND_OFF_COLUMNS = ()
+    RANK_COUNTS = (2, 3)
+    MANY_RANK_SETTINGS = []  # added to the runs on many ranks only
 
     @classmethod
     def setUpClass(cls):
@@ -251,9 +253,9 @@ class ObserversOnManyRanks(unittest.TestCase):
         header, rows = series(self.one)
         one = summary(self.one)
         self.check_what_one_rank_measured(one)
-        for ranks in (2, 3):
+        for ranks in self.RANK_COUNTS:
             folder = os.path.join(self.tmp.name, f"ranks{ranks}")
-            run(ranks, folder, *self.SETTINGS, case=self.CASE, settings=[])
+            run(ranks, folder, *self.SETTINGS, *self.MANY_RANK_SETTINGS, case=self.CASE, settings=[])
             other_header, other_rows = series(folder)
             self.assertEqual(other_header, header)
             self.assertEqual(len(other_rows), len(rows))
@@ -310,6 +312,15 @@ class AirOnManyRanks(ObserversOnManyRanks):
     def check_what_one_rank_measured(self, one):
         self.assertGreater(one["air"]["steps"], 10)
         self.assertGreater(one["hopper"]["discharged_mass_kg"], 0)
+
+
+class AirWithHypreOnManyRanks(AirOnManyRanks):
+    """The same on 3 ranks with the pressure equation's cells divided among them (hypre's
+    solver, plugins/air/projection/hypre_pressure_solver.hpp) against one rank's multigrid:
+    both solve to the same tolerance, their iteration counts differ."""
+    RANK_COUNTS = (3,)
+    MANY_RANK_SETTINGS = ["--set", "air.parameters.pressure_solver=hypre"]
+    ROUND_OFF_COLUMNS = AirOnManyRanks.ROUND_OFF_COLUMNS + ("air_pressure_iterations",)
 
 
 if __name__ == "__main__":

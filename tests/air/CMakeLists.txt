@@ -26,3 +26,11 @@ doctest_discover_tests(grainflow_air_tests PROPERTIES TIMEOUT ${GRAINFLOW_TEST_T
 # Cost per air step on the paper's grid (80 x 4 x 200 cells): grainflow_air_benchmark [steps].
 add_executable(grainflow_air_benchmark benchmark.cpp)
 target_link_libraries(grainflow_air_benchmark PRIVATE grainflow_core grainflow_projection_solver)
+
+# The pressure equation over ranks (hypre; issue 35, item 2) against the multigrid on the
+# whole grid, under mpirun with 1, 2 and 3 ranks.
+if(GRAINFLOW_MPI)
+  add_executable(grainflow_air_mpi_tests test_mpi_pressure.cpp)
+  target_link_libraries(grainflow_air_mpi_tests PRIVATE grainflow_core grainflow_projection_solver doctest::doctest)
+  grainflow_add_mpi_tests(air_mpi_pressure grainflow_air_mpi_tests)
+endif()

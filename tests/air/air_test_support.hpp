@@ -3,6 +3,7 @@
 // it (validated against the plugin's schema, defaults filled in), and grain fields at the
 // cell centres in plain arrays.
 
+#include "communicator.hpp"
 #include "geometry_builder.hpp"
 #include "json_schema.hpp"
 #include "projection_solver.hpp"
@@ -45,12 +46,16 @@ inline nlohmann::json hopper(const nlohmann::json& faces = nlohmann::json::objec
 /// The solver and the geometry it refers to, which it keeps alive.
 struct AirOnGeometry {
   std::unique_ptr<Geometry> geometry;
+  Communicator ranks;  ///< one rank unless given
   std::unique_ptr<projection::ProjectionSolver> solver;
   projection::ProjectionSolver* operator->() const { return solver.get(); }
   projection::ProjectionSolver& operator*() const { return *solver; }
   ModelContext context() const {
     ModelContext c;
     c.geometry = geometry.get();
+    c.ranks = ranks.size();
+    c.rank = ranks.rank();
+    c.mpi_communicator = ranks.mpi_handle();
     return c;
   }
   /// Takes a patch away, as an event does.
@@ -60,9 +65,11 @@ struct AirOnGeometry {
   }
 };
 
-inline AirOnGeometry make_solver(const nlohmann::json& parameters, const nlohmann::json& geometry) {
+inline AirOnGeometry make_solver(const nlohmann::json& parameters, const nlohmann::json& geometry,
+                                 const Communicator& ranks = Communicator()) {
   static const auto schema = nlohmann::ordered_json::parse(projection::kParameterSchema);
   AirOnGeometry air;
+  air.ranks = ranks;
   air.geometry = std::make_unique<Geometry>(geometry_from_json(geometry));
   air.solver = std::make_unique<projection::ProjectionSolver>(air.context(), resolve(schema, parameters));
   return air;

@@ -93,4 +93,8 @@ TEST_CASE("parameters that do not fit the domain or the geometry are refused wit
   CHECK(refusal(json::object(), plate({0, 0, 0.1}, {0.05, 0.005, 0.1})).first == "");       // on the plane z = 80 cells
   CHECK(refusal(json::object(), plate({0, 0, 0.1006}, {0.05, 0.005, 0.1006})).first == "");  // between planes
   CHECK(refusal(json::object(), plate({0, 0, 0.1}, {0.0005, 0.005, 0.1})).first == "/cell_size_m");  // separates none
+  // hypre needs MPI running (a run by mpirun or srun); a program started by hand has none.
+  const auto hypre = refusal({{"pressure_solver", "hypre"}});
+  CHECK(hypre.first == "/pressure_solver");
+  CHECK(hypre.second.find(projection::hypre_available() ? "mpirun" : "no hypre") != std::string::npos);
 }

@@ -143,7 +143,9 @@ constexpr auto sdk_layout() {
       GRAINFLOW_MEMBER_(ModelContext, geometry), GRAINFLOW_MEMBER_(ModelContext, initial_spacing_m),
       GRAINFLOW_MEMBER_(ModelContext, initial_bulk_density_kg_per_m3), GRAINFLOW_MEMBER_(ModelContext, dimensions),
       GRAINFLOW_MEMBER_(ModelContext, with_air), GRAINFLOW_MEMBER_(ModelContext, name),
-      GRAINFLOW_MEMBER_(ModelContext, case_directory), GRAINFLOW_MEMBER_(ModelContext, log_info),
+      GRAINFLOW_MEMBER_(ModelContext, case_directory), GRAINFLOW_MEMBER_(ModelContext, ranks),
+      GRAINFLOW_MEMBER_(ModelContext, rank), GRAINFLOW_MEMBER_(ModelContext, mpi_communicator),
+      GRAINFLOW_MEMBER_(ModelContext, log_info),
       GRAINFLOW_MEMBER_(ModelContext, log_warning),
       GRAINFLOW_TYPE_(ParameterError),
       // geometry.hpp

@@ -29,6 +29,14 @@ struct ModelContext {
   std::string name;
   /// The folder of the case file, for parameters that name files relative to it.
   std::string case_directory;
+  /// The ranks the case runs on (issue 35): how many, this one's number, and their MPI
+  /// communicator as MPI_Comm_c2f gives it (MPI_Comm_f2c turns it back), for a model that
+  /// calls a parallel library itself (the air's hypre solver); -1 where MPI is not running
+  /// (one rank not started by a launcher, a build without MPI). A model that only needs
+  /// global sums leaves them alone.
+  int ranks = 1;
+  int rank = 0;
+  int mpi_communicator = -1;
   /// Messages go through the core's log; a model never prints by itself.
   std::function<void(std::string_view)> log_info = [](std::string_view) {};
   std::function<void(std::string_view)> log_warning = [](std::string_view) {};

@@ -152,9 +152,12 @@ void Communicator::abort(int code) const {
   std::exit(code);
 }
 
+int Communicator::mpi_handle() const { return mpi_running() ? int(MPI_Comm_c2f(MPI_COMM_WORLD)) : -1; }
+
 #else  // a build without MPI: one rank
 
 void Communicator::abort(int code) const { std::exit(code); }
+int Communicator::mpi_handle() const { return -1; }
 
 bool MpiSession::built_with_mpi() { return false; }
 MpiSession::MpiSession(int&, char**&) {}

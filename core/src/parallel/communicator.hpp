@@ -25,6 +25,10 @@ class Communicator {
   int rank() const { return rank_; }
   int size() const { return size_; }
   bool distributed() const { return size_ > 1; }
+  /// The communicator as MPI_Comm_c2f gives it, for a library that calls MPI itself
+  /// (ModelContext::mpi_communicator); -1 where MPI is not running (a program not started
+  /// by a launcher, a build without MPI).
+  int mpi_handle() const;
 
   double min(double value) const;
   double max(double value) const;

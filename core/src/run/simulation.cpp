@@ -32,7 +32,7 @@ Simulation::Simulation(const ResolvedCase& resolved, std::size_t bed_particles_a
   const json& c = resolved_.config;
   geometry_ = build_geometry(c["geometry"], c["dimensions"].get<int>(), resolved_.source);
   check_plane_case();
-  create_models();
+  create_models(ranks);
   const SphSettings settings = sph_settings(c, geometry_, law_->default_stabilisation());
   spdlog::info("stabilisation: {} ({})", stabilisation_name(settings.stabilisation),
                c["sph"].contains("stabilisation") ? "the case's" : "the law's default");
@@ -81,7 +81,7 @@ void Simulation::check_plane_case() const {
                                  resolved_.source));
 }
 
-void Simulation::create_models() {
+void Simulation::create_models(const Communicator& ranks) {
   const json& c = resolved_.config;
   const std::string& source = resolved_.source;
   const double rho_p = c["material"]["particle_density_kg_per_m3"];
@@ -95,6 +95,9 @@ void Simulation::create_models() {
   context_.initial_bulk_density_kg_per_m3 = c["bed"]["packing_fraction"].get<double>() * rho_p;
   context_.with_air = bool(resolved_.air);
   context_.case_directory = fs::absolute(resolved_.file).parent_path().string();
+  context_.ranks = ranks.size();
+  context_.rank = ranks.rank();
+  context_.mpi_communicator = ranks.mpi_handle();
   context_.log_info = [](std::string_view m) { spdlog::info("{}", m); };
   context_.log_warning = [](std::string_view m) { spdlog::warn("{}", m); };
   const auto build = [&](const ModelChoice& choice, auto* kind) {

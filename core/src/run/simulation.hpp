@@ -98,7 +98,7 @@ class Simulation {
     bool done = false;
   };
   void check_plane_case() const;
-  void create_models();
+  void create_models(const Communicator& ranks);
   void check_law_accepts_solver() const;
   void read_events();
   /// Takes a patch away for every model (an event, or a checkpoint written after one).

@@ -38,6 +38,8 @@ const char* const kParameterSchema = R"json({
       "description": "Upper bound of the step, also for air at rest (2e-4 s: the coarse hopper in air gives the same Q, stream widths and S_pz as with 1e-4 s, docs/performance.md)."},
     "pressure_tolerance": {"type": "number", "unit": "1", "default": 1e-8, "exclusiveMinimum": 0, "exclusiveMaximum": 1,
       "description": "The pressure iterations stop when no cell keeps a divergence error |div(Phi u) + dPhi/dt| above this fraction of the largest divergence the projection removes (max-norm residual of the pressure equation over its right-hand side)."},
+    "pressure_solver": {"type": "string", "enum": ["multigrid", "hypre"], "default": "multigrid",
+      "description": "The solver of the pressure equation. multigrid: conjugate gradients with grainflow's geometric multigrid over the whole grid, on every rank alike (threads share its loops). hypre: conjugate gradients with hypre's PFMG multigrid, the grid's cells divided among the ranks (needs MPI: a run started by mpirun or srun, one rank included); on the paper's 64,000 cells it is slower than the multigrid on 2 ranks (docs/performance.md)."},
     "max_pressure_iterations": {"type": "integer", "unit": "1", "default": 200, "minimum": 1, "maximum": 1000000,
       "description": "Conjugate-gradient iterations allowed per pressure solve; more leave a warning in the log."},
     "patches": {"type": "object", "default": {}, "description": "Treatment per patch name (a face such as \"z_max\" or a patch of the geometry); a patch not named here gets the treatment its type implies: wall no_slip, symmetry slip, open open, periodic periodic. A patch inside the domain blocks every cell face whose two cell centres lie on either side of it (a staircase that no air crosses).",
@@ -89,6 +91,13 @@ ProjectionSolver::ProjectionSolver(const ModelContext& context, const json& p) :
   max_time_step_s_ = p.at("max_time_step_s");
   pressure_tolerance_ = p.at("pressure_tolerance");
   max_pressure_iterations_ = p.at("max_pressure_iterations").get<int>();
+  distributed_pressure_ = p.at("pressure_solver") == "hypre";
+  if (distributed_pressure_ && !hypre_available())
+    throw ParameterError("/pressure_solver", "expected \"multigrid\" in this build, which has no hypre (it needs "
+                                             "GRAINFLOW_MPI and libhypre-dev), found \"hypre\"");
+  if (distributed_pressure_ && context.mpi_communicator < 0)
+    throw ParameterError("/pressure_solver", "expected \"multigrid\" in a run not started by mpirun or srun (hypre "
+                                             "needs MPI running; one rank: mpirun -np 1), found \"hypre\"");
 
   cell_size_m_ = p.at("cell_size_m");
   for (int a = 0; a < 3; ++a) {
@@ -252,7 +261,10 @@ void ProjectionSolver::classify_faces() {
     for (std::size_t f = 0; f < lattices_[c].size(); ++f)
       conducting[c][f] = kind_[c][f] == FaceKind::fluid || kind_[c][f] == FaceKind::open;
   }
-  pressure_solver_ = std::make_unique<PressureSolver>(grid_, conducting);
+  if (distributed_pressure_)
+    pressure_solver_ = std::make_unique<HyprePressureSolver>(grid_, conducting, context_.mpi_communicator);
+  else
+    pressure_solver_ = std::make_unique<MultigridPressureSolver>(grid_, conducting);
 }
 
 std::size_t ProjectionSolver::block_faces(const Patch& patch, FaceKind kind) {

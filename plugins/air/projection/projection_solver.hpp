@@ -42,7 +42,8 @@
 //  - Option grain_displacement false (an ablation): dPhi/dt is left out of the mass
 //    balance, div m = 0; the grains then move through the gas without displacing it.
 //  - The pressure equation is solved by multigrid-preconditioned conjugate gradients
-//    (pressure_solver.hpp) until no cell keeps a divergence error |div m + dPhi/dt| above
+//    (multigrid_pressure_solver.hpp; on many ranks hypre's, hypre_pressure_solver.hpp)
+//    until no cell keeps a divergence error |div m + dPhi/dt| above
 //    pressure_tolerance times the largest divergence the projection removes.
 //  - Gravity on the air is left out: rho g, about 12 N/m3 at 1 atm, would only add a
 //    hydrostatic pressure gradient whose buoyancy on the grains, (1 - Phi) rho g, is 5e-4
@@ -57,7 +58,8 @@
 // bottom). A removed patch (an event) joins its faces to the air.
 
 #include "mac_grid.hpp"
-#include "pressure_solver.hpp"
+#include "hypre_pressure_solver.hpp"
+#include "multigrid_pressure_solver.hpp"
 
 #include <grainflow/air.hpp>
 #include <grainflow/manifest.hpp>
@@ -196,7 +198,8 @@ class ProjectionSolver final : public AirSolver {
   std::array<std::array<std::vector<std::uint8_t>, 3>, 3> code_;
   std::array<std::array<std::vector<std::ptrdiff_t>, 3>, 3> offsets_;  ///< [lattice][axis][(s + 3) n + x]
   std::array<std::vector<std::ptrdiff_t>, 3> cell_below_;  ///< per axis and coordinate: to the cell below (wrapped)
-  std::unique_ptr<PressureSolver> pressure_solver_;
+  std::unique_ptr<PressureEquationSolver> pressure_solver_;
+  bool distributed_pressure_ = false;  ///< hypre's solver over the ranks, else the multigrid on each
 
   // State: superficial velocity on the faces, gauge pressure at the cells.
   FaceField m_;

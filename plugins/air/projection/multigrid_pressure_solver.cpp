@@ -1,4 +1,4 @@
-#include "pressure_solver.hpp"
+#include "multigrid_pressure_solver.hpp"
 
 #include <fmt/format.h>
 
@@ -13,18 +13,6 @@ namespace {
 constexpr int kSmoothingSweeps = 2;        ///< red-black sweeps before and after the coarse correction
 constexpr std::size_t kDirectCells = 512;  ///< the coarsest level is factorised when it has at most this many cells
 constexpr int kCoarsestSweeps = 40;        ///< otherwise: this many symmetric sweeps there
-
-/// An axis contributes to the operator unless it is periodic with a single cell (the
-/// cell is its own neighbour there and the difference vanishes).
-bool active_axis(const CellGrid& g, int a) { return !(g.periodic[a] && g.cells[a] == 1); }
-
-double largest(const std::vector<double>& a) {
-  double m = 0;
-  const std::ptrdiff_t n = std::ptrdiff_t(a.size());
-#pragma omp parallel for reduction(max : m) schedule(static) if (a.size() >= kParallelPoints)
-  for (std::ptrdiff_t i = 0; i < n; ++i) m = std::max(m, std::abs(a[std::size_t(i)]));
-  return m;
-}
 
 /// a . b summed in fixed blocks of kDotBlock entries, each in index order, and the blocks'
 /// sums in block order: the same bits for any number of threads (an OpenMP reduction's
@@ -49,16 +37,11 @@ double dot(const std::vector<double>& a, const std::vector<double>& b) {
 
 }  // namespace
 
-PressureSolver::PressureSolver(const CellGrid& grid, const std::array<std::vector<std::uint8_t>, 3>& conducting) {
+MultigridPressureSolver::MultigridPressureSolver(const CellGrid& grid,
+                                                 const std::array<std::vector<std::uint8_t>, 3>& conducting) {
   Level fine;
-  fine.grid = grid;
-  fine.conducting = conducting;
-  build_structure(fine);
-  for (int a = 0; a < 3; ++a)
-    if (conducting[a].size() != fine.faces[a].size())
-      throw std::invalid_argument(fmt::format("pressure solver: {} faces given along axis {}, the grid has {}",
-                                              conducting[a].size(), a, fine.faces[a].size()));
-  label_floating(fine);
+  static_cast<PressureOperator&>(fine) = PressureOperator(grid, conducting);
+  fine.allocate_work();
   levels_.push_back(std::move(fine));
   while (levels_.back().cells.size() > kDirectCells) {
     const Level& last = levels_.back();
@@ -75,91 +58,17 @@ PressureSolver::PressureSolver(const CellGrid& grid, const std::array<std::vecto
   q_.assign(n, 0);
 }
 
-void PressureSolver::build_structure(Level& level) {
-  const CellGrid& g = level.grid;
-  level.cells = g.cell_lattice();
-  for (int a = 0; a < 3; ++a) level.faces[a] = g.face_lattice(a);
-  const std::size_t n = level.cells.size();
-  level.x.assign(n, 0);
-  level.b.assign(n, 0);
-  level.r.assign(n, 0);
-  level.diagonal.assign(n, 0);
-  level.inverse_diagonal.assign(n, 0);
-  level.colours_independent = true;
-  for (int a = 0; a < 3; ++a) {
-    level.lower[a].assign(n, 0);
-    level.upper[a].assign(n, 0);
-    level.face_weight[a].assign(level.faces[a].size(), 0);
-    const int m = g.cells[a];
-    const std::ptrdiff_t s = level.cells.stride(a);
-    level.lower_offset[a].assign(std::size_t(m), 0);
-    level.upper_offset[a].assign(std::size_t(m), 0);
-    for (int x = 0; x < m; ++x) {
-      const int lo = shifted(x, -1, m, g.periodic[a]), hi = shifted(x, 1, m, g.periodic[a]);
-      // Without a neighbour the weight is 0; the offset then points at the cell itself.
-      level.lower_offset[a][std::size_t(x)] = lo < 0 ? 0 : (lo - x) * s;
-      level.upper_offset[a][std::size_t(x)] = hi < 0 ? 0 : (hi - x) * s;
-    }
-    if (g.periodic[a] && m > 1 && m % 2 == 1) level.colours_independent = false;
-  }
+void MultigridPressureSolver::Level::allocate_work() {
+  const std::size_t n = cells.size();
+  x.assign(n, 0);
+  b.assign(n, 0);
+  r.assign(n, 0);
+  colours_independent = true;
+  for (int a = 0; a < 3; ++a)
+    if (grid.periodic[a] && grid.cells[a] > 1 && grid.cells[a] % 2 == 1) colours_independent = false;
 }
 
-void PressureSolver::label_floating(Level& level) {
-  // Regions of cells joined by conducting faces (flood fill); a region that reaches no
-  // conducting boundary face (no open face) is closed.
-  const CellGrid& g = level.grid;
-  const Lattice& cells = level.cells;
-  std::vector<int> region(cells.size(), -1);
-  std::vector<std::uint8_t> open_region;
-  std::vector<std::size_t> stack;
-  int regions = 0;
-  for (std::size_t seed = 0; seed < cells.size(); ++seed) {
-    if (region[seed] >= 0) continue;
-    bool open = false;
-    region[seed] = regions;
-    stack.assign(1, seed);
-    while (!stack.empty()) {
-      const std::size_t c = stack.back();
-      stack.pop_back();
-      const auto x = cells.point(c);
-      for (int a = 0; a < 3; ++a) {
-        if (!active_axis(g, a)) continue;
-        for (int side = 0; side < 2; ++side) {
-          std::array<int, 3> f = x;
-          if (side == 1) f[a] = shifted(x[a], 1, level.faces[a].n[a], g.periodic[a]);
-          if (!level.conducting[a][level.faces[a].index(f)]) continue;
-          const int y = shifted(x[a], side == 0 ? -1 : 1, g.cells[a], g.periodic[a]);
-          if (y < 0) {
-            open = true;
-            continue;
-          }
-          std::array<int, 3> nb = x;
-          nb[a] = y;
-          const std::size_t ci = cells.index(nb);
-          if (region[ci] < 0) {
-            region[ci] = regions;
-            stack.push_back(ci);
-          }
-        }
-      }
-    }
-    open_region.push_back(open ? 1 : 0);
-    ++regions;
-  }
-  std::vector<int> floating_index(std::size_t(regions), -1);
-  int floating = 0;
-  for (int r = 0; r < regions; ++r)
-    if (!open_region[std::size_t(r)]) floating_index[std::size_t(r)] = floating++;
-  level.floating.assign(cells.size(), -1);
-  level.floating_cells.assign(std::size_t(floating), 0);
-  for (std::size_t c = 0; c < cells.size(); ++c) {
-    const int f = floating_index[std::size_t(region[c])];
-    level.floating[c] = f;
-    if (f >= 0) level.floating_cells[std::size_t(f)] += 1;
-  }
-}
-
-PressureSolver::Level PressureSolver::coarsen(const Level& fine) const {
+MultigridPressureSolver::Level MultigridPressureSolver::coarsen(const Level& fine) const {
   Level coarse;
   coarse.grid = fine.grid;
   for (int a = 0; a < 3; ++a) {
@@ -169,7 +78,8 @@ PressureSolver::Level PressureSolver::coarsen(const Level& fine) const {
       coarse.grid.spacing_m[a] *= 2;
     }
   }
-  build_structure(coarse);
+  coarse.build_structure();
+  coarse.allocate_work();
   // A coarse face conducts where any fine face on it does.
   for (int a = 0; a < 3; ++a) {
     coarse.conducting[a].assign(coarse.faces[a].size(), 0);
@@ -182,11 +92,11 @@ PressureSolver::Level PressureSolver::coarsen(const Level& fine) const {
       coarse.conducting[a][coarse.faces[a].index(x)] = 1;
     }
   }
-  label_floating(coarse);
+  coarse.label_floating();
   return coarse;
 }
 
-void PressureSolver::restrict_weights(const Level& fine, Level& coarse) const {
+void MultigridPressureSolver::restrict_weights(const Level& fine, Level& coarse) const {
   for (int a = 0; a < 3; ++a) {
     // Mean of K over the fine faces on the coarse face, divided by the coarse H_a^2.
     double share = coarse.coarsened[a] ? 0.25 : 1.0;
@@ -211,62 +121,17 @@ void PressureSolver::restrict_weights(const Level& fine, Level& coarse) const {
   // S restricted as the residual is.
   coarse.storage.assign(fine.storage.empty() ? 0 : coarse.cells.size(), 0.0);
   if (!fine.storage.empty()) restrict_mean(fine, coarse, fine.storage.data(), coarse.storage.data());
-  build_stencil(coarse);
+  coarse.build_stencil();
 }
 
-void PressureSolver::build_stencil(Level& level) {
-  const CellGrid& g = level.grid;
-  const Lattice& cells = level.cells;
-  const int nx = g.cells[0], ny = g.cells[1], nz = g.cells[2];
-#pragma omp parallel for collapse(2) schedule(static) if (cells.size() >= kParallelPoints)
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        const std::array<int, 3> x{i, j, k};
-        const std::size_t c = cells.index(x);
-        double diagonal = 0;
-        for (int a = 0; a < 3; ++a) {
-          level.lower[a][c] = level.upper[a][c] = 0;
-          if (!active_axis(g, a)) continue;
-          const Lattice& faces = level.faces[a];
-          auto hi = x;
-          hi[a] = shifted(x[a], 1, faces.n[a], g.periodic[a]);
-          const std::size_t lo_face = faces.index(x), hi_face = faces.index(hi);
-          const double wl = level.conducting[a][lo_face] ? level.face_weight[a][lo_face] : 0.0;
-          const double wu = level.conducting[a][hi_face] ? level.face_weight[a][hi_face] : 0.0;
-          const bool has_lo = shifted(x[a], -1, g.cells[a], g.periodic[a]) >= 0;
-          const bool has_hi = shifted(x[a], 1, g.cells[a], g.periodic[a]) >= 0;
-          // A conducting boundary face holds p = 0 there: ghost -p, twice the weight on the diagonal.
-          diagonal += (has_lo ? wl : 2 * wl) + (has_hi ? wu : 2 * wu);
-          if (has_lo) level.lower[a][c] = wl;
-          if (has_hi) level.upper[a][c] = wu;
-        }
-        if (!level.storage.empty()) diagonal += level.storage[c];
-        level.diagonal[c] = diagonal;
-        level.inverse_diagonal[c] = diagonal > 0 ? 1.0 / diagonal : 0.0;
-      }
-}
-
-void PressureSolver::set_coefficients(const std::array<std::vector<double>, 3>& K, std::span<const double> storage) {
-  Level& fine = levels_.front();
-  if (!storage.empty() && storage.size() != fine.cells.size())
-    throw std::invalid_argument(fmt::format("pressure solver: {} storage coefficients given, the grid has {} cells",
-                                            storage.size(), fine.cells.size()));
-  fine.storage.assign(storage.begin(), storage.end());
-  for (int a = 0; a < 3; ++a) {
-    if (K[a].size() != fine.faces[a].size())
-      throw std::invalid_argument(fmt::format("pressure solver: {} coefficients given along axis {}, the grid has "
-                                              "{} faces", K[a].size(), a, fine.faces[a].size()));
-    const double h = fine.grid.spacing_m[a];
-    for (std::size_t f = 0; f < K[a].size(); ++f)
-      fine.face_weight[a][f] = fine.conducting[a][f] ? K[a][f] / (h * h) : 0.0;
-  }
-  build_stencil(fine);
+void MultigridPressureSolver::set_coefficients(const std::array<std::vector<double>, 3>& K,
+                                               std::span<const double> storage) {
+  levels_.front().set_coefficients(K, storage);
   for (std::size_t l = 1; l < levels_.size(); ++l) restrict_weights(levels_[l - 1], levels_[l]);
   if (coarsest_direct_) factorise_coarsest();
 }
 
-void PressureSolver::factorise_coarsest() {
+void MultigridPressureSolver::factorise_coarsest() {
   const Level& L = levels_.back();
   const Lattice& cells = L.cells;
   const auto n = Eigen::Index(cells.size());
@@ -298,37 +163,18 @@ void PressureSolver::factorise_coarsest() {
     throw std::runtime_error("pressure solver: the coarsest-level matrix is not positive definite");
 }
 
-void PressureSolver::apply(const Level& L, const double* p, double* out) {
-  const int nx = L.grid.cells[0], ny = L.grid.cells[1], nz = L.grid.cells[2];
-#pragma omp parallel for collapse(2) schedule(static) if (L.cells.size() >= kParallelPoints)
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < ny; ++j) {
-      const std::ptrdiff_t ly = L.lower_offset[1][std::size_t(j)], uy = L.upper_offset[1][std::size_t(j)];
-      const std::ptrdiff_t lz = L.lower_offset[2][std::size_t(k)], uz = L.upper_offset[2][std::size_t(k)];
-      const std::size_t row = L.cells.index(0, j, k);
-      for (int i = 0; i < nx; ++i) {
-        const std::size_t c = row + std::size_t(i);
-        const std::ptrdiff_t s = std::ptrdiff_t(c);
-        out[c] = L.diagonal[c] * p[c] -
-                 (L.lower[0][c] * p[s + L.lower_offset[0][std::size_t(i)]] +
-                  L.upper[0][c] * p[s + L.upper_offset[0][std::size_t(i)]] + L.lower[1][c] * p[s + ly] +
-                  L.upper[1][c] * p[s + uy] + L.lower[2][c] * p[s + lz] + L.upper[2][c] * p[s + uz]);
-      }
-    }
+void MultigridPressureSolver::apply(std::span<const double> p, std::span<double> out) const {
+  levels_.front().apply(p.data(), out.data());
 }
 
-void PressureSolver::apply(std::span<const double> p, std::span<double> out) const {
-  apply(levels_.front(), p.data(), out.data());
-}
-
-void PressureSolver::residual(const Level& L, const double* x, const double* b, double* r) {
-  apply(L, x, r);
+void MultigridPressureSolver::residual(const Level& L, const double* x, const double* b, double* r) {
+  L.apply(x, r);
   const std::ptrdiff_t n = std::ptrdiff_t(L.cells.size());
 #pragma omp parallel for schedule(static) if (L.cells.size() >= kParallelPoints)
   for (std::ptrdiff_t c = 0; c < n; ++c) r[c] = b[c] - r[c];
 }
 
-void PressureSolver::smooth(Level& L, bool forward) {
+void MultigridPressureSolver::smooth(Level& L, bool forward) {
   const int nx = L.grid.cells[0], ny = L.grid.cells[1], nz = L.grid.cells[2];
   double* x = L.x.data();
   const double* b = L.b.data();
@@ -362,19 +208,7 @@ void PressureSolver::smooth(Level& L, bool forward) {
   }
 }
 
-void PressureSolver::remove_floating_mean(const Level& L, double* v) {
-  if (L.floating_cells.empty() || !L.storage.empty()) return;
-  std::vector<double> sum(L.floating_cells.size(), 0.0);
-  const int* region = L.floating.data();
-  const std::size_t n = L.cells.size();
-  for (std::size_t c = 0; c < n; ++c)
-    if (region[c] >= 0) sum[std::size_t(region[c])] += v[c];
-  for (std::size_t r = 0; r < sum.size(); ++r) sum[r] /= L.floating_cells[r];
-  for (std::size_t c = 0; c < n; ++c)
-    if (region[c] >= 0) v[c] -= sum[std::size_t(region[c])];
-}
-
-void PressureSolver::restrict_mean(const Level& fine, const Level& coarse, const double* in, double* out) {
+void MultigridPressureSolver::restrict_mean(const Level& fine, const Level& coarse, const double* in, double* out) {
   const int sx = coarse.coarsened[0] ? 1 : 0, sy = coarse.coarsened[1] ? 1 : 0, sz = coarse.coarsened[2] ? 1 : 0;
   const double share = 1.0 / double(1 << (sx + sy + sz));
   std::fill(out, out + coarse.cells.size(), 0.0);
@@ -384,7 +218,7 @@ void PressureSolver::restrict_mean(const Level& fine, const Level& coarse, const
         out[coarse.cells.index(i >> sx, j >> sy, k >> sz)] += share * in[fine.cells.index(i, j, k)];
 }
 
-void PressureSolver::vcycle(std::size_t l) {
+void MultigridPressureSolver::vcycle(std::size_t l) {
   Level& L = levels_[l];
   std::fill(L.x.begin(), L.x.end(), 0.0);
   if (l + 1 == levels_.size()) {
@@ -412,7 +246,7 @@ void PressureSolver::vcycle(std::size_t l) {
   for (int s = 0; s < kSmoothingSweeps; ++s) smooth(L, false);
 }
 
-void PressureSolver::precondition(const double* r, double* z) {
+void MultigridPressureSolver::precondition(const double* r, double* z) {
   Level& fine = levels_.front();
   std::copy(r, r + fine.cells.size(), fine.b.begin());
   vcycle(0);
@@ -421,31 +255,23 @@ void PressureSolver::precondition(const double* r, double* z) {
   std::copy(fine.x.begin(), fine.x.end(), z);
 }
 
-PressureSolver::Result PressureSolver::solve(std::span<const double> rhs, std::span<double> p, double tolerance,
+PressureEquationSolver::Result MultigridPressureSolver::solve(std::span<const double> rhs, std::span<double> p, double tolerance,
                                              int max_iterations) {
   const Level& fine = levels_.front();
   const std::size_t n = fine.cells.size();
-  if (rhs.size() != n || p.size() != n)
-    throw std::invalid_argument(fmt::format("pressure solver: vectors of {} and {} values for {} cells", rhs.size(),
-                                            p.size(), n));
-  std::vector<double> b(rhs.begin(), rhs.end());
-  remove_floating_mean(fine, b.data());
-  const double b_norm = largest(b);
+  const std::vector<double> b = fine.compatible_right_hand_side(rhs, p);
+  const double b_norm = largest_magnitude(b);
+  if (b_norm == 0) return zero_solution(p);
   Result result;
-  if (b_norm == 0) {
-    std::fill(p.begin(), p.end(), 0.0);
-    result.converged = true;
-    return result;
-  }
   residual(fine, p.data(), b.data(), r_.data());
-  remove_floating_mean(fine, r_.data());
+  fine.remove_floating_mean(r_.data());
   precondition(r_.data(), z_.data());
   d_ = z_;
   double rz = dot(r_, z_);
-  double r_norm = largest(r_);
+  double r_norm = largest_magnitude(r_);
   const std::ptrdiff_t m = std::ptrdiff_t(n);
   while (r_norm > tolerance * b_norm && result.iterations < max_iterations) {
-    apply(fine, d_.data(), q_.data());
+    fine.apply(d_.data(), q_.data());
     const double alpha = rz / dot(d_, q_);
 #pragma omp parallel for schedule(static) if (n >= kParallelPoints)
     for (std::ptrdiff_t c = 0; c < m; ++c) {
@@ -458,18 +284,18 @@ PressureSolver::Result PressureSolver::solve(std::span<const double> rhs, std::s
     rz = rz_next;
 #pragma omp parallel for schedule(static) if (n >= kParallelPoints)
     for (std::ptrdiff_t c = 0; c < m; ++c) d_[std::size_t(c)] = z_[std::size_t(c)] + beta * d_[std::size_t(c)];
-    r_norm = largest(r_);
+    r_norm = largest_magnitude(r_);
     ++result.iterations;
   }
-  remove_floating_mean(fine, p.data());
+  fine.remove_floating_mean(p.data());
   // The reported residual is recomputed, not the recurrence's.
   residual(fine, p.data(), b.data(), r_.data());
-  result.relative_residual = largest(r_) / b_norm;
+  result.relative_residual = largest_magnitude(r_) / b_norm;
   result.converged = r_norm <= tolerance * b_norm;
   return result;
 }
 
-std::string PressureSolver::describe() const {
+std::string MultigridPressureSolver::describe() const {
   std::string text;
   for (const auto& L : levels_)
     text += fmt::format("{}{}x{}x{}", text.empty() ? "" : ", ", L.grid.cells[0], L.grid.cells[1], L.grid.cells[2]);

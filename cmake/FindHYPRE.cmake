@@ -1,0 +1,16 @@
+# hypre (LLNL's scalable linear solvers; Debian's libhypre-dev ships neither a CMake package
+# nor a pkg-config file): HYPRE::HYPRE, its headers under include/hypre and libHYPRE.
+find_path(HYPRE_INCLUDE_DIR HYPRE_struct_ls.h PATH_SUFFIXES hypre)
+find_library(HYPRE_LIBRARY NAMES HYPRE)
+if(HYPRE_INCLUDE_DIR AND EXISTS "${HYPRE_INCLUDE_DIR}/HYPRE_config.h")
+  file(STRINGS "${HYPRE_INCLUDE_DIR}/HYPRE_config.h" _hypre_version REGEX "^#define HYPRE_RELEASE_VERSION ")
+  string(REGEX REPLACE ".*\"([0-9.]+)\".*" "\\1" HYPRE_VERSION "${_hypre_version}")
+endif()
+include(FindPackageHandleStandardArgs)
+find_package_handle_standard_args(HYPRE REQUIRED_VARS HYPRE_LIBRARY HYPRE_INCLUDE_DIR VERSION_VAR HYPRE_VERSION)
+if(HYPRE_FOUND AND NOT TARGET HYPRE::HYPRE)
+  add_library(HYPRE::HYPRE UNKNOWN IMPORTED)
+  set_target_properties(HYPRE::HYPRE PROPERTIES IMPORTED_LOCATION "${HYPRE_LIBRARY}"
+                                                INTERFACE_INCLUDE_DIRECTORIES "${HYPRE_INCLUDE_DIR}")
+endif()
+mark_as_advanced(HYPRE_INCLUDE_DIR HYPRE_LIBRARY)
