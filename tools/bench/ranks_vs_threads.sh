@@ -14,6 +14,10 @@
 #   tools/bench/ranks_vs_threads.sh 3 0.202 CSV cases/hopper_air.json \
 #     --from output/bench/states/hopper_air/impact.chk --set sph.integrator=leapfrog --set sph.courant_number=0.7
 #
+# GRAINFLOW_RANKS_HYPRE=1 adds 2 ranks x 1 thread with the air's pressure equation divided
+# among the ranks (--set air.parameters.pressure_solver=hypre; a case in air only), the case
+# column then naming it "[hypre]".
+#
 # Appends one row per configuration (date, git revision, ranks, threads, median seconds,
 # seconds per step) to CSV (default output/bench/ranks_vs_threads.csv). GRAINFLOW_BIN names the
 # folder of grainflow (default build/bin); GRAINFLOW_RANKS_SMOKE=1 runs one short round (the
@@ -42,13 +46,16 @@ done
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 configurations=("1 1" "1 2" "2 1")
+if [[ ${GRAINFLOW_RANKS_HYPRE:-0} == 1 ]]; then configurations+=("2 1 hypre"); fi
 declare -A times
 for ((round = 0; round < rounds; round++)); do
   for configuration in "${configurations[@]}"; do
-    read -r ranks threads <<<"$configuration"
-    out="$scratch/r${ranks}t${threads}_$round"
+    read -r ranks threads solver <<<"$configuration"
+    out="$scratch/r${ranks}t${threads}${solver}_$round"
+    solver_options=()
+    if [[ -n $solver ]]; then solver_options=(--set air.parameters.pressure_solver="$solver"); fi
     OMP_NUM_THREADS=$threads mpiexec -np "$ranks" --bind-to none "$bin/grainflow" run "$case_file" \
-      "${run_options[@]}" --set run.end_time_s="$end_time" --set output.snapshot_interval_s=0 \
+      "${run_options[@]}" "${solver_options[@]}" --set run.end_time_s="$end_time" --set output.snapshot_interval_s=0 \
       --out "$out" >"$out.log" 2>&1
     times[$configuration]+="$(/usr/bin/python3 -c "import json; s = json.load(open('$out/summary.json')); print(s['run_wall_time_s'], s['steps'] - $start_steps)") "
   done
@@ -56,15 +63,17 @@ done
 [[ -f $csv ]] || echo "date,revision,case,ranks,threads,rounds,median_run_wall_s,ms_per_step" >"$csv"
 revision=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 for configuration in "${configurations[@]}"; do
-  read -r ranks threads <<<"$configuration"
-  /usr/bin/python3 - "$ranks" "$threads" "$rounds" "$revision" "$csv" "$case_file" ${times[$configuration]} <<'EOF'
+  read -r ranks threads solver <<<"$configuration"
+  label=$case_file
+  if [[ -n $solver ]]; then label="$case_file [$solver]"; fi
+  /usr/bin/python3 - "$ranks" "$threads" "$rounds" "$revision" "$csv" "$label" ${times[$configuration]} <<'EOF'
 import datetime, statistics, sys
 ranks, threads, rounds, revision, csv, case = sys.argv[1:7]
 pairs = sys.argv[7:]
 walls = [float(w) for w in pairs[0::2]]
 steps = int(pairs[1])
 median = statistics.median(walls)
-print(f"{ranks} rank(s) x {threads} thread(s): median {median:.2f} s over {rounds} rounds "
+print(f"{ranks} rank(s) x {threads} thread(s){case[len(case.split(' ')[0]):]}: median {median:.2f} s over {rounds} rounds "
       f"({1e3 * median / steps:.3f} ms a step; each: {', '.join(f'{w:.2f}' for w in walls)})")
 with open(csv, "a") as f:
     f.write(f"{datetime.date.today()},{revision},{case},{ranks},{threads},{rounds},{median:.4f},{1e3 * median / steps:.4f}\n")
