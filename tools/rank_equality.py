@@ -26,29 +26,26 @@ import os
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+import grainflow  # noqa: E402  (the package of this source tree)
+
 
 def read_series(folder):
-    with open(os.path.join(folder, "series.csv")) as f:
-        rows = list(csv.reader(f))
-    return rows[0], [[float(v) for v in row] for row in rows[1:]]
+    """series.csv's columns by name, as the Python package reads them."""
+    return grainflow.read_csv(os.path.join(folder, "series.csv"))
 
 
 def differences(reference, other):
     """{column: [(t, |a - b| over the column's largest |a|) for each row]}."""
-    header, rows = reference
-    other_header, other_rows = other
-    if other_header != header:
+    if list(other) != list(reference):
         raise SystemExit("rank_equality.py: the runs' series.csv have different columns")
-    time_column = header.index("t_s")
     out = {}
-    for k, name in enumerate(header):
-        column = [r[k] for r in rows]
+    for name, column in reference.items():
         scale = max([abs(v) for v in column if not math.isnan(v)] + [1e-300])
         out[name] = []
-        for r, s in zip(rows, other_rows):
-            a, b = r[k], s[k]
+        for t, a, b in zip(reference["t_s"], column, other[name]):
             d = 0.0 if math.isnan(a) and math.isnan(b) else math.inf if math.isnan(a) or math.isnan(b) else abs(a - b) / scale
-            out[name].append((r[time_column], d))
+            out[name].append((float(t), float(d)))
     return out
 
 
