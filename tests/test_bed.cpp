@@ -1,6 +1,10 @@
 // The bed's sample for `check` (Simulation's bed_particles_at_most): the first particles of
 // the whole bed, the whole bed counted, and a first step that the sample gives as the whole
-// bed does (issue 18, class 4: `check` computes sizes instead of allocating them).
+// bed does (issue 18, class 4: `check` computes sizes instead of allocating them); a rank's
+// share of the lattice (issue 35), the slice of the whole one.
+#include "bed.hpp"
+#include "geometry_builder.hpp"
+#include "replicate.hpp"
 #include "run.hpp"
 #include "test_support.hpp"
 
@@ -40,4 +44,27 @@ TEST_CASE("bed: a sample holds the whole bed's first particles and counts all of
 
   Simulation larger_than_bed(resolved, 100000);
   CHECK(larger_than_bed.solver().store().size() == 7206);
+}
+
+TEST_CASE("bed: a share of the lattice is the slice of the whole one, filled from a seed or not, jittered alike") {
+  // Reference: the whole lattice, listed and jittered at once (what every rank did before it
+  // listed only its share); the share's positions equal its slice bit for bit.
+  const auto check_shares = [](const ResolvedCase& resolved) {
+    const nlohmann::json& c = resolved.config;
+    const Geometry geometry = build_geometry(c["geometry"], c["dimensions"].get<int>(), resolved.source);
+    BedLattice whole = bed_lattice(c["bed"], geometry, resolved.source);
+    jitter_lattice(whole.positions, 3, 1e-4, geometry.dimensions);
+    const std::size_t n = whole.particle_count;
+    REQUIRE(whole.positions.size() == n);
+    CHECK(bed_lattice(c["bed"], geometry, resolved.source, 0, 0).positions.empty());
+    for (const auto& [first, count] : std::vector<std::pair<std::size_t, std::size_t>>{{0, 7}, {n / 3, n / 3}, {n - 5, 100}}) {
+      BedLattice share = bed_lattice(c["bed"], geometry, resolved.source, first, count);
+      jitter_lattice(share.positions, 3, 1e-4, geometry.dimensions, first);
+      CHECK(share.particle_count == n);
+      REQUIRE(share.positions.size() == std::min(count, n - first));
+      for (std::size_t k = 0; k < share.positions.size(); ++k) CHECK(share.positions[k] == whole.positions[first + k]);
+    }
+  };
+  check_shares(wedge_hopper());  // filled from a seed point
+  check_shares(resolve_case(read_case(test::source_dir() / "cases" / "column.json", {}), test::registry()));
 }

@@ -139,7 +139,8 @@ void refuse_particles_on_walls(const Lattice& lattice, const Geometry& g, const 
 
 }  // namespace
 
-BedLattice bed_lattice(const json& bed, const Geometry& g, const std::string& source, std::size_t keep_at_most) {
+BedLattice bed_lattice(const json& bed, const Geometry& g, const std::string& source, std::size_t first,
+                       std::size_t keep_at_most) {
   Lattice lattice{json_vector3(bed["min_m"]), bed["spacing_m"].get<double>(), {}, std::nullopt};
   for (int a = 0; a < 3; ++a) lattice.counts[std::size_t(a)] = bed["counts"][a].get<long>();
   for (int a = 0; a < 3; ++a) {
@@ -161,9 +162,9 @@ BedLattice bed_lattice(const json& bed, const Geometry& g, const std::string& so
   if (!bed.contains("fill_from_m")) {
     refuse_particles_on_walls(lattice, g, source);
     result.particle_count = lattice.size();
-    result.positions.reserve(std::min(result.particle_count, keep_at_most));
-    for (std::size_t p = 0; p < result.particle_count && p < keep_at_most; ++p)
-      result.positions.push_back(lattice.position(p));
+    const std::size_t end = first + std::min(keep_at_most, result.particle_count - std::min(first, result.particle_count));
+    result.positions.reserve(end - std::min(first, end));
+    for (std::size_t p = first; p < end; ++p) result.positions.push_back(lattice.position(p));
     return result;
   }
   Eigen::Vector3d seed = json_vector3(bed["fill_from_m"]);
@@ -171,7 +172,8 @@ BedLattice bed_lattice(const json& bed, const Geometry& g, const std::string& so
   const std::vector<char> kept = filled_from(lattice, g, seed, source);
   for (std::size_t p = 0; p < kept.size(); ++p) {
     if (!kept[p]) continue;
-    if (result.particle_count++ < keep_at_most) result.positions.push_back(lattice.position(p));
+    const std::size_t particle = result.particle_count++;
+    if (particle >= first && particle - first < keep_at_most) result.positions.push_back(lattice.position(p));
   }
   if (result.particle_count == 0)
     throw InputError(fmt::format("{}: /bed/fill_from_m: expected a seed point from which the lattice can be "

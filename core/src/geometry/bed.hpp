@@ -16,15 +16,16 @@ namespace grainflow {
 
 struct BedLattice {
   std::size_t particle_count = 0;          ///< the particles of the whole bed
-  std::vector<Eigen::Vector3d> positions;  ///< the first of them, at most `keep_at_most`
+  std::vector<Eigen::Vector3d> positions;  ///< particles first, first + 1, ... (at most `keep_at_most`)
 };
 
 /// The bed's particles, x fastest. In 2-D every particle lies on the domain's mid-plane in
-/// y. `keep_at_most` bounds the positions returned (`check` builds a sample of the bed);
-/// counting the rest allocates nothing but a byte per lattice point when the bed is filled
-/// from a seed. Throws InputError (naming `source`) for a lattice outside the domain or one
-/// that does not fit the dimensions.
+/// y. The positions returned are those of particles `first` to `first + keep_at_most - 1`
+/// (`check` builds a sample of the bed; a rank of many its share); counting the rest
+/// allocates nothing but a byte per lattice point when the bed is filled from a seed. Throws
+/// InputError (naming `source`) for a lattice outside the domain or one that does not fit
+/// the dimensions.
 BedLattice bed_lattice(const nlohmann::json& bed, const Geometry& geometry, const std::string& source,
-                       std::size_t keep_at_most = std::numeric_limits<std::size_t>::max());
+                       std::size_t first = 0, std::size_t keep_at_most = std::numeric_limits<std::size_t>::max());
 
 }  // namespace grainflow

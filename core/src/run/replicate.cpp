@@ -27,11 +27,13 @@ bool moves_along(int axis, int dimensions) { return dimensions == 3 || axis != 1
 
 }  // namespace
 
-void jitter_lattice(std::vector<Eigen::Vector3d>& positions, std::uint64_t seed, double amplitude_m, int dimensions) {
+void jitter_lattice(std::vector<Eigen::Vector3d>& positions, std::uint64_t seed, double amplitude_m, int dimensions,
+                    std::size_t first_particle) {
   if (seed == 0) return;
   for (std::size_t k = 0; k < positions.size(); ++k)
     for (int a = 0; a < 3; ++a)
-      if (moves_along(a, dimensions)) positions[k][a] += amplitude_m * uniform(seed, Stream::lattice, k, a);
+      if (moves_along(a, dimensions))
+        positions[k][a] += amplitude_m * uniform(seed, Stream::lattice, first_particle + k, a);
 }
 
 void perturb_velocities(const ParticleView& particles, std::uint64_t seed, double amplitude_m_per_s, int dimensions,

@@ -13,9 +13,11 @@
 
 namespace grainflow {
 
-/// Moves each lattice point along each axis by up to `amplitude_m`, uniformly at random; in
-/// 2-D only in the plane x-z. Seed 0 leaves the lattice as it is.
-void jitter_lattice(std::vector<Eigen::Vector3d>& positions, std::uint64_t seed, double amplitude_m, int dimensions);
+/// Moves each lattice point along each axis by up to `amplitude_m`, uniformly at random, keyed
+/// by its particle's index in the bed (`first_particle` for positions[0]: a rank's share);
+/// in 2-D only in the plane x-z. Seed 0 leaves the lattice as it is.
+void jitter_lattice(std::vector<Eigen::Vector3d>& positions, std::uint64_t seed, double amplitude_m, int dimensions,
+                    std::size_t first_particle = 0);
 
 /// Adds to each particle's velocity up to `amplitude_m_per_s` along each axis, uniformly at
 /// random, keyed by the particle's place in the store, or with `particle_ids` by its id (on

@@ -45,17 +45,17 @@ Simulation::Simulation(const ResolvedCase& resolved, std::size_t bed_particles_a
   observers_ = std::make_unique<ObserverSet>(resolved_, context_, series_columns(bool(air_)), summary_keys());
   build_observer_view();
   read_events();
-  BedLattice bed = bed_lattice(c["bed"], geometry_, resolved_.source, bed_particles_at_most);
-  bed_particle_count_ = bed.particle_count;
-  jitter_lattice(bed.positions, c["run"]["seed"].get<std::uint64_t>(),
+  // Each rank lists and adds only its share of the lattice, so that no rank holds every
+  // particle's position or state; the count comes first (a byte a lattice point at most).
+  bed_particle_count_ = bed_lattice(c["bed"], geometry_, resolved_.source, 0, 0).particle_count;
+  const auto [first, last] =
+      GrainDecomposition::own_block(std::min(bed_particle_count_, bed_particles_at_most), ranks);
+  BedLattice share = bed_lattice(c["bed"], geometry_, resolved_.source, first, last - first);
+  jitter_lattice(share.positions, c["run"]["seed"].get<std::uint64_t>(),
                  c["run"]["perturbation"]["lattice_jitter_fraction"].get<double>() * c["bed"]["spacing_m"].get<double>(),
-                 geometry_.dimensions);
-  // Each rank adds its share of the lattice (jittered alike on every rank), so that no rank
-  // holds every particle's state.
-  const auto [first, last] = GrainDecomposition::own_block(bed.positions.size(), ranks);
-  const std::vector<Eigen::Vector3d> share(bed.positions.begin() + std::ptrdiff_t(first),
-                                           bed.positions.begin() + std::ptrdiff_t(last));
-  solver_->add_particles(share, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3, first);
+                 geometry_.dimensions, first);
+  solver_->add_particles(share.positions, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3,
+                         first);
   solver_->distribute(ranks, SphSolver::Holding::own_share);
 }
 
