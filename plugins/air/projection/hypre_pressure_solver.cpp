@@ -213,8 +213,8 @@ PressureEquationSolver::Result HyprePressureSolver::solve(std::span<const double
         "HYPRE_StructVectorSetBoxValues");
   check(HYPRE_StructVectorSetBoxValues(h.x, mine.lower.data(), mine.upper.data(), box_p_.data()),
         "HYPRE_StructVectorSetBoxValues");
-  HYPRE_StructVectorAssemble(h.b);
-  HYPRE_StructVectorAssemble(h.x);
+  check(HYPRE_StructVectorAssemble(h.b), "HYPRE_StructVectorAssemble");
+  check(HYPRE_StructVectorAssemble(h.x), "HYPRE_StructVectorAssemble");
   HYPRE_StructPCGSetTol(h.cg, 0.0);
   HYPRE_StructPCGSetAbsoluteTol(h.cg, tolerance * b_norm);
   HYPRE_StructPCGSetMaxIter(h.cg, max_iterations);
@@ -242,15 +242,11 @@ PressureEquationSolver::Result HyprePressureSolver::solve(std::span<const double
         for (int i = box.lower[0]; i <= box.upper[0]; ++i) p[A.cells.index(i, j, k)] = gathered[at++];
   A.remove_floating_mean(p.data());
   // The true residual's largest magnitude, each rank over its box.
-  std::vector<double> Ap(n);
-  A.apply(p.data(), Ap.data());
   double residual = 0;
   for (int k = mine.lower[2]; k <= mine.upper[2]; ++k)
     for (int j = mine.lower[1]; j <= mine.upper[1]; ++j)
-      for (int i = mine.lower[0]; i <= mine.upper[0]; ++i) {
-        const std::size_t c = A.cells.index(i, j, k);
-        residual = std::max(residual, std::abs(b[c] - Ap[c]));
-      }
+      for (int i = mine.lower[0]; i <= mine.upper[0]; ++i)
+        residual = std::max(residual, std::abs(b[A.cells.index(i, j, k)] - A.apply_at(p.data(), {i, j, k})));
   MPI_Allreduce(MPI_IN_PLACE, &residual, 1, MPI_DOUBLE, MPI_MAX, h.comm);
   result.relative_residual = residual / b_norm;
   result.converged = result.relative_residual <= tolerance;

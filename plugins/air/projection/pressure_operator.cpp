@@ -165,6 +165,16 @@ void PressureOperator::apply(const double* p, double* out) const {
     }
 }
 
+double PressureOperator::apply_at(const double* p, const std::array<int, 3>& x) const {
+  const std::size_t c = cells.index(x);
+  const std::ptrdiff_t s = std::ptrdiff_t(c);
+  double neighbours = 0;
+  for (int a = 0; a < 3; ++a)
+    neighbours += lower[a][c] * p[s + lower_offset[a][std::size_t(x[a])]] +
+                  upper[a][c] * p[s + upper_offset[a][std::size_t(x[a])]];
+  return diagonal[c] * p[c] - neighbours;
+}
+
 void PressureOperator::remove_floating_mean(double* v) const {
   if (floating_cells.empty() || !storage.empty()) return;
   std::vector<double> sum(floating_cells.size(), 0.0);

@@ -58,6 +58,8 @@ struct PressureOperator {
   void build_stencil();
   /// out = A p.
   void apply(const double* p, double* out) const;
+  /// (A p) at the cell x alone.
+  double apply_at(const double* p, const std::array<int, 3>& x) const;
   /// Removes the mean over each closed region (none where S > 0).
   void remove_floating_mean(double* v) const;
   /// b made compatible (its mean over each closed region removed), after checking that b
