@@ -56,11 +56,18 @@ TEST_CASE("bed: a share of the lattice is the slice of the whole one, filled fro
     jitter_lattice(whole.positions, 3, 1e-4, geometry.dimensions);
     const std::size_t n = whole.particle_count;
     REQUIRE(whole.positions.size() == n);
-    CHECK(bed_lattice(c["bed"], geometry, resolved.source, 0, 0).positions.empty());
+    const auto share_of = [&](std::size_t first, std::size_t count) {
+      return bed_lattice(c["bed"], geometry, resolved.source, [&](std::size_t particles) {
+        CHECK(particles == n);  // chosen once the bed is counted
+        return BedShare{first, count};
+      });
+    };
+    CHECK(share_of(0, 0).positions.empty());
     for (const auto& [first, count] : std::vector<std::pair<std::size_t, std::size_t>>{{0, 7}, {n / 3, n / 3}, {n - 5, 100}}) {
-      BedLattice share = bed_lattice(c["bed"], geometry, resolved.source, first, count);
-      jitter_lattice(share.positions, 3, 1e-4, geometry.dimensions, first);
+      BedLattice share = share_of(first, count);
+      jitter_lattice(share.positions, 3, 1e-4, geometry.dimensions, share.first_particle);
       CHECK(share.particle_count == n);
+      CHECK(share.first_particle == first);
       REQUIRE(share.positions.size() == std::min(count, n - first));
       for (std::size_t k = 0; k < share.positions.size(); ++k) CHECK(share.positions[k] == whole.positions[first + k]);
     }

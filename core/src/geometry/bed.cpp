@@ -137,10 +137,16 @@ void refuse_particles_on_walls(const Lattice& lattice, const Geometry& g, const 
                                  source, 0.5 * lattice.spacing_m, found));
 }
 
+/// The particles [first, end) that `choose` picks of `count` (all without it), within the bed.
+std::pair<std::size_t, std::size_t> chosen_range(const ChooseBedShare& choose, std::size_t count) {
+  const BedShare share = choose ? choose(count) : BedShare{};
+  const std::size_t first = std::min(share.first, count);
+  return {first, first + std::min(share.count, count - first)};
+}
+
 }  // namespace
 
-BedLattice bed_lattice(const json& bed, const Geometry& g, const std::string& source, std::size_t first,
-                       std::size_t keep_at_most) {
+BedLattice bed_lattice(const json& bed, const Geometry& g, const std::string& source, const ChooseBedShare& choose) {
   Lattice lattice{json_vector3(bed["min_m"]), bed["spacing_m"].get<double>(), {}, std::nullopt};
   for (int a = 0; a < 3; ++a) lattice.counts[std::size_t(a)] = bed["counts"][a].get<long>();
   for (int a = 0; a < 3; ++a) {
@@ -162,18 +168,21 @@ BedLattice bed_lattice(const json& bed, const Geometry& g, const std::string& so
   if (!bed.contains("fill_from_m")) {
     refuse_particles_on_walls(lattice, g, source);
     result.particle_count = lattice.size();
-    const std::size_t end = first + std::min(keep_at_most, result.particle_count - std::min(first, result.particle_count));
-    result.positions.reserve(end - std::min(first, end));
+    const auto [first, end] = chosen_range(choose, result.particle_count);
+    result.first_particle = first;
+    result.positions.reserve(end - first);
     for (std::size_t p = first; p < end; ++p) result.positions.push_back(lattice.position(p));
     return result;
   }
   Eigen::Vector3d seed = json_vector3(bed["fill_from_m"]);
   if (lattice.plane_y_m) seed[1] = *lattice.plane_y_m;
   const std::vector<char> kept = filled_from(lattice, g, seed, source);
-  for (std::size_t p = 0; p < kept.size(); ++p) {
+  result.particle_count = std::size_t(std::count(kept.begin(), kept.end(), char(1)));
+  const auto [first, end] = chosen_range(choose, result.particle_count);
+  result.first_particle = first;
+  for (std::size_t p = 0, particle = 0; p < kept.size() && particle < end; ++p) {
     if (!kept[p]) continue;
-    const std::size_t particle = result.particle_count++;
-    if (particle >= first && particle - first < keep_at_most) result.positions.push_back(lattice.position(p));
+    if (particle++ >= first) result.positions.push_back(lattice.position(p));
   }
   if (result.particle_count == 0)
     throw InputError(fmt::format("{}: /bed/fill_from_m: expected a seed point from which the lattice can be "

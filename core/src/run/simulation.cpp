@@ -45,17 +45,18 @@ Simulation::Simulation(const ResolvedCase& resolved, std::size_t bed_particles_a
   observers_ = std::make_unique<ObserverSet>(resolved_, context_, series_columns(bool(air_)), summary_keys());
   build_observer_view();
   read_events();
-  // Each rank lists and adds only its share of the lattice, so that no rank holds every
-  // particle's position or state; the count comes first (a byte a lattice point at most).
-  bed_particle_count_ = bed_lattice(c["bed"], geometry_, resolved_.source, 0, 0).particle_count;
-  const auto [first, last] =
-      GrainDecomposition::own_block(std::min(bed_particle_count_, bed_particles_at_most), ranks);
-  BedLattice share = bed_lattice(c["bed"], geometry_, resolved_.source, first, last - first);
+  // Each rank lists and adds only its share of the lattice (of the sample's, for `check`), so
+  // that no rank holds every particle's position or state.
+  BedLattice share = bed_lattice(c["bed"], geometry_, resolved_.source, [&](std::size_t particles) {
+    const auto [first, last] = GrainDecomposition::own_block(std::min(particles, bed_particles_at_most), ranks);
+    return BedShare{first, last - first};
+  });
+  bed_particle_count_ = share.particle_count;
   jitter_lattice(share.positions, c["run"]["seed"].get<std::uint64_t>(),
                  c["run"]["perturbation"]["lattice_jitter_fraction"].get<double>() * c["bed"]["spacing_m"].get<double>(),
-                 geometry_.dimensions, first);
+                 geometry_.dimensions, share.first_particle);
   solver_->add_particles(share.positions, c["bed"]["packing_fraction"].get<double>() * settings.particle_density_kg_per_m3,
-                         first);
+                         share.first_particle);
   solver_->distribute(ranks, SphSolver::Holding::own_share);
 }
 

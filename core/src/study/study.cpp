@@ -252,7 +252,7 @@ class StudyLoader {
       // inside it), which a run meets only as it starts: none of the positions is kept.
       const json& c = resolved.config;
       bed_lattice(c["bed"], build_geometry(c["geometry"], c["dimensions"].get<int>(), resolved.source), resolved.source,
-                  0, 0);
+                  [](std::size_t) { return BedShare{0, 0}; });
       return resolved.config;
     } catch (const InputError& e) {
       throw InputError(fmt::format("{}: {}: {}", source_, described(variant), e.what()));
