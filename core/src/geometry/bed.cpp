@@ -177,7 +177,7 @@ BedLattice bed_lattice(const json& bed, const Geometry& g, const std::string& so
   Eigen::Vector3d seed = json_vector3(bed["fill_from_m"]);
   if (lattice.plane_y_m) seed[1] = *lattice.plane_y_m;
   const std::vector<char> kept = filled_from(lattice, g, seed, source);
-  result.particle_count = std::size_t(std::count(kept.begin(), kept.end(), char(1)));
+  result.particle_count = std::size_t(std::count_if(kept.begin(), kept.end(), [](char k) { return k != 0; }));
   const auto [first, end] = chosen_range(choose, result.particle_count);
   result.first_particle = first;
   for (std::size_t p = 0, particle = 0; p < kept.size() && particle < end; ++p) {
