@@ -39,10 +39,7 @@ double dot(const std::vector<double>& a, const std::vector<double>& b) {
 
 MultigridPressureSolver::MultigridPressureSolver(const CellGrid& grid,
                                                  const std::array<std::vector<std::uint8_t>, 3>& conducting) {
-  Level fine;
-  static_cast<PressureOperator&>(fine) = PressureOperator(grid, conducting);
-  fine.allocate_work();
-  levels_.push_back(std::move(fine));
+  levels_.emplace_back(grid, conducting);
   while (levels_.back().cells.size() > kDirectCells) {
     const Level& last = levels_.back();
     bool any = false;

@@ -47,6 +47,12 @@ class MultigridPressureSolver final : public PressureEquationSolver {
 
  private:
   struct Level : PressureOperator {
+    /// The finest level: the operator on `grid` and its work arrays.
+    Level(const CellGrid& grid, const std::array<std::vector<std::uint8_t>, 3>& conducting)
+        : PressureOperator(grid, conducting) {
+      allocate_work();
+    }
+    Level() = default;
     std::array<bool, 3> coarsened{};  ///< halved along this axis from the finer level
     bool colours_independent = true;  ///< red-black colouring valid (no odd periodic axis)
     std::vector<double> x, b, r;      ///< V-cycle work arrays
