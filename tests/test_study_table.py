@@ -59,6 +59,11 @@ def write_study(folder, study, axis, runs):
     return study_path
 
 
+# The paper study again on another binary (or rank count): vacuum's three runs, air's one.
+AGAIN_RUNS = [("vacuum", 1, "done", 600, 0.17, 0.79, 0.031), ("vacuum", 2, "done", 660, 0.18, 0.78, 0.032),
+              ("vacuum", 3, "done", 720, 0.19, 0.77, 0.033), ("air", 1, "done", 1200, 0.081, 0.37, 0.020)]
+
+
 def run_tool(*options, air=False):
     """The report's lines after the tool has replaced its table, and the table's rows by their
     first cell: the paper study's table, or with `air` the air study's with the paper's as the
@@ -72,11 +77,21 @@ def run_tool(*options, air=False):
         with open(report, "w") as f:
             f.write("before\n<!-- study_table: study -->\nold\n<!-- end study_table -->\nafter\n")
         ratio_from = ["--ratio-from", paper, paper_folder] if air else []
+        if "--against" in options:  # the paper study run again, against the first
+            again_folder = os.path.join(folder, "again")
+            write_study(again_folder, STUDY, "gas", AGAIN_RUNS)
+            study_path, study_folder = os.path.join(again_folder, "study.json"), again_folder
+            options = tuple(o for o in options if o != "--against") + ("--against", paper, paper_folder)
         subprocess.run([sys.executable, TOOL, study_path, study_folder, "--into", report, *ratio_from, *options],
                        check=True)
         with open(report) as f:
             lines = f.read().split("\n")
-    return lines, {line.split(" | ")[0].lstrip("| "): line for line in lines if line.startswith("| ")}
+    rows = {}
+    for line in lines:  # the first table's row of a title, or the second's under "against: TITLE"
+        if line.startswith("| "):
+            title = line.split(" | ")[0].lstrip("| ")
+            rows[f"against: {title}" if title in rows else title] = line
+    return lines, rows
 
 
 class StudyTable(unittest.TestCase):
@@ -116,6 +131,18 @@ class StudyTable(unittest.TestCase):
         # over open 0.10, 0.12 (0.11 +- 0.01): 1.4545, SE 0.142, inside.
         self.assertIn("| **2.00 +- 0.26 (2)** | 1.45 +- 0.14 (2) |",
                       rows["peak ratio (gas=vacuum of study over the column's)"])
+
+
+    def test_against_another_study(self):
+        _, rows = run_tool("--against")
+        # vacuum: 0.17, 0.18, 0.19 against 0.15, 0.16, 0.17: +0.02, SE hypot(0.00577, 0.00577) =
+        # 0.00816, 2.4 of it: bold. air: one run of 0.081 against 0.07, 0.08, 0.09 (the failed
+        # run left out; mean 0.08, sd 0.01, SE 0.00577): +0.001 over hypot(0.01, 0.00577) = 0.0115,
+        # +0.1 of it.
+        self.assertIn("| **+0.0200 (+2.4)** | +0.001 (+0.1) |", rows["against: peak flow rate [kg/s]"])
+        # discharged: vacuum 0.78 against 0.77, +0.0100 over 0.00816: +1.2; air 0.37 against
+        # 0.35: +0.020 over 0.0115: +1.7.
+        self.assertIn("| +0.0100 (+1.2) | +0.020 (+1.7) |", rows["against: discharged"])
 
 
 if __name__ == "__main__":

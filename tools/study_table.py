@@ -3,7 +3,7 @@
 
     PYTHONPATH=python tools/study_table.py STUDY.json STUDY_FOLDER \
         [--ratio LABEL SUMMARY_KEY AXIS=VALUE [REFERENCE BAND]] [--ratio-from STUDY.json FOLDER]
-        [--band-only ROW AXIS=VALUE] [--variants-as-rows] [--into FILE]
+        [--band-only ROW AXIS=VALUE] [--variants-as-rows] [--against STUDY.json FOLDER] [--into FILE]
 
 Reads the study file (its axes and metrics, with the references and bands it gives) and the
 folder's study.csv (`grainflow study STUDY.json` or `--report` writes it). Every cell is the
@@ -18,6 +18,13 @@ first order, (r SE)^2 = r^2 ((SE_a / a)^2 + (SE_b / b)^2). The paper's peak rati
 read from its folder: the air ablation's columns are all in air and take the vacuum's peak from
 the paper study. `--variants-as-rows` turns the table: a row per variant (the paper's
 references in the first), a column per metric, for a study of many variants.
+
+`--against STUDY.json FOLDER` adds a second table: each metric's mean against the same
+variant's in that other study (another binary, rank count or setting run on the same variants:
+issue 34's replicates after a speed-up, issue 35's study on 2 ranks), as the difference and in
+units of its standard error, sqrt(SE^2 + SE_other^2); where this study has one run of a
+variant its own SE is taken as the other's standard deviation (one run scatters as one of
+theirs). A difference beyond two standard errors is in bold.
 
 AXIS=VALUE may name several axes, comma-separated (`floor=mu0.3,recompaction=off`); it must
 name one variant. `--band-only ROW AXIS=VALUE` lets a row's band (a metric's name, or a ratio's
@@ -184,6 +191,34 @@ def table(study, variants, ratios, band_only, numerators=None, variants_as_rows=
     return "\n".join(lines)
 
 
+def against_table(study, variants, other_name, other_variants):
+    """Each metric's mean minus the other study's for the variants both have, and that
+    difference over its standard error (bold beyond 2)."""
+    labels = [v for v in variants if v in other_variants]
+    lines = [f"Against {other_name}: the difference of the means (this study's minus {other_name}'s) and, in "
+             "parentheses, over its standard error; bold beyond two.", "",
+             "| metric | " + " | ".join(labels) + " |", "|---" * (len(labels) + 1) + "|"]
+    for metric in study["metrics"]:
+        unit, scale = display_unit(metric.get("unit", ""))
+        cells = []
+        for v in labels:
+            mean, error, n = mean_and_error(column(variants[v], metric["summary_key"], scale))
+            other, other_error, other_n = mean_and_error(column(other_variants[v], metric["summary_key"], scale))
+            if n == 0 or other_n < 2:
+                cells.append("-")
+                continue
+            if error is None:  # one run: it scatters as one of the other study's
+                error = other_error * math.sqrt(other_n)
+            combined = math.hypot(error, other_error)
+            difference = mean - other
+            digits = decimals_for(difference or other, combined)
+            text = f"{difference:+.{digits}f} ({difference / combined:+.1f})" if combined > 0 else f"{difference:+g}"
+            cells.append(f"**{text}**" if combined > 0 and abs(difference) > 2 * combined else text)
+        title = metric["name"] + (f" [{unit}]" if unit and unit != "1" else "")
+        lines.append(f"| {title} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def replace_between_markers(path, marker, text):
     begin, end = f"<!-- study_table: {marker} -->", "<!-- end study_table -->"
     with open(path) as f:
@@ -230,6 +265,8 @@ def main():
                         help="the row's band marks only that variant (a reference the paper gives for one gas)")
     parser.add_argument("--variants-as-rows", action="store_true",
                         help="a row per variant and a column per metric (for studies of many variants)")
+    parser.add_argument("--against", nargs=2, metavar=("STUDY", "FOLDER"),
+                        help="a second table: each metric's mean against the same variant's in this other study")
     parser.add_argument("--into", metavar="FILE", help="replace the table between the folder's markers in FILE")
     args = parser.parse_args()
     study, variants = read_study(args.study, args.folder)
@@ -238,6 +275,9 @@ def main():
         _, other_variants = read_study(*args.ratio_from)
         numerators = (os.path.splitext(os.path.basename(args.ratio_from[0]))[0], other_variants)
     text = table(study, variants, parse_ratios(args.ratio), dict(args.band_only), numerators, args.variants_as_rows)
+    if args.against:
+        _, other_variants = read_study(*args.against)
+        text += "\n\n" + against_table(study, variants, args.against[1], other_variants)
     if args.into:
         replace_between_markers(args.into, os.path.splitext(os.path.basename(args.study))[0], text)
     else:
