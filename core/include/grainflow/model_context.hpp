@@ -32,8 +32,8 @@ struct ModelContext {
   /// The ranks the case runs on (issue 35): how many, this one's number, and their MPI
   /// communicator as MPI_Comm_c2f gives it (MPI_Comm_f2c turns it back), for a model that
   /// calls a parallel library itself (the air's hypre solver); -1 where MPI is not running
-  /// (one rank not started by a launcher, a build without MPI). A model that only needs
-  /// global sums leaves them alone.
+  /// (one rank not started by a launcher, a build without MPI). An observer that only needs
+  /// global sums uses ObserverView::ranks instead.
   int ranks = 1;
   int rank = 0;
   int mpi_communicator = -1;
